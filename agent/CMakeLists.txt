@@ -1,0 +1,22 @@
+find_package(yaml-cpp REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+
+# Everything of swarm-agent except main(), so tests and benchmarks link the same code.
+add_library(swarm_agent_lib STATIC
+  src/config_reader.cpp
+  src/vehicle_config.cpp
+  src/plant.cpp
+  src/sensors.cpp
+  src/sim_vehicle.cpp
+  src/trajectory.cpp
+  src/experiment.cpp
+  src/experiment_report.cpp
+)
+target_include_directories(swarm_agent_lib PUBLIC include)
+target_link_libraries(swarm_agent_lib PUBLIC swarm_firmware yaml-cpp spdlog::spdlog nlohmann_json::nlohmann_json
+  PRIVATE swarm_warnings)
+
+add_executable(swarm-agent src/main.cpp src/cli_experiment.cpp)
+target_link_libraries(swarm-agent PRIVATE swarm_agent_lib CLI11::CLI11 swarm_warnings)

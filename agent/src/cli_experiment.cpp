@@ -1,0 +1,172 @@
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+
+#include "cli.hpp"
+#include "swarm/agent/experiment.hpp"
+#include "swarm/agent/experiment_report.hpp"
+
+namespace swarm::agent::cli {
+
+namespace fs = std::filesystem;
+
+std::string config_dir() {
+  if (const char* env = std::getenv("SWARM_CONFIG_DIR")) return env;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    // build/bin/swarm-agent -> configs/
+    const fs::path candidate = exe.parent_path().parent_path().parent_path() / "configs";
+    if (fs::is_directory(candidate)) return candidate.string();
+  }
+  return "configs";
+}
+
+namespace {
+
+struct Options {
+  std::string file;
+  bool all = false;
+  bool compare = false;
+  std::string controller = "mpc";
+  std::uint64_t seed = 1;
+  bool json = false;
+  std::string csv;
+  std::string dir;
+};
+
+// The order of Table 8.1 and ch. 8, then anything else a user added, alphabetically.
+std::vector<std::string> experiment_files(const std::string& dir) {
+  const std::vector<std::string> order = {"hover", "step", "step-governed", "sine", "circle",
+                                          "wind", "gusts", "long"};
+  std::vector<std::string> files;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.path().extension() == ".yaml") files.push_back(e.path().string());
+  }
+  const auto rank = [&](const std::string& f) {
+    const auto it = std::find(order.begin(), order.end(), fs::path(f).stem().string());
+    return std::make_pair(static_cast<long>(it - order.begin()), f);
+  };
+  std::sort(files.begin(), files.end(), [&](const auto& a, const auto& b) { return rank(a) < rank(b); });
+  return files;
+}
+
+int run(const Options& o) {
+  if (o.all == !o.file.empty()) {
+    spdlog::error("give either an experiment FILE or --all");
+    return 2;
+  }
+  if (!o.csv.empty() && (o.all || o.compare)) {
+    spdlog::error("--csv writes one run: use it with one FILE and without --compare");
+    return 2;
+  }
+  std::vector<std::string> files;
+  if (o.all) {
+    const std::string dir = o.dir.empty() ? config_dir() + "/experiments" : o.dir;
+    if (!fs::is_directory(dir)) {
+      spdlog::error("experiment folder {} does not exist (set --dir or SWARM_CONFIG_DIR)", dir);
+      return 2;
+    }
+    files = experiment_files(dir);
+  } else {
+    files.push_back(o.file);
+  }
+  // Load everything first: a bad file stops the run before anything is written.
+  std::vector<ExperimentSpec> specs;
+  try {
+    for (const std::string& f : files) specs.push_back(load_experiment(f));
+  } catch (const ConfigError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  }
+
+  std::vector<fw::ControllerKind> controllers;
+  if (o.compare) {
+    controllers = {fw::ControllerKind::kMpc, fw::ControllerKind::kPid};
+  } else {
+    controllers = {o.controller == "pid" ? fw::ControllerKind::kPid : fw::ControllerKind::kMpc};
+  }
+
+  std::vector<ExperimentResult> results[2];
+  try {
+    const fs::path csv_tmp = o.csv + ".partial";
+    std::unique_ptr<std::ofstream> csv;
+    if (!o.csv.empty()) {
+      csv = std::make_unique<std::ofstream>(csv_tmp);
+      if (!*csv) {
+        spdlog::error("cannot write {}", csv_tmp.string());
+        return 1;
+      }
+    }
+    const std::size_t total = specs.size() * controllers.size();
+    std::size_t done = 0;
+    for (const ExperimentSpec& s : specs) {
+      for (std::size_t c = 0; c < controllers.size(); ++c) {
+        ExperimentResult r = run_experiment(s, controllers[c], o.seed, csv.get());
+        ++done;
+        spdlog::info("[{}/{}] {} {}: sigma x {:.2f} cm, y {:.2f} cm ({:.3f} s wall)", done, total,
+                     r.experiment, r.controller, r.tracking[0].sigma_cm, r.tracking[1].sigma_cm,
+                     r.wall_s);
+        results[c].push_back(std::move(r));
+      }
+    }
+    if (csv) {
+      csv->close();
+      if (!*csv) {
+        spdlog::error("writing {} failed", csv_tmp.string());
+        return 1;
+      }
+      fs::rename(csv_tmp, o.csv);
+    }
+  } catch (const ConfigError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    spdlog::error("experiment failed: {}", e.what());
+    return 1;
+  }
+
+  if (o.json) {
+    if (results[0].size() == 1 && !o.compare) {
+      std::cout << to_json(results[0][0]).dump() << '\n';
+    } else {
+      nlohmann::json all = nlohmann::json::array();
+      for (const auto& list : results) {
+        for (const auto& r : list) all.push_back(to_json(r));
+      }
+      std::cout << nlohmann::json{{"results", all}}.dump() << '\n';
+    }
+  } else if (o.compare) {
+    std::cout << comparison_table(results[0], results[1]);
+  } else {
+    for (const auto& r : results[0]) std::cout << to_json(r).dump(2) << '\n';
+  }
+  return 0;
+}
+
+}  // namespace
+
+Command add_experiment(CLI::App& app) {
+  auto o = std::make_shared<Options>();
+  CLI::App* sub = app.add_subcommand(
+      "experiment", "Run reference experiments lock-step (as fast as possible) and score them");
+  sub->add_option("file", o->file, "Experiment YAML (configs/experiments/*.yaml)");
+  sub->add_flag("--all", o->all, "Run every experiment in the experiments folder");
+  sub->add_option("--dir", o->dir, "Experiments folder for --all (default: configs/experiments)");
+  sub->add_flag("--compare", o->compare, "Run MPC and PID and print them side by side");
+  sub->add_option("--controller", o->controller, "Controller to fly")
+      ->check(CLI::IsMember({"mpc", "pid"}));
+  sub->add_option("--seed", o->seed, "Seed of sensor noise and wind (same seed, same result)");
+  sub->add_flag("--json", o->json, "Print the result as one JSON object");
+  sub->add_option("--csv", o->csv, "Write every control step of the run to this CSV file");
+  Command cmd;
+  cmd.run = [o, sub] { return sub->parsed() ? run(*o) : 2; };
+  return cmd;
+}
+
+}  // namespace swarm::agent::cli

@@ -1,0 +1,228 @@
+#include "swarm/agent/experiment.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <random>
+
+#include "swarm/agent/sim_vehicle.hpp"
+
+namespace swarm::agent {
+
+namespace {
+
+Vec3 read_vec3(const ConfigNode& n, const char* key, const Vec3& def, double lim) {
+  const std::vector<double> v = n.numbers(key, {def[0], def[1], def[2]}, 3, 3, -lim, lim);
+  return {v[0], v[1], v[2]};
+}
+
+// Air velocity and pushes over time; the gusts are a seeded Gauss-Markov process per axis.
+class WindModel {
+ public:
+  WindModel(const WindSpec& spec, std::uint64_t seed) : spec_(spec), rng_(seed) {}
+  Environment at(double t, double dt) {
+    Environment env;
+    const double phi = std::exp(-dt / spec_.turbulence_time_s);
+    const double std = spec_.turbulence_std_m_s * std::sqrt(1 - phi * phi);
+    for (int i = 0; i < 3; ++i) {
+      if (spec_.turbulence_std_m_s > 0) {
+        gust_[i] = gust_[i] * phi + std::normal_distribution<double>(0, std)(rng_);
+      }
+      env.wind_m_s[i] = spec_.constant_m_s[i] + gust_[i];
+      if (spec_.fan && t >= spec_.fan_start_s && t < spec_.fan_stop_s) {
+        env.wind_m_s[i] += spec_.fan_wind_m_s[i];
+      }
+    }
+    for (const Push& p : spec_.pushes) {
+      if (t >= p.start_s && t < p.start_s + p.duration_s) {
+        for (int i = 0; i < 3; ++i) env.push_m_s2[i] += p.accel_m_s2[i];
+      }
+    }
+    return env;
+  }
+
+ private:
+  const WindSpec& spec_;
+  std::mt19937_64 rng_;
+  double gust_[3] = {0, 0, 0};
+};
+
+struct Running {
+  double sum = 0, sum_sq = 0, max_abs = 0;
+  std::uint64_t n = 0;
+  void add(double v) {
+    sum += v;
+    sum_sq += v * v;
+    max_abs = std::max(max_abs, std::fabs(v));
+    ++n;
+  }
+  AxisStats stats_cm() const {
+    if (n == 0) return {};
+    const double mean = sum / static_cast<double>(n);
+    const double var = std::max(0.0, sum_sq / static_cast<double>(n) - mean * mean);
+    return {100 * std::sqrt(var), 100 * max_abs};
+  }
+};
+
+void csv_header(std::ostream& out) {
+  out << "t_s,mode";
+  for (const char* a : {"x", "y", "z"}) {
+    out << ",ref_" << a << "_m,est_" << a << "_m,est_v" << a << "_m_s,est_d" << a << "_m_s2,true_"
+        << a << "_m,true_v" << a << "_m_s,input_" << a << ",qp_iter_" << a;
+  }
+  out << ",flow_fresh,sonar_fresh\n";
+}
+
+}  // namespace
+
+ExperimentSpec load_experiment(const std::string& path) {
+  const ConfigNode root = ConfigNode::load_file(path);
+  ExperimentSpec s;
+  s.source = path;
+  s.name = root.string("name", std::filesystem::path(path).stem().string());
+  s.description = root.string("description", "");
+  s.duration_s = root.required_number("duration_s", 0.1, 1e5);
+  s.metrics_start_s = root.number("metrics_start_s", 0.0, 0.0, s.duration_s);
+  const std::string vehicle_rel = root.string("vehicle", "../vehicles/tricopter-2015.yaml");
+  const std::filesystem::path vehicle_path =
+      std::filesystem::path(path).parent_path() / vehicle_rel;
+  s.vehicle = load_vehicle(vehicle_path.string());
+  if (root.has("governor")) s.vehicle.core.governor.enabled = root.boolean("governor", true);
+  s.vehicle.sensors.noise_scale = root.number("noise_scale", 1.0, 0.0, 100.0);
+  s.trajectory = read_trajectory(root.child("trajectory"));
+
+  const ConfigNode w = root.child("wind");
+  s.wind.constant_m_s = read_vec3(w, "constant_m_s", {0, 0, 0}, 50);
+  s.wind.turbulence_std_m_s = w.number("turbulence_std_m_s", 0.0, 0.0, 20.0);
+  s.wind.turbulence_time_s = w.number("turbulence_time_s", 2.0, 0.01, 1e4);
+  if (w.has("fan")) {
+    const ConfigNode f = w.child("fan");
+    s.wind.fan = true;
+    s.wind.fan_start_s = f.required_number("start_s", 0.0, s.duration_s);
+    s.wind.fan_stop_s = f.required_number("stop_s", s.wind.fan_start_s, 1e6);
+    s.wind.fan_wind_m_s = read_vec3(f, "wind_m_s", {0, 1, 0}, 50);
+  }
+  for (const ConfigNode& p : w.children("pushes")) {
+    Push push;
+    push.start_s = p.required_number("start_s", 0.0, 1e6);
+    push.duration_s = p.number("duration_s", 0.3, 0.0, 100.0);
+    push.accel_m_s2 = read_vec3(p, "accel_m_s2", {0, 0, 0}, 100);
+    s.wind.pushes.push_back(push);
+  }
+  root.finish();
+  return s;
+}
+
+ExperimentResult run_experiment(const ExperimentSpec& spec, fw::ControllerKind controller,
+                                std::uint64_t seed, std::ostream* csv) {
+  const auto wall_start = std::chrono::steady_clock::now();
+  VehicleConfig vehicle = spec.vehicle;
+  vehicle.core.controller = controller;
+  fw::CoreTables tables;
+  build_tables(vehicle, tables);
+
+  const Trajectory trajectory(spec.trajectory);
+  const double dt = vehicle.core.period_s;
+  SimVehicle sim(vehicle, tables, trajectory.start(), fw::FlightMode::kTracking, seed);
+  ReferenceSampler reference(trajectory, dt);
+  WindModel wind(spec.wind, seed ^ 0x9e3779b97f4a7c15ULL);
+
+  ExperimentResult r;
+  r.experiment = spec.name;
+  r.controller = controller == fw::ControllerKind::kMpc ? "mpc" : "pid";
+  r.seed = seed;
+  r.duration_s = spec.duration_s;
+  const auto steps = static_cast<std::uint64_t>(std::llround(spec.duration_s / dt));
+  r.steps = steps;
+
+  Running track[2], truth[2];
+  double drift_max = 0, drift_end = 0;
+  std::uint64_t qp_sum = 0, qp_n = 0;
+  // Disturbance-step bookkeeping (fan experiments): estimate on the fan's main axis.
+  int fan_axis = 0;
+  for (int i = 1; i < 2; ++i) {
+    if (std::fabs(spec.wind.fan_wind_m_s[i]) > std::fabs(spec.wind.fan_wind_m_s[fan_axis])) fan_axis = i;
+  }
+  std::vector<std::pair<double, double>> fan_trace;  // (t, disturbance estimate)
+  Running steady;
+  if (csv) csv_header(*csv);
+
+  for (std::uint64_t k = 0; k < steps; ++k) {
+    const double t = sim.time_s();
+    const Environment env = wind.at(t, dt);
+    const PlantState before = sim.truth();  // truth at time t, the time of this step's estimate
+    const fw::CoreOutput& out = sim.step(reference.window(), env);
+    reference.advance();
+
+    const double dx = out.axis[0].estimate[fw::kPos] - before.position_m[0];
+    const double dy = out.axis[1].estimate[fw::kPos] - before.position_m[1];
+    const double drift = std::sqrt(dx * dx + dy * dy);
+    drift_max = std::max(drift_max, drift);
+    drift_end = drift;
+    if (t >= spec.metrics_start_s) {
+      for (int a = 0; a < 2; ++a) {
+        track[a].add(out.axis[a].estimate[fw::kPos] - out.axis[a].reference_m);
+        truth[a].add(before.position_m[a] - out.axis[a].reference_m);
+      }
+    }
+    if (controller == fw::ControllerKind::kMpc) {
+      for (int a = 0; a < fw::kAxes; ++a) {
+        qp_sum += out.axis[a].qp.iterations;
+        ++qp_n;
+        r.qp_iterations_max = std::max<int>(r.qp_iterations_max, out.axis[a].qp.iterations);
+      }
+    }
+    if (spec.wind.fan && t >= spec.wind.fan_start_s - 2 && t < spec.wind.fan_stop_s) {
+      fan_trace.emplace_back(t, out.axis[fan_axis].estimate[fw::kAccDisturbance]);
+      if (t >= spec.wind.fan_start_s + 15) {
+        steady.add(out.axis[fan_axis].estimate[fw::kPos] - out.axis[fan_axis].reference_m);
+      }
+    }
+    if (csv) {
+      *csv << t << ',' << fw::to_string(out.mode);
+      const PlantState& tr = before;
+      for (int a = 0; a < fw::kAxes; ++a) {
+        const fw::AxisReport& ax = out.axis[a];
+        *csv << ',' << ax.reference_m << ',' << ax.estimate[fw::kPos] << ','
+             << ax.estimate[fw::kVel] << ',' << ax.estimate[fw::kAccDisturbance] << ','
+             << tr.position_m[a] << ',' << tr.velocity_m_s[a] << ',' << ax.input << ','
+             << ax.qp.iterations;
+      }
+      *csv << ',' << out.axis[0].sampled << ',' << out.axis[2].sampled << '\n';
+    }
+  }
+
+  for (int a = 0; a < 2; ++a) {
+    r.tracking[a] = track[a].stats_cm();
+    r.true_tracking[a] = truth[a].stats_cm();
+  }
+  r.drift_max_cm = 100 * drift_max;
+  r.drift_per_min_cm = 100 * drift_end / (spec.duration_s / 60.0);
+  r.qp_iterations_mean = qp_n ? static_cast<double>(qp_sum) / static_cast<double>(qp_n) : 0.0;
+  for (int a = 0; a < fw::kAxes; ++a) {
+    const fw::KalmanCounters& c = sim.core().filter(a).counters();
+    r.samples_rejected += c.not_finite + c.out_of_range;
+  }
+  if (spec.wind.fan && !fan_trace.empty()) {
+    // Settled: from then on within 10% of the step in the estimate (at least 0.01 m/s^2).
+    const double t_on = spec.wind.fan_start_s, t_off = spec.wind.fan_stop_s;
+    Running before_on, final_part;
+    for (const auto& [t, d] : fan_trace) {
+      if (t < t_on) before_on.add(d);
+      if (t >= t_off - 5) final_part.add(d);
+    }
+    const double d_before = before_on.n ? before_on.sum / static_cast<double>(before_on.n) : 0.0;
+    const double d_final = final_part.n ? final_part.sum / static_cast<double>(final_part.n) : 0.0;
+    const double band = std::max(0.01, 0.1 * std::fabs(d_final - d_before));
+    double last_out = t_on;
+    for (const auto& [t, d] : fan_trace) {
+      if (t >= t_on && std::fabs(d - d_final) > band) last_out = t;
+    }
+    r.disturbance_settle_s = last_out - t_on;
+    if (steady.n) r.disturbance_steady_error_cm = 100 * std::fabs(steady.sum / static_cast<double>(steady.n));
+  }
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  return r;
+}
+
+}  // namespace swarm::agent

@@ -1,0 +1,200 @@
+#include "swarm/agent/vehicle_config.hpp"
+
+#include <cmath>
+#include <numbers>
+
+namespace swarm::agent {
+
+namespace {
+
+using fw::Real;
+
+constexpr double kBig = 1e9;
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+Real real(double v) { return static_cast<Real>(v); }
+
+void read_kalman(const ConfigNode& n, fw::KalmanConfig& k, int measured_state, double valid_min,
+                 double valid_max) {
+  const std::vector<double> q = n.numbers("process_noise",
+                                          {k.process_noise, k.process_noise + fw::kStates},
+                                          fw::kStates, fw::kStates, 0.0, kBig);
+  for (int i = 0; i < fw::kStates; ++i) k.process_noise[i] = real(q[i]);
+  k.measurement_noise = real(n.number("measurement_noise", k.measurement_noise, 1e-12, kBig));
+  const std::vector<double> p0 = n.numbers(
+      "initial_variance", {k.initial_variance, k.initial_variance + fw::kStates}, fw::kStates,
+      fw::kStates, 0.0, kBig);
+  for (int i = 0; i < fw::kStates; ++i) k.initial_variance[i] = real(p0[i]);
+  k.measured_state = measured_state;
+  k.valid_min = real(n.number("valid_min", valid_min, -kBig, kBig));
+  k.valid_max = real(n.number("valid_max", valid_max, -kBig, kBig));
+  if (!(k.valid_min < k.valid_max)) {
+    throw ConfigError(n.file(), n.line(), n.path(), "valid_min must be below valid_max");
+  }
+}
+
+void read_mpc(const ConfigNode& n, fw::MpcConfig& m) {
+  m.position_weight = real(n.number("position_weight", m.position_weight, 0.0, kBig));
+  m.terminal_weight = real(n.number("terminal_weight", m.terminal_weight, 0.0, kBig));
+  m.input_weight = real(n.number("input_weight", m.input_weight, 1e-15, kBig));
+  m.input_min = real(n.number("input_min", m.input_min, -1e6, 1e6));
+  m.input_max = real(n.number("input_max", m.input_max, -1e6, 1e6));
+  if (!(m.input_min < m.input_max)) {
+    throw ConfigError(n.file(), n.line(), n.path(), "input_min must be below input_max");
+  }
+}
+
+void read_pid(const ConfigNode& n, fw::PidConfig& p) {
+  p.position_gain = real(n.number("position_gain", p.position_gain, 0.0, 100.0));
+  p.feedforward = real(n.number("feedforward", p.feedforward, 0.0, 1.0));
+  p.speed_limit_m_s = real(n.number("speed_limit_m_s", p.speed_limit_m_s, 0.01, 20.0));
+  p.velocity_gain = real(n.number("velocity_gain", p.velocity_gain, 0.0, 1e6));
+  p.velocity_integral_gain =
+      real(n.number("velocity_integral_gain", p.velocity_integral_gain, 0.0, 1e6));
+  p.acceleration_gain = real(n.number("acceleration_gain", p.acceleration_gain, 0.0, 1e6));
+  p.input_min = real(n.number("input_min", p.input_min, -1e6, 1e6));
+  p.input_max = real(n.number("input_max", p.input_max, -1e6, 1e6));
+}
+
+}  // namespace
+
+VehicleConfig read_vehicle(const ConfigNode& root) {
+  VehicleConfig v;
+  v.source = root.file();
+  v.name = root.string("name", "unnamed");
+  fw::CoreConfig& c = v.core;
+  const double period = root.number("period_s", 0.0114, 1e-4, 1.0);
+  c.period_s = real(period);
+
+  const ConfigNode model = root.child("model");
+  const ConfigNode mh = model.child("horizontal");
+  c.horizontal.period_s = c.period_s;
+  c.horizontal.lag_pole = real(mh.number("lag_pole", 0.9799, 0.0, 0.999999));
+  c.horizontal.input_gain = real(mh.number("input_gain", 5.0719e-5, 1e-12, 1e3));
+  c.horizontal.accel_offset_m_s2 = 0;
+  const ConfigNode ma = model.child("altitude");
+  c.altitude.period_s = c.period_s;
+  c.altitude.lag_pole = real(ma.number("lag_pole", 0.9519, 0.0, 0.999999));
+  c.altitude.input_gain = real(ma.number("input_gain", 0.0012, 1e-12, 1e3));
+  c.altitude.accel_offset_m_s2 = -real(ma.number("gravity_m_s2", 9.8, 0.0, 30.0));
+
+  const ConfigNode est = root.child("estimator");
+  read_kalman(est.child("horizontal"), c.kalman[0], fw::kVel, -1.5, 1.5);
+  c.kalman[1] = c.kalman[0];
+  read_kalman(est.child("altitude"), c.kalman[2], fw::kPos, 0.3, 4.0);
+
+  const ConfigNode gov = root.child("governor");
+  c.governor.enabled = gov.boolean("enabled", true);
+  c.governor.period_s = c.period_s;
+  const double speed = gov.number("speed_limit_m_s", 0.35, 0.01, 10.0);
+  c.governor.speed_limit_m_s[0] = c.governor.speed_limit_m_s[1] = real(speed);
+  c.governor.speed_limit_m_s[2] = real(gov.number("vertical_speed_limit_m_s", 0.5, 0.01, 10.0));
+
+  const ConfigNode mpc = root.child("mpc");
+  fw::MpcConfig shape;
+  shape.horizon_steps = mpc.integer("horizon_steps", fw::kHorizon, 1, fw::kHorizon);
+  const std::vector<double> blocks =
+      mpc.numbers("blocks", {1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 10, 10, 10, 10, 10, 10, 10, 10, 10, 100},
+                  1, fw::kBlocks, 1.0, fw::kHorizon);
+  shape.block_count = static_cast<int>(blocks.size());
+  int total = 0;
+  for (std::size_t j = 0; j < blocks.size(); ++j) {
+    if (blocks[j] != std::floor(blocks[j])) {
+      throw ConfigError(mpc.file(), mpc.line(), mpc.path() + ".blocks",
+                        "block lengths must be whole numbers of steps");
+    }
+    shape.block_lengths[j] = static_cast<std::uint16_t>(blocks[j]);
+    total += shape.block_lengths[j];
+  }
+  if (total != shape.horizon_steps) {
+    throw ConfigError(mpc.file(), mpc.line(), mpc.path() + ".blocks",
+                      "block lengths add up to " + std::to_string(total) +
+                          " steps, horizon_steps is " + std::to_string(shape.horizon_steps));
+  }
+  shape.max_iterations = mpc.integer("max_iterations", 2 * fw::kBlocks + 2, 1, 1000);
+  c.mpc_horizontal = shape;
+  c.mpc_horizontal.input_min = -300;
+  c.mpc_horizontal.input_max = 300;
+  read_mpc(mpc.child("horizontal"), c.mpc_horizontal);
+  c.mpc_altitude = shape;
+  c.mpc_altitude.input_min = 0;
+  c.mpc_altitude.input_max = 800;
+  read_mpc(mpc.child("altitude"), c.mpc_altitude);
+
+  const std::string controller = root.choice("controller", "mpc", {"mpc", "pid"});
+  c.controller = controller == "pid" ? fw::ControllerKind::kPid : fw::ControllerKind::kMpc;
+  const ConfigNode pid = root.child("pid");
+  c.pid_horizontal.input_min = c.mpc_horizontal.input_min;
+  c.pid_horizontal.input_max = c.mpc_horizontal.input_max;
+  read_pid(pid.child("horizontal"), c.pid_horizontal);
+  c.pid_altitude.speed_limit_m_s = c.governor.speed_limit_m_s[2];
+  c.pid_altitude.input_min = c.mpc_altitude.input_min;
+  c.pid_altitude.input_max = c.mpc_altitude.input_max;
+  read_pid(pid.child("altitude"), c.pid_altitude);
+
+  const ConfigNode flight = root.child("flight");
+  c.takeoff_altitude_m = real(flight.number("takeoff_altitude_m", 1.0, 0.3, 4.0));
+  c.takeoff_tolerance_m = real(flight.number("takeoff_tolerance_m", 0.05, 0.005, 1.0));
+  c.landed_altitude_m = real(flight.number("landed_altitude_m", 0.08, 0.0, 0.3));
+
+  // The simulated airframe: the identified model's numbers, with the offsets of a real vehicle.
+  const ConfigNode pl = root.child("plant");
+  PlantConfig& p = v.plant;
+  const double tau_att = -period / std::log(c.horizontal.lag_pole);
+  const double gain_att = c.horizontal.input_gain / (1 - c.horizontal.lag_pole);
+  const double tau_thrust = -period / std::log(c.altitude.lag_pole);
+  const double gain_thrust = c.altitude.input_gain / (1 - c.altitude.lag_pole);
+  p.gravity_m_s2 = pl.number("gravity_m_s2", 9.81, 0.0, 30.0);
+  p.attitude_time_constant_s =
+      tau_att * pl.number("attitude_time_constant_scale", 1.0, 0.1, 10.0);
+  p.attitude_gain_rad_per_unit =
+      gain_att / p.gravity_m_s2 * pl.number("attitude_gain_scale", 1.0, 0.1, 10.0);
+  p.thrust_time_constant_s = tau_thrust * pl.number("thrust_time_constant_scale", 1.0, 0.1, 10.0);
+  p.thrust_gain_m_s2_per_unit = gain_thrust * pl.number("thrust_gain_scale", 1.0, 0.1, 10.0);
+  p.roll_trim_rad = kDeg * pl.number("roll_trim_deg", 0.0, -10.0, 10.0);
+  p.pitch_trim_rad = kDeg * pl.number("pitch_trim_deg", 0.0, -10.0, 10.0);
+  p.max_tilt_rad = kDeg * pl.number("max_tilt_deg", 35.0, 1.0, 80.0);
+  p.drag_linear_1_s = pl.number("drag_linear_1_s", 0.2, 0.0, 10.0);
+  p.drag_quadratic_1_m = pl.number("drag_quadratic_1_m", 0.1, 0.0, 10.0);
+
+  const ConfigNode sn = root.child("sensors");
+  SensorConfig& s = v.sensors;
+  const ConfigNode fl = sn.child("flow");
+  s.flow.rate_hz = fl.number("rate_hz", s.flow.rate_hz, 1.0, 1000.0);
+  s.flow.jitter_fraction = fl.number("jitter_fraction", s.flow.jitter_fraction, 0.0, 0.5);
+  s.flow.noise_std_m_s = fl.number("noise_std_m_s", s.flow.noise_std_m_s, 0.0, 10.0);
+  s.flow.quantum_m_s = fl.number("quantum_m_s", s.flow.quantum_m_s, 0.0, 1.0);
+  s.flow.bias_std_m_s = fl.number("bias_std_m_s", s.flow.bias_std_m_s, 0.0, 1.0);
+  s.flow.bias_time_s = fl.number("bias_time_s", s.flow.bias_time_s, 0.1, 1e6);
+  s.flow.reliable_speed_m_s = fl.number("reliable_speed_m_s", s.flow.reliable_speed_m_s, 0.0, 20.0);
+  s.flow.bad_probability = fl.number("bad_probability", s.flow.bad_probability, 0.0, 1.0);
+  s.flow.latency_min_s = fl.number("latency_min_s", s.flow.latency_min_s, 0.0, 0.5);
+  s.flow.latency_max_s = fl.number("latency_max_s", s.flow.latency_max_s, s.flow.latency_min_s, 0.5);
+  const ConfigNode so = sn.child("sonar");
+  s.sonar.rate_hz = so.number("rate_hz", s.sonar.rate_hz, 1.0, 1000.0);
+  s.sonar.jitter_fraction = so.number("jitter_fraction", s.sonar.jitter_fraction, 0.0, 0.5);
+  s.sonar.noise_std_m = so.number("noise_std_m", s.sonar.noise_std_m, 0.0, 1.0);
+  s.sonar.quantum_m = so.number("quantum_m", s.sonar.quantum_m, 0.0, 1.0);
+  s.sonar.min_range_m = so.number("min_range_m", s.sonar.min_range_m, 0.0, 100.0);
+  s.sonar.max_range_m = so.number("max_range_m", s.sonar.max_range_m, s.sonar.min_range_m, 100.0);
+  s.sonar.latency_min_s = so.number("latency_min_s", s.sonar.latency_min_s, 0.0, 0.5);
+  s.sonar.latency_max_s =
+      so.number("latency_max_s", s.sonar.latency_max_s, s.sonar.latency_min_s, 0.5);
+  return v;
+}
+
+VehicleConfig load_vehicle(const std::string& path) {
+  const ConfigNode root = ConfigNode::load_file(path);
+  VehicleConfig v = read_vehicle(root);
+  root.finish();
+  return v;
+}
+
+void build_tables(const VehicleConfig& vehicle, fw::CoreTables& tables) {
+  const fw::MpcBuildError e = tables.build(vehicle.core);
+  if (e != fw::MpcBuildError::kNone) {
+    throw ConfigError(vehicle.source, 0, "mpc", fw::to_string(e));
+  }
+}
+
+}  // namespace swarm::agent

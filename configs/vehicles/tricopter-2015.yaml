@@ -1,0 +1,111 @@
+# tricopter-2015: the vehicle of the 2015 thesis (../../../shared/reference/, numbers in seed-numbers.md).
+# 450 g tricopter, KK2 board closing the attitude loop, px4flow optical flow + sonar as the only
+# sensors. Every key below is optional: the value shown is its default. Units are in the key names
+# or the comments. Inputs are PPM pulse offsets from the mean pulse, in hardware-timer units.
+
+name: tricopter-2015
+period_s: 0.0114            # control and sampling period [s] (87.7 Hz, thesis ch. 3)
+controller: mpc             # mpc | pid: the controller the vehicle flies unless told otherwise
+
+model:                      # identified model (thesis ch. 3, eq. 15/17, 40)
+  horizontal:               # x and y: decoupled and identical
+    lag_pole: 0.9799        # P1 [-], discrete pole of desired angle -> acceleration
+    input_gain: 5.0719e-5   # P2 [m/s^2 per PPM unit per step]
+  altitude:
+    lag_pole: 0.9519        # P3 [-]
+    input_gain: 0.0012      # P4 [m/s^2 per PPM unit per step] (eq. 17; eq. 16 misprints x10^-5)
+    gravity_m_s2: 9.8       # gravity the model cancels [m/s^2]
+
+estimator:                  # Kalman filter per axis, state (pos, vel, acc, acc_input, acc_disturbance)
+  horizontal:               # measures velocity (optical flow)
+    # Per-step process noise variances. The thesis's tuning diag(R) = (1,1,1,1,0.04) against Q = 150
+    # in its own units; here scaled to SI against the flow noise, with the disturbance made faster
+    # so a fan step settles in a few seconds.
+    process_noise: [1.0e-6, 1.0e-6, 1.0e-5, 1.0e-5, 2.0e-6]
+    measurement_noise: 0.0025   # [(m/s)^2] variance of one flow sample (0.05 m/s std)
+    initial_variance: [1.0e-4, 1.0e-4, 1.0e-2, 1.0e-2, 1.0e-2]
+    valid_min: -1.5         # [m/s] samples outside are rejected as sensor faults
+    valid_max: 1.5
+  altitude:                 # measures altitude (sonar)
+    process_noise: [1.0e-6, 1.0e-5, 1.0e-4, 1.0e-4, 1.0e-6]
+    measurement_noise: 1.0e-4   # [m^2] variance of one sonar sample (1 cm std)
+    initial_variance: [1.0e-4, 1.0e-4, 1.0e-2, 1.0e-2, 1.0e-2]
+    valid_min: 0.3          # [m] sonar range
+    valid_max: 4.0
+
+governor:                   # input governor (thesis ch. 7.2.1)
+  enabled: true
+  speed_limit_m_s: 0.35     # [m/s] per horizontal axis: the px4flow's reliable range
+  vertical_speed_limit_m_s: 0.5  # [m/s]
+
+mpc:                        # thesis ch. 5, 7.2.3
+  horizon_steps: 200        # [steps] 2.28 s
+  blocks: [1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 10, 10, 10, 10, 10, 10, 10, 10, 10, 100]  # steps per variable
+  max_iterations: 42        # active-set iterations per solve (bound on the solve time)
+  horizontal:
+    position_weight: 1.0    # Q [1/m^2 per step]
+    terminal_weight: 10.0   # S [1/m^2] on the last step
+    input_weight: 1.0e-7    # P [1/unit^2 per step]; raise it if H is ill-conditioned (ch. 7.2.3)
+    input_min: -300         # [PPM units] ~ -4.4 deg desired tilt
+    input_max: 300
+  altitude:
+    position_weight: 1.0
+    terminal_weight: 10.0
+    input_weight: 1.0e-7
+    input_min: 0            # [PPM units] motors at idle
+    input_max: 800          # hover is ~393
+
+pid:                        # baseline cascade: position P -> velocity PI, acceleration damping
+  horizontal:
+    position_gain: 1.0      # [1/s] velocity set-point per metre of error
+    feedforward: 1.0        # [-] share of the reference velocity fed forward
+    speed_limit_m_s: 0.35   # [m/s] clamp of the velocity set-point
+    velocity_gain: 400      # [PPM units per m/s]
+    velocity_integral_gain: 100  # [PPM units per m]
+    acceleration_gain: 50   # [PPM units per m/s^2]
+  altitude:
+    position_gain: 1.5
+    feedforward: 1.0
+    speed_limit_m_s: 0.5
+    velocity_gain: 100
+    velocity_integral_gain: 20
+    acceleration_gain: 5
+
+flight:
+  takeoff_altitude_m: 1.0   # [m] default target of a takeoff
+  takeoff_tolerance_m: 0.05 # [m] takeoff complete within this of the target
+  landed_altitude_m: 0.08   # [m] landing complete below this estimated altitude
+
+plant:                      # the simulated airframe: identified values with a real vehicle's offsets
+  gravity_m_s2: 9.81
+  attitude_time_constant_scale: 1.15   # true/identified time constant of the attitude loop
+  attitude_gain_scale: 0.9             # true/identified tilt per input unit
+  thrust_time_constant_scale: 1.1
+  thrust_gain_scale: 0.96              # e.g. a partly discharged battery
+  roll_trim_deg: 0.4                   # board calibration offsets: a constant disturbance
+  pitch_trim_deg: -0.3
+  max_tilt_deg: 35
+  drag_linear_1_s: 0.2                 # [1/s] linear drag against the air
+  drag_quadratic_1_m: 0.1              # [1/m] quadratic drag
+
+sensors:
+  flow:                     # px4flow velocity
+    rate_hz: 70
+    jitter_fraction: 0.1    # sample interval varies by +-10%
+    noise_std_m_s: 0.05     # white noise per sample
+    quantum_m_s: 0.005      # resolution
+    bias_std_m_s: 0.0017    # slowly wandering bias: ~10 cm/min of dead-reckoning drift (ch. 8.3)
+    bias_time_s: 120        # its correlation time
+    reliable_speed_m_s: 0.5 # above this (per axis) the image correlation fails ...
+    bad_probability: 0.5    # ... on this share of samples (NaN or a wild value)
+    latency_min_s: 0.005
+    latency_max_s: 0.010
+  sonar:
+    rate_hz: 20
+    jitter_fraction: 0.05
+    noise_std_m: 0.01
+    quantum_m: 0.001
+    min_range_m: 0.3
+    max_range_m: 4.0
+    latency_min_s: 0.005
+    latency_max_s: 0.010

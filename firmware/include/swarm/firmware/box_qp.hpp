@@ -1,0 +1,216 @@
+// Box-constrained strictly convex QP:  min 0.5 x'Hx + c'x  s.t.  lo <= x <= hi.
+//
+// Primal active-set method. The Hessian is fixed for the life of the solver (it depends only on the
+// configuration), so its Cholesky factor is computed once; a solve with no active bound costs two
+// triangular solves. When bounds are active, the free sub-block is factorised afresh (N <= 20, so
+// that is at most ~1.3k flops) and the method walks the working set to the exact optimum: clamping
+// the unconstrained optimum is optimal only for a diagonal H, which the move-blocked MPC Hessian is not.
+//
+// Warm start: the caller passes the previous solution in x. Components lying on a bound start in the
+// working set, so when the active set does not change, one iteration suffices.
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#include "swarm/firmware/types.hpp"
+
+namespace swarm::fw {
+
+struct QpStats {
+  std::uint16_t iterations = 0;  // subproblem solves (1 when the warm-started active set was right)
+  Real residual = 0;             // KKT residual: max |x - clamp(x - grad)|, 0 at the optimum
+  std::uint8_t active_lower = 0;
+  std::uint8_t active_upper = 0;
+  bool converged = false;        // false: iteration limit hit, x is feasible but not optimal
+};
+
+template <int N>
+class BoxQpSolver {
+ public:
+  using Mat = Eigen::Matrix<Real, N, N>;
+  using Vec = Eigen::Matrix<Real, N, 1>;
+
+  // Factorises H. Returns false (and leaves the solver unusable) if H is not positive definite.
+  bool init(const Mat& hessian) {
+    h_ = hessian;
+    l_ = hessian;
+    ready_ = cholesky_in_place(l_, N);
+    return ready_;
+  }
+
+  bool ready() const { return ready_; }
+  const Mat& hessian() const { return h_; }
+
+  // Solves in place: x holds the warm start on entry and the solution on exit. lo <= hi required.
+  QpStats solve(const Vec& c, const Vec& lo, const Vec& hi, Vec& x, int max_iterations) const {
+    QpStats stats;
+    if (!ready_) return stats;
+    // Working set: 0 free, -1 at lower bound, +1 at upper bound.
+    std::int8_t state[N];
+    for (int i = 0; i < N; ++i) {
+      if (!(x[i] == x[i])) x[i] = Real(0);  // NaN warm start: start at the origin instead
+      if (x[i] <= lo[i]) {
+        x[i] = lo[i];
+        state[i] = -1;
+      } else if (x[i] >= hi[i]) {
+        x[i] = hi[i];
+        state[i] = 1;
+      } else {
+        state[i] = 0;
+      }
+    }
+    const Real scale = Real(1) + c.cwiseAbs().maxCoeff();
+    const Real tol = Real(64) * std::numeric_limits<Real>::epsilon() * scale;
+
+    Vec y;
+    while (stats.iterations < max_iterations) {
+      ++stats.iterations;
+      solve_subproblem(c, state, x, y);
+      // Largest feasible step along y - x for the free components.
+      Real alpha = Real(1);
+      int blocking = -1;
+      for (int i = 0; i < N; ++i) {
+        if (state[i] != 0) continue;
+        const Real p = y[i] - x[i];
+        if (y[i] < lo[i] && p < Real(0)) {
+          const Real a = (lo[i] - x[i]) / p;
+          if (a < alpha) {
+            alpha = a;
+            blocking = i;
+          }
+        } else if (y[i] > hi[i] && p > Real(0)) {
+          const Real a = (hi[i] - x[i]) / p;
+          if (a < alpha) {
+            alpha = a;
+            blocking = i;
+          }
+        }
+      }
+      if (blocking >= 0) {
+        for (int i = 0; i < N; ++i) {
+          if (state[i] == 0) x[i] += alpha * (y[i] - x[i]);
+        }
+        const bool at_lower = y[blocking] < lo[blocking];
+        x[blocking] = at_lower ? lo[blocking] : hi[blocking];
+        state[blocking] = at_lower ? -1 : 1;
+        continue;
+      }
+      for (int i = 0; i < N; ++i) {
+        if (state[i] == 0) x[i] = y[i];
+      }
+      // Subproblem optimum is feasible: check the multipliers of the working set.
+      const Vec g = h_ * x + c;
+      int release = -1;
+      Real most_negative = -tol;
+      for (int i = 0; i < N; ++i) {
+        const Real lambda = state[i] < 0 ? g[i] : (state[i] > 0 ? -g[i] : Real(0));
+        if (lambda < most_negative) {
+          most_negative = lambda;
+          release = i;
+        }
+      }
+      if (release < 0) {
+        stats.converged = true;
+        break;
+      }
+      state[release] = 0;
+    }
+    finish_stats(c, lo, hi, x, stats);
+    return stats;
+  }
+
+  // Max |x - clamp(x - (Hx + c), lo, hi)|: zero exactly at the KKT point of the box QP.
+  Real kkt_residual(const Vec& c, const Vec& lo, const Vec& hi, const Vec& x) const {
+    const Vec g = h_ * x + c;
+    Real r = 0;
+    for (int i = 0; i < N; ++i) {
+      Real step = x[i] - g[i];
+      step = step < lo[i] ? lo[i] : (step > hi[i] ? hi[i] : step);
+      const Real d = std::fabs(x[i] - step);
+      if (d > r) r = d;
+    }
+    return r;
+  }
+
+ private:
+  // In-place Cholesky of the leading n x n block (lower triangle holds L). False if not PD.
+  static bool cholesky_in_place(Mat& a, int n) {
+    for (int j = 0; j < n; ++j) {
+      Real d = a(j, j);
+      for (int k = 0; k < j; ++k) d -= a(j, k) * a(j, k);
+      if (!(d > Real(0))) return false;
+      d = std::sqrt(d);
+      a(j, j) = d;
+      for (int i = j + 1; i < n; ++i) {
+        Real s = a(i, j);
+        for (int k = 0; k < j; ++k) s -= a(i, k) * a(j, k);
+        a(i, j) = s / d;
+      }
+    }
+    return true;
+  }
+
+  // Solves L L' z = b in place for the leading n x n block.
+  static void cholesky_solve(const Mat& l, int n, Real* b) {
+    for (int i = 0; i < n; ++i) {
+      Real s = b[i];
+      for (int k = 0; k < i; ++k) s -= l(i, k) * b[k];
+      b[i] = s / l(i, i);
+    }
+    for (int i = n - 1; i >= 0; --i) {
+      Real s = b[i];
+      for (int k = i + 1; k < n; ++k) s -= l(k, i) * b[k];
+      b[i] = s / l(i, i);
+    }
+  }
+
+  // Minimiser over the free components with the working set held at its bounds.
+  void solve_subproblem(const Vec& c, const std::int8_t* state, const Vec& x, Vec& y) const {
+    int free_idx[N];
+    int nf = 0;
+    for (int i = 0; i < N; ++i) {
+      if (state[i] == 0) free_idx[nf++] = i;
+    }
+    y = x;
+    if (nf == 0) return;
+    if (nf == N) {
+      Real b[N];
+      for (int i = 0; i < N; ++i) b[i] = -c[i];
+      cholesky_solve(l_, N, b);
+      for (int i = 0; i < N; ++i) y[i] = b[i];
+      return;
+    }
+    Mat sub;
+    Real b[N];
+    for (int a = 0; a < nf; ++a) {
+      const int i = free_idx[a];
+      Real rhs = -c[i];
+      for (int j = 0; j < N; ++j) {
+        if (state[j] != 0) rhs -= h_(i, j) * x[j];
+      }
+      b[a] = rhs;
+      for (int bb = 0; bb <= a; ++bb) sub(a, bb) = h_(i, free_idx[bb]);
+    }
+    // A principal sub-block of a PD matrix is PD, so this cannot fail once init() succeeded.
+    cholesky_in_place(sub, nf);
+    cholesky_solve(sub, nf, b);
+    for (int a = 0; a < nf; ++a) y[free_idx[a]] = b[a];
+  }
+
+  void finish_stats(const Vec& c, const Vec& lo, const Vec& hi, const Vec& x, QpStats& stats) const {
+    stats.residual = kkt_residual(c, lo, hi, x);
+    for (int i = 0; i < N; ++i) {
+      if (x[i] <= lo[i]) ++stats.active_lower;
+      else if (x[i] >= hi[i]) ++stats.active_upper;
+    }
+  }
+
+  Mat h_ = Mat::Identity();
+  Mat l_ = Mat::Identity();
+  bool ready_ = false;
+};
+
+}  // namespace swarm::fw

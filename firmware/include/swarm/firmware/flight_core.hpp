@@ -1,0 +1,109 @@
+// The flight core of one vehicle: estimator -> governor -> controller, plus the flight modes.
+// Data flows one way: sensor samples and the desired trajectory in, an actuator command out. Time
+// is implicit in the fixed control period; nothing here knows about clocks, threads or I/O.
+//
+// CoreTables holds everything derived from the configuration (models, MPC tables); it is built once
+// and shared by every vehicle of that type. FlightCore holds one vehicle's state; the caller owns it,
+// so one process can fly many vehicles.
+#pragma once
+
+#include "swarm/firmware/flight_modes.hpp"
+#include "swarm/firmware/governor.hpp"
+#include "swarm/firmware/kalman_filter.hpp"
+#include "swarm/firmware/mpc.hpp"
+#include "swarm/firmware/pid.hpp"
+
+namespace swarm::fw {
+
+enum class ControllerKind : std::uint8_t { kMpc, kPid };
+
+struct CoreConfig {
+  Real period_s = Real(0.0114);
+  AxisModelParams horizontal;
+  AxisModelParams altitude;
+  KalmanConfig kalman[kAxes];
+  GovernorConfig governor;
+  MpcConfig mpc_horizontal;
+  MpcConfig mpc_altitude;
+  PidConfig pid_horizontal;
+  PidConfig pid_altitude;
+  ControllerKind controller = ControllerKind::kMpc;
+  Real takeoff_altitude_m = 1;
+  Real takeoff_tolerance_m = Real(0.05);   // within this of the target altitude: takeoff complete
+  Real landed_altitude_m = Real(0.08);     // estimated altitude below this: landing complete
+  Real ground_altitude_m = 0;              // altitude of the sensor when standing on the ground
+};
+
+struct CoreTables {
+  AxisModel horizontal;
+  AxisModel altitude;
+  MpcTables mpc_horizontal;
+  MpcTables mpc_altitude;
+
+  MpcBuildError build(const CoreConfig& config);
+  const AxisModel& model(int axis) const { return axis == 2 ? altitude : horizontal; }
+  const MpcTables& mpc(int axis) const { return axis == 2 ? mpc_altitude : mpc_horizontal; }
+};
+
+// What arrived from the sensors since the previous control step.
+struct SensorSample {
+  bool flow_fresh = false;
+  Real flow_velocity_m_s[2] = {0, 0};  // x, y ground velocity
+  bool sonar_fresh = false;
+  Real sonar_altitude_m = 0;
+};
+
+struct AxisReport {
+  StateVec estimate = StateVec::Zero();
+  Real reference_m = 0;   // governed reference at the time of this step
+  Real input = 0;         // command sent to the actuator
+  QpStats qp;             // MPC only
+  bool sampled = false;   // a measurement arrived this step
+  SampleVerdict verdict = SampleVerdict::kAccepted;
+};
+
+struct CoreOutput {
+  Real input[kAxes] = {0, 0, 0};  // x: roll-like axis input, y: pitch-like, z: collective thrust
+  AxisReport axis[kAxes];
+  FlightMode mode = FlightMode::kDisarmed;
+};
+
+class FlightCore {
+ public:
+  // config and tables must outlive the core. With an airborne initial mode the vehicle is assumed
+  // to be hovering at `position` (used by the lock-step experiments).
+  void init(const CoreConfig* config, const CoreTables* tables, const Real position[kAxes],
+            FlightMode initial);
+  // `trajectory` is used only while tracking; other modes make their own reference.
+  const CoreOutput& step(const SensorSample& sample, const ReferenceWindow& trajectory);
+  ModeTransition request(ModeRequest r);
+  void set_takeoff_altitude(Real altitude_m) { takeoff_altitude_m_ = altitude_m; }
+  void set_pilot_input(const Real input[kAxes]);
+
+  FlightMode mode() const { return modes_.mode(); }
+  const CoreOutput& output() const { return out_; }
+  const AxisKalmanFilter& filter(int axis) const { return kf_[axis]; }
+  Real hover_input() const { return hover_input_; }
+
+ private:
+  void estimate(const SensorSample& sample);
+  void on_mode_entered(FlightMode from);
+  void ground_state();
+  void control(const ReferenceWindow& raw);
+
+  const CoreConfig* config_ = nullptr;
+  const CoreTables* tables_ = nullptr;
+  FlightModeMachine modes_;
+  AxisKalmanFilter kf_[kAxes];
+  Governor governor_;
+  AxisMpc mpc_[kAxes];
+  AxisPid pid_[kAxes];
+  ReferenceWindow own_reference_;  // hold point, takeoff or landing target
+  ReferenceWindow governed_;
+  Real pilot_input_[kAxes] = {0, 0, 0};
+  Real takeoff_altitude_m_ = 1;
+  Real hover_input_ = 0;
+  CoreOutput out_;
+};
+
+}  // namespace swarm::fw

@@ -1,0 +1,81 @@
+// Input-constrained quadratic MPC of one axis with move blocking (thesis ch. 5, 7.2).
+//
+//   min  sum_{i=1..M-1} Q (p_i - r_i)^2 + S (p_M - r_M)^2 + sum_k P u_k^2   s.t.  u_min <= u <= u_max
+//
+// where p_i is the predicted position i steps ahead and u is held constant over each move block. Only
+// the position is penalised, so only the position rows of the prediction are ever needed: G (M x N,
+// position response to each block) and Phi (M x 6, free response of the augmented state). Everything
+// that does not depend on the state or the reference is computed once, by MpcTables::build:
+//   H  = G'WG + diag(len_j P)       (factorised inside the QP solver)
+//   Gw = G'W      (N x M)           F = G'W Phi   (N x 6)
+// so one solve needs c = F x - Gw r (~4k multiply-adds) and the box QP. The 1000 x 20 prediction
+// matrix of all states is never formed.
+#pragma once
+
+#include <cstdint>
+
+#include "swarm/firmware/axis_model.hpp"
+#include "swarm/firmware/box_qp.hpp"
+#include "swarm/firmware/reference.hpp"
+
+namespace swarm::fw {
+
+using BlockVec = Eigen::Matrix<Real, kBlocks, 1>;
+
+struct MpcConfig {
+  Real position_weight = 1;   // Q, per m^2 of position error per step
+  Real terminal_weight = 10;  // S, on the last predicted step
+  Real input_weight = Real(1e-6);  // P, per input unit^2 per step
+  Real input_min = -300;      // box on the input (same unit as the model input)
+  Real input_max = 300;
+  int horizon_steps = kHorizon;
+  int block_count = kBlocks;
+  // Steps covered by each decision variable; they must add up to horizon_steps.
+  std::uint16_t block_lengths[kBlocks] = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1,
+                                          10, 10, 10, 10, 10, 10, 10, 10, 10, 100};
+  int max_iterations = 2 * kBlocks + 2;
+};
+
+enum class MpcBuildError : std::uint8_t {
+  kNone,
+  kBadHorizon,
+  kBadBlocks,
+  kBadWeights,
+  kBadBounds,
+  kNotPositiveDefinite,
+};
+const char* to_string(MpcBuildError e);
+
+// Configuration-derived data: build once, share between every vehicle with the same model.
+struct MpcTables {
+  Eigen::Matrix<Real, kBlocks, kHorizon> gw;
+  Eigen::Matrix<Real, kBlocks, kAugStates> f;
+  BoxQpSolver<kBlocks> qp;
+  BlockVec lower = BlockVec::Zero();
+  BlockVec upper = BlockVec::Zero();
+  int horizon_steps = 0;
+  int block_count = 0;
+  int max_iterations = 0;
+
+  MpcBuildError build(const AxisModel& model, const MpcConfig& config);
+  // Position response of step i+1 (0-based i) to decision variable j: G(i, j). For tests.
+  static Real block_response(const AxisModel& model, const MpcConfig& config, int i, int j);
+};
+
+struct MpcSolution {
+  Real input = 0;   // to apply now
+  QpStats qp;
+};
+
+// Per-vehicle, per-axis solver state: the previous solution, kept to warm-start the next solve.
+class AxisMpc {
+ public:
+  MpcSolution solve(const MpcTables& tables, const StateVec& x, const HorizonVec& reference);
+  const BlockVec& plan() const { return plan_; }
+  void reset() { plan_.setZero(); }
+
+ private:
+  BlockVec plan_ = BlockVec::Zero();
+};
+
+}  // namespace swarm::fw

@@ -1,0 +1,175 @@
+#include "swarm/firmware/flight_core.hpp"
+
+#include <cmath>
+
+namespace swarm::fw {
+
+MpcBuildError CoreTables::build(const CoreConfig& config) {
+  horizontal = AxisModel::make(config.horizontal);
+  altitude = AxisModel::make(config.altitude);
+  const MpcBuildError e = mpc_horizontal.build(horizontal, config.mpc_horizontal);
+  if (e != MpcBuildError::kNone) return e;
+  return mpc_altitude.build(altitude, config.mpc_altitude);
+}
+
+void FlightCore::init(const CoreConfig* config, const CoreTables* tables,
+                      const Real position[kAxes], FlightMode initial) {
+  config_ = config;
+  tables_ = tables;
+  modes_ = FlightModeMachine(initial);
+  const Real gravity = -config->altitude.accel_offset_m_s2;
+  hover_input_ = tables->altitude.steady_input(gravity);
+  const bool airborne = modes_.airborne();
+  for (int a = 0; a < kAxes; ++a) {
+    StateVec x0 = StateVec::Zero();
+    x0[kPos] = position[a];
+    if (a == 2 && airborne) x0[kAccInput] = gravity;  // hovering: thrust cancels gravity
+    kf_[a].init(&tables->model(a), &config->kalman[a], x0);
+    mpc_[a].reset();
+    pid_[a].reset();
+  }
+  governor_.init(&config->governor, position);
+  own_reference_.fill_constant(position);
+  takeoff_altitude_m_ = config->takeoff_altitude_m;
+  out_ = CoreOutput{};
+  out_.mode = initial;
+  out_.input[2] = airborne ? hover_input_ : config->mpc_altitude.input_min;
+}
+
+void FlightCore::set_pilot_input(const Real input[kAxes]) {
+  for (int a = 0; a < kAxes; ++a) pilot_input_[a] = input[a];
+}
+
+ModeTransition FlightCore::request(ModeRequest r) {
+  const FlightMode from = modes_.mode();
+  const ModeTransition t = modes_.request(r);
+  if (t.accepted && t.to != from) on_mode_entered(from);
+  return t;
+}
+
+void FlightCore::on_mode_entered(FlightMode from) {
+  const bool from_ground = from == FlightMode::kDisarmed || from == FlightMode::kArmed ||
+                           from == FlightMode::kLanded;
+  Real here[kAxes];
+  for (int a = 0; a < kAxes; ++a) here[a] = kf_[a].state()[kPos];
+  // After the ground or manual flight the governed reference is stale: restart it at the vehicle.
+  if (from_ground || from == FlightMode::kManual) governor_.reset(here);
+  Real target[kAxes];
+  for (int a = 0; a < kAxes; ++a) target[a] = governor_.position(a);
+  switch (modes_.mode()) {
+    case FlightMode::kTakeoff:
+      target[2] = takeoff_altitude_m_;
+      own_reference_.fill_constant(target);
+      break;
+    case FlightMode::kHold:
+      own_reference_.fill_constant(target);
+      break;
+    case FlightMode::kLanding:
+    case FlightMode::kEmergencyLand:
+      target[2] = config_->ground_altitude_m;
+      own_reference_.fill_constant(target);
+      break;
+    case FlightMode::kDisarmed:
+    case FlightMode::kArmed:
+    case FlightMode::kLanded:
+      for (int a = 0; a < kAxes; ++a) {
+        mpc_[a].reset();
+        pid_[a].reset();
+      }
+      break;
+    case FlightMode::kTracking:
+    case FlightMode::kManual:
+      break;
+  }
+}
+
+void FlightCore::estimate(const SensorSample& sample) {
+  for (int a = 0; a < kAxes; ++a) {
+    kf_[a].predict(out_.input[a]);
+    AxisReport& r = out_.axis[a];
+    r.sampled = a < 2 ? sample.flow_fresh : sample.sonar_fresh;
+    if (r.sampled) {
+      r.verdict = kf_[a].correct(a < 2 ? sample.flow_velocity_m_s[a] : sample.sonar_altitude_m);
+    } else {
+      kf_[a].mark_predict_only();
+    }
+  }
+  // The ground holds the vehicle up: the estimate must not sink below it (the sonar is blind there).
+  StateVec z = kf_[2].state();
+  if (z[kPos] < config_->ground_altitude_m) {
+    z[kPos] = config_->ground_altitude_m;
+    if (z[kVel] < 0) z[kVel] = 0;
+    if (z[kAcc] < 0) z[kAcc] = 0;
+    kf_[2].set_state(z);
+  }
+}
+
+void FlightCore::ground_state() {
+  for (int a = 0; a < kAxes; ++a) {
+    StateVec x = StateVec::Zero();
+    x[kPos] = a == 2 ? config_->ground_altitude_m : kf_[a].state()[kPos];
+    kf_[a].set_state(x);
+    out_.axis[a].reference_m = x[kPos];
+    out_.axis[a].qp = QpStats{};
+    out_.input[a] = 0;
+  }
+  out_.input[2] = config_->mpc_altitude.input_min;  // motors at idle
+}
+
+void FlightCore::control(const ReferenceWindow& raw) {
+  const ReferenceWindow& wanted = modes_.mode() == FlightMode::kTracking ? raw : own_reference_;
+  for (int a = 0; a < kAxes; ++a) out_.axis[a].reference_m = governor_.position(a);
+  governor_.apply(wanted, governed_);
+  for (int a = 0; a < kAxes; ++a) {
+    const StateVec& x = kf_[a].state();
+    AxisReport& r = out_.axis[a];
+    if (config_->controller == ControllerKind::kMpc) {
+      const MpcSolution s = mpc_[a].solve(tables_->mpc(a), x, governed_.pos[a]);
+      r.qp = s.qp;
+      out_.input[a] = s.input;
+    } else {
+      const HorizonVec& g = governed_.pos[a];
+      PidInput in;
+      in.position_m = x[kPos];
+      in.velocity_m_s = x[kVel];
+      in.acceleration_m_s2 = x[kAcc];
+      in.reference_m = r.reference_m;
+      in.reference_velocity_m_s = (g[0] - r.reference_m) / config_->period_s;
+      in.feedforward_input = a == 2 ? hover_input_ : Real(0);
+      out_.input[a] = pid_[a].step(a == 2 ? config_->pid_altitude : config_->pid_horizontal,
+                                   config_->period_s, in);
+      r.qp = QpStats{};
+    }
+  }
+}
+
+const CoreOutput& FlightCore::step(const SensorSample& sample, const ReferenceWindow& trajectory) {
+  const FlightMode mode = modes_.mode();
+  if (mode == FlightMode::kDisarmed || mode == FlightMode::kArmed || mode == FlightMode::kLanded) {
+    ground_state();
+  } else {
+    estimate(sample);
+    if (mode == FlightMode::kManual) {
+      for (int a = 0; a < kAxes; ++a) out_.input[a] = pilot_input_[a];
+    } else {
+      control(trajectory);
+    }
+    const StateVec& z = kf_[2].state();
+    if (mode == FlightMode::kTakeoff &&
+        std::fabs(z[kPos] - takeoff_altitude_m_) < config_->takeoff_tolerance_m &&
+        std::fabs(z[kVel]) < Real(0.1)) {
+      request(ModeRequest::kTakeoffComplete);
+    } else if ((mode == FlightMode::kLanding || mode == FlightMode::kEmergencyLand) &&
+               z[kPos] < config_->ground_altitude_m + config_->landed_altitude_m) {
+      request(ModeRequest::kLandingComplete);
+    }
+  }
+  for (int a = 0; a < kAxes; ++a) {
+    out_.axis[a].estimate = kf_[a].state();
+    out_.axis[a].input = out_.input[a];
+  }
+  out_.mode = modes_.mode();
+  return out_;
+}
+
+}  // namespace swarm::fw

@@ -1,0 +1,51 @@
+#include "swarm/firmware/governor.hpp"
+
+namespace swarm::fw {
+
+void Governor::init(const GovernorConfig* config, const Real position[kAxes]) {
+  config_ = config;
+  reset(position);
+}
+
+void Governor::reset(const Real position[kAxes]) {
+  for (int a = 0; a < kAxes; ++a) position_[a] = position[a];
+}
+
+void Governor::apply(const ReferenceWindow& raw, ReferenceWindow& out) {
+  if (!config_->enabled) {
+    out = raw;
+    for (int a = 0; a < kAxes; ++a) position_[a] = raw.pos[a][0];
+    return;
+  }
+  for (int a = 0; a < kAxes; ++a) {
+    const Real max_step = config_->speed_limit_m_s[a] * config_->period_s;
+    const Real* r = raw.pos[a].data();
+    Real* g = out.pos[a].data();
+    Real prev = position_[a];
+    int i = 0;
+    while (i < kHorizon) {
+      // Rate-limited approach until the governed path meets the raw one...
+      for (; i < kHorizon; ++i) {
+        Real delta = r[i] - prev;
+        delta = delta > max_step ? max_step : (delta < -max_step ? -max_step : delta);
+        prev += delta;
+        g[i] = prev;
+        if (prev == r[i]) {
+          ++i;
+          break;
+        }
+      }
+      // ...then follow it while it is itself within the limit: the common case (a feasible
+      // trajectory), and free of the step-to-step dependency of the approach phase.
+      for (; i < kHorizon; ++i) {
+        const Real delta = r[i] - prev;
+        if (delta > max_step || delta < -max_step) break;
+        prev = r[i];
+        g[i] = prev;
+      }
+    }
+    position_[a] = g[0];
+  }
+}
+
+}  // namespace swarm::fw

@@ -1,0 +1,1 @@
+swarm_test(config_reader_test unit config_reader_test.cpp LIBS swarm_agent_lib)
