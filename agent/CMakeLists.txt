@@ -13,10 +13,11 @@ add_library(swarm_agent_lib STATIC
   src/trajectory.cpp
   src/experiment.cpp
   src/experiment_report.cpp
+  src/pid_sweep.cpp
 )
 target_include_directories(swarm_agent_lib PUBLIC include)
 target_link_libraries(swarm_agent_lib PUBLIC swarm_firmware yaml-cpp spdlog::spdlog nlohmann_json::nlohmann_json
   PRIVATE swarm_warnings)
 
-add_executable(swarm-agent src/main.cpp src/cli_experiment.cpp)
+add_executable(swarm-agent src/main.cpp src/cli_experiment.cpp src/cli_tune_pid.cpp)
 target_link_libraries(swarm-agent PRIVATE swarm_agent_lib CLI11::CLI11 swarm_warnings)

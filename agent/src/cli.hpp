@@ -1,5 +1,6 @@
-// Subcommands of swarm-agent. Each add_* registers its options on the app and returns the action
-// to run when that subcommand was chosen; the action returns the exit status (0, 1 failure, 2 input).
+// Subcommands of swarm-agent. Each add_* registers its options on the app and returns the
+// subcommand with the action to run when it was chosen; the action returns the exit status
+// (0 success, 1 failure of the operation, 2 bad usage or bad input).
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -9,10 +10,12 @@
 namespace swarm::agent::cli {
 
 struct Command {
-  std::function<int()> run;
+  CLI::App* app;             // the subcommand
+  std::function<int()> run;  // its action
 };
 
 Command add_experiment(CLI::App& app);
+Command add_tune_pid(CLI::App& app);
 
 // The configs/ folder: $SWARM_CONFIG_DIR, else next to the source tree the binary was built from.
 std::string config_dir();

@@ -164,9 +164,7 @@ Command add_experiment(CLI::App& app) {
   sub->add_option("--seed", o->seed, "Seed of sensor noise and wind (same seed, same result)");
   sub->add_flag("--json", o->json, "Print the result as one JSON object");
   sub->add_option("--csv", o->csv, "Write every control step of the run to this CSV file");
-  Command cmd;
-  cmd.run = [o, sub] { return sub->parsed() ? run(*o) : 2; };
-  return cmd;
+  return {sub, [o] { return run(*o); }};
 }
 
 }  // namespace swarm::agent::cli

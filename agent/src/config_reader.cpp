@@ -2,13 +2,11 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
-#include <limits>
 #include <map>
 #include <set>
 #include <string_view>
@@ -42,6 +40,8 @@ struct Value {
 };
 
 int line_of(const YAML::Mark& m, int fallback) { return m.line >= 0 ? m.line + 1 : fallback; }
+std::string join(const std::string& p, const std::string& k) { return p.empty() ? k : p + "." + k; }
+bool is_plain(const YAML::Node& v) { return v.IsScalar() && v.Tag() == "?"; }
 
 // Item i of the sequence v.
 Value item_of(const Value& v, const YAML::Node& item, std::size_t i) {
@@ -51,8 +51,6 @@ Value item_of(const Value& v, const YAML::Node& item, std::size_t i) {
 std::string out_of_range(const Value& v, const std::string& min, const std::string& max) {
   return "value " + v.node.Scalar() + " out of range [" + min + ", " + max + "]";
 }
-
-std::string join(const std::string& p, const std::string& k) { return p.empty() ? k : p + "." + k; }
 
 std::string fmt(double v) {
   char buf[32];
@@ -64,8 +62,6 @@ std::string describe(const YAML::Node& v) {
   if (v.IsSequence()) return "a sequence";
   return v.IsMap() ? "a mapping" : "no value";
 }
-
-bool is_plain(const YAML::Node& v) { return v.IsScalar() && v.Tag() == "?"; }
 
 // Finds a key of the mapping; marks it read unless only asked whether it is there.
 bool lookup(ConfigState& s, const std::string& key, Value& out, bool mark_read = true) {
@@ -89,12 +85,12 @@ std::errc parse(const YAML::Node& v, T& x) {
   return end != t.data() + t.size() ? std::errc::invalid_argument : ec;
 }
 
-// YAML's spellings of the non-finite values: .inf, -.Inf, .NaN, ...
+// YAML's spellings of the non-finite values (from_chars reads only inf and nan).
 bool yaml_non_finite(const YAML::Node& v) {
-  std::string t = is_plain(v) ? v.Scalar() : "";
-  if (!t.empty() && (t[0] == '+' || t[0] == '-')) t.erase(0, 1);
-  for (char& c : t) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return t == ".inf" || t == ".nan";
+  static const std::set<std::string_view> k{".inf", ".Inf", ".INF", ".nan", ".NaN", ".NAN"};
+  std::string_view t = is_plain(v) ? std::string_view(v.Scalar()) : "";
+  if (!t.empty() && (t[0] == '+' || t[0] == '-')) t.remove_prefix(1);
+  return k.count(t) > 0;
 }
 
 double to_number(const Value& v, double min, double max) {
@@ -162,7 +158,7 @@ ConfigNode ConfigNode::load_file(const std::string& path) {
   if (!in || std::filesystem::is_directory(path, ec))
     throw ConfigError(path, 0, "",
                       std::filesystem::exists(path, ec) ? "cannot read file" : "file not found");
-  const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  const std::string text{std::istreambuf_iterator<char>(in), {}};
   if (in.bad()) throw ConfigError(path, 0, "", "cannot read file");
   return load_string(text, path);
 }
@@ -200,10 +196,8 @@ double ConfigNode::number(const std::string& key, double default_value, double m
 }
 
 double ConfigNode::required_number(const std::string& key, double min, double max) const {
-  Value v;
-  if (!lookup(*state_, key, v))
-    throw ConfigError(state_->file, state_->line, join(state_->path, key), "required key missing");
-  return to_number(v, min, max);
+  if (!has(key)) throw ConfigError(file(), line(), join(path(), key), "required key missing");
+  return number(key, 0, min, max);
 }
 
 int ConfigNode::integer(const std::string& key, int default_value, int min, int max) const {
@@ -245,14 +239,10 @@ std::vector<double> ConfigNode::numbers(const std::string& key, std::vector<doub
   if (!lookup(*state_, key, v)) return default_value;
   if (!v.node.IsSequence()) v.fail("expected a sequence of numbers, got " + describe(v.node));
   const std::size_t n = v.node.size();
-  if (n < min_count || n > max_count) {
-    std::string want = std::to_string(min_count);
-    if (max_count == std::numeric_limits<std::size_t>::max())
-      want = "at least " + want;
-    else if (max_count != min_count)
-      want += " to " + std::to_string(max_count);
-    v.fail("expected " + want + " numbers, got " + std::to_string(n));
-  }
+  if (n < min_count || n > max_count)
+    v.fail("expected " + std::to_string(min_count) +
+           (max_count == min_count ? "" : " to " + std::to_string(max_count)) + " numbers, got " +
+           std::to_string(n));
   std::vector<double> out;
   for (const auto& item : v.node) out.push_back(to_number(item_of(v, item, out.size()), min, max));
   return out;

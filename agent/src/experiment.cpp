@@ -138,6 +138,12 @@ ExperimentResult run_experiment(const ExperimentSpec& spec, fw::ControllerKind c
   Running track[2], truth[2];
   double drift_max = 0, drift_end = 0;
   std::uint64_t qp_sum = 0, qp_n = 0;
+  double activity_sq = 0, last_input[2] = {0, 0};
+  std::uint64_t saturated = 0;
+  const fw::PidConfig& pid = vehicle.core.pid_horizontal;
+  const fw::MpcConfig& mpc = vehicle.core.mpc_horizontal;
+  const double u_min = controller == fw::ControllerKind::kMpc ? mpc.input_min : pid.input_min;
+  const double u_max = controller == fw::ControllerKind::kMpc ? mpc.input_max : pid.input_max;
   // Disturbance-step bookkeeping (fan experiments): estimate on the fan's main axis.
   int fan_axis = 0;
   for (int i = 1; i < 2; ++i) {
@@ -164,6 +170,12 @@ ExperimentResult run_experiment(const ExperimentSpec& spec, fw::ControllerKind c
         track[a].add(out.axis[a].estimate[fw::kPos] - out.axis[a].reference_m);
         truth[a].add(before.position_m[a] - out.axis[a].reference_m);
       }
+    }
+    for (int a = 0; a < 2; ++a) {
+      const double u = out.input[a];
+      if (k > 0) activity_sq += (u - last_input[a]) * (u - last_input[a]);
+      last_input[a] = u;
+      if (u <= u_min || u >= u_max) ++saturated;
     }
     if (controller == fw::ControllerKind::kMpc) {
       for (int a = 0; a < fw::kAxes; ++a) {
@@ -198,6 +210,8 @@ ExperimentResult run_experiment(const ExperimentSpec& spec, fw::ControllerKind c
   }
   r.drift_max_cm = 100 * drift_max;
   r.drift_per_min_cm = 100 * drift_end / (spec.duration_s / 60.0);
+  r.input_activity = std::sqrt(activity_sq / std::max<double>(1, 2.0 * static_cast<double>(steps - 1)));
+  r.input_saturated_fraction = static_cast<double>(saturated) / std::max<double>(1, 2.0 * static_cast<double>(steps));
   r.qp_iterations_mean = qp_n ? static_cast<double>(qp_sum) / static_cast<double>(qp_n) : 0.0;
   for (int a = 0; a < fw::kAxes; ++a) {
     const fw::KalmanCounters& c = sim.core().filter(a).counters();

@@ -12,15 +12,20 @@ int main(int argc, char** argv) {
 
   CLI::App app{"swarm-agent: simulated MAV running the flight core (estimator, governor, MPC)"};
   app.require_subcommand(1);
+  app.fallthrough();  // global options such as --log-level may follow the subcommand
   std::string level = "info";
   app.add_option("--log-level", level, "trace, debug, info, warn, error, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));
   app.parse_complete_callback([&] { spdlog::set_level(spdlog::level::from_str(level)); });
-  swarm::agent::cli::Command experiment = swarm::agent::cli::add_experiment(app);
+  namespace cli = swarm::agent::cli;
+  const cli::Command commands[] = {cli::add_experiment(app), cli::add_tune_pid(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
-  return experiment.run ? experiment.run() : 2;
+  for (const cli::Command& c : commands) {
+    if (c.app->parsed()) return c.run();
+  }
+  return 2;
 }

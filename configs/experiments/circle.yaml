@@ -5,5 +5,6 @@ duration_s: 92
 trajectory:
   kind: circle
   origin_m: [0, 0, 1]       # centre; the vehicle starts at centre + (0.95, 0, 0)
+  start_s: 3                # [s] the circle starts here; the MPC sees it coming 2.3 s ahead
   amplitude_m: 0.95
   period_s: 20

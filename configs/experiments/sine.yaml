@@ -6,5 +6,6 @@ trajectory:
   kind: sine
   axis: 1                   # 0 x (lateral), 1 y (forward), 2 z
   origin_m: [0, 0, 1]
+  start_s: 3                # [s] the sine starts here
   amplitude_m: 0.5
   period_s: 10

@@ -43,8 +43,8 @@ mpc:                        # thesis ch. 5, 7.2.3
   blocks: [1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 10, 10, 10, 10, 10, 10, 10, 10, 10, 100]  # steps per variable
   max_iterations: 42        # active-set iterations per solve (bound on the solve time)
   horizontal:
-    position_weight: 1.0    # Q [1/m^2 per step]
-    terminal_weight: 10.0   # S [1/m^2] on the last step
+    position_weight: 10.0   # Q [1/m^2 per step]
+    terminal_weight: 100.0  # S [1/m^2] on the last step
     input_weight: 1.0e-7    # P [1/unit^2 per step]; raise it if H is ill-conditioned (ch. 7.2.3)
     input_min: -300         # [PPM units] ~ -4.4 deg desired tilt
     input_max: 300

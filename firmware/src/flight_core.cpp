@@ -25,7 +25,7 @@ void FlightCore::init(const CoreConfig* config, const CoreTables* tables,
     x0[kPos] = position[a];
     if (a == 2 && airborne) x0[kAccInput] = gravity;  // hovering: thrust cancels gravity
     kf_[a].init(&tables->model(a), &config->kalman[a], x0);
-    mpc_[a].reset();
+    mpc_[a].reset(a == 2 ? hover_input_ : Real(0));
     pid_[a].reset();
   }
   governor_.init(&config->governor, position);
@@ -73,7 +73,7 @@ void FlightCore::on_mode_entered(FlightMode from) {
     case FlightMode::kArmed:
     case FlightMode::kLanded:
       for (int a = 0; a < kAxes; ++a) {
-        mpc_[a].reset();
+        mpc_[a].reset(a == 2 ? hover_input_ : Real(0));
         pid_[a].reset();
       }
       break;

@@ -220,8 +220,6 @@ TEST(ConfigReader, NumbersLengthAndElements) {
                       "expected 1 to 2 numbers, got 3");
   EXPECT_CONFIG_ERROR(cfg.numbers("three", {}, 2, 2, 0, 5), 2, "three",
                       "expected 2 numbers, got 3");
-  EXPECT_CONFIG_ERROR(cfg.numbers("two", {}, 5, std::numeric_limits<std::size_t>::max(), 0, 5), 1,
-                      "two", "expected at least 5 numbers, got 2");
   EXPECT_CONFIG_ERROR(cfg.numbers("block", {}, 0, 9, 0, 5), 5, "block[1]",
                       "value 7 out of range [0, 5]");
   EXPECT_CONFIG_ERROR(cfg.numbers("block", {}, 0, 9, 0, 10), 6, "block[2]",

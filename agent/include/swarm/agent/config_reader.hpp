@@ -29,8 +29,7 @@
 namespace swarm::agent {
 
 namespace detail {
-struct ConfigState;  // a mapping: its yaml-cpp node, where it is, the keys read, the children given
-                     // out
+struct ConfigState;  // a mapping: its yaml-cpp node, where it is, keys read, children given out
 }  // namespace detail
 
 // Thrown for any problem with a configuration file. what() is "FILE:LINE: KEY: MESSAGE" with a
@@ -89,7 +88,9 @@ class ConfigNode {
   void finish() const;
 
   const std::string& file() const;
-  int line() const;  // line of the mapping's key; for the root and list items, of their first key
+  // The mapping's line: that of its key; for the root and list items that of their first key; for
+  // an absent mapping the parent's.
+  int line() const;
   std::string path() const;
 
  private:

@@ -65,6 +65,10 @@ struct ExperimentResult {
   double qp_iterations_mean = 0;
   int qp_iterations_max = 0;
   std::uint64_t samples_rejected = 0;
+  // RMS of the step-to-step change of the horizontal inputs [input units]: how hard the controller
+  // works the actuators (a chattering controller tracks well in simulation and badly in the air).
+  double input_activity = 0;
+  double input_saturated_fraction = 0;  // share of steps with a horizontal input at its bound
 };
 
 // Flies the experiment with the given controller and seed. If csv is set, writes one row per step.

@@ -62,9 +62,6 @@ class BoxQpSolver {
         state[i] = 0;
       }
     }
-    const Real scale = Real(1) + c.cwiseAbs().maxCoeff();
-    const Real tol = Real(64) * std::numeric_limits<Real>::epsilon() * scale;
-
     Vec y;
     while (stats.iterations < max_iterations) {
       ++stats.iterations;
@@ -77,13 +74,13 @@ class BoxQpSolver {
         const Real p = y[i] - x[i];
         if (y[i] < lo[i] && p < Real(0)) {
           const Real a = (lo[i] - x[i]) / p;
-          if (a < alpha) {
+          if (a <= alpha) {
             alpha = a;
             blocking = i;
           }
         } else if (y[i] > hi[i] && p > Real(0)) {
           const Real a = (hi[i] - x[i]) / p;
-          if (a < alpha) {
+          if (a <= alpha) {
             alpha = a;
             blocking = i;
           }
@@ -98,11 +95,15 @@ class BoxQpSolver {
         state[blocking] = at_lower ? -1 : 1;
         continue;
       }
+      // Full step. Rounding can leave a component an ulp outside its bound: clamp it back.
       for (int i = 0; i < N; ++i) {
-        if (state[i] == 0) x[i] = y[i];
+        if (state[i] == 0) x[i] = y[i] < lo[i] ? lo[i] : (y[i] > hi[i] ? hi[i] : y[i]);
       }
-      // Subproblem optimum is feasible: check the multipliers of the working set.
+      // Subproblem optimum is feasible: check the multipliers of the working set. The tolerance
+      // follows the size of the terms that make up the gradient, so it is scale invariant.
       const Vec g = h_ * x + c;
+      const Vec terms = h_.cwiseAbs() * x.cwiseAbs() + c.cwiseAbs();
+      const Real tol = Real(64) * std::numeric_limits<Real>::epsilon() * terms.maxCoeff();
       int release = -1;
       Real most_negative = -tol;
       for (int i = 0; i < N; ++i) {

@@ -72,7 +72,8 @@ class AxisMpc {
  public:
   MpcSolution solve(const MpcTables& tables, const StateVec& x, const HorizonVec& reference);
   const BlockVec& plan() const { return plan_; }
-  void reset() { plan_.setZero(); }
+  // A cold start inside the box: a plan on a bound would start with every bound in the working set.
+  void reset(Real input = 0) { plan_.setConstant(input); }
 
  private:
   BlockVec plan_ = BlockVec::Zero();
