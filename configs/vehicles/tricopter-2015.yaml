@@ -49,9 +49,11 @@ mpc:                        # thesis ch. 5, 7.2.3
     input_min: -300         # [PPM units] ~ -4.4 deg desired tilt
     input_max: 300
   altitude:
-    position_weight: 1.0
-    terminal_weight: 10.0
-    input_weight: 1.0e-7
+    position_weight: 10.0
+    terminal_weight: 100.0
+    # The thrust input moves the position ~24x more per unit than the tilt input, so its Hessian is
+    # ~560x larger: the input weight scales with it to keep H well conditioned in float32.
+    input_weight: 5.0e-5
     input_min: 0            # [PPM units] motors at idle
     input_max: 800          # hover is ~393
 

@@ -100,9 +100,17 @@ MpcBuildError MpcTables::build(const AxisModel& model, const MpcConfig& config) 
     f.noalias() += (w * g_row) * phi;
     h.noalias() += (w * g_row) * g_row.transpose();
   }
+  // The input is penalised as its deviation from the input that cancels the estimated disturbance
+  // (and gravity): u_ss = k' x_aug. Penalising u itself would trade a steady position error for a
+  // smaller input, so the disturbance state alone would not make tracking offset-free.
+  Eigen::Matrix<Real, 1, kAugStates> k_ss = Eigen::Matrix<Real, 1, kAugStates>::Zero();
+  const Real per_accel = (Real(1) - model.params.lag_pole) / model.params.input_gain;
+  k_ss[kAccDisturbance] = -per_accel;
+  k_ss[kStates] = -model.params.accel_offset_m_s2 * per_accel;
   for (int j = 0; j < kBlocks; ++j) {
     if (j < block_count) {
       h(j, j) += config.input_weight * Real(config.block_lengths[j]);
+      f.row(j) -= config.input_weight * Real(config.block_lengths[j]) * k_ss;
       lower[j] = config.input_min;
       upper[j] = config.input_max;
     } else {

@@ -1,13 +1,15 @@
 // Input-constrained quadratic MPC of one axis with move blocking (thesis ch. 5, 7.2).
 //
-//   min  sum_{i=1..M-1} Q (p_i - r_i)^2 + S (p_M - r_M)^2 + sum_k P u_k^2   s.t.  u_min <= u <= u_max
+//   min  sum_{i=1..M-1} Q (p_i - r_i)^2 + S (p_M - r_M)^2 + sum_k P (u_k - u_ss)^2
+//   s.t. u_min <= u <= u_max
 //
-// where p_i is the predicted position i steps ahead and u is held constant over each move block. Only
+// where p_i is the predicted position i steps ahead, u is held constant over each move block and
+// u_ss is the input that cancels the estimated disturbance (and gravity) in steady state. Only
 // the position is penalised, so only the position rows of the prediction are ever needed: G (M x N,
 // position response to each block) and Phi (M x 6, free response of the augmented state). Everything
 // that does not depend on the state or the reference is computed once, by MpcTables::build:
 //   H  = G'WG + diag(len_j P)       (factorised inside the QP solver)
-//   Gw = G'W      (N x M)           F = G'W Phi   (N x 6)
+//   Gw = G'W      (N x M)           F = G'W Phi - diag(len_j P) 1 k_ss'   (N x 6)
 // so one solve needs c = F x - Gw r (~4k multiply-adds) and the box QP. The 1000 x 20 prediction
 // matrix of all states is never formed.
 #pragma once
