@@ -79,7 +79,7 @@ void Sensors::schedule(double t) {
     Pending s{next_sonar_s_ + uniform(so.latency_min_s, so.latency_max_s), false, {0, 0}};
     const double z = p.position[2];
     if (z < so.min_range_m || z > so.max_range_m) {
-      s.value[0] = so.out_of_range_reading_m;
+      s.value[0] = z < so.min_range_m ? so.too_close_reading_m : so.no_echo_reading_m;
       ++counters_.sonar_out_of_range;
     } else {
       s.value[0] = quantise(z + normal(so.noise_std_m * scale), so.quantum_m);

@@ -82,6 +82,7 @@ VehicleConfig read_vehicle(const ConfigNode& root) {
   read_kalman(est.child("horizontal"), c.kalman[0], fw::kVel, -1.5, 1.5);
   c.kalman[1] = c.kalman[0];
   read_kalman(est.child("altitude"), c.kalman[2], fw::kPos, 0.3, 4.0);
+  c.kalman[2].below_range_is_bound = true;
 
   const ConfigNode gov = root.child("governor");
   c.governor.enabled = gov.boolean("enabled", true);
@@ -177,6 +178,9 @@ VehicleConfig read_vehicle(const ConfigNode& root) {
   s.sonar.quantum_m = so.number("quantum_m", s.sonar.quantum_m, 0.0, 1.0);
   s.sonar.min_range_m = so.number("min_range_m", s.sonar.min_range_m, 0.0, 100.0);
   s.sonar.max_range_m = so.number("max_range_m", s.sonar.max_range_m, s.sonar.min_range_m, 100.0);
+  s.sonar.too_close_reading_m =
+      so.number("too_close_reading_m", s.sonar.too_close_reading_m, 0.0, 100.0);
+  s.sonar.no_echo_reading_m = so.number("no_echo_reading_m", s.sonar.no_echo_reading_m, 0.0, 100.0);
   s.sonar.latency_min_s = so.number("latency_min_s", s.sonar.latency_min_s, 0.0, 0.5);
   s.sonar.latency_max_s =
       so.number("latency_max_s", s.sonar.latency_max_s, s.sonar.latency_min_s, 0.5);

@@ -27,11 +27,11 @@ estimator:                  # Kalman filter per axis, state (pos, vel, acc, acc_
     valid_min: -1.5         # [m/s] samples outside are rejected as sensor faults
     valid_max: 1.5
   altitude:                 # measures altitude (sonar)
-    process_noise: [1.0e-6, 1.0e-5, 1.0e-4, 1.0e-4, 1.0e-6]
+    process_noise: [1.0e-6, 1.0e-5, 1.0e-4, 1.0e-4, 1.0e-4]
     measurement_noise: 1.0e-4   # [m^2] variance of one sonar sample (1 cm std)
     initial_variance: [1.0e-4, 1.0e-4, 1.0e-2, 1.0e-2, 1.0e-2]
-    valid_min: 0.3          # [m] sonar range
-    valid_max: 4.0
+    valid_min: 0.3          # [m] sonar range; a shorter reading means "closer than this" and bounds
+    valid_max: 4.0          #     the estimate from above (takeoff and landing in the blind zone)
 
 governor:                   # input governor (thesis ch. 7.2.1)
   enabled: true
@@ -58,13 +58,18 @@ mpc:                        # thesis ch. 5, 7.2.3
     input_max: 800          # hover is ~393
 
 pid:                        # baseline cascade: position P -> velocity PI, acceleration damping
+  # Horizontal gains: the best of `swarm-agent tune-pid` (a 625-point grid on hover, sine, circle and
+  # wind, qualifying only gains that work the actuators no harder than the MPC; see README).
   horizontal:
-    position_gain: 1.0      # [1/s] velocity set-point per metre of error
-    feedforward: 1.0        # [-] share of the reference velocity fed forward
+    position_gain: 3.0      # [1/s] velocity set-point per metre of error
+    # [-] share of the reference velocity fed forward. 0: the baseline is the error-driven cascade
+    # of the thesis's previous system, which "only [needed] the controlled state" (ch. 4); 1 gives the
+    # stronger two-degree-of-freedom variant (see README for both).
+    feedforward: 0.0
     speed_limit_m_s: 0.35   # [m/s] clamp of the velocity set-point
-    velocity_gain: 400      # [PPM units per m/s]
-    velocity_integral_gain: 100  # [PPM units per m]
-    acceleration_gain: 50   # [PPM units per m/s^2]
+    velocity_gain: 3000     # [PPM units per m/s]
+    velocity_integral_gain: 0  # [PPM units per m] (the sweep found the integral of no use here)
+    acceleration_gain: 1200 # [PPM units per m/s^2]
   altitude:
     position_gain: 1.5
     feedforward: 1.0
@@ -109,5 +114,7 @@ sensors:
     quantum_m: 0.001
     min_range_m: 0.3
     max_range_m: 4.0
+    too_close_reading_m: 0.2   # [m] what it reads below min_range (echo returns at once)
+    no_echo_reading_m: 0.0     # [m] what it reads beyond max_range
     latency_min_s: 0.005
     latency_max_s: 0.010

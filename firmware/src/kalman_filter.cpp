@@ -28,8 +28,20 @@ SampleVerdict AxisKalmanFilter::correct(Real z) {
   }
   if (z < config_->valid_min || z > config_->valid_max) {
     ++counters_.out_of_range;
+    const int m = config_->measured_state;
+    if (config_->below_range_is_bound && z > 0 && z < config_->valid_min &&
+        x_[m] > config_->valid_min) {
+      update(config_->valid_min);
+      ++counters_.bounded;
+    }
     return SampleVerdict::kOutOfRange;
   }
+  update(z);
+  ++counters_.accepted;
+  return SampleVerdict::kAccepted;
+}
+
+void AxisKalmanFilter::update(Real z) {
   // Scalar measurement of one state: the innovation covariance is a number, no inverse needed.
   const int m = config_->measured_state;
   const Real s = p_(m, m) + config_->measurement_noise;
@@ -39,8 +51,6 @@ SampleVerdict AxisKalmanFilter::correct(Real z) {
   const Eigen::Matrix<Real, 1, kStates> row = p_.row(m);
   p_.noalias() -= k * row;
   p_ = Real(0.5) * (p_ + p_.transpose()).eval();
-  ++counters_.accepted;
-  return SampleVerdict::kAccepted;
 }
 
 }  // namespace swarm::fw

@@ -1,1 +1,175 @@
+// Closed-loop behaviour a user would notice: the MPC tracks dynamic trajectories far better than the
+// PID baseline, hover is offset-free under wind, a disturbance step settles, runs are deterministic,
+// and a vehicle takes off and lands through its flight modes.
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <sstream>
+
+#include "swarm/agent/experiment.hpp"
+#include "swarm/agent/experiment_report.hpp"
+#include "swarm/agent/sim_vehicle.hpp"
+
+using namespace swarm;
+using agent::ExperimentResult;
+
+namespace {
+
+agent::ExperimentSpec experiment(const std::string& name) {
+  return agent::load_experiment(std::string(SWARM_SOURCE_DIR) + "/configs/experiments/" + name +
+                                ".yaml");
+}
+
+double sigma(const ExperimentResult& r) {
+  return std::hypot(r.tracking[0].sigma_cm, r.tracking[1].sigma_cm);
+}
+
+}  // namespace
+
+TEST(ClosedLoop, MpcBeatsPidOnCircleAndSine) {
+  for (const char* name : {"circle", "sine"}) {
+    const agent::ExperimentSpec spec = experiment(name);
+    const ExperimentResult mpc = agent::run_experiment(spec, fw::ControllerKind::kMpc, 1);
+    const ExperimentResult pid = agent::run_experiment(spec, fw::ControllerKind::kPid, 1);
+    EXPECT_LT(sigma(mpc), 0.5 * sigma(pid)) << name << ": MPC " << sigma(mpc) << " cm, PID "
+                                            << sigma(pid) << " cm";
+    // The PID it is compared with is a sane controller, not a straw man: it does track.
+    EXPECT_LT(sigma(pid), 10.0) << name;
+  }
+}
+
+TEST(ClosedLoop, CircleTrackingWithinTarget) {
+  const ExperimentResult r = agent::run_experiment(experiment("circle"), fw::ControllerKind::kMpc, 1);
+  EXPECT_LE(r.tracking[0].sigma_cm, 1.5);
+  EXPECT_LE(r.tracking[1].sigma_cm, 1.5);
+  EXPECT_EQ(r.steps, 8070u);
+  // The QP never ran out of iterations.
+  EXPECT_LE(r.qp_iterations_max, 42);
+  EXPECT_GE(r.qp_iterations_mean, 1.0);
+}
+
+TEST(ClosedLoop, HoverIsOffsetFreeUnderConstantWind) {
+  agent::ExperimentSpec spec = experiment("hover");
+  spec.duration_s = 60;
+  spec.metrics_start_s = 30;  // after the disturbance estimate has settled
+  spec.wind.constant_m_s = {0.8, -0.6, 0};
+  std::ostringstream csv;
+  agent::run_experiment(spec, fw::ControllerKind::kMpc, 3, &csv);
+  // Mean estimate error over the second half, from the per-step CSV (columns: t, mode, then per
+  // axis ref, est, ...).
+  std::istringstream in(csv.str());
+  std::string line;
+  std::getline(in, line);
+  double sum[2] = {0, 0};
+  double dist[2] = {0, 0};
+  int n = 0;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
+    if (std::stod(f[0]) < 30) continue;
+    for (int a = 0; a < 2; ++a) {
+      sum[a] += std::stod(f[3 + 8 * a]) - std::stod(f[2 + 8 * a]);
+      dist[a] += std::stod(f[5 + 8 * a]);
+    }
+    ++n;
+  }
+  ASSERT_GT(n, 2000);
+  for (int a = 0; a < 2; ++a) {
+    EXPECT_LT(std::fabs(sum[a] / n), 0.005) << "axis " << a << ": steady error";
+    // The wind is really there: the disturbance estimate carries it.
+    EXPECT_GT(std::fabs(dist[a] / n), 0.05) << "axis " << a;
+  }
+}
+
+TEST(ClosedLoop, FanStepSettlesAndLeavesNoSteadyError) {
+  const ExperimentResult r = agent::run_experiment(experiment("wind"), fw::ControllerKind::kMpc, 1);
+  ASSERT_TRUE(r.disturbance_settle_s.has_value());
+  ASSERT_TRUE(r.disturbance_steady_error_cm.has_value());
+  EXPECT_LT(*r.disturbance_settle_s, 10.0);
+  EXPECT_LE(*r.disturbance_steady_error_cm, 1.0);
+  // Experiments without a fan have no disturbance figures.
+  const ExperimentResult h = agent::run_experiment(experiment("step-governed"), fw::ControllerKind::kMpc, 1);
+  EXPECT_FALSE(h.disturbance_settle_s.has_value());
+}
+
+TEST(ClosedLoop, SameSeedSameResultOtherSeedOtherResult) {
+  const agent::ExperimentSpec spec = experiment("gusts");
+  auto dump = [&](std::uint64_t seed) {
+    nlohmann::json j = agent::to_json(agent::run_experiment(spec, fw::ControllerKind::kMpc, seed));
+    j.erase("wall_s");
+    return j.dump();
+  };
+  EXPECT_EQ(dump(5), dump(5));
+  EXPECT_NE(dump(5), dump(6));
+}
+
+TEST(ClosedLoop, GovernorKeepsTheStepWithinTheSensorRange) {
+  const agent::ExperimentSpec governed = experiment("step-governed");
+  const agent::ExperimentSpec raw = experiment("step");
+  std::ostringstream a, b;
+  agent::run_experiment(governed, fw::ControllerKind::kMpc, 1, &a);
+  agent::run_experiment(raw, fw::ControllerKind::kMpc, 1, &b);
+  auto peak_speed = [](const std::string& csv) {
+    std::istringstream in(csv);
+    std::string line;
+    std::getline(in, line);
+    double peak = 0;
+    while (std::getline(in, line)) {
+      std::vector<std::string> f;
+      std::stringstream ss(line);
+      for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
+      peak = std::max(peak, std::fabs(std::stod(f[7 + 8])));  // true y velocity
+    }
+    return peak;
+  };
+  EXPECT_LT(peak_speed(a.str()), 0.45);  // governed: near the 0.35 m/s limit, below the 0.5 m/s fault
+  EXPECT_GT(peak_speed(b.str()), peak_speed(a.str()));
+}
+
+TEST(ClosedLoop, TakeoffHoldLandThroughTheModes) {
+  const agent::ExperimentSpec spec = experiment("hover");
+  fw::CoreTables tables;
+  agent::build_tables(spec.vehicle, tables);
+  agent::SimVehicle sim(spec.vehicle, tables, {0.5, -0.5, 0}, fw::FlightMode::kDisarmed, 11);
+  fw::ReferenceWindow unused;
+  unused.fill_constant(std::array<fw::Real, 3>{0, 0, 0}.data());
+  const agent::Environment calm;
+  EXPECT_FALSE(sim.core().request(fw::ModeRequest::kTakeoff).accepted);
+  ASSERT_TRUE(sim.core().request(fw::ModeRequest::kArm).accepted);
+  sim.core().set_takeoff_altitude(1.2f);
+  ASSERT_TRUE(sim.core().request(fw::ModeRequest::kTakeoff).accepted);
+  int steps = 0;
+  while (sim.core().mode() == fw::FlightMode::kTakeoff && steps < 3000) {
+    sim.step(unused, calm);
+    ++steps;
+  }
+  ASSERT_EQ(sim.core().mode(), fw::FlightMode::kHold) << "takeoff did not complete";
+  for (int k = 0; k < 600; ++k) sim.step(unused, calm);
+  EXPECT_NEAR(sim.truth().position_m[2], 1.2, 0.05);
+  EXPECT_NEAR(sim.truth().position_m[0], 0.5, 0.1);
+  EXPECT_NEAR(sim.truth().position_m[1], -0.5, 0.1);
+  ASSERT_TRUE(sim.core().request(fw::ModeRequest::kLand).accepted);
+  steps = 0;
+  while (sim.core().mode() != fw::FlightMode::kLanded && steps < 5000) {
+    sim.step(unused, calm);
+    ++steps;
+  }
+  EXPECT_EQ(sim.core().mode(), fw::FlightMode::kLanded);
+  for (int k = 0; k < 100; ++k) sim.step(unused, calm);
+  EXPECT_LT(sim.truth().position_m[2], 0.02);
+  EXPECT_TRUE(sim.core().request(fw::ModeRequest::kDisarm).accepted);
+}
+
+TEST(ClosedLoop, EveryShippedExperimentFliesWithBothControllers) {
+  for (const char* name : {"hover", "step", "step-governed", "sine", "circle", "wind", "gusts", "long"}) {
+    agent::ExperimentSpec spec = experiment(name);
+    spec.duration_s = std::min(spec.duration_s, 30.0);
+    for (const auto c : {fw::ControllerKind::kMpc, fw::ControllerKind::kPid}) {
+      const ExperimentResult r = agent::run_experiment(spec, c, 2);
+      EXPECT_TRUE(std::isfinite(sigma(r))) << name;
+      EXPECT_LT(r.true_tracking[0].max_cm, 150) << name << " " << r.controller;
+      EXPECT_LT(r.true_tracking[1].max_cm, 150) << name << " " << r.controller;
+    }
+  }
+}

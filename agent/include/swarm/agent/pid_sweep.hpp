@@ -15,7 +15,7 @@
 namespace swarm::agent {
 
 struct PidGrid {
-  std::vector<double> position_gain{0.5, 0.75, 1.0, 1.5, 2.0};
+  std::vector<double> position_gain{1.0, 1.5, 2.0, 3.0, 4.0};
   std::vector<double> velocity_gain{2000, 3000, 4500, 7000, 10000};
   std::vector<double> velocity_integral_gain{0, 3000, 6000, 10000, 15000};
   std::vector<double> acceleration_gain{0, 300, 600, 1200, 2000};

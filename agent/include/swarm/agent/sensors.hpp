@@ -34,7 +34,10 @@ struct SonarConfig {
   double quantum_m = 0.001;
   double min_range_m = 0.3;
   double max_range_m = 4.0;
-  double out_of_range_reading_m = 0.0;  // what the sensor reports when it sees nothing
+  // What the sonar reports outside its range: too close, the echo comes back at once and it reads
+  // short; too far, no echo at all.
+  double too_close_reading_m = 0.2;
+  double no_echo_reading_m = 0.0;
   double latency_min_s = 0.005;
   double latency_max_s = 0.010;
 };

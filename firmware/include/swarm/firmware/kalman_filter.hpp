@@ -19,6 +19,10 @@ struct KalmanConfig {
   Real valid_min = -1e9f;         // samples outside [valid_min, valid_max] are rejected
   Real valid_max = 1e9f;
   Real initial_variance[kStates] = {Real(1e-4), Real(1e-4), Real(1e-2), Real(1e-2), Real(1e-2)};
+  // A rangefinder that reads short (0 < z < valid_min) when too close still says "closer than
+  // valid_min": the reading is rejected, but an estimate above valid_min is pulled down to it.
+  // Without this a vehicle hopping inside the sonar's blind zone would believe it was climbing.
+  bool below_range_is_bound = false;
 };
 
 enum class SampleVerdict : std::uint8_t { kAccepted, kNotFinite, kOutOfRange };
@@ -28,6 +32,7 @@ struct KalmanCounters {
   std::uint32_t not_finite = 0;
   std::uint32_t out_of_range = 0;
   std::uint32_t predict_only = 0;  // steps with no usable sample
+  std::uint32_t bounded = 0;       // below-range readings used as an upper bound on the state
 };
 
 class AxisKalmanFilter {
@@ -45,6 +50,8 @@ class AxisKalmanFilter {
   const KalmanCounters& counters() const { return counters_; }
 
  private:
+  void update(Real z);
+
   const AxisModel* model_ = nullptr;
   const KalmanConfig* config_ = nullptr;
   StateVec x_ = StateVec::Zero();
