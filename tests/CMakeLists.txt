@@ -7,9 +7,17 @@ function(swarm_test name label)
   cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main swarm_warnings ${ARG_LIBS})
-  target_compile_definitions(${name} PRIVATE SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_compile_definitions(${name} PRIVATE SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    SWARM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
   gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 add_subdirectory(firmware)
 add_subdirectory(agent)
+
+# The flight core as built by the mcu preset keeps the core's rules (no runtime needs, no statics).
+add_test(NAME mcu_core_rules
+  COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-mcu-core.sh ${SWARM_MCU_CORE_LIB})
+set(SWARM_MCU_CORE_LIB ${PROJECT_SOURCE_DIR}/build-mcu/lib/libswarm_firmware.a CACHE FILEPATH
+  "Flight core archive built by the mcu preset, checked by the mcu_core_rules test")
+set_tests_properties(mcu_core_rules PROPERTIES LABELS mcu)

@@ -86,6 +86,10 @@ ExperimentSpec load_experiment(const std::string& path) {
   const std::string vehicle_rel = root.string("vehicle", "../vehicles/tricopter-2015.yaml");
   const std::filesystem::path vehicle_path =
       std::filesystem::path(path).parent_path() / vehicle_rel;
+  if (!std::filesystem::is_regular_file(vehicle_path)) {
+    throw ConfigError(root.file(), root.line(), "vehicle",
+                      "vehicle file " + vehicle_path.string() + " not found");
+  }
   s.vehicle = load_vehicle(vehicle_path.string());
   if (root.has("governor")) s.vehicle.core.governor.enabled = root.boolean("governor", true);
   s.vehicle.sensors.noise_scale = root.number("noise_scale", 1.0, 0.0, 100.0);

@@ -26,14 +26,16 @@ void Governor::apply(const ReferenceWindow& raw, ReferenceWindow& out) {
     while (i < kHorizon) {
       // Rate-limited approach until the governed path meets the raw one...
       for (; i < kHorizon; ++i) {
-        Real delta = r[i] - prev;
-        delta = delta > max_step ? max_step : (delta < -max_step ? -max_step : delta);
-        prev += delta;
-        g[i] = prev;
-        if (prev == r[i]) {
+        const Real delta = r[i] - prev;
+        if (delta <= max_step && delta >= -max_step) {
+          // Within reach: take the raw value itself (prev + delta can miss it by a rounding step).
+          prev = r[i];
+          g[i] = prev;
           ++i;
           break;
         }
+        prev += delta > 0 ? max_step : -max_step;
+        g[i] = prev;
       }
       // ...then follow it while it is itself within the limit: the common case (a feasible
       // trajectory), and free of the step-to-step dependency of the approach phase.

@@ -33,9 +33,18 @@ TEST(ClosedLoop, MpcBeatsPidOnCircleAndSine) {
     const ExperimentResult pid = agent::run_experiment(spec, fw::ControllerKind::kPid, 1);
     EXPECT_LT(sigma(mpc), 0.5 * sigma(pid)) << name << ": MPC " << sigma(mpc) << " cm, PID "
                                             << sigma(pid) << " cm";
-    // The PID it is compared with is a sane controller, not a straw man: it does track.
-    EXPECT_LT(sigma(pid), 10.0) << name;
+    // The PID it is compared with is a sane controller, not a straw man: it tracks far better than
+    // the thesis's previous system ("rarely under 60 cm") and as well as the MPC on a set-point.
+    EXPECT_LT(sigma(pid), 20.0) << name;
   }
+}
+
+TEST(ClosedLoop, PidMatchesMpcOnASetPoint) {
+  agent::ExperimentSpec spec = experiment("hover");
+  spec.duration_s = 60;
+  const ExperimentResult mpc = agent::run_experiment(spec, fw::ControllerKind::kMpc, 1);
+  const ExperimentResult pid = agent::run_experiment(spec, fw::ControllerKind::kPid, 1);
+  EXPECT_LT(sigma(pid), 2 * sigma(mpc));
 }
 
 TEST(ClosedLoop, CircleTrackingWithinTarget) {

@@ -820,8 +820,9 @@ TEST(Sensors, FlowIsGarbageAboveReliableSpeedOnly) {
       ASSERT_NEAR(x.s.flow_velocity_m_s[1], -0.45, 0.3);
     }
   }
+  std::uint64_t seed = 52;
   for (const double v : {0.55, 0.8, -1.2}) {
-    Sensors sensors(tricopter().sensors, 52);
+    Sensors sensors(tricopter().sensors, seed++);
     const auto d = drive(sensors, kPeriod, 60.0, moving(v, 0.2));
     std::size_t bad = 0, nan = 0, total = 0;
     for (const Delivered& x : d) {

@@ -164,20 +164,9 @@ TEST(Governor, FeasibleReferenceIsPassedThroughUnchanged) {
   EXPECT_EQ(run_sines(sines, 600, 0, -1), 0);
 }
 
-TEST(Governor, FeasibleReferenceThroughZeroIsPassedThroughWithinOneUlp) {
-  // Around 0 the sines change sign. The approach phase (which every window starts in) advances by
-  // prev += (r - prev) and leaves it on the first exact hit; when prev and r[0] have opposite signs
-  // that sum can miss r[0] by one rounding, so the first sample differs. Measured: 3 samples in
-  // 600 steps, all at index 0, next to zero crossings (steps 183 on y, 305 on z, 550 on x), e.g.
-  // -0.000961465528 instead of -0.000961465586. See the disabled test below.
-  const Sines sines;
-  const int differing = run_sines(sines, 600, 1e-9, 0);
-  EXPECT_LE(differing, 3);
-}
-
-// Fails with the current governor.cpp (the 3 samples above, e.g. 5.8e-11 off at step 183): the
-// approach phase should take r[i] itself once |r[i] - prev| <= max_step, not prev + (r[i] - prev).
-TEST(Governor, DISABLED_FeasibleReferenceThroughZeroIsPassedThroughExactly) {
+// Around 0 the sines change sign; prev + (r - prev) can miss r by one rounding when the signs
+// differ, so the approach phase must take r itself once it is within reach.
+TEST(Governor, FeasibleReferenceThroughZeroIsPassedThroughExactly) {
   EXPECT_EQ(run_sines(Sines{}, 600, 0, -1), 0);
 }
 
@@ -226,9 +215,8 @@ TEST(Governor, AxesAreLimitedIndependentlyInBothDirections) {
     const double dir = dist > 0 ? 1.0 : -1.0;
     for (int i = 0; i < kHorizon; ++i) {
       const double ramp = static_cast<double>(start[a]) + dir * (i + 1) * step;
-      const double expected = dir * (ramp - static_cast<double>(target[a])) < 0
-                                  ? ramp
-                                  : static_cast<double>(target[a]);
+      const double expected =
+          dir * (ramp - static_cast<double>(target[a])) < 0 ? ramp : static_cast<double>(target[a]);
       ASSERT_NEAR(out.pos[a][i], expected, 1e-5) << "axis " << a << ", index " << i;
     }
   }

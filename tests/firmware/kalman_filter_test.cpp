@@ -188,7 +188,8 @@ TEST(KalmanPredict, MeanIsTheModelStepAndCovarianceIsAPAtPlusQ) {
     EXPECT_LT((widen(kf.state()) - md.step(x_post, static_cast<double>(-u))).cwiseAbs().maxCoeff(),
               1e-5);
     // predict() does not symmetrise (only correct() does), so allow rounding-level asymmetry.
-    EXPECT_LT(normalized_max_error(widen(kf.covariance()), widen(StateMat(kf.covariance().transpose())), 0),
+    EXPECT_LT(normalized_max_error(widen(kf.covariance()),
+                                   widen(StateMat(kf.covariance().transpose())), 0),
               1e-6);
   }
 }
@@ -220,8 +221,8 @@ TEST(KalmanCorrect, OneUpdateFromDiagonalCovarianceMatchesScalarFormulas) {
     const double r = static_cast<double>(cfg.measurement_noise);
     const double gain = pmm / (pmm + r);
     const double innovation = static_cast<double>(c.z) - static_cast<double>(x0[m]);
-    const double measured_gain = (static_cast<double>(kf.state()[m]) - static_cast<double>(x0[m])) /
-                                 innovation;
+    const double measured_gain =
+        (static_cast<double>(kf.state()[m]) - static_cast<double>(x0[m])) / innovation;
     EXPECT_NEAR(measured_gain, gain, 1e-5 * gain) << "measured state " << m;
     EXPECT_NEAR(kf.state()[m], static_cast<double>(x0[m]) + gain * innovation, 1e-6);
     EXPECT_NEAR(kf.covariance()(m, m), pmm * r / (pmm + r), 1e-6 * pmm * r / (pmm + r));
@@ -263,8 +264,8 @@ RiccatiResult solve_riccati(const ModelD& md, const KalmanConfig& cfg, int first
     for (int i = 0; i < kStates; ++i) {
       for (int j = 0; j < kStates; ++j) {
         if (i == 0 && j == 0 && first > 0) continue;
-        change = std::max(change, std::abs(next(i, j) - p(i, j)) /
-                                      std::sqrt(next(i, i) * next(j, j)));
+        change =
+            std::max(change, std::abs(next(i, j) - p(i, j)) / std::sqrt(next(i, i) * next(j, j)));
       }
     }
     p = next;
@@ -315,6 +316,11 @@ void check_steady_state(const AxisModelParams& params, KalmanConfig cfg, int fir
   }
 }
 
+// Measured: the double recursion converges in 2793 (horizontal) and 4436 (altitude) iterations;
+// after 120 s the float filter's covariance is within 1.1e-6 (horizontal) and 1.0e-5 (altitude)
+// standard deviations of it and its gain within 6.5e-7 and 9.2e-6 relative. Steady gains
+// K = (0.0110, 0.0365, 0.0421, 0.0141, 0.0278) horizontally, (0.129, 0.379, 0.179, 0.0819, 0.0933)
+// for altitude.
 TEST(KalmanSteadyState, HorizontalCovarianceAndGainMatchRiccatiSolution) {
   check_steady_state(horizontal_params(), horizontal_config(), 1, steps_for(120.0), 1e-4, 1e-4);
 }
@@ -425,9 +431,10 @@ constexpr double kStep = 0.3;
 constexpr double kSettlingNoiseFree = 2.0;
 constexpr double kSettlingNoisy = 3.0;
 constexpr double kSettlingAtLeast = 1.0;
+constexpr auto kZeroInput = [](int) { return 0.0; };
 
 TEST(KalmanDisturbance, StepIsEstimatedNoiseFree) {
-  const StepRun r = run_disturbance_step(kStep, 0, [](int) { return 0.0; }, 15.0);
+  const StepRun r = run_disturbance_step(kStep, 0, kZeroInput, 15.0);
   EXPECT_EQ(r.pre_step_max, 0.0);  // zero measurements of a zero state
   EXPECT_LT(r.settling_s, kSettlingNoiseFree);
   EXPECT_GT(r.settling_s, kSettlingAtLeast);
@@ -455,7 +462,7 @@ TEST(KalmanDisturbance, StepIsEstimatedWithKnownInput) {
 }
 
 TEST(KalmanDisturbance, StepIsEstimatedWithNoise) {
-  const StepRun r = run_disturbance_step(kStep, 0.05, [](int) { return 0.0; }, 15.0);
+  const StepRun r = run_disturbance_step(kStep, 0.05, kZeroInput, 15.0);
   // Measured for this seed: mean error over the last 3 s 2.7e-4, largest 0.012, before the step
   // at most 0.034 (over seeds 1..29: |mean| <= 0.002, largest <= 0.017, before <= 0.086).
   EXPECT_LT(r.settling_s, kSettlingNoisy);

@@ -54,7 +54,8 @@ struct Environment {
 class Plant {
  public:
   Plant(const PlantConfig& config, const PlantState& initial) : config_(config), state_(initial) {}
-  // The state of a vehicle hovering at rest at `position` (thrust cancels gravity, trims included).
+  // A vehicle hovering at `position`, at rest: thrust cancels gravity and the attitude sits at the
+  // board's trim, which is a disturbance, so an uncontrolled vehicle starts drifting from here.
   static PlantState hovering(const PlantConfig& config, const Vec3& position);
 
   // Advances by dt with the input held (RK4 over `substeps`).

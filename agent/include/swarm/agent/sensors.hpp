@@ -80,7 +80,10 @@ class Sensors {
   TruthPoint truth_at(double t) const;
   void schedule(double t);
   double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng_); }
-  double normal(double std) { return std::normal_distribution<double>(0.0, std)(rng_); }
+  // std 0 is a valid setting (a noise-free sensor); the distribution itself requires std > 0.
+  double normal(double std) {
+    return std > 0 ? std::normal_distribution<double>(0.0, std)(rng_) : 0.0;
+  }
 
   SensorConfig config_;
   std::mt19937_64 rng_;

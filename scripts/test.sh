@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# Installs what is missing, builds the host tree and the flight core for the Cortex-M4F (mcu preset),
+# and runs every test: unit tests, the CLI tests and the check of the MCU build of the core.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+bash scripts/build.sh
+SWARM_WERROR=ON cmake --preset mcu >/dev/null
+cmake --build --preset mcu
+ctest --preset host
