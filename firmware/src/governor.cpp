@@ -19,7 +19,17 @@ void Governor::apply(const ReferenceWindow& raw, ReferenceWindow& out) {
   }
   for (int a = 0; a < kAxes; ++a) {
     const Real max_step = config_->speed_limit_m_s[a] * config_->period_s;
-    const Real* r = raw.pos[a].data();
+    const HorizonVec& ra = raw.pos[a];
+    // Common case first: the raw window starts within reach and never moves faster than the
+    // limit. Checked with whole-vector operations, then copied.
+    const Real first = ra[0] - position_[a];
+    if (first <= max_step && first >= -max_step &&
+        (ra.tail<kHorizon - 1>() - ra.head<kHorizon - 1>()).cwiseAbs().maxCoeff() <= max_step) {
+      out.pos[a] = ra;
+      position_[a] = ra[0];
+      continue;
+    }
+    const Real* r = ra.data();
     Real* g = out.pos[a].data();
     Real prev = position_[a];
     int i = 0;

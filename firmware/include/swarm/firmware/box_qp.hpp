@@ -1,9 +1,10 @@
 // Box-constrained strictly convex QP:  min 0.5 x'Hx + c'x  s.t.  lo <= x <= hi.
 //
 // Primal active-set method. The Hessian is fixed for the life of the solver (it depends only on the
-// configuration), so its Cholesky factor is computed once; a solve with no active bound costs two
-// triangular solves. When bounds are active, the free sub-block is factorised afresh (N <= 20, so
-// that is at most ~1.3k flops) and the method walks the working set to the exact optimum: clamping
+// configuration), so its inverse is computed once; a solve with no active bound costs three
+// matrix-vector products (one refinement step). When bounds are active, the free sub-block is
+// factorised afresh (N <= 20, so at most ~1.3k flops) and the method walks the working set to the
+// exact optimum: clamping
 // the unconstrained optimum is optimal only for a diagonal H, which the move-blocked MPC Hessian is not.
 //
 // Warm start: the caller passes the previous solution in x. Components lying on a bound start in the
@@ -36,9 +37,18 @@ class BoxQpSolver {
   // Factorises H. Returns false (and leaves the solver unusable) if H is not positive definite.
   bool init(const Mat& hessian) {
     h_ = hessian;
-    l_ = hessian;
-    ready_ = cholesky_in_place(l_, N);
-    return ready_;
+    Mat l = hessian;
+    ready_ = cholesky_in_place(l, N);
+    if (!ready_) return false;
+    // The inverse serves the common case, no bound active: a matrix-vector product vectorises,
+    // the triangular solves do not.
+    for (int j = 0; j < N; ++j) {
+      Real col[N];
+      for (int i = 0; i < N; ++i) col[i] = i == j ? Real(1) : Real(0);
+      cholesky_solve(l, N, col);
+      for (int i = 0; i < N; ++i) h_inv_(i, j) = col[i];
+    }
+    return true;
   }
 
   bool ready() const { return ready_; }
@@ -96,8 +106,18 @@ class BoxQpSolver {
         continue;
       }
       // Full step. Rounding can leave a component an ulp outside its bound: clamp it back.
+      bool any_bound = false;
       for (int i = 0; i < N; ++i) {
-        if (state[i] == 0) x[i] = y[i] < lo[i] ? lo[i] : (y[i] > hi[i] ? hi[i] : y[i]);
+        if (state[i] == 0) {
+          x[i] = y[i] < lo[i] ? lo[i] : (y[i] > hi[i] ? hi[i] : y[i]);
+        } else {
+          any_bound = true;
+        }
+      }
+      if (!any_bound) {
+        // The unconstrained optimum is feasible: it is the solution, no multiplier to check.
+        stats.converged = true;
+        break;
       }
       // Subproblem optimum is feasible: check the multipliers of the working set. The tolerance
       // follows the size of the terms that make up the gradient, so it is scale invariant.
@@ -178,10 +198,11 @@ class BoxQpSolver {
     y = x;
     if (nf == 0) return;
     if (nf == N) {
-      Real b[N];
-      for (int i = 0; i < N; ++i) b[i] = -c[i];
-      cholesky_solve(l_, N, b);
-      for (int i = 0; i < N; ++i) y[i] = b[i];
+      // One step of iterative refinement recovers the accuracy the explicit inverse loses on an
+      // ill-conditioned H.
+      y.noalias() = -(h_inv_ * c);
+      const Vec r = -c - h_ * y;
+      y.noalias() += h_inv_ * r;
       return;
     }
     Mat sub;
@@ -210,7 +231,7 @@ class BoxQpSolver {
   }
 
   Mat h_ = Mat::Identity();
-  Mat l_ = Mat::Identity();
+  Mat h_inv_ = Mat::Identity();
   bool ready_ = false;
 };
 

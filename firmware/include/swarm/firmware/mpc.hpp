@@ -50,7 +50,8 @@ const char* to_string(MpcBuildError e);
 
 // Configuration-derived data: build once, share between every vehicle with the same model.
 struct MpcTables {
-  Eigen::Matrix<Real, kBlocks, kHorizon> gw;
+  // Row-major: c = F x - Gw r is then 20 contiguous dot products, which vectorise best.
+  Eigen::Matrix<Real, kBlocks, kHorizon, Eigen::RowMajor> gw;
   Eigen::Matrix<Real, kBlocks, kAugStates> f;
   BoxQpSolver<kBlocks> qp;
   BlockVec lower = BlockVec::Zero();
