@@ -31,6 +31,7 @@ const fw::CoreOutput& SimVehicle::step(const fw::ReferenceWindow& trajectory,
   input.x_input = out.input[0];
   input.y_input = out.input[1];
   input.thrust_input = out.input[2];
+  input.yaw_rate_rad_s = out.yaw_rate_rad_s;
   plant_.step(input, env, period_s_);
   ++steps_;
   return out;

@@ -77,6 +77,10 @@ VehicleConfig read_vehicle(const ConfigNode& root) {
   c.altitude.lag_pole = real(ma.number("lag_pole", 0.9519, 0.0, 0.999999));
   c.altitude.input_gain = real(ma.number("input_gain", 0.0012, 1e-12, 1e3));
   c.altitude.accel_offset_m_s2 = -real(ma.number("gravity_m_s2", 9.8, 0.0, 30.0));
+  const ConfigNode my = model.child("yaw");
+  c.yaw.model.period_s = c.period_s;
+  c.yaw.model.rate_pole = real(my.number("rate_pole", 0.9446, 0.0, 0.999999));
+  c.yaw.model.rate_gain = real(my.number("rate_gain", 0.0554, 1e-9, 10.0));
 
   const ConfigNode est = root.child("estimator");
   read_kalman(est.child("horizontal"), c.kalman[0], fw::kVel, -1.5, 1.5);
@@ -132,6 +136,11 @@ VehicleConfig read_vehicle(const ConfigNode& root) {
   c.pid_altitude.input_min = c.mpc_altitude.input_min;
   c.pid_altitude.input_max = c.mpc_altitude.input_max;
   read_pid(pid.child("altitude"), c.pid_altitude);
+
+  const ConfigNode yaw = root.child("yaw");
+  c.yaw.heading_gain = real(yaw.number("heading_gain", 1.0, 0.0, 100.0));
+  c.yaw.rate_damping = real(yaw.number("rate_damping", 0.2, 0.0, 100.0));
+  c.yaw.max_rate_rad_s = real(yaw.number("max_rate_rad_s", 1.0, 0.01, 20.0));
 
   const ConfigNode flight = root.child("flight");
   c.takeoff_altitude_m = real(flight.number("takeoff_altitude_m", 1.0, 0.3, 4.0));

@@ -15,6 +15,9 @@ model:                      # identified model (thesis ch. 3, eq. 15/17, 40)
     lag_pole: 0.9519        # P3 [-]
     input_gain: 0.0012      # P4 [m/s^2 per PPM unit per step] (eq. 17; eq. 16 misprints x10^-5)
     gravity_m_s2: 9.8       # gravity the model cancels [m/s^2]
+  yaw:                      # (heading, rate), eq. 10; not identified in the thesis (no yaw sensor):
+    rate_pole: 0.9446       # P5 [-], a 0.2 s first-order yaw-rate response assumed
+    rate_gain: 0.0554       # P6 [-], unit steady-state gain (1 - P5)
 
 estimator:                  # Kalman filter per axis, state (pos, vel, acc, acc_input, acc_disturbance)
   horizontal:               # measures velocity (optical flow)
@@ -77,6 +80,11 @@ pid:                        # baseline cascade: position P -> velocity PI, accel
     velocity_gain: 100
     velocity_integral_gain: 20
     acceleration_gain: 5
+
+yaw:                        # heading hold on the dead-reckoned heading (yaw is not measured)
+  heading_gain: 1.0         # [1/s] commanded rate per rad of heading error
+  rate_damping: 0.2         # [-] commanded rate per rad/s of estimated rate
+  max_rate_rad_s: 1.0       # [rad/s]
 
 flight:
   takeoff_altitude_m: 1.0   # [m] default target of a takeoff

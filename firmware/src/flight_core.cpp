@@ -7,6 +7,7 @@ namespace swarm::fw {
 MpcBuildError CoreTables::build(const CoreConfig& config) {
   horizontal = AxisModel::make(config.horizontal);
   altitude = AxisModel::make(config.altitude);
+  yaw = YawModel::make(config.yaw.model);
   const MpcBuildError e = mpc_horizontal.build(horizontal, config.mpc_horizontal);
   if (e != MpcBuildError::kNone) return e;
   return mpc_altitude.build(altitude, config.mpc_altitude);
@@ -29,6 +30,8 @@ void FlightCore::init(const CoreConfig* config, const CoreTables* tables,
     pid_[a].reset();
   }
   governor_.init(&config->governor, position);
+  yaw_.setZero();
+  yaw_reference_rad_ = 0;
   own_reference_.fill_constant(position);
   takeoff_altitude_m_ = config->takeoff_altitude_m;
   out_ = CoreOutput{};
@@ -104,6 +107,16 @@ void FlightCore::estimate(const SensorSample& sample) {
   }
 }
 
+void FlightCore::control_yaw() {
+  // Propagate with the rate commanded last step, then command toward the heading reference.
+  yaw_ = tables_->yaw.a * yaw_ + tables_->yaw.b * out_.yaw_rate_rad_s;
+  const YawConfig& c = config_->yaw;
+  Real rate = c.heading_gain * (yaw_reference_rad_ - yaw_[0]) - c.rate_damping * yaw_[1];
+  rate = rate > c.max_rate_rad_s ? c.max_rate_rad_s : (rate < -c.max_rate_rad_s ? -c.max_rate_rad_s : rate);
+  out_.yaw_rate_rad_s = rate;
+  out_.yaw_rad = yaw_[0];
+}
+
 void FlightCore::ground_state() {
   for (int a = 0; a < kAxes; ++a) {
     StateVec x = StateVec::Zero();
@@ -114,6 +127,8 @@ void FlightCore::ground_state() {
     out_.input[a] = 0;
   }
   out_.input[2] = config_->mpc_altitude.input_min;  // motors at idle
+  out_.yaw_rate_rad_s = 0;
+  yaw_[1] = 0;
 }
 
 void FlightCore::control(const ReferenceWindow& raw) {
@@ -153,6 +168,7 @@ const CoreOutput& FlightCore::step(const SensorSample& sample, const ReferenceWi
       for (int a = 0; a < kAxes; ++a) out_.input[a] = pilot_input_[a];
     } else {
       control(trajectory);
+      control_yaw();
     }
     const StateVec& z = kf_[2].state();
     if (mode == FlightMode::kTakeoff &&

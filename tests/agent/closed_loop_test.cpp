@@ -182,3 +182,23 @@ TEST(ClosedLoop, EveryShippedExperimentFliesWithBothControllers) {
     }
   }
 }
+
+TEST(ClosedLoop, HeadingHoldTurnsToTheCommandedHeading) {
+  const agent::ExperimentSpec spec = experiment("hover");
+  fw::CoreTables tables;
+  agent::build_tables(spec.vehicle, tables);
+  agent::SimVehicle sim(spec.vehicle, tables, {0, 0, 1}, fw::FlightMode::kHold, 4);
+  fw::ReferenceWindow unused;
+  unused.fill_constant(std::array<fw::Real, 3>{0, 0, 1}.data());
+  sim.core().set_heading(0.8f);
+  double peak_rate = 0;
+  for (int k = 0; k < 900; ++k) {
+    const fw::CoreOutput& out = sim.step(unused, agent::Environment{});
+    peak_rate = std::max(peak_rate, std::fabs(static_cast<double>(out.yaw_rate_rad_s)));
+  }
+  // Dead-reckoned: the estimate and the truth agree only as far as the model matches the plant.
+  EXPECT_NEAR(sim.truth().yaw_rad, 0.8, 0.08);
+  EXPECT_NEAR(sim.core().output().yaw_rad, 0.8, 0.01);
+  EXPECT_LE(peak_rate, spec.vehicle.core.yaw.max_rate_rad_s + 1e-6);
+  EXPECT_NEAR(sim.truth().position_m[2], 1.0, 0.05);
+}

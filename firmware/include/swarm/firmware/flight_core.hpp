@@ -17,6 +17,15 @@ namespace swarm::fw {
 
 enum class ControllerKind : std::uint8_t { kMpc, kPid };
 
+// Yaw is not measured on the reference vehicle (its board holds heading with a gyro): the core
+// dead-reckons it with the 2-state model and closes a PD on that estimate (thesis ch. 3.3, 6).
+struct YawConfig {
+  YawModelParams model;
+  Real heading_gain = 1;       // 1/s: commanded rate per rad of heading error
+  Real rate_damping = Real(0.2);  // commanded rate per rad/s of estimated rate
+  Real max_rate_rad_s = 1;
+};
+
 struct CoreConfig {
   Real period_s = Real(0.0114);
   AxisModelParams horizontal;
@@ -27,6 +36,7 @@ struct CoreConfig {
   MpcConfig mpc_altitude;
   PidConfig pid_horizontal;
   PidConfig pid_altitude;
+  YawConfig yaw;
   ControllerKind controller = ControllerKind::kMpc;
   Real takeoff_altitude_m = 1;
   Real takeoff_tolerance_m = Real(0.05);   // within this of the target altitude: takeoff complete
@@ -39,6 +49,7 @@ struct CoreTables {
   AxisModel altitude;
   MpcTables mpc_horizontal;
   MpcTables mpc_altitude;
+  YawModel yaw;
 
   MpcBuildError build(const CoreConfig& config);
   const AxisModel& model(int axis) const { return axis == 2 ? altitude : horizontal; }
@@ -64,6 +75,8 @@ struct AxisReport {
 
 struct CoreOutput {
   Real input[kAxes] = {0, 0, 0};  // x: roll-like axis input, y: pitch-like, z: collective thrust
+  Real yaw_rate_rad_s = 0;        // commanded yaw rate
+  Real yaw_rad = 0;               // dead-reckoned heading
   AxisReport axis[kAxes];
   FlightMode mode = FlightMode::kDisarmed;
 };
@@ -79,6 +92,7 @@ class FlightCore {
   ModeTransition request(ModeRequest r);
   void set_takeoff_altitude(Real altitude_m) { takeoff_altitude_m_ = altitude_m; }
   void set_pilot_input(const Real input[kAxes]);
+  void set_heading(Real yaw_rad) { yaw_reference_rad_ = yaw_rad; }
 
   FlightMode mode() const { return modes_.mode(); }
   const CoreOutput& output() const { return out_; }
@@ -90,6 +104,7 @@ class FlightCore {
   void on_mode_entered(FlightMode from);
   void ground_state();
   void control(const ReferenceWindow& raw);
+  void control_yaw();
 
   const CoreConfig* config_ = nullptr;
   const CoreTables* tables_ = nullptr;
@@ -101,6 +116,8 @@ class FlightCore {
   ReferenceWindow own_reference_;  // hold point, takeoff or landing target
   ReferenceWindow governed_;
   Real pilot_input_[kAxes] = {0, 0, 0};
+  Eigen::Matrix<Real, 2, 1> yaw_ = Eigen::Matrix<Real, 2, 1>::Zero();  // heading, rate
+  Real yaw_reference_rad_ = 0;
   Real takeoff_altitude_m_ = 1;
   Real hover_input_ = 0;
   CoreOutput out_;
