@@ -1,5 +1,6 @@
 swarm_test(config_reader_test unit config_reader_test.cpp LIBS swarm_agent_lib)
-swarm_test(sensors_plant_test unit sensors_plant_test.cpp LIBS swarm_agent_lib)
+swarm_test(plant_test unit plant_test.cpp LIBS swarm_agent_lib)
+swarm_test(sensors_test unit sensors_test.cpp LIBS swarm_agent_lib)
 swarm_test(closed_loop_test unit closed_loop_test.cpp LIBS swarm_agent_lib)
 swarm_test(cli_experiment_test unit cli_experiment_test.cpp LIBS swarm_agent_lib)
 add_dependencies(cli_experiment_test swarm-agent)

@@ -639,5 +639,42 @@ TEST(KalmanAltitude, ClimbAtConstantRateIsTracked) {
   EXPECT_LT(std::abs(static_cast<double>(kf.state()[kAcc])), 0.6 * acc_half);
 }
 
+TEST(KalmanAltitude, ShortSonarReadingBoundsTheEstimateFromAbove) {
+  const AxisModel model = AxisModel::make(altitude_params());
+  KalmanConfig cfg = altitude_config();
+  cfg.below_range_is_bound = true;
+  StateVec x0 = StateVec::Zero();
+  x0[kPos] = 1.0f;  // the estimate believes 1 m while the vehicle sits in the sonar's blind zone
+  x0[kAccInput] = 9.8f;
+  AxisKalmanFilter f;
+  f.init(&model, &cfg, x0);
+  for (int k = 0; k < 50; ++k) {
+    f.predict(model.steady_input(9.8f));
+    EXPECT_EQ(f.correct(0.2f), SampleVerdict::kOutOfRange);  // "closer than 0.3 m"
+  }
+  EXPECT_LT(f.state()[kPos], 0.4f);
+  // Used only while the estimate was above the bound.
+  const std::uint32_t bounded = f.counters().bounded;
+  EXPECT_GT(bounded, 5u);
+  EXPECT_LT(bounded, 50u);
+  EXPECT_EQ(f.counters().out_of_range, 50u);
+  EXPECT_EQ(f.counters().accepted, 0u);
+  // No echo at all (0) says nothing, and an estimate already below the bound is left alone.
+  f.predict(model.steady_input(9.8f));
+  const StateVec predicted = f.state();
+  EXPECT_EQ(f.correct(0.0f), SampleVerdict::kOutOfRange);
+  expect_state_eq(f.state(), predicted);
+  EXPECT_EQ(f.correct(0.25f), SampleVerdict::kOutOfRange);
+  EXPECT_EQ(f.counters().bounded, bounded);
+  // Without the option a short reading is only rejected.
+  cfg.below_range_is_bound = false;
+  AxisKalmanFilter g;
+  g.init(&model, &cfg, x0);
+  g.predict(model.steady_input(9.8f));
+  const StateVec g_predicted = g.state();
+  g.correct(0.2f);
+  expect_state_eq(g.state(), g_predicted);
+}
+
 }  // namespace
 }  // namespace swarm::fw
