@@ -93,8 +93,13 @@ int run(const Options& o) {
   }
 
   std::vector<ExperimentResult> results[2];
+  const fs::path csv_tmp = o.csv + ".partial";
+  // A run that fails leaves no half-written CSV behind.
+  const auto discard_partial = [&] {
+    std::error_code ec;
+    if (!o.csv.empty()) fs::remove(csv_tmp, ec);
+  };
   try {
-    const fs::path csv_tmp = o.csv + ".partial";
     std::unique_ptr<std::ofstream> csv;
     if (!o.csv.empty()) {
       csv = std::make_unique<std::ofstream>(csv_tmp);
@@ -118,15 +123,18 @@ int run(const Options& o) {
     if (csv) {
       csv->close();
       if (!*csv) {
+        discard_partial();
         spdlog::error("writing {} failed", csv_tmp.string());
         return 1;
       }
       fs::rename(csv_tmp, o.csv);
     }
   } catch (const ConfigError& e) {
+    discard_partial();
     spdlog::error("{}", e.what());
     return 2;
   } catch (const std::exception& e) {
+    discard_partial();
     spdlog::error("experiment failed: {}", e.what());
     return 1;
   }

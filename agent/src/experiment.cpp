@@ -149,10 +149,8 @@ ExperimentResult run_experiment(const ExperimentSpec& spec, fw::ControllerKind c
   const double u_min = controller == fw::ControllerKind::kMpc ? mpc.input_min : pid.input_min;
   const double u_max = controller == fw::ControllerKind::kMpc ? mpc.input_max : pid.input_max;
   // Disturbance-step bookkeeping (fan experiments): estimate on the fan's main axis.
-  int fan_axis = 0;
-  for (int i = 1; i < 2; ++i) {
-    if (std::fabs(spec.wind.fan_wind_m_s[i]) > std::fabs(spec.wind.fan_wind_m_s[fan_axis])) fan_axis = i;
-  }
+  const int fan_axis =
+      std::fabs(spec.wind.fan_wind_m_s[1]) > std::fabs(spec.wind.fan_wind_m_s[0]) ? 1 : 0;
   std::vector<std::pair<double, double>> fan_trace;  // (t, disturbance estimate)
   Running steady;
   if (csv) csv_header(*csv);

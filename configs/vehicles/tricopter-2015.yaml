@@ -1,4 +1,4 @@
-# tricopter-2015: the vehicle of the 2015 thesis (../../../shared/reference/, numbers in seed-numbers.md).
+# tricopter-2015: the vehicle of the 2015 master's thesis this project starts from (see README).
 # 450 g tricopter, KK2 board closing the attitude loop, px4flow optical flow + sonar as the only
 # sensors. Every key below is optional: the value shown is its default. Units are in the key names
 # or the comments. Inputs are PPM pulse offsets from the mean pulse, in hardware-timer units.
@@ -73,9 +73,9 @@ pid:                        # baseline cascade: position P -> velocity PI, accel
     velocity_gain: 3000     # [PPM units per m/s]
     velocity_integral_gain: 0  # [PPM units per m] (the sweep found the integral of no use here)
     acceleration_gain: 1200 # [PPM units per m/s^2]
-  altitude:
+  altitude:                 # hand-tuned, not swept: the experiments score horizontal tracking
     position_gain: 1.5
-    feedforward: 1.0
+    feedforward: 0.0
     speed_limit_m_s: 0.5
     velocity_gain: 100
     velocity_integral_gain: 20

@@ -3,5 +3,8 @@ swarm_test(flight_modes_test unit flight_modes_test.cpp LIBS swarm_firmware)
 swarm_test(kalman_filter_test unit kalman_filter_test.cpp LIBS swarm_firmware)
 swarm_test(governor_test unit governor_test.cpp LIBS swarm_firmware)
 swarm_test(mpc_test unit mpc_test.cpp LIBS swarm_firmware)
-# Replaces malloc to count allocations, so it lives in its own binary.
-swarm_test(no_heap_test unit no_heap_test.cpp LIBS swarm_agent_lib)
+# Replaces malloc to count allocations, so it lives in its own binary; sanitizers replace malloc
+# themselves, so the asan preset leaves it out.
+if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  swarm_test(no_heap_test unit no_heap_test.cpp LIBS swarm_agent_lib)
+endif()
