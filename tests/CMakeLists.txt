@@ -16,8 +16,8 @@ add_subdirectory(firmware)
 add_subdirectory(agent)
 
 # The flight core as built by the mcu preset keeps the core's rules (no runtime needs, no statics).
-add_test(NAME mcu_core_rules
-  COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-mcu-core.sh ${SWARM_MCU_CORE_LIB})
 set(SWARM_MCU_CORE_LIB ${PROJECT_SOURCE_DIR}/build-mcu/lib/libswarm_firmware.a CACHE FILEPATH
   "Flight core archive built by the mcu preset, checked by the mcu_core_rules test")
+add_test(NAME mcu_core_rules
+  COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-mcu-core.sh ${SWARM_MCU_CORE_LIB})
 set_tests_properties(mcu_core_rules PROPERTIES LABELS mcu)
