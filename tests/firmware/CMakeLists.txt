@@ -1,6 +1,7 @@
 swarm_test(box_qp_test unit box_qp_test.cpp LIBS swarm_firmware)
 swarm_test(flight_modes_test unit flight_modes_test.cpp LIBS swarm_firmware)
 swarm_test(kalman_filter_test unit kalman_filter_test.cpp LIBS swarm_firmware)
+swarm_test(kalman_disturbance_test unit kalman_disturbance_test.cpp LIBS swarm_firmware)
 swarm_test(governor_test unit governor_test.cpp LIBS swarm_firmware)
 swarm_test(mpc_test unit mpc_test.cpp LIBS swarm_firmware)
 # Replaces malloc to count allocations, so it lives in its own binary; sanitizers replace malloc
