@@ -19,5 +19,9 @@ target_include_directories(swarm_agent_lib PUBLIC include)
 target_link_libraries(swarm_agent_lib PUBLIC swarm_firmware yaml-cpp spdlog::spdlog nlohmann_json::nlohmann_json
   PRIVATE swarm_warnings)
 
-add_executable(swarm-agent src/main.cpp src/cli_experiment.cpp src/cli_tune_pid.cpp)
-target_link_libraries(swarm-agent PRIVATE swarm_agent_lib CLI11::CLI11 swarm_warnings)
+# The vehicle on DDS.
+add_library(swarm_agent_dds STATIC src/vehicle_node.cpp)
+target_link_libraries(swarm_agent_dds PUBLIC swarm_agent_lib swarm_dds PRIVATE swarm_warnings)
+
+add_executable(swarm-agent src/main.cpp src/cli_experiment.cpp src/cli_tune_pid.cpp src/cli_run.cpp)
+target_link_libraries(swarm-agent PRIVATE swarm_agent_dds CLI11::CLI11 swarm_warnings)

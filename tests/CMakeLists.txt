@@ -14,6 +14,7 @@ endfunction()
 
 add_subdirectory(firmware)
 add_subdirectory(agent)
+add_subdirectory(system)
 
 # The flight core as built by the mcu preset keeps the core's rules (no runtime needs, no statics).
 set(SWARM_MCU_CORE_LIB ${PROJECT_SOURCE_DIR}/build-mcu/lib/libswarm_firmware.a CACHE FILEPATH

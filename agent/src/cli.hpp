@@ -7,6 +7,8 @@
 #include <functional>
 #include <string>
 
+#include "swarm/idl/dds.hpp"
+
 namespace swarm::agent::cli {
 
 struct Command {
@@ -16,8 +18,9 @@ struct Command {
 
 Command add_experiment(CLI::App& app);
 Command add_tune_pid(CLI::App& app);
+Command add_run(CLI::App& app);
 
-// The configs/ folder: $SWARM_CONFIG_DIR, else next to the source tree the binary was built from.
-std::string config_dir();
+// The configs/ folder (see swarm::idl::config_dir).
+using idl::config_dir;
 
 }  // namespace swarm::agent::cli

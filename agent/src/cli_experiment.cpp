@@ -15,18 +15,6 @@ namespace swarm::agent::cli {
 
 namespace fs = std::filesystem;
 
-std::string config_dir() {
-  if (const char* env = std::getenv("SWARM_CONFIG_DIR")) return env;
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    // build/bin/swarm-agent -> configs/
-    const fs::path candidate = exe.parent_path().parent_path().parent_path() / "configs";
-    if (fs::is_directory(candidate)) return candidate.string();
-  }
-  return "configs";
-}
-
 namespace {
 
 struct Options {

@@ -1,0 +1,110 @@
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <memory>
+#include <sstream>
+#include <thread>
+
+#include "cli.hpp"
+#include "swarm/agent/vehicle_node.hpp"
+
+namespace swarm::agent::cli {
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop = true; }
+
+struct Options {
+  int id = 0;
+  std::string vehicle;
+  int domain = -1;
+  std::string controller;
+  std::vector<double> start{0, 0, 0};
+  double speed = 1.0;
+  double telemetry_hz = 20;
+  double status_hz = 5;
+  std::uint64_t seed = 0;
+  double duration_s = 0;
+};
+
+int run(const Options& o) {
+  VehicleConfig vehicle;
+  fw::CoreTables tables;
+  try {
+    vehicle = load_vehicle(o.vehicle.empty() ? config_dir() + "/vehicles/tricopter-2015.yaml"
+                                             : o.vehicle);
+    if (o.controller == "pid") vehicle.core.controller = fw::ControllerKind::kPid;
+    if (o.controller == "mpc") vehicle.core.controller = fw::ControllerKind::kMpc;
+    build_tables(vehicle, tables);
+  } catch (const ConfigError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  }
+  try {
+    idl::load_qos_profiles();
+    const int domain = o.domain >= 0 ? o.domain : idl::default_domain();
+    idl::Participant participant(domain, "swarm-agent " + std::to_string(o.id));
+    const Vec3 start{o.start[0], o.start[1], o.start[2]};
+    VehicleNode node(participant, vehicle, tables, static_cast<std::uint16_t>(o.id), start,
+                     o.seed ? o.seed : static_cast<std::uint64_t>(o.id));
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    spdlog::info("vehicle {} ({}) on domain {}, speed {}x", o.id, vehicle.name, domain, o.speed);
+
+    using clock = std::chrono::steady_clock;
+    const auto t0 = clock::now();
+    const auto wall_period = std::chrono::duration<double>(vehicle.core.period_s / o.speed);
+    const auto telemetry_every = std::chrono::duration<double>(1.0 / o.telemetry_hz);
+    const auto status_every = std::chrono::duration<double>(1.0 / o.status_hz);
+    auto next_telemetry = t0, next_status = t0;
+    while (!g_stop) {
+      const auto now = clock::now();
+      const double sim_t = std::chrono::duration<double>(now - t0).count() * o.speed;
+      if (o.duration_s > 0 && sim_t >= o.duration_s) break;
+      node.advance_to(sim_t);
+      const auto stamp = static_cast<std::uint64_t>(sim_t * 1e9);
+      if (now >= next_telemetry) {
+        node.publish_telemetry(stamp);
+        next_telemetry += std::chrono::duration_cast<clock::duration>(telemetry_every);
+      }
+      if (now >= next_status) {
+        node.publish_status(stamp);
+        next_status += std::chrono::duration_cast<clock::duration>(status_every);
+      }
+      std::this_thread::sleep_until(now + std::chrono::duration_cast<clock::duration>(wall_period));
+    }
+    spdlog::info("vehicle {} stopping", o.id);
+  } catch (const idl::DdsError& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+Command add_run(CLI::App& app) {
+  auto o = std::make_shared<Options>();
+  CLI::App* sub = app.add_subcommand("run", "Fly one simulated vehicle in real time on DDS");
+  sub->add_option("--id", o->id, "Vehicle id (1-65535)")->required()->check(CLI::Range(1, 65535));
+  sub->add_option("--vehicle", o->vehicle, "Vehicle file (default configs/vehicles/tricopter-2015.yaml)");
+  sub->add_option("--domain", o->domain, "DDS domain (default $SWARM_DOMAIN, else 0)")
+      ->check(CLI::Range(0, 232));
+  sub->add_option("--controller", o->controller, "Override the vehicle file's controller")
+      ->check(CLI::IsMember({"mpc", "pid"}));
+  sub->add_option("--start", o->start, "Start position x,y,z [m] (on the ground: z = 0)")
+      ->delimiter(',')->expected(3);
+  sub->add_option("--speed", o->speed, "Run K times faster than real time")
+      ->check(CLI::Range(0.01, 100.0));
+  sub->add_option("--telemetry-hz", o->telemetry_hz, "Telemetry rate (wall clock)")
+      ->check(CLI::Range(0.1, 500.0));
+  sub->add_option("--seed", o->seed, "Seed of sensor noise (default: the id)");
+  sub->add_option("--duration", o->duration_s, "Stop after this much simulated time [s] (0: run until signalled)")
+      ->check(CLI::NonNegativeNumber);
+  return {sub, [o] { return run(*o); }};
+}
+
+}  // namespace swarm::agent::cli

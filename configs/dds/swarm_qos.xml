@@ -1,0 +1,110 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!-- QoS of every swarm participant, writer and reader. Code names a profile; it never sets QoS.
+     Load with SWARM_QOS_FILE or the default configs/dds/swarm_qos.xml. -->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <!-- UDP only, no shared memory: a process killed with SIGKILL leaves its shared-memory ports
+         behind, and the survivors stall on them for seconds; on loopback UDP costs little. -->
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>swarm_udp</transport_id>
+        <type>UDPv4</type>
+      </transport_descriptor>
+    </transport_descriptors>
+
+    <!-- Participants announce themselves every second and are dropped after 3 s of silence (the
+         default lease is 20 s): a ground station forgets a dead process quickly, while the
+         vehicle-level liveliness below (1 s) is what marks a vehicle LOST. -->
+    <participant profile_name="swarm_participant" is_default_profile="true">
+      <rtps>
+        <userTransports><transport_id>swarm_udp</transport_id></userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>3</sec><nanosec>0</nanosec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec><nanosec>0</nanosec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <!-- Telemetry: best effort, keep last 1. A late sample is worth less than the next one, and
+         a retransmission would only delay it. -->
+    <data_writer profile_name="telemetry_writer">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="telemetry_reader">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+
+    <!-- Status (heartbeat): reliable, keep last 1 per vehicle, and liveliness MANUAL_BY_TOPIC with
+         a 1 s lease. The vehicle's control loop writes it, so a hung loop (SIGSTOP, a deadlock)
+         stops the assertions exactly like a dead process: the reader sees liveliness lost within
+         1 s plus one announcement, well inside the 1.5 s the swarm requires. -->
+    <data_writer profile_name="status_writer">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <liveliness>
+          <kind>MANUAL_BY_TOPIC</kind>
+          <lease_duration><sec>1</sec><nanosec>0</nanosec></lease_duration>
+        </liveliness>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="status_reader">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <liveliness>
+          <kind>MANUAL_BY_TOPIC</kind>
+          <lease_duration><sec>1</sec><nanosec>0</nanosec></lease_duration>
+        </liveliness>
+      </qos>
+    </data_reader>
+
+    <!-- Commands and their acknowledgements: reliable, keep last 32 per key, volatile. A command
+         must not be lost, but one sent before a vehicle existed must not be executed when it
+         appears. -->
+    <data_writer profile_name="command_writer">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>32</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="command_reader">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>32</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+
+    <!-- Trajectories: reliable and transient-local, keep last 1 per vehicle, so a vehicle that
+         restarts (or joins late) receives its current plan. -->
+    <data_writer profile_name="trajectory_writer">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="trajectory_reader">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_reader>
+  </profiles>
+</dds>

@@ -1,0 +1,60 @@
+// What the ground station knows of the swarm: every vehicle seen on DDS, its latest telemetry and
+// status, and whether it is alive. Liveliness comes from the status topic's QoS (the vehicle's
+// control loop asserts it); a vehicle whose status writer loses liveliness is LOST until it
+// writes again. Two processes claiming one id are a CONFLICT.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <string>
+
+#include "swarm/idl/dds.hpp"
+
+namespace swarm::gs {
+
+enum class VehicleState { kOk, kLost, kConflict };
+const char* to_string(VehicleState s);
+const char* to_string(msg::FlightMode m);
+
+struct VehicleView {
+  std::uint16_t id = 0;
+  std::optional<msg::Telemetry> telemetry;
+  std::optional<msg::Status> status;
+  std::chrono::steady_clock::time_point last_seen{};
+  std::set<std::uint64_t> instances;  // process instances seen with this id
+  bool alive = true;
+  idl::dds::InstanceHandle_t status_writer;  // the writer whose liveliness is this vehicle's
+  VehicleState state() const;
+};
+
+class SwarmView {
+ public:
+  explicit SwarmView(idl::Participant& participant);
+  // Takes everything that arrived. Call it from the thread that owns the view.
+  void poll();
+  const std::map<std::uint16_t, VehicleView>& vehicles() const { return vehicles_; }
+  // Number of vehicles that have sent a status.
+  std::size_t with_status() const;
+
+ private:
+  // Liveliness changes arrive on a DDS thread; they are queued and applied in poll().
+  struct LivelinessListener : idl::dds::DataReaderListener {
+    void on_liveliness_changed(idl::dds::DataReader*,
+                               const idl::dds::LivelinessChangedStatus& status) override;
+    std::mutex mutex;
+    std::deque<std::pair<idl::dds::InstanceHandle_t, bool>> events;  // writer, alive
+  };
+
+  VehicleView& at(std::uint16_t id);
+  LivelinessListener liveliness_;
+  idl::dds::DataReader* telemetry_;
+  idl::dds::DataReader* status_;
+  std::map<std::uint16_t, VehicleView> vehicles_;
+};
+
+}  // namespace swarm::gs

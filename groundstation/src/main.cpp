@@ -1,0 +1,193 @@
+// swarm-gs: the ground station. Sees the swarm on DDS and commands it.
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "swarm/groundstation/commander.hpp"
+#include "swarm/groundstation/swarm_view.hpp"
+
+namespace {
+
+using namespace swarm;
+using clock_type = std::chrono::steady_clock;
+
+struct Common {
+  int domain = -1;
+  double wait_s = 2.0;
+};
+
+nlohmann::json vec(const msg::Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
+// Watches the swarm for wait_s seconds (or until `until` is true).
+void observe(gs::SwarmView& view, double wait_s, const std::function<bool()>& until = nullptr) {
+  const auto end = clock_type::now() + std::chrono::duration_cast<clock_type::duration>(
+                                           std::chrono::duration<double>(wait_s));
+  while (clock_type::now() < end) {
+    view.poll();
+    if (until && until()) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+}
+
+int status(const Common& c, bool json) {
+  idl::Participant participant(c.domain, "swarm-gs status");
+  gs::SwarmView view(participant);
+  observe(view, c.wait_s);
+  const auto now = clock_type::now();
+  if (json) {
+    nlohmann::json out = nlohmann::json::array();
+    for (const auto& [id, v] : view.vehicles()) {
+      nlohmann::json j;
+      j["id"] = id;
+      j["mode"] = v.status ? gs::to_string(v.status->mode())
+                           : (v.telemetry ? gs::to_string(v.telemetry->mode()) : "unknown");
+      j["state"] = gs::to_string(v.state());
+      j["link"] = v.status && v.status->link() == msg::LINK_XBEE ? "xbee" : "dds";
+      if (v.telemetry) {
+        j["position_m"] = vec(v.telemetry->position_m());
+        j["velocity_m_s"] = vec(v.telemetry->velocity_m_s());
+        j["disturbance_m_s2"] = vec(v.telemetry->disturbance_m_s2());
+        j["reference_m"] = vec(v.telemetry->reference_m());
+      } else {
+        j["position_m"] = j["velocity_m_s"] = j["disturbance_m_s2"] = j["reference_m"] = nullptr;
+      }
+      j["last_seen_s"] = std::chrono::duration<double>(now - v.last_seen).count();
+      out.push_back(j);
+    }
+    std::cout << out.dump() << '\n';
+    return 0;
+  }
+  std::cout << fmt::format("{:>5} {:<15} {:<8} {:<4} {:>22} {:>8} {:>8}\n", "id", "mode", "state",
+                           "link", "position_m", "dist_y", "age_s");
+  for (const auto& [id, v] : view.vehicles()) {
+    std::string pos = "-";
+    double dist = 0;
+    if (v.telemetry) {
+      const msg::Vec3& p = v.telemetry->position_m();
+      pos = fmt::format("{:6.2f} {:6.2f} {:6.2f}", p.x(), p.y(), p.z());
+      dist = v.telemetry->disturbance_m_s2().y();
+    }
+    std::cout << fmt::format("{:>5} {:<15} {:<8} {:<4} {:>22} {:8.3f} {:8.2f}\n", id,
+                             v.status ? gs::to_string(v.status->mode()) : "unknown",
+                             gs::to_string(v.state()),
+                             v.status && v.status->link() == msg::LINK_XBEE ? "xbee" : "dds", pos,
+                             dist, std::chrono::duration<double>(now - v.last_seen).count());
+  }
+  return 0;
+}
+
+int command(const Common& c, const std::string& agents, msg::CommandKind kind, float altitude,
+            double timeout_s) {
+  std::vector<std::uint16_t> targets;
+  try {
+    targets = gs::parse_agents(agents);
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("--agents: {}", e.what());
+    return 2;
+  }
+  idl::Participant participant(c.domain, "swarm-gs command");
+  gs::SwarmView view(participant);
+  gs::Commander commander(participant);
+  if (targets.empty()) {  // "all": every vehicle that reports its status within the wait
+    observe(view, c.wait_s);
+    for (const auto& [id, v] : view.vehicles()) {
+      if (v.status) targets.push_back(id);
+    }
+    if (targets.empty()) {
+      spdlog::error("no vehicle answered on domain {} within {} s", c.domain, c.wait_s);
+      return 1;
+    }
+  }
+  const auto outcomes = commander.send(
+      targets, kind, altitude,
+      std::chrono::milliseconds(static_cast<long>(timeout_s * 1000)));
+  int failed = 0;
+  for (const auto& o : outcomes) {
+    switch (o.result) {
+      case gs::CommandOutcome::Result::kAccepted:
+        std::cout << fmt::format("vehicle {}: accepted ({})\n", o.id, gs::to_string(o.mode_after));
+        break;
+      case gs::CommandOutcome::Result::kRefused:
+        std::cout << fmt::format("vehicle {}: refused: {}\n", o.id, o.reason);
+        ++failed;
+        break;
+      case gs::CommandOutcome::Result::kNoAnswer:
+        std::cout << fmt::format("vehicle {}: no answer within {} s\n", o.id, timeout_s);
+        ++failed;
+        break;
+    }
+  }
+  return failed ? 1 : 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  spdlog::set_default_logger(spdlog::stderr_color_mt("swarm-gs"));
+  spdlog::set_pattern("[%H:%M:%S.%e] [%^%l%$] %v");
+  CLI::App app{"swarm-gs: ground station of the MAV swarm"};
+  app.require_subcommand(1);
+  app.fallthrough();
+  Common c;
+  app.add_option("--domain", c.domain, "DDS domain (default $SWARM_DOMAIN, else 0)")
+      ->check(CLI::Range(0, 232));
+
+  CLI::App* st = app.add_subcommand("status", "Every vehicle seen: mode, state, position, age");
+  bool json = false;
+  st->add_flag("--json", json, "Print one JSON array of vehicles");
+  st->add_option("--wait", c.wait_s, "Listen this long before answering [s]")
+      ->check(CLI::Range(0.0, 3600.0));
+
+  struct Cmd {
+    const char* name;
+    const char* help;
+    msg::CommandKind kind;
+  };
+  const Cmd cmds[] = {
+      {"arm", "Arm vehicles on the ground", msg::CMD_ARM},
+      {"disarm", "Disarm vehicles on the ground", msg::CMD_DISARM},
+      {"takeoff", "Take off to --altitude", msg::CMD_TAKEOFF},
+      {"hold", "Hold the current reference", msg::CMD_HOLD},
+      {"land", "Land where they are", msg::CMD_LAND},
+      {"emergency", "Emergency landing (final until touchdown)", msg::CMD_EMERGENCY_LAND},
+  };
+  std::string agents = "all";
+  float altitude = 0;
+  double timeout_s = 5;
+  std::vector<std::pair<CLI::App*, msg::CommandKind>> command_apps;
+  for (const Cmd& cmd : cmds) {
+    CLI::App* sub = app.add_subcommand(cmd.name, cmd.help);
+    sub->add_option("--agents", agents, "Targets: all, or ids and ranges like 1,3-5");
+    sub->add_option("--timeout", timeout_s, "Wait this long for acknowledgements [s]")
+        ->check(CLI::Range(0.1, 600.0));
+    sub->add_option("--wait", c.wait_s, "With --agents all: listen this long for vehicles [s]")
+        ->check(CLI::Range(0.0, 600.0));
+    if (cmd.kind == msg::CMD_TAKEOFF) {
+      sub->add_option("--altitude", altitude, "Target altitude [m] (default: the vehicle's)")
+          ->check(CLI::Range(0.3, 4.0));
+    }
+    command_apps.emplace_back(sub, cmd.kind);
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  try {
+    idl::load_qos_profiles();
+    if (c.domain < 0) c.domain = idl::default_domain();
+    if (st->parsed()) return status(c, json);
+    for (const auto& [sub, kind] : command_apps) {
+      if (sub->parsed()) return command(c, agents, kind, altitude, timeout_s);
+    }
+  } catch (const idl::DdsError& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+  return 2;
+}

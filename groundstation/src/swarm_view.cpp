@@ -1,0 +1,84 @@
+#include "swarm/groundstation/swarm_view.hpp"
+
+namespace swarm::gs {
+
+const char* to_string(VehicleState s) {
+  switch (s) {
+    case VehicleState::kOk: return "OK";
+    case VehicleState::kLost: return "LOST";
+    case VehicleState::kConflict: return "CONFLICT";
+  }
+  return "?";
+}
+
+const char* to_string(msg::FlightMode m) {
+  static const char* const names[] = {"disarmed", "armed",   "takeoff",        "hold",  "tracking",
+                                      "landing",  "landed",  "emergency_land", "manual"};
+  const auto i = static_cast<unsigned>(m);
+  return i < sizeof(names) / sizeof(names[0]) ? names[i] : "unknown";
+}
+
+VehicleState VehicleView::state() const {
+  if (instances.size() > 1 || (status && (status->health() & msg::kHealthDuplicateId))) {
+    return VehicleState::kConflict;
+  }
+  return alive ? VehicleState::kOk : VehicleState::kLost;
+}
+
+SwarmView::SwarmView(idl::Participant& p) {
+  telemetry_ = p.reader(p.topic<msg::TelemetryPubSubType>(idl::kTelemetryTopic), "telemetry_reader");
+  status_ = p.reader(p.topic<msg::StatusPubSubType>(idl::kStatusTopic), "status_reader",
+                     &liveliness_);
+}
+
+void SwarmView::LivelinessListener::on_liveliness_changed(
+    idl::dds::DataReader*, const idl::dds::LivelinessChangedStatus& status) {
+  std::lock_guard<std::mutex> lock(mutex);
+  if (status.not_alive_count_change > 0) events.emplace_back(status.last_publication_handle, false);
+  if (status.alive_count_change > 0) events.emplace_back(status.last_publication_handle, true);
+}
+
+VehicleView& SwarmView::at(std::uint16_t id) {
+  VehicleView& v = vehicles_[id];
+  v.id = id;
+  return v;
+}
+
+void SwarmView::poll() {
+  const auto now = std::chrono::steady_clock::now();
+  msg::Telemetry t;
+  while (idl::take_next(telemetry_, t)) {
+    VehicleView& v = at(t.vehicle_id());
+    v.telemetry = t;
+    v.last_seen = now;
+  }
+  // Status: every valid sample is a heartbeat of its writer.
+  msg::Status s;
+  idl::dds::SampleInfo info;
+  while (idl::take_next(status_, s, &info)) {
+    VehicleView& v = at(s.vehicle_id());
+    v.status = s;
+    v.instances.insert(s.instance());
+    v.status_writer = info.publication_handle;
+    v.alive = true;
+    v.last_seen = now;
+  }
+  std::deque<std::pair<idl::dds::InstanceHandle_t, bool>> events;
+  {
+    std::lock_guard<std::mutex> lock(liveliness_.mutex);
+    events.swap(liveliness_.events);
+  }
+  for (const auto& [writer, alive] : events) {
+    for (auto& [id, v] : vehicles_) {
+      if (v.status_writer == writer) v.alive = alive;
+    }
+  }
+}
+
+std::size_t SwarmView::with_status() const {
+  std::size_t n = 0;
+  for (const auto& [id, v] : vehicles_) n += v.status.has_value();
+  return n;
+}
+
+}  // namespace swarm::gs

@@ -1,0 +1,26 @@
+# DDS types: C++ generated from swarm_msgs.idl by fastddsgen at build time, never committed.
+find_package(fastcdr REQUIRED)
+find_package(fastrtps REQUIRED)
+find_program(FASTDDSGEN fastddsgen REQUIRED)
+
+set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/generated)
+set(gen_files ${gen_dir}/swarm_msgs.h ${gen_dir}/swarm_msgs.cxx
+              ${gen_dir}/swarm_msgsPubSubTypes.h ${gen_dir}/swarm_msgsPubSubTypes.cxx)
+add_custom_command(
+  OUTPUT ${gen_files}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${gen_dir}
+  COMMAND ${FASTDDSGEN} -replace -d ${gen_dir} ${CMAKE_CURRENT_SOURCE_DIR}/swarm_msgs.idl
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/swarm_msgs.idl
+  COMMENT "fastddsgen swarm_msgs.idl"
+  VERBATIM)
+
+add_library(swarm_idl STATIC ${gen_dir}/swarm_msgs.cxx ${gen_dir}/swarm_msgsPubSubTypes.cxx)
+# Generated code is not ours to warn about.
+target_include_directories(swarm_idl SYSTEM PUBLIC ${gen_dir})
+target_link_libraries(swarm_idl PUBLIC fastrtps fastcdr)
+set_target_properties(swarm_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# Topic and profile names, QoS loading and the participant every swarm process uses.
+add_library(swarm_dds STATIC src/dds.cpp)
+target_include_directories(swarm_dds PUBLIC include)
+target_link_libraries(swarm_dds PUBLIC swarm_idl PRIVATE swarm_warnings)

@@ -1,0 +1,95 @@
+// What every swarm process needs to meet on DDS: topic and QoS-profile names, loading the QoS
+// profiles, the domain, and a participant that owns its publisher, subscriber, topics and every
+// reader and writer it created, and deletes them all in one call.
+#pragma once
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <map>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "swarm_msgsPubSubTypes.h"
+
+namespace swarm::idl {
+
+namespace dds = eprosima::fastdds::dds;
+
+inline constexpr const char* kTelemetryTopic = "swarm/telemetry";
+inline constexpr const char* kStatusTopic = "swarm/status";
+inline constexpr const char* kCommandTopic = "swarm/command";
+inline constexpr const char* kCommandAckTopic = "swarm/command_ack";
+inline constexpr const char* kTrajectoryTopic = "swarm/trajectory";
+inline constexpr const char* kLinkStatsTopic = "swarm/link_stats";
+
+// Thrown when DDS refuses to create an entity or the QoS file cannot be used.
+class DdsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// The project's configs/ folder: $SWARM_CONFIG_DIR, else the one beside the build tree the running
+// binary came from (build/bin/..), else ./configs.
+std::string config_dir();
+
+// Loads the QoS profiles once per process: $SWARM_QOS_FILE, else config_dir()/dds/swarm_qos.xml.
+// Throws DdsError naming the file if it is missing or Fast DDS rejects it.
+void load_qos_profiles();
+
+// The domain: $SWARM_DOMAIN, else 0. Throws DdsError if the variable is not a domain id (0-232).
+int default_domain();
+
+class Participant {
+ public:
+  explicit Participant(int domain, const std::string& name);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  // The topic of that name, registering its type on first use.
+  template <class PubSubType>
+  dds::Topic* topic(const std::string& name) {
+    auto it = topics_.find(name);
+    if (it != topics_.end()) return it->second;
+    dds::TypeSupport type(new PubSubType());
+    if (participant_->find_type(type.get_type_name()).empty()) type.register_type(participant_);
+    dds::Topic* t = participant_->create_topic(name, type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+    if (!t) throw DdsError("cannot create topic " + name);
+    topics_[name] = t;
+    return t;
+  }
+
+  dds::DataWriter* writer(dds::Topic* topic, const std::string& profile,
+                          dds::DataWriterListener* listener = nullptr);
+  dds::DataReader* reader(dds::Topic* topic, const std::string& profile,
+                          dds::DataReaderListener* listener = nullptr);
+  dds::DomainParticipant* get() { return participant_; }
+
+ private:
+  dds::DomainParticipant* participant_ = nullptr;
+  dds::Publisher* publisher_ = nullptr;
+  dds::Subscriber* subscriber_ = nullptr;
+  std::map<std::string, dds::Topic*> topics_;
+};
+
+// Takes the next valid sample; false when none is left.
+template <class T>
+bool take_next(dds::DataReader* reader, T& sample, dds::SampleInfo* info_out = nullptr) {
+  dds::SampleInfo info;
+  while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+    if (info.valid_data) {
+      if (info_out) *info_out = info;
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace swarm::idl

@@ -1,0 +1,195 @@
+// The swarm on DDS with real processes: agent processes on loopback, commanded by the real swarm-gs
+// binary and watched by a ground-station view (SwarmView) in this test process. Each test uses a
+// DDS domain of its own so suites can run side by side.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "swarm/groundstation/swarm_view.hpp"
+
+extern char** environ;
+
+namespace {
+
+using namespace swarm;
+using clock_type = std::chrono::steady_clock;
+
+int unique_domain(int slot) { return 100 + static_cast<int>((::getpid() * 7 + slot) % 120); }
+
+struct CommandResult {
+  int status;
+  std::string out;
+};
+
+CommandResult gs(int domain, const std::string& args) {
+  const std::string cmd = std::string(SWARM_BIN_DIR) + "/swarm-gs --domain " +
+                          std::to_string(domain) + " " + args + " 2>&1";
+  CommandResult r{-1, ""};
+  FILE* p = ::popen(cmd.c_str(), "r");
+  std::array<char, 4096> buf{};
+  while (std::size_t n = std::fread(buf.data(), 1, buf.size(), p)) r.out.append(buf.data(), n);
+  const int raw = ::pclose(p);
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  return r;
+}
+
+class Swarm : public ::testing::Test {
+ protected:
+  void start(int domain, int count, double speed) {
+    domain_ = domain;
+    for (int id = 1; id <= count; ++id) {
+      const std::string bin = std::string(SWARM_BIN_DIR) + "/swarm-agent";
+      std::vector<std::string> args = {bin, "run", "--id", std::to_string(id), "--domain",
+                                       std::to_string(domain), "--speed", std::to_string(speed),
+                                       "--start", std::to_string(id) + ",0,0", "--log-level", "warn"};
+      std::vector<char*> argv;
+      for (auto& a : args) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      pid_t pid = 0;
+      ASSERT_EQ(::posix_spawn(&pid, bin.c_str(), nullptr, nullptr, argv.data(), environ), 0);
+      pids_.push_back(pid);
+    }
+    participant_ = std::make_unique<idl::Participant>(domain, "system test");
+    view_ = std::make_unique<gs::SwarmView>(*participant_);
+    ASSERT_TRUE(wait_for(10, [&] { return view_->with_status() == static_cast<std::size_t>(count); }))
+        << "not every agent was discovered";
+  }
+
+  void TearDown() override {
+    for (pid_t p : pids_) ::kill(p, SIGCONT);
+    for (pid_t p : pids_) ::kill(p, SIGTERM);
+    for (pid_t p : pids_) {
+      int st = 0;
+      for (int i = 0; i < 100 && ::waitpid(p, &st, WNOHANG) == 0; ++i) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+      if (::waitpid(p, &st, WNOHANG) == 0) {
+        ::kill(p, SIGKILL);
+        ::waitpid(p, &st, 0);
+      }
+    }
+  }
+
+  // Polls the view until pred() holds or timeout_s passes; true if it held.
+  bool wait_for(double timeout_s, const std::function<bool()>& pred) {
+    const auto end = clock_type::now() + std::chrono::milliseconds(static_cast<long>(timeout_s * 1000));
+    while (clock_type::now() < end) {
+      view_->poll();
+      if (pred()) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    view_->poll();
+    return pred();
+  }
+
+  const gs::VehicleView& vehicle(std::uint16_t id) { return view_->vehicles().at(id); }
+
+  int domain_ = 0;
+  std::vector<pid_t> pids_;
+  std::unique_ptr<idl::Participant> participant_;
+  std::unique_ptr<gs::SwarmView> view_;
+};
+
+bool all_of(const std::map<std::uint16_t, gs::VehicleView>& vehicles,
+            const std::function<bool(const gs::VehicleView&)>& f) {
+  for (const auto& [id, v] : vehicles) {
+    if (!f(v)) return false;
+  }
+  return !vehicles.empty();
+}
+
+TEST_F(Swarm, TakeoffHoldAndLandThreeVehicles) {
+  idl::load_qos_profiles();
+  start(unique_domain(0), 3, 4.0);
+  ASSERT_EQ(gs(domain_, "arm").status, 0);
+  const CommandResult takeoff = gs(domain_, "takeoff --altitude 1.2");
+  ASSERT_EQ(takeoff.status, 0) << takeoff.out;
+  EXPECT_NE(takeoff.out.find("vehicle 3: accepted (takeoff)"), std::string::npos) << takeoff.out;
+  // Every vehicle reaches the altitude within 5 cm and completes its takeoff (hold).
+  const bool up = wait_for(20, [&] {
+    return all_of(view_->vehicles(), [](const gs::VehicleView& v) {
+      return v.telemetry && v.telemetry->mode() == msg::MODE_HOLD &&
+             std::fabs(v.telemetry->position_m().z() - 1.2f) < 0.05f;
+    });
+  });
+  ASSERT_TRUE(up) << gs(domain_, "status").out;
+  // Each holds where it took off.
+  for (std::uint16_t id = 1; id <= 3; ++id) {
+    EXPECT_NEAR(vehicle(id).telemetry->position_m().x(), id, 0.1);
+  }
+  EXPECT_EQ(gs(domain_, "hold --agents 1-3").status, 0);
+  const CommandResult land = gs(domain_, "land --agents all");
+  ASSERT_EQ(land.status, 0) << land.out;
+  EXPECT_TRUE(wait_for(30, [&] {
+    return all_of(view_->vehicles(), [](const gs::VehicleView& v) {
+      return v.telemetry && v.telemetry->mode() == msg::MODE_LANDED;
+    });
+  })) << gs(domain_, "status").out;
+  EXPECT_EQ(gs(domain_, "disarm").status, 0);
+}
+
+TEST_F(Swarm, RefusedCommandReturnsItsReason) {
+  idl::load_qos_profiles();
+  start(unique_domain(1), 2, 2.0);
+  const CommandResult r = gs(domain_, "takeoff --agents 1,2");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.out.find("vehicle 1: refused: takeoff refused: vehicle is disarmed; arm it first"),
+            std::string::npos)
+      << r.out;
+  // A vehicle that does not exist does not answer, and is named.
+  const CommandResult missing = gs(domain_, "arm --agents 2,9 --timeout 1");
+  EXPECT_EQ(missing.status, 1);
+  EXPECT_NE(missing.out.find("vehicle 2: accepted (armed)"), std::string::npos) << missing.out;
+  EXPECT_NE(missing.out.find("vehicle 9: no answer"), std::string::npos) << missing.out;
+  EXPECT_EQ(gs(domain_, "arm --agents 1-x").status, 2);
+}
+
+TEST_F(Swarm, KilledVehicleIsLostWithinOneAndAHalfSecondsOthersFlyOn) {
+  idl::load_qos_profiles();
+  start(unique_domain(2), 3, 1.0);
+  ASSERT_TRUE(wait_for(3, [&] {
+    return all_of(view_->vehicles(), [](const gs::VehicleView& v) {
+      return v.state() == gs::VehicleState::kOk;
+    });
+  }));
+  const auto killed = clock_type::now();
+  ::kill(pids_[1], SIGKILL);
+  ASSERT_TRUE(wait_for(3, [&] { return vehicle(2).state() == gs::VehicleState::kLost; }));
+  const double lost_after = std::chrono::duration<double>(clock_type::now() - killed).count();
+  EXPECT_LE(lost_after, 1.5);
+  std::printf("vehicle 2 LOST %.3f s after SIGKILL\n", lost_after);
+  // The others are still alive and still sending telemetry.
+  const auto seen_1 = vehicle(1).last_seen;
+  wait_for(0.5, [] { return false; });
+  EXPECT_EQ(vehicle(1).state(), gs::VehicleState::kOk);
+  EXPECT_EQ(vehicle(3).state(), gs::VehicleState::kOk);
+  EXPECT_GT(vehicle(1).last_seen, seen_1);
+}
+
+TEST_F(Swarm, StoppedVehicleIsLostAndReturnsAfterSigcont) {
+  idl::load_qos_profiles();
+  start(unique_domain(3), 2, 1.0);
+  ASSERT_TRUE(wait_for(3, [&] { return vehicle(1).state() == gs::VehicleState::kOk; }));
+  const auto stopped = clock_type::now();
+  ::kill(pids_[0], SIGSTOP);
+  ASSERT_TRUE(wait_for(3, [&] { return vehicle(1).state() == gs::VehicleState::kLost; }));
+  const double lost_after = std::chrono::duration<double>(clock_type::now() - stopped).count();
+  EXPECT_LE(lost_after, 1.5);
+  std::printf("vehicle 1 LOST %.3f s after SIGSTOP\n", lost_after);
+  EXPECT_EQ(vehicle(2).state(), gs::VehicleState::kOk);
+  ::kill(pids_[0], SIGCONT);
+  EXPECT_TRUE(wait_for(3, [&] { return vehicle(1).state() == gs::VehicleState::kOk; }));
+}
+
+}  // namespace
