@@ -17,8 +17,9 @@ add_subdirectory(agent)
 add_subdirectory(system)
 
 # The flight core as built by the mcu preset keeps the core's rules (no runtime needs, no statics).
-set(SWARM_MCU_CORE_LIB ${PROJECT_SOURCE_DIR}/build-mcu/lib/libswarm_firmware.a CACHE FILEPATH
-  "Flight core archive built by the mcu preset, checked by the mcu_core_rules test")
+# The test rebuilds that tree first, so it never checks a stale archive.
+set(SWARM_MCU_BUILD_DIR ${PROJECT_SOURCE_DIR}/build-mcu CACHE PATH
+  "Build tree of the mcu preset, rebuilt and checked by the mcu_core_rules test")
 add_test(NAME mcu_core_rules
-  COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-mcu-core.sh ${SWARM_MCU_CORE_LIB})
+  COMMAND sh -c "cmake --build '${SWARM_MCU_BUILD_DIR}' && '${PROJECT_SOURCE_DIR}/scripts/check-mcu-core.sh' '${SWARM_MCU_BUILD_DIR}/lib/libswarm_firmware.a'")
 set_tests_properties(mcu_core_rules PROPERTIES LABELS mcu)

@@ -53,6 +53,10 @@ int run(const Options& o) {
     spdlog::error("--csv writes one run: use it with one FILE and without --compare");
     return 2;
   }
+  if (!o.csv.empty() && fs::is_directory(o.csv)) {
+    spdlog::error("--csv {}: is a directory; give a file name", o.csv);
+    return 2;
+  }
   std::vector<std::string> files;
   if (o.all) {
     const std::string dir = o.dir.empty() ? config_dir() + "/experiments" : o.dir;
@@ -61,6 +65,10 @@ int run(const Options& o) {
       return 2;
     }
     files = experiment_files(dir);
+    if (files.empty()) {
+      spdlog::error("experiment folder {} holds no .yaml file", dir);
+      return 2;
+    }
   } else {
     files.push_back(o.file);
   }
@@ -157,7 +165,8 @@ Command add_experiment(CLI::App& app) {
   sub->add_flag("--compare", o->compare, "Run MPC and PID and print them side by side");
   sub->add_option("--controller", o->controller, "Controller to fly")
       ->check(CLI::IsMember({"mpc", "pid"}));
-  sub->add_option("--seed", o->seed, "Seed of sensor noise and wind (same seed, same result)");
+  sub->add_option("--seed", o->seed, "Seed of sensor noise and wind (same seed, same result)")
+      ->check(CLI::NonNegativeNumber);
   sub->add_flag("--json", o->json, "Print the result as one JSON object");
   sub->add_option("--csv", o->csv, "Write every control step of the run to this CSV file");
   return {sub, [o] { return run(*o); }};

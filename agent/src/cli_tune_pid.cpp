@@ -15,6 +15,7 @@ namespace {
 struct Options {
   std::vector<std::string> experiments{"hover", "sine", "circle", "wind"};
   std::uint64_t seed = 1;
+  std::string dir;
   int show = 5;
   bool json = false;
 };
@@ -23,7 +24,8 @@ int run(const Options& o) {
   std::vector<ExperimentSpec> specs;
   try {
     for (const std::string& name : o.experiments) {
-      specs.push_back(load_experiment(config_dir() + "/experiments/" + name + ".yaml"));
+      const std::string folder = o.dir.empty() ? config_dir() + "/experiments" : o.dir;
+      specs.push_back(load_experiment(folder + "/" + name + ".yaml"));
     }
   } catch (const ConfigError& e) {
     spdlog::error("{}", e.what());
@@ -83,7 +85,8 @@ Command add_tune_pid(CLI::App& app) {
       "tune-pid", "Grid-sweep the PID baseline's horizontal gains on the reference experiments");
   sub->add_option("--experiments", o->experiments, "Experiments to score on (names in configs/experiments)")
       ->delimiter(',');
-  sub->add_option("--seed", o->seed, "Seed of every run");
+  sub->add_option("--dir", o->dir, "Experiments folder (default: configs/experiments)");
+  sub->add_option("--seed", o->seed, "Seed of every run")->check(CLI::NonNegativeNumber);
   sub->add_option("--show", o->show, "How many of the best candidates to print")->check(CLI::PositiveNumber);
   sub->add_flag("--json", o->json, "Print the best candidates as one JSON object");
   return {sub, [o] { return run(*o); }};

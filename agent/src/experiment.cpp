@@ -59,8 +59,9 @@ struct Running {
   AxisStats stats_cm() const {
     if (n == 0) return {};
     const double mean = sum / static_cast<double>(n);
-    const double var = std::max(0.0, sum_sq / static_cast<double>(n) - mean * mean);
-    return {100 * std::sqrt(var), 100 * max_abs};
+    const double mean_sq = sum_sq / static_cast<double>(n);
+    const double var = std::max(0.0, mean_sq - mean * mean);
+    return {100 * std::sqrt(var), 100 * max_abs, 100 * std::sqrt(mean_sq)};
   }
 };
 
@@ -82,7 +83,7 @@ ExperimentSpec load_experiment(const std::string& path) {
   s.name = root.string("name", std::filesystem::path(path).stem().string());
   s.description = root.string("description", "");
   s.duration_s = root.required_number("duration_s", 0.1, 1e5);
-  s.metrics_start_s = root.number("metrics_start_s", 0.0, 0.0, s.duration_s);
+  s.metrics_start_s = root.number("metrics_start_s", 0.0, 0.0, 0.9 * s.duration_s);
   const std::string vehicle_rel = root.string("vehicle", "../vehicles/tricopter-2015.yaml");
   const std::filesystem::path vehicle_path =
       std::filesystem::path(path).parent_path() / vehicle_rel;
@@ -102,8 +103,9 @@ ExperimentSpec load_experiment(const std::string& path) {
   if (w.has("fan")) {
     const ConfigNode f = w.child("fan");
     s.wind.fan = true;
-    s.wind.fan_start_s = f.required_number("start_s", 0.0, s.duration_s);
-    s.wind.fan_stop_s = f.required_number("stop_s", s.wind.fan_start_s, 1e6);
+    // The figures need 2 s before the fan, 15 s to settle and 5 s to take its final level.
+    s.wind.fan_start_s = f.required_number("start_s", 2.0, s.duration_s - 20);
+    s.wind.fan_stop_s = f.required_number("stop_s", s.wind.fan_start_s + 20, s.duration_s);
     s.wind.fan_wind_m_s = read_vec3(f, "wind_m_s", {0, 1, 0}, 50);
   }
   for (const ConfigNode& p : w.children("pushes")) {
@@ -140,7 +142,7 @@ ExperimentResult run_experiment(const ExperimentSpec& spec, fw::ControllerKind c
   r.steps = steps;
 
   Running track[2], truth[2];
-  double drift_max = 0, drift_end = 0;
+  double drift_max = 0;
   std::uint64_t qp_sum = 0, qp_n = 0;
   double activity_sq = 0, last_input[2] = {0, 0};
   std::uint64_t saturated = 0;
@@ -162,11 +164,16 @@ ExperimentResult run_experiment(const ExperimentSpec& spec, fw::ControllerKind c
     const fw::CoreOutput& out = sim.step(reference.window(), env);
     reference.advance();
 
+    if (!out.axis[0].estimate.allFinite() || !out.axis[1].estimate.allFinite() ||
+        !out.axis[2].estimate.allFinite() || !std::isfinite(before.position_m[0]) ||
+        !std::isfinite(before.position_m[1]) || !std::isfinite(before.position_m[2])) {
+      throw std::runtime_error(spec.name + " diverged at t = " + std::to_string(t) +
+                               " s (non-finite state): check the vehicle's model and plant");
+    }
     const double dx = out.axis[0].estimate[fw::kPos] - before.position_m[0];
     const double dy = out.axis[1].estimate[fw::kPos] - before.position_m[1];
     const double drift = std::sqrt(dx * dx + dy * dy);
     drift_max = std::max(drift_max, drift);
-    drift_end = drift;
     if (t >= spec.metrics_start_s) {
       for (int a = 0; a < 2; ++a) {
         track[a].add(out.axis[a].estimate[fw::kPos] - out.axis[a].reference_m);
@@ -211,7 +218,7 @@ ExperimentResult run_experiment(const ExperimentSpec& spec, fw::ControllerKind c
     r.true_tracking[a] = truth[a].stats_cm();
   }
   r.drift_max_cm = 100 * drift_max;
-  r.drift_per_min_cm = 100 * drift_end / (spec.duration_s / 60.0);
+  r.drift_per_min_cm = 100 * drift_max / (spec.duration_s / 60.0);
   r.input_activity = std::sqrt(activity_sq / std::max<double>(1, 2.0 * static_cast<double>(steps - 1)));
   r.input_saturated_fraction = static_cast<double>(saturated) / std::max<double>(1, 2.0 * static_cast<double>(steps));
   r.qp_iterations_mean = qp_n ? static_cast<double>(qp_sum) / static_cast<double>(qp_n) : 0.0;
@@ -235,7 +242,8 @@ ExperimentResult run_experiment(const ExperimentSpec& spec, fw::ControllerKind c
       if (t >= t_on && std::fabs(d - d_final) > band) last_out = t;
     }
     r.disturbance_settle_s = last_out - t_on;
-    if (steady.n) r.disturbance_steady_error_cm = 100 * std::fabs(steady.sum / static_cast<double>(steady.n));
+    // RMS, not the mean: oscillation about the set-point is error too.
+    if (steady.n) r.disturbance_steady_error_cm = steady.stats_cm().rms_cm;
   }
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return r;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace swarm::agent {
 
@@ -29,10 +30,17 @@ std::vector<PidCandidate> sweep_pid(const std::vector<ExperimentSpec>& experimen
             g.velocity_integral_gain = static_cast<fw::Real>(ki);
             g.acceleration_gain = static_cast<fw::Real>(ka);
             c.gains = g;
-            ExperimentResult r = run_experiment(spec, fw::ControllerKind::kPid, seed);
-            const double sigma = std::hypot(r.tracking[0].sigma_cm, r.tracking[1].sigma_cm);
-            // A diverging run can produce NaN: it must rank last, not poison the sort.
-            c.score_cm += std::isfinite(sigma) ? sigma : 1e9;
+            ExperimentResult r;
+            try {
+              r = run_experiment(spec, fw::ControllerKind::kPid, seed);
+            } catch (const std::runtime_error&) {
+              // These gains made the vehicle diverge: they rank last.
+              c.qualified = false;
+              c.score_cm += 1e9;
+              continue;
+            }
+            // RMS, so that a steady offset (a missing integral) counts against the candidate.
+            c.score_cm += std::hypot(r.tracking[0].rms_cm, r.tracking[1].rms_cm);
             c.qualified = c.qualified && r.input_activity <= budget[e] &&
                           r.input_saturated_fraction <= kMaxSaturatedFraction;
             c.results.push_back(std::move(r));

@@ -88,6 +88,9 @@ TrajectorySpec read_trajectory(const ConfigNode& n) {
   } else {
     s.kind = TrajectorySpec::Kind::kWaypoints;
     s.speed_m_s = n.number("speed_m_s", s.speed_m_s, 0.01, 10.0);
+    if (!n.has("points_m")) {
+      throw ConfigError(n.file(), n.line(), n.path() + ".points_m", "required key missing");
+    }
     const std::vector<double> flat = n.numbers("points_m", {}, 3, 3000, -1e4, 1e4);
     if (flat.size() % 3 != 0) {
       throw ConfigError(n.file(), n.line(), n.path() + ".points_m",

@@ -54,6 +54,9 @@ void read_pid(const ConfigNode& n, fw::PidConfig& p) {
   p.acceleration_gain = real(n.number("acceleration_gain", p.acceleration_gain, 0.0, 1e6));
   p.input_min = real(n.number("input_min", p.input_min, -1e6, 1e6));
   p.input_max = real(n.number("input_max", p.input_max, -1e6, 1e6));
+  if (!(p.input_min < p.input_max)) {
+    throw ConfigError(n.file(), n.line(), n.path(), "input_min must be below input_max");
+  }
 }
 
 }  // namespace
@@ -69,17 +72,17 @@ VehicleConfig read_vehicle(const ConfigNode& root) {
   const ConfigNode model = root.child("model");
   const ConfigNode mh = model.child("horizontal");
   c.horizontal.period_s = c.period_s;
-  c.horizontal.lag_pole = real(mh.number("lag_pole", 0.9799, 0.0, 0.999999));
+  c.horizontal.lag_pole = real(mh.number("lag_pole", 0.9799, 0.5, 0.99999));
   c.horizontal.input_gain = real(mh.number("input_gain", 5.0719e-5, 1e-12, 1e3));
   c.horizontal.accel_offset_m_s2 = 0;
   const ConfigNode ma = model.child("altitude");
   c.altitude.period_s = c.period_s;
-  c.altitude.lag_pole = real(ma.number("lag_pole", 0.9519, 0.0, 0.999999));
+  c.altitude.lag_pole = real(ma.number("lag_pole", 0.9519, 0.5, 0.99999));
   c.altitude.input_gain = real(ma.number("input_gain", 0.0012, 1e-12, 1e3));
   c.altitude.accel_offset_m_s2 = -real(ma.number("gravity_m_s2", 9.8, 0.0, 30.0));
   const ConfigNode my = model.child("yaw");
   c.yaw.model.period_s = c.period_s;
-  c.yaw.model.rate_pole = real(my.number("rate_pole", 0.9446, 0.0, 0.999999));
+  c.yaw.model.rate_pole = real(my.number("rate_pole", 0.9446, 0.5, 0.99999));
   c.yaw.model.rate_gain = real(my.number("rate_gain", 0.0554, 1e-9, 10.0));
 
   const ConfigNode est = root.child("estimator");
@@ -116,7 +119,8 @@ VehicleConfig read_vehicle(const ConfigNode& root) {
                       "block lengths add up to " + std::to_string(total) +
                           " steps, horizon_steps is " + std::to_string(shape.horizon_steps));
   }
-  shape.max_iterations = mpc.integer("max_iterations", 2 * fw::kBlocks + 2, 1, 1000);
+  // Fewer than 2 per variable can leave a warm-started bound that should be released stuck.
+  shape.max_iterations = mpc.integer("max_iterations", 2 * fw::kBlocks + 2, 2 * fw::kBlocks, 1000);
   c.mpc_horizontal = shape;
   c.mpc_horizontal.input_min = -300;
   c.mpc_horizontal.input_max = 300;
@@ -124,7 +128,15 @@ VehicleConfig read_vehicle(const ConfigNode& root) {
   c.mpc_altitude = shape;
   c.mpc_altitude.input_min = 0;
   c.mpc_altitude.input_max = 800;
-  read_mpc(mpc.child("altitude"), c.mpc_altitude);
+  const ConfigNode mpc_z = mpc.child("altitude");
+  read_mpc(mpc_z, c.mpc_altitude);
+  // The thrust box must leave room around hover, or the vehicle cannot hold its altitude.
+  const double hover = fw::AxisModel::make(c.altitude).steady_input(-c.altitude.accel_offset_m_s2);
+  if (!(c.mpc_altitude.input_min < 0.8 * hover && c.mpc_altitude.input_max > 1.2 * hover)) {
+    throw ConfigError(mpc_z.file(), mpc_z.line(), mpc_z.path(),
+                      "input_min/input_max must bracket the hover input " +
+                          std::to_string(static_cast<int>(hover)) + " with 20% to spare");
+  }
 
   const std::string controller = root.choice("controller", "mpc", {"mpc", "pid"});
   c.controller = controller == "pid" ? fw::ControllerKind::kPid : fw::ControllerKind::kMpc;
@@ -144,8 +156,10 @@ VehicleConfig read_vehicle(const ConfigNode& root) {
 
   const ConfigNode flight = root.child("flight");
   c.takeoff_altitude_m = real(flight.number("takeoff_altitude_m", 1.0, 0.3, 4.0));
-  c.takeoff_tolerance_m = real(flight.number("takeoff_tolerance_m", 0.05, 0.005, 1.0));
-  c.landed_altitude_m = real(flight.number("landed_altitude_m", 0.08, 0.0, 0.3));
+  c.takeoff_tolerance_m = real(flight.number("takeoff_tolerance_m", 0.05, 0.005, 0.2));
+  c.landed_altitude_m = real(flight.number("landed_altitude_m", 0.08, 0.01, 0.3));
+  c.flare_altitude_m = real(flight.number("flare_altitude_m", 0.45, 0.1, 2.0));
+  c.touchdown_speed_m_s = real(flight.number("touchdown_speed_m_s", 0.12, 0.02, 0.5));
 
   // The simulated airframe: the identified model's numbers, with the offsets of a real vehicle.
   const ConfigNode pl = root.child("plant");

@@ -44,7 +44,7 @@ governor:                   # input governor (thesis ch. 7.2.1)
 mpc:                        # thesis ch. 5, 7.2.3
   horizon_steps: 200        # [steps] 2.28 s
   blocks: [1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 10, 10, 10, 10, 10, 10, 10, 10, 10, 100]  # steps per variable
-  max_iterations: 42        # active-set iterations per solve (bound on the solve time)
+  max_iterations: 42        # active-set iterations per solve (bound on the solve time; >= 40)
   horizontal:
     position_weight: 10.0   # Q [1/m^2 per step]
     terminal_weight: 100.0  # S [1/m^2] on the last step
@@ -88,8 +88,10 @@ yaw:                        # heading hold on the dead-reckoned heading (yaw is 
 
 flight:
   takeoff_altitude_m: 1.0   # [m] default target of a takeoff
-  takeoff_tolerance_m: 0.05 # [m] takeoff complete within this of the target
-  landed_altitude_m: 0.08   # [m] landing complete below this estimated altitude
+  takeoff_tolerance_m: 0.05 # [m] takeoff complete within this of the target (0.005-0.2)
+  landed_altitude_m: 0.08   # [m] landing complete below this estimated altitude (0.01-0.3)
+  flare_altitude_m: 0.45    # [m] below this the landing slows to touchdown_speed_m_s
+  touchdown_speed_m_s: 0.12 # [m/s] final descent speed
 
 plant:                      # the simulated airframe: identified values with a real vehicle's offsets
   gravity_m_s2: 9.81

@@ -69,7 +69,8 @@ void FlightCore::on_mode_entered(FlightMode from) {
       break;
     case FlightMode::kLanding:
     case FlightMode::kEmergencyLand:
-      target[2] = config_->ground_altitude_m;
+      landing_target_m_ = kf_[2].state()[kPos];
+      target[2] = landing_target_m_;
       own_reference_.fill_constant(target);
       break;
     case FlightMode::kDisarmed:
@@ -131,8 +132,36 @@ void FlightCore::ground_state() {
   yaw_[1] = 0;
 }
 
+void FlightCore::descend() {
+  // The altitude reference comes down at the vertical limit above the flare altitude and at the
+  // touchdown speed below it, and ends a little below the ground so the vehicle settles on it.
+  const Real dt = config_->period_s;
+  const Real floor = config_->ground_altitude_m - Real(0.1);
+  const Real fast = config_->governor.speed_limit_m_s[2] * dt;
+  const Real slow = config_->touchdown_speed_m_s * dt;
+  Real z = landing_target_m_;
+  for (int i = 0; i < kHorizon; ++i) {
+    z -= z > config_->flare_altitude_m ? fast : slow;
+    if (z < floor) z = floor;
+    own_reference_.pos[2][i] = z;
+  }
+  landing_target_m_ = own_reference_.pos[2][0];
+}
+
 void FlightCore::control(const ReferenceWindow& raw) {
-  const ReferenceWindow& wanted = modes_.mode() == FlightMode::kTracking ? raw : own_reference_;
+  const FlightMode mode = modes_.mode();
+  if (mode == FlightMode::kLanding || mode == FlightMode::kEmergencyLand) descend();
+  bool use_raw = mode == FlightMode::kTracking;
+  if (use_raw &&
+      !(raw.pos[0].allFinite() && raw.pos[1].allFinite() && raw.pos[2].allFinite())) {
+    // A broken trajectory must not drag the governor away: hold where the reference is.
+    ++references_rejected_;
+    Real here[kAxes];
+    for (int a = 0; a < kAxes; ++a) here[a] = governor_.position(a);
+    own_reference_.fill_constant(here);
+    use_raw = false;
+  }
+  const ReferenceWindow& wanted = use_raw ? raw : own_reference_;
   for (int a = 0; a < kAxes; ++a) out_.axis[a].reference_m = governor_.position(a);
   governor_.apply(wanted, governed_);
   for (int a = 0; a < kAxes; ++a) {
@@ -176,6 +205,7 @@ const CoreOutput& FlightCore::step(const SensorSample& sample, const ReferenceWi
         std::fabs(z[kVel]) < Real(0.1)) {
       request(ModeRequest::kTakeoffComplete);
     } else if ((mode == FlightMode::kLanding || mode == FlightMode::kEmergencyLand) &&
+               landing_target_m_ <= config_->ground_altitude_m &&
                z[kPos] < config_->ground_altitude_m + config_->landed_altitude_m) {
       request(ModeRequest::kLandingComplete);
     }

@@ -160,11 +160,19 @@ TEST(ClosedLoop, TakeoffHoldLandThroughTheModes) {
   EXPECT_NEAR(sim.truth().position_m[1], -0.5, 0.1);
   ASSERT_TRUE(sim.core().request(fw::ModeRequest::kLand).accepted);
   steps = 0;
+  double touchdown_speed = -1;  // true descent speed in the step the vehicle met the ground
   while (sim.core().mode() != fw::FlightMode::kLanded && steps < 5000) {
+    const double vz = sim.truth().velocity_m_s[2];
+    const bool was_airborne = sim.truth().position_m[2] > 0;
     sim.step(unused, calm);
+    if (was_airborne && sim.truth().position_m[2] <= 0) touchdown_speed = -vz;
     ++steps;
   }
   EXPECT_EQ(sim.core().mode(), fw::FlightMode::kLanded);
+  // A gentle touchdown, and "landed" is declared on the ground, not above it.
+  ASSERT_GE(touchdown_speed, 0) << "landed was declared before touching the ground";
+  EXPECT_LT(touchdown_speed, 0.25);
+  EXPECT_LT(sim.truth().position_m[2], 0.01);
   for (int k = 0; k < 100; ++k) sim.step(unused, calm);
   EXPECT_LT(sim.truth().position_m[2], 0.02);
   EXPECT_TRUE(sim.core().request(fw::ModeRequest::kDisarm).accepted);

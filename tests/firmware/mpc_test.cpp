@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "swarm/firmware/mpc.hpp"
@@ -225,7 +226,8 @@ TEST(Mpc, BadConfigurationsAreRefused) {
   c.input_min = 5;
   c.input_max = 5;
   EXPECT_EQ(t.build(m, c), MpcBuildError::kBadBounds);
-  EXPECT_STRNE(to_string(MpcBuildError::kBadBlocks), "");
+  EXPECT_NE(std::string(to_string(MpcBuildError::kBadBlocks)).find("adding up to the horizon"),
+            std::string::npos);
 }
 
 TEST(Mpc, ShorterHorizonAndFewerBlocksWork) {

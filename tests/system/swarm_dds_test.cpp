@@ -148,7 +148,7 @@ TEST_F(Swarm, RefusedCommandReturnsItsReason) {
             std::string::npos)
       << r.out;
   // A vehicle that does not exist does not answer, and is named.
-  const CommandResult missing = gs(domain_, "arm --agents 2,9 --timeout 1");
+  const CommandResult missing = gs(domain_, "arm --agents 2,9 --timeout 3");
   EXPECT_EQ(missing.status, 1);
   EXPECT_NE(missing.out.find("vehicle 2: accepted (armed)"), std::string::npos) << missing.out;
   EXPECT_NE(missing.out.find("vehicle 9: no answer"), std::string::npos) << missing.out;

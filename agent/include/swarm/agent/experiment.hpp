@@ -45,8 +45,9 @@ struct ExperimentSpec {
 ExperimentSpec load_experiment(const std::string& path);
 
 struct AxisStats {
-  double sigma_cm = 0;
-  double max_cm = 0;
+  double sigma_cm = 0;  // standard deviation of the deviation (Table 8.1's sigma)
+  double max_cm = 0;    // largest absolute deviation
+  double rms_cm = 0;    // root mean square: unlike sigma, a constant offset counts
 };
 
 struct ExperimentResult {
@@ -72,6 +73,7 @@ struct ExperimentResult {
 };
 
 // Flies the experiment with the given controller and seed. If csv is set, writes one row per step.
+// Throws std::runtime_error if the simulation diverges (a non-finite state or input).
 ExperimentResult run_experiment(const ExperimentSpec& spec, fw::ControllerKind controller,
                                 std::uint64_t seed, std::ostream* csv = nullptr);
 

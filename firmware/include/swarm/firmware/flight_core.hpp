@@ -42,6 +42,10 @@ struct CoreConfig {
   Real takeoff_tolerance_m = Real(0.05);   // within this of the target altitude: takeoff complete
   Real landed_altitude_m = Real(0.08);     // estimated altitude below this: landing complete
   Real ground_altitude_m = 0;              // altitude of the sensor when standing on the ground
+  // Landing descends at the governor's vertical limit down to flare_altitude_m, then creeps down at
+  // touchdown_speed_m_s, so the vehicle meets the ground gently (the sonar is blind below 0.3 m).
+  Real flare_altitude_m = Real(0.45);
+  Real touchdown_speed_m_s = Real(0.12);
 };
 
 struct CoreTables {
@@ -98,6 +102,8 @@ class FlightCore {
   const CoreOutput& output() const { return out_; }
   const AxisKalmanFilter& filter(int axis) const { return kf_[axis]; }
   Real hover_input() const { return hover_input_; }
+  // Trajectory windows refused for holding a NaN or infinity (the vehicle held its reference).
+  std::uint32_t references_rejected() const { return references_rejected_; }
 
  private:
   void estimate(const SensorSample& sample);
@@ -105,6 +111,7 @@ class FlightCore {
   void ground_state();
   void control(const ReferenceWindow& raw);
   void control_yaw();
+  void descend();
 
   const CoreConfig* config_ = nullptr;
   const CoreTables* tables_ = nullptr;
@@ -119,6 +126,8 @@ class FlightCore {
   Eigen::Matrix<Real, 2, 1> yaw_ = Eigen::Matrix<Real, 2, 1>::Zero();  // heading, rate
   Real yaw_reference_rad_ = 0;
   Real takeoff_altitude_m_ = 1;
+  Real landing_target_m_ = 0;  // the descending altitude reference while landing
+  std::uint32_t references_rejected_ = 0;
   Real hover_input_ = 0;
   CoreOutput out_;
 };
