@@ -1,6 +1,9 @@
 #include "swarm/agent/vehicle_node.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <random>
+#include <string>
 
 namespace swarm::agent {
 
@@ -48,6 +51,22 @@ VehicleNode::VehicleNode(idl::Participant& participant, const VehicleConfig& con
                             "command_writer");
   commands_ = participant.reader(participant.topic<msg::CommandPubSubType>(idl::kCommandTopic),
                                  "command_reader");
+  peers_ = participant.reader(participant.topic<msg::StatusPubSubType>(idl::kStatusTopic),
+                              "status_reader");
+}
+
+void VehicleNode::check_duplicates() {
+  msg::Status s;
+  while (idl::take_next(peers_, s)) {
+    if (s.vehicle_id() != id_ || s.instance() == instance_) continue;
+    // The one that has flown longer keeps the id; on a tie the larger instance yields.
+    const bool other_first = s.control_steps() > steps_ ||
+                             (s.control_steps() == steps_ && s.instance() < instance_);
+    if (other_first && !duplicate_of_) {
+      duplicate_of_ = s.instance();
+      spdlog::error("vehicle id {} is already in use by another vehicle: refusing to fly", id_);
+    }
+  }
 }
 
 void VehicleNode::execute(const msg::Command& c) {
@@ -59,7 +78,10 @@ void VehicleNode::execute(const msg::Command& c) {
   ack.issuer(c.issuer());
   ack.sequence_number(c.sequence_number());
   fw::ModeRequest request{};
-  if (!request_for(c.kind(), request)) {
+  if (duplicate_of_ && c.kind() != msg::CMD_DISARM) {
+    ack.accepted(false);
+    ack.reason("vehicle id " + std::to_string(id_) + " is already in use by another vehicle");
+  } else if (!request_for(c.kind(), request)) {
     ack.accepted(false);
     ack.reason("unknown command kind");
   } else {
@@ -77,6 +99,7 @@ void VehicleNode::execute(const msg::Command& c) {
 }
 
 void VehicleNode::advance_to(double t_s) {
+  check_duplicates();
   msg::Command c;
   while (idl::take_next(commands_, c)) execute(c);
   while (sim_.time_s() + 0.5 * sim_.period_s() < t_s) {
@@ -127,7 +150,7 @@ void VehicleNode::publish_status(std::uint64_t stamp_ns) {
     accepted += k.accepted;
     rejected += k.not_finite + k.out_of_range;
   }
-  std::uint32_t health = 0;
+  std::uint32_t health = duplicate_of_ ? msg::kHealthDuplicateId : 0;
   if (last_) {
     for (const fw::AxisReport& a : last_->axis) {
       if (a.qp.iterations > 0 && !a.qp.converged) health |= msg::kHealthQpNotConverged;

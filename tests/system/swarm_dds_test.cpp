@@ -46,20 +46,22 @@ CommandResult gs(int domain, const std::string& args) {
 
 class Swarm : public ::testing::Test {
  protected:
+  void spawn(int id, double speed) {
+    const std::string bin = std::string(SWARM_BIN_DIR) + "/swarm-agent";
+    std::vector<std::string> args = {bin, "run", "--id", std::to_string(id), "--domain",
+                                     std::to_string(domain_), "--speed", std::to_string(speed),
+                                     "--start", std::to_string(id) + ",0,0", "--log-level", "warn"};
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    pid_t pid = 0;
+    ASSERT_EQ(::posix_spawn(&pid, bin.c_str(), nullptr, nullptr, argv.data(), environ), 0);
+    pids_.push_back(pid);
+  }
+
   void start(int domain, int count, double speed) {
     domain_ = domain;
-    for (int id = 1; id <= count; ++id) {
-      const std::string bin = std::string(SWARM_BIN_DIR) + "/swarm-agent";
-      std::vector<std::string> args = {bin, "run", "--id", std::to_string(id), "--domain",
-                                       std::to_string(domain), "--speed", std::to_string(speed),
-                                       "--start", std::to_string(id) + ",0,0", "--log-level", "warn"};
-      std::vector<char*> argv;
-      for (auto& a : args) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      pid_t pid = 0;
-      ASSERT_EQ(::posix_spawn(&pid, bin.c_str(), nullptr, nullptr, argv.data(), environ), 0);
-      pids_.push_back(pid);
-    }
+    for (int id = 1; id <= count; ++id) spawn(id, speed);
     participant_ = std::make_unique<idl::Participant>(domain, "system test");
     view_ = std::make_unique<gs::SwarmView>(*participant_);
     ASSERT_TRUE(wait_for(10, [&] { return view_->with_status() == static_cast<std::size_t>(count); }))
@@ -190,6 +192,19 @@ TEST_F(Swarm, StoppedVehicleIsLostAndReturnsAfterSigcont) {
   EXPECT_EQ(vehicle(2).state(), gs::VehicleState::kOk);
   ::kill(pids_[0], SIGCONT);
   EXPECT_TRUE(wait_for(3, [&] { return vehicle(1).state() == gs::VehicleState::kOk; }));
+}
+
+TEST_F(Swarm, SecondVehicleWithAnIdInUseRefusesToFly) {
+  idl::load_qos_profiles();
+  start(unique_domain(4), 1, 1.0);
+  wait_for(1.0, [] { return false; });  // the first one has flown a while
+  spawn(1, 1.0);                        // same id, second process
+  EXPECT_TRUE(wait_for(5, [&] { return vehicle(1).state() == gs::VehicleState::kConflict; }));
+  EXPECT_TRUE(wait_for(5, [&] {
+    return vehicle(1).status && (vehicle(1).status->health() & msg::kHealthDuplicateId);
+  })) << "the newcomer never flagged the duplicate";
+  const CommandResult status = gs(domain_, "status");
+  EXPECT_NE(status.out.find("CONFLICT"), std::string::npos) << status.out;
 }
 
 }  // namespace

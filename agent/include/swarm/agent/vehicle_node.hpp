@@ -25,10 +25,13 @@ class VehicleNode {
   void publish_status(std::uint64_t stamp_ns);
 
   std::uint16_t id() const { return id_; }
+  // Another process flies with this id and was there first: this vehicle refuses to fly.
+  bool duplicate() const { return duplicate_of_ != 0; }
   const SimVehicle& vehicle() const { return sim_; }
 
  private:
   void execute(const msg::Command& c);
+  void check_duplicates();
 
   std::uint16_t id_;
   const VehicleConfig& config_;
@@ -39,6 +42,8 @@ class VehicleNode {
   idl::dds::DataWriter* status_;
   idl::dds::DataWriter* ack_;
   idl::dds::DataReader* commands_;
+  idl::dds::DataReader* peers_;  // status of every vehicle, to find another with this id
+  std::uint64_t duplicate_of_ = 0;  // instance of the vehicle that holds this id
   std::set<std::pair<std::uint64_t, std::uint32_t>> executed_;  // (issuer, sequence)
   std::uint32_t commands_executed_ = 0;
   std::uint32_t commands_refused_ = 0;
