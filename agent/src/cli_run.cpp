@@ -46,9 +46,14 @@ int run(const Options& o) {
   try {
     idl::load_qos_profiles();
     const int domain = o.domain >= 0 ? o.domain : idl::default_domain();
-    idl::Participant participant(domain, "swarm-agent " + std::to_string(o.id));
+    const auto start_ns = static_cast<std::uint64_t>(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(
+            std::chrono::system_clock::now().time_since_epoch())
+            .count());
+    PeerWatch peers(static_cast<std::uint16_t>(o.id), start_ns);
+    idl::Participant participant(domain, peers.participant_name(), &peers);
     const Vec3 start{o.start[0], o.start[1], o.start[2]};
-    VehicleNode node(participant, vehicle, tables, static_cast<std::uint16_t>(o.id), start,
+    VehicleNode node(participant, peers, vehicle, tables, static_cast<std::uint16_t>(o.id), start,
                      o.seed ? o.seed : static_cast<std::uint64_t>(o.id));
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
@@ -67,7 +72,7 @@ int run(const Options& o) {
       node.advance_to(sim_t);
       const auto stamp = static_cast<std::uint64_t>(sim_t * 1e9);
       if (now >= next_telemetry) {
-        node.publish_telemetry(stamp);
+        node.publish_telemetry();
         next_telemetry += std::chrono::duration_cast<clock::duration>(telemetry_every);
       }
       if (now >= next_status) {

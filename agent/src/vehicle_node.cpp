@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <chrono>
 #include <random>
 #include <string>
 
@@ -34,10 +35,11 @@ bool request_for(msg::CommandKind k, fw::ModeRequest& out) {
 
 }  // namespace
 
-VehicleNode::VehicleNode(idl::Participant& participant, const VehicleConfig& config,
-                         const fw::CoreTables& tables, std::uint16_t id, const Vec3& start,
-                         std::uint64_t seed)
+VehicleNode::VehicleNode(idl::Participant& participant, const PeerWatch& peers,
+                         const VehicleConfig& config, const fw::CoreTables& tables,
+                         std::uint16_t id, const Vec3& start, std::uint64_t seed)
     : id_(id),
+      peers_(peers),
       config_(config),
       sim_(config, tables, start, fw::FlightMode::kDisarmed, seed),
       instance_(std::random_device{}() * 0x100000001ULL ^ std::random_device{}()) {
@@ -51,22 +53,6 @@ VehicleNode::VehicleNode(idl::Participant& participant, const VehicleConfig& con
                             "command_writer");
   commands_ = participant.reader(participant.topic<msg::CommandPubSubType>(idl::kCommandTopic),
                                  "command_reader");
-  peers_ = participant.reader(participant.topic<msg::StatusPubSubType>(idl::kStatusTopic),
-                              "status_reader");
-}
-
-void VehicleNode::check_duplicates() {
-  msg::Status s;
-  while (idl::take_next(peers_, s)) {
-    if (s.vehicle_id() != id_ || s.instance() == instance_) continue;
-    // The one that has flown longer keeps the id; on a tie the larger instance yields.
-    const bool other_first = s.control_steps() > steps_ ||
-                             (s.control_steps() == steps_ && s.instance() < instance_);
-    if (other_first && !duplicate_of_) {
-      duplicate_of_ = s.instance();
-      spdlog::error("vehicle id {} is already in use by another vehicle: refusing to fly", id_);
-    }
-  }
 }
 
 void VehicleNode::execute(const msg::Command& c) {
@@ -78,7 +64,7 @@ void VehicleNode::execute(const msg::Command& c) {
   ack.issuer(c.issuer());
   ack.sequence_number(c.sequence_number());
   fw::ModeRequest request{};
-  if (duplicate_of_ && c.kind() != msg::CMD_DISARM) {
+  if (peers_.duplicate() && c.kind() != msg::CMD_DISARM) {
     ack.accepted(false);
     ack.reason("vehicle id " + std::to_string(id_) + " is already in use by another vehicle");
   } else if (!request_for(c.kind(), request)) {
@@ -99,7 +85,10 @@ void VehicleNode::execute(const msg::Command& c) {
 }
 
 void VehicleNode::advance_to(double t_s) {
-  check_duplicates();
+  if (peers_.duplicate() && !duplicate_reported_) {
+    duplicate_reported_ = true;
+    spdlog::error("vehicle id {} is already in use by another vehicle: refusing to fly", id_);
+  }
   msg::Command c;
   while (idl::take_next(commands_, c)) execute(c);
   while (sim_.time_s() + 0.5 * sim_.period_s() < t_s) {
@@ -108,13 +97,16 @@ void VehicleNode::advance_to(double t_s) {
   }
 }
 
-void VehicleNode::publish_telemetry(std::uint64_t stamp_ns) {
+void VehicleNode::publish_telemetry() {
   if (!last_) return;
   const fw::CoreOutput& o = *last_;
   msg::Telemetry t;
   t.vehicle_id(id_);
   t.sample_stamp_ns(static_cast<std::uint64_t>(sim_.time_s() * 1e9));
-  t.publish_stamp_ns(stamp_ns);
+  t.publish_stamp_ns(static_cast<std::uint64_t>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(
+          std::chrono::system_clock::now().time_since_epoch())
+          .count()));
   t.mode(to_msg(o.mode));
   const auto state = [&](int i) {
     return vec(o.axis[0].estimate[i], o.axis[1].estimate[i], o.axis[2].estimate[i]);
@@ -150,7 +142,7 @@ void VehicleNode::publish_status(std::uint64_t stamp_ns) {
     accepted += k.accepted;
     rejected += k.not_finite + k.out_of_range;
   }
-  std::uint32_t health = duplicate_of_ ? msg::kHealthDuplicateId : 0;
+  std::uint32_t health = peers_.duplicate() ? msg::kHealthDuplicateId : 0;
   if (last_) {
     for (const fw::AxisReport& a : last_->axis) {
       if (a.qp.iterations > 0 && !a.qp.converged) health |= msg::kHealthQpNotConverged;

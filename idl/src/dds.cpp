@@ -48,12 +48,15 @@ int default_domain() {
   return static_cast<int>(d);
 }
 
-Participant::Participant(int domain, const std::string& name) {
+Participant::Participant(int domain, const std::string& name,
+                         dds::DomainParticipantListener* listener) {
   dds::DomainParticipantQos qos;
   auto* factory = dds::DomainParticipantFactory::get_instance();
   factory->get_participant_qos_from_profile("swarm_participant", qos);
   qos.name(name);
-  participant_ = factory->create_participant(domain, qos);
+  // Participant discovery reaches the listener whatever the mask; none keeps every entity status
+  // with the entity, where the code polls it.
+  participant_ = factory->create_participant(domain, qos, listener, dds::StatusMask::none());
   if (!participant_) throw DdsError("cannot create a DDS participant on domain " + std::to_string(domain));
   publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);

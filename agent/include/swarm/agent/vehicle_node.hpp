@@ -7,6 +7,7 @@
 #include <set>
 #include <utility>
 
+#include "swarm/agent/peer_watch.hpp"
 #include "swarm/agent/sim_vehicle.hpp"
 #include "swarm/idl/dds.hpp"
 
@@ -14,26 +15,28 @@ namespace swarm::agent {
 
 class VehicleNode {
  public:
-  VehicleNode(idl::Participant& participant, const VehicleConfig& config,
+  // peers must be the listener of `participant` (it reports a duplicate id).
+  VehicleNode(idl::Participant& participant, const PeerWatch& peers, const VehicleConfig& config,
               const fw::CoreTables& tables, std::uint16_t id, const Vec3& start,
               std::uint64_t seed);
 
   // Executes the commands that arrived, then flies control steps until simulated time t_s.
   void advance_to(double t_s);
-  void publish_telemetry(std::uint64_t stamp_ns);
+  // Stamped with the simulated time of its control step and the wall clock of publication.
+  void publish_telemetry();
   // Also asserts the vehicle's liveliness: call it from the control loop, never from elsewhere.
   void publish_status(std::uint64_t stamp_ns);
 
   std::uint16_t id() const { return id_; }
   // Another process flies with this id and was there first: this vehicle refuses to fly.
-  bool duplicate() const { return duplicate_of_ != 0; }
+  bool duplicate() const { return peers_.duplicate(); }
   const SimVehicle& vehicle() const { return sim_; }
 
  private:
   void execute(const msg::Command& c);
-  void check_duplicates();
 
   std::uint16_t id_;
+  const PeerWatch& peers_;
   const VehicleConfig& config_;
   SimVehicle sim_;
   fw::ReferenceWindow hold_;  // tracking is not commanded yet: the core flies its own references
@@ -42,12 +45,11 @@ class VehicleNode {
   idl::dds::DataWriter* status_;
   idl::dds::DataWriter* ack_;
   idl::dds::DataReader* commands_;
-  idl::dds::DataReader* peers_;  // status of every vehicle, to find another with this id
-  std::uint64_t duplicate_of_ = 0;  // instance of the vehicle that holds this id
   std::set<std::pair<std::uint64_t, std::uint32_t>> executed_;  // (issuer, sequence)
   std::uint32_t commands_executed_ = 0;
   std::uint32_t commands_refused_ = 0;
   std::uint64_t steps_ = 0;
+  bool duplicate_reported_ = false;
   const fw::CoreOutput* last_ = nullptr;
 };
 
