@@ -194,6 +194,16 @@ TEST_F(Swarm, StoppedVehicleIsLostAndReturnsAfterSigcont) {
   EXPECT_TRUE(wait_for(3, [&] { return vehicle(1).state() == gs::VehicleState::kOk; }));
 }
 
+// Keyed topics hold every vehicle: Fast DDS's default resource limits stop at 10 instances.
+TEST_F(Swarm, TwelveVehiclesAreAllSeen) {
+  idl::load_qos_profiles();
+  start(unique_domain(5), 12, 1.0);  // start() asserts that all twelve report their status
+  EXPECT_TRUE(wait_for(3, [&] {
+    return view_->vehicles().size() == 12 &&
+           all_of(view_->vehicles(), [](const gs::VehicleView& v) { return v.telemetry.has_value(); });
+  }));
+}
+
 TEST_F(Swarm, SecondVehicleWithAnIdInUseRefusesToFly) {
   idl::load_qos_profiles();
   start(unique_domain(4), 1, 1.0);
