@@ -4,6 +4,10 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -34,6 +38,60 @@ void observe(gs::SwarmView& view, double wait_s, const std::function<bool()>& un
   }
 }
 
+// The swarm as a table: one row per vehicle.
+std::string table(const gs::SwarmView& view, clock_type::time_point now) {
+  std::string out = fmt::format("{:>5} {:<15} {:<8} {:<4} {:>22} {:>8} {:>8}\n", "id", "mode",
+                                "state", "link", "position_m", "dist_y", "age_s");
+  for (const auto& [id, v] : view.vehicles()) {
+    std::string pos = "-";
+    double dist = 0;
+    if (v.telemetry) {
+      const msg::Vec3& p = v.telemetry->position_m();
+      pos = fmt::format("{:6.2f} {:6.2f} {:6.2f}", p.x(), p.y(), p.z());
+      dist = v.telemetry->disturbance_m_s2().y();
+    }
+    out += fmt::format("{:>5} {:<15} {:<8} {:<4} {:>22} {:8.3f} {:8.2f}\n", id,
+                       v.status ? gs::to_string(v.status->mode()) : "unknown",
+                       gs::to_string(v.state()),
+                       v.status && v.status->link() == msg::LINK_XBEE ? "xbee" : "dds", pos, dist,
+                       std::chrono::duration<double>(now - v.last_seen).count());
+  }
+  return out;
+}
+
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop = true; }
+
+// A live view: redraws the table every refresh_s until Ctrl-C (or duration_s, if set). On a
+// terminal it redraws in place; otherwise each frame follows the last.
+int watch(const Common& c, double refresh_s, double duration_s) {
+  idl::Participant participant(c.domain, "swarm-gs watch");
+  gs::SwarmView view(participant);
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  const bool tty = ::isatty(STDOUT_FILENO);
+  const auto start = clock_type::now();
+  auto next = start;
+  while (!g_stop) {
+    view.poll();
+    const auto now = clock_type::now();
+    if (duration_s > 0 && now - start >= std::chrono::duration<double>(duration_s)) break;
+    if (now >= next) {
+      const std::string frame = table(view, now);
+      std::cout << (tty ? "\x1b[H\x1b[2J" : "\n")
+                << fmt::format("swarm on domain {}: {} vehicles, t = {:.1f} s\n", c.domain,
+                               view.vehicles().size(),
+                               std::chrono::duration<double>(now - start).count())
+                << frame << std::flush;
+      next = now + std::chrono::duration_cast<clock_type::duration>(
+                       std::chrono::duration<double>(refresh_s));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  std::cout << table(view, clock_type::now()) << std::flush;
+  return 0;
+}
+
 int status(const Common& c, bool json) {
   idl::Participant participant(c.domain, "swarm-gs status");
   gs::SwarmView view(participant);
@@ -62,22 +120,7 @@ int status(const Common& c, bool json) {
     std::cout << out.dump() << '\n';
     return 0;
   }
-  std::cout << fmt::format("{:>5} {:<15} {:<8} {:<4} {:>22} {:>8} {:>8}\n", "id", "mode", "state",
-                           "link", "position_m", "dist_y", "age_s");
-  for (const auto& [id, v] : view.vehicles()) {
-    std::string pos = "-";
-    double dist = 0;
-    if (v.telemetry) {
-      const msg::Vec3& p = v.telemetry->position_m();
-      pos = fmt::format("{:6.2f} {:6.2f} {:6.2f}", p.x(), p.y(), p.z());
-      dist = v.telemetry->disturbance_m_s2().y();
-    }
-    std::cout << fmt::format("{:>5} {:<15} {:<8} {:<4} {:>22} {:8.3f} {:8.2f}\n", id,
-                             v.status ? gs::to_string(v.status->mode()) : "unknown",
-                             gs::to_string(v.state()),
-                             v.status && v.status->link() == msg::LINK_XBEE ? "xbee" : "dds", pos,
-                             dist, std::chrono::duration<double>(now - v.last_seen).count());
-  }
+  std::cout << table(view, now);
   return 0;
 }
 
@@ -137,6 +180,12 @@ int main(int argc, char** argv) {
   app.add_option("--domain", c.domain, "DDS domain (default $SWARM_DOMAIN, else 0)")
       ->check(CLI::Range(0, 232));
 
+  CLI::App* wt = app.add_subcommand("watch", "A live, refreshing view of the swarm (Ctrl-C ends it)");
+  double refresh_s = 0.5, duration_s = 0;
+  wt->add_option("--refresh", refresh_s, "Redraw every this many seconds")->check(CLI::Range(0.05, 60.0));
+  wt->add_option("--duration", duration_s, "Stop after this long [s] (0: until Ctrl-C)")
+      ->check(CLI::NonNegativeNumber);
+
   CLI::App* st = app.add_subcommand("status", "Every vehicle seen: mode, state, position, age");
   bool json = false;
   st->add_flag("--json", json, "Print one JSON array of vehicles");
@@ -182,6 +231,7 @@ int main(int argc, char** argv) {
     idl::load_qos_profiles();
     if (c.domain < 0) c.domain = idl::default_domain();
     if (st->parsed()) return status(c, json);
+    if (wt->parsed()) return watch(c, refresh_s, duration_s);
     for (const auto& [sub, kind] : command_apps) {
       if (sub->parsed()) return command(c, agents, kind, altitude, timeout_s);
     }

@@ -194,6 +194,31 @@ TEST_F(Swarm, StoppedVehicleIsLostAndReturnsAfterSigcont) {
   EXPECT_TRUE(wait_for(3, [&] { return vehicle(1).state() == gs::VehicleState::kOk; }));
 }
 
+TEST_F(Swarm, WatchShowsAVehicleGoingLost) {
+  idl::load_qos_profiles();
+  start(unique_domain(6), 2, 1.0);
+  const std::string cmd = std::string(SWARM_BIN_DIR) + "/swarm-gs --domain " +
+                          std::to_string(domain_) + " watch --duration 4 --refresh 0.5 2>&1";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  ::kill(pids_[1], SIGKILL);
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (std::size_t n = std::fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
+  EXPECT_EQ(::pclose(p), 0);
+  // Several frames, and the last one (printed at the end) has vehicle 2 LOST, vehicle 1 OK.
+  std::size_t frames = 0;
+  for (std::size_t at = out.find("swarm on domain"); at != std::string::npos;
+       at = out.find("swarm on domain", at + 1)) {
+    ++frames;
+  }
+  EXPECT_GE(frames, 6u) << out;
+  const std::string last = out.substr(out.rfind("   id mode"));
+  EXPECT_NE(last.find("    1 disarmed        OK"), std::string::npos) << out;
+  EXPECT_NE(last.find("    2 disarmed        LOST"), std::string::npos) << out;
+  EXPECT_NE(out.find("    2 disarmed        OK"), std::string::npos) << "never seen alive:\n" << out;
+}
+
 // Keyed topics hold every vehicle: Fast DDS's default resource limits stop at 10 instances.
 TEST_F(Swarm, TwelveVehiclesAreAllSeen) {
   idl::load_qos_profiles();
