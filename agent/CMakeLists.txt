@@ -20,7 +20,7 @@ target_link_libraries(swarm_agent_lib PUBLIC swarm_firmware yaml-cpp spdlog::spd
   PRIVATE swarm_warnings)
 
 # The vehicle on DDS.
-add_library(swarm_agent_dds STATIC src/vehicle_node.cpp src/peer_watch.cpp)
+add_library(swarm_agent_dds STATIC src/fleet.cpp src/peer_watch.cpp)
 target_link_libraries(swarm_agent_dds PUBLIC swarm_agent_lib swarm_dds PRIVATE swarm_warnings)
 
 add_executable(swarm-agent src/main.cpp src/cli_experiment.cpp src/cli_tune_pid.cpp src/cli_run.cpp)

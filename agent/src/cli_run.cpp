@@ -1,6 +1,7 @@
 #include <spdlog/spdlog.h>
 
 #include <atomic>
+#include <cmath>
 #include <chrono>
 #include <csignal>
 #include <memory>
@@ -8,7 +9,7 @@
 #include <thread>
 
 #include "cli.hpp"
-#include "swarm/agent/vehicle_node.hpp"
+#include "swarm/agent/fleet.hpp"
 
 namespace swarm::agent::cli {
 
@@ -19,6 +20,7 @@ void on_signal(int) { g_stop = true; }
 
 struct Options {
   int id = 0;
+  std::string ids;
   std::string vehicle;
   int domain = -1;
   std::string controller;
@@ -46,18 +48,39 @@ int run(const Options& o) {
   try {
     idl::load_qos_profiles();
     const int domain = o.domain >= 0 ? o.domain : idl::default_domain();
+    std::vector<std::uint16_t> ids;
+    if (!o.ids.empty()) {
+      try {
+        ids = idl::parse_ids(o.ids);
+      } catch (const std::invalid_argument& e) {
+        spdlog::error("--ids: {}", e.what());
+        return 2;
+      }
+      if (ids.empty()) {
+        spdlog::error("--ids: give ids or ranges such as 1-100, not 'all'");
+        return 2;
+      }
+    } else {
+      ids.push_back(static_cast<std::uint16_t>(o.id));
+    }
+    // Several vehicles start on a grid with 1 m spacing from --start.
+    const auto side = static_cast<std::size_t>(std::ceil(std::sqrt(static_cast<double>(ids.size()))));
+    std::vector<Vec3> starts;
+    for (std::size_t k = 0; k < ids.size(); ++k) {
+      starts.push_back({o.start[0] + static_cast<double>(k % side), o.start[1] + static_cast<double>(k / side),
+                        o.start[2]});
+    }
     const auto start_ns = static_cast<std::uint64_t>(
         std::chrono::duration_cast<std::chrono::nanoseconds>(
             std::chrono::system_clock::now().time_since_epoch())
             .count());
-    PeerWatch peers(static_cast<std::uint16_t>(o.id), start_ns);
+    PeerWatch peers(ids, start_ns);
     idl::Participant participant(domain, peers.participant_name(), &peers);
-    const Vec3 start{o.start[0], o.start[1], o.start[2]};
-    VehicleNode node(participant, peers, vehicle, tables, static_cast<std::uint16_t>(o.id), start,
-                     o.seed ? o.seed : static_cast<std::uint64_t>(o.id));
+    Fleet node(participant, peers, vehicle, tables, ids, starts, o.seed ? o.seed : ids.front());
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
-    spdlog::info("vehicle {} ({}) on domain {}, speed {}x", o.id, vehicle.name, domain, o.speed);
+    spdlog::info("vehicles {} ({}) on domain {}, speed {}x", idl::format_ids(ids), vehicle.name,
+                 domain, o.speed);
 
     using clock = std::chrono::steady_clock;
     const auto t0 = clock::now();
@@ -81,7 +104,7 @@ int run(const Options& o) {
       }
       std::this_thread::sleep_until(now + std::chrono::duration_cast<clock::duration>(wall_period));
     }
-    spdlog::info("vehicle {} stopping", o.id);
+    spdlog::info("vehicles {} stopping", idl::format_ids(ids));
   } catch (const idl::DdsError& e) {
     spdlog::error("{}", e.what());
     return 1;
@@ -93,8 +116,13 @@ int run(const Options& o) {
 
 Command add_run(CLI::App& app) {
   auto o = std::make_shared<Options>();
-  CLI::App* sub = app.add_subcommand("run", "Fly one simulated vehicle in real time on DDS");
-  sub->add_option("--id", o->id, "Vehicle id (1-65535)")->required()->check(CLI::Range(1, 65535));
+  CLI::App* sub = app.add_subcommand("run", "Fly simulated vehicles in real time on DDS");
+  CLI::Option* id = sub->add_option("--id", o->id, "Vehicle id (1-65535)")->check(CLI::Range(1, 65535));
+  CLI::Option* ids = sub->add_option("--ids", o->ids, "Many vehicles in this process, e.g. 1-100 (one participant)");
+  id->excludes(ids);
+  sub->callback([id, ids] {
+    if (id->count() + ids->count() == 0) throw CLI::RequiredError("--id or --ids");
+  });
   sub->add_option("--vehicle", o->vehicle, "Vehicle file (default configs/vehicles/tricopter-2015.yaml)");
   sub->add_option("--domain", o->domain, "DDS domain (default $SWARM_DOMAIN, else 0)")
       ->check(CLI::Range(0, 232));

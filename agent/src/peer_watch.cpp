@@ -1,11 +1,24 @@
 #include "swarm/agent/peer_watch.hpp"
 
+#include <algorithm>
 #include <sstream>
 
 namespace swarm::agent {
 
+PeerWatch::PeerWatch(std::vector<std::uint16_t> ids, std::uint64_t start_ns)
+    : ids_([&] {
+        std::sort(ids.begin(), ids.end());
+        return ids;
+      }()),
+      start_ns_(start_ns) {}
+
 std::string PeerWatch::participant_name() const {
-  return "swarm-agent " + std::to_string(id_) + " " + std::to_string(start_ns_);
+  return "swarm-agent " + idl::format_ids(ids_) + " " + std::to_string(start_ns_);
+}
+
+bool PeerWatch::duplicate(std::uint16_t id) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return taken_.count(id) > 0;
 }
 
 void PeerWatch::on_participant_discovery(
@@ -13,11 +26,19 @@ void PeerWatch::on_participant_discovery(
   using Info = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
   if (info.status != Info::DISCOVERED_PARTICIPANT) return;
   std::istringstream name(info.info.m_participantName.to_string());
-  std::string tool;
-  unsigned id = 0;
+  std::string tool, ids;
   std::uint64_t start = 0;
-  if (!(name >> tool >> id >> start) || tool != "swarm-agent" || id != id_) return;
-  if (start < start_ns_) duplicate_ = true;
+  if (!(name >> tool >> ids >> start) || tool != "swarm-agent" || start >= start_ns_) return;
+  std::vector<std::uint16_t> theirs;
+  try {
+    theirs = idl::parse_ids(ids);
+  } catch (const std::invalid_argument&) {
+    return;  // not a vehicle process of ours
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (std::uint16_t id : theirs) {
+    if (std::binary_search(ids_.begin(), ids_.end(), id)) taken_.insert(id);
+  }
 }
 
 }  // namespace swarm::agent

@@ -128,7 +128,7 @@ int command(const Common& c, const std::string& agents, msg::CommandKind kind, f
             double timeout_s) {
   std::vector<std::uint16_t> targets;
   try {
-    targets = gs::parse_agents(agents);
+    targets = idl::parse_ids(agents);
   } catch (const std::invalid_argument& e) {
     spdlog::error("--agents: {}", e.what());
     return 2;

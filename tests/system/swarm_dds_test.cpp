@@ -47,10 +47,15 @@ CommandResult gs(int domain, const std::string& args) {
 class Swarm : public ::testing::Test {
  protected:
   void spawn(int id, double speed) {
+    spawn_args({"--id", std::to_string(id), "--speed", std::to_string(speed), "--start",
+                std::to_string(id) + ",0,0"});
+  }
+
+  void spawn_args(const std::vector<std::string>& extra) {
     const std::string bin = std::string(SWARM_BIN_DIR) + "/swarm-agent";
-    std::vector<std::string> args = {bin, "run", "--id", std::to_string(id), "--domain",
-                                     std::to_string(domain_), "--speed", std::to_string(speed),
-                                     "--start", std::to_string(id) + ",0,0", "--log-level", "warn"};
+    std::vector<std::string> args = {bin, "run", "--domain", std::to_string(domain_),
+                                     "--log-level", "warn"};
+    args.insert(args.end(), extra.begin(), extra.end());
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -217,6 +222,28 @@ TEST_F(Swarm, WatchShowsAVehicleGoingLost) {
   EXPECT_NE(last.find("    1 disarmed        OK"), std::string::npos) << out;
   EXPECT_NE(last.find("    2 disarmed        LOST"), std::string::npos) << out;
   EXPECT_NE(out.find("    2 disarmed        OK"), std::string::npos) << "never seen alive:\n" << out;
+}
+
+TEST_F(Swarm, ManyVehiclesShareOneProcess) {
+  idl::load_qos_profiles();
+  domain_ = unique_domain(7);
+  spawn_args({"--ids", "1-20"});
+  participant_ = std::make_unique<idl::Participant>(domain_, "system test");
+  view_ = std::make_unique<gs::SwarmView>(*participant_);
+  ASSERT_TRUE(wait_for(10, [&] { return view_->with_status() == 20; }));
+  ASSERT_TRUE(wait_for(3, [&] { return vehicle(6).telemetry.has_value(); }));
+  const CommandResult arm = gs(domain_, "arm --agents 1-20");
+  EXPECT_EQ(arm.status, 0) << arm.out;
+  EXPECT_NE(arm.out.find("vehicle 20: accepted (armed)"), std::string::npos) << arm.out;
+  // On a grid from the start position, 1 m apart.
+  EXPECT_NEAR(vehicle(6).telemetry->position_m().x(), 0.0, 0.05);
+  EXPECT_NEAR(vehicle(6).telemetry->position_m().y(), 1.0, 0.05);
+  // One control loop, one liveliness: stopping the process loses all twenty.
+  ::kill(pids_[0], SIGSTOP);
+  EXPECT_TRUE(wait_for(3, [&] {
+    return all_of(view_->vehicles(),
+                  [](const gs::VehicleView& v) { return v.state() == gs::VehicleState::kLost; });
+  }));
 }
 
 // Keyed topics hold every vehicle: Fast DDS's default resource limits stop at 10 instances.

@@ -1,11 +1,13 @@
-// Finds another vehicle process flying with the same id, from DDS participant discovery (which
-// happens anyway, so it costs no traffic). Each vehicle's participant is named
-// "swarm-agent <id> <start_ns>"; of two with one id, the one started later yields.
+// Finds another vehicle process flying one of this process's ids, from DDS participant discovery
+// (which happens anyway, so it costs no traffic). A vehicle process's participant is named
+// "swarm-agent <ids> <start_ns>" (ids as in "1-10,12"); of two with one id, the later one yields.
 #pragma once
 
-#include <atomic>
 #include <cstdint>
+#include <mutex>
+#include <set>
 #include <string>
+#include <vector>
 
 #include "swarm/idl/dds.hpp"
 
@@ -13,20 +15,21 @@ namespace swarm::agent {
 
 class PeerWatch : public idl::dds::DomainParticipantListener {
  public:
-  PeerWatch(std::uint16_t id, std::uint64_t start_ns) : id_(id), start_ns_(start_ns) {}
-  // The name this vehicle's participant must carry.
+  PeerWatch(std::vector<std::uint16_t> ids, std::uint64_t start_ns);
+  // The name this process's participant must carry.
   std::string participant_name() const;
-  // True once an earlier process with this id has been seen.
-  bool duplicate() const { return duplicate_.load(); }
+  // True once an earlier process flying this id has been seen.
+  bool duplicate(std::uint16_t id) const;
 
   void on_participant_discovery(
       idl::dds::DomainParticipant* participant,
       eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override;
 
  private:
-  std::uint16_t id_;
-  std::uint64_t start_ns_;
-  std::atomic<bool> duplicate_{false};
+  const std::vector<std::uint16_t> ids_;  // sorted
+  const std::uint64_t start_ns_;
+  mutable std::mutex mutex_;  // discovery runs on a DDS thread
+  std::set<std::uint16_t> taken_;
 };
 
 }  // namespace swarm::agent

@@ -34,8 +34,4 @@ class Commander {
   std::uint32_t sequence_ = 0;
 };
 
-// Parses "all" (returns an empty list) or ids and ranges like "1,3-5". Throws std::invalid_argument
-// naming the bad part.
-std::vector<std::uint16_t> parse_agents(const std::string& text);
-
 }  // namespace swarm::gs

@@ -16,6 +16,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "swarm_msgsPubSubTypes.h"
 
@@ -46,6 +47,12 @@ void load_qos_profiles();
 
 // The domain: $SWARM_DOMAIN, else 0. Throws DdsError if the variable is not a domain id (0-232).
 int default_domain();
+
+// Vehicle ids as people write them: "all" (an empty list) or ids and ranges like "1,3-5".
+// Throws std::invalid_argument naming the bad part.
+std::vector<std::uint16_t> parse_ids(const std::string& text);
+// The inverse for a sorted list: {1,2,3,7} -> "1-3,7".
+std::string format_ids(const std::vector<std::uint16_t>& ids);
 
 class Participant {
  public:

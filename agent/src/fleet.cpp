@@ -1,0 +1,182 @@
+#include "swarm/agent/fleet.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <random>
+#include <string>
+
+namespace swarm::agent {
+
+namespace {
+
+msg::Vec3 vec(fw::Real x, fw::Real y, fw::Real z) {
+  msg::Vec3 v;
+  v.x(x);
+  v.y(y);
+  v.z(z);
+  return v;
+}
+
+msg::FlightMode to_msg(fw::FlightMode m) { return static_cast<msg::FlightMode>(m); }
+
+// The flight-mode request a command stands for.
+bool request_for(msg::CommandKind k, fw::ModeRequest& out) {
+  switch (k) {
+    case msg::CMD_ARM: out = fw::ModeRequest::kArm; return true;
+    case msg::CMD_DISARM: out = fw::ModeRequest::kDisarm; return true;
+    case msg::CMD_TAKEOFF: out = fw::ModeRequest::kTakeoff; return true;
+    case msg::CMD_HOLD: out = fw::ModeRequest::kHold; return true;
+    case msg::CMD_LAND: out = fw::ModeRequest::kLand; return true;
+    case msg::CMD_EMERGENCY_LAND: out = fw::ModeRequest::kEmergencyLand; return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+Fleet::Fleet(idl::Participant& participant, const PeerWatch& peers, const VehicleConfig& config,
+             const fw::CoreTables& tables, const std::vector<std::uint16_t>& ids,
+             const std::vector<Vec3>& starts, std::uint64_t seed)
+    : peers_(peers),
+      config_(config),
+      instance_(std::random_device{}() * 0x100000001ULL ^ std::random_device{}()) {
+  for (std::size_t k = 0; k < ids.size(); ++k) {
+    Member m;
+    m.id = ids[k];
+    // Each vehicle its own noise: the seed and the id together.
+    m.sim = std::make_unique<SimVehicle>(config, tables, starts[k], fw::FlightMode::kDisarmed,
+                                         seed * 1000003ULL + ids[k]);
+    const fw::Real here[3] = {fw::Real(starts[k][0]), fw::Real(starts[k][1]), fw::Real(starts[k][2])};
+    m.hold.fill_constant(here);
+    members_.push_back(std::move(m));
+  }
+  telemetry_ = participant.writer(participant.topic<msg::TelemetryPubSubType>(idl::kTelemetryTopic),
+                                  "telemetry_writer");
+  status_ = participant.writer(participant.topic<msg::StatusPubSubType>(idl::kStatusTopic),
+                               "status_writer");
+  ack_ = participant.writer(participant.topic<msg::CommandAckPubSubType>(idl::kCommandAckTopic),
+                            "command_writer");
+  commands_ = participant.reader(participant.topic<msg::CommandPubSubType>(idl::kCommandTopic),
+                                 "command_reader");
+}
+
+void Fleet::execute(Member& m, const msg::Command& c) {
+  // A command repeated (by the ground station, or redelivered) is executed once; the repeat gets
+  // the same acknowledgement again.
+  const auto key = std::make_tuple(m.id, c.issuer(), c.sequence_number());
+  if (const auto done = executed_.find(key); done != executed_.end()) {
+    ack_->write(&done->second);
+    return;
+  }
+  msg::CommandAck ack;
+  ack.vehicle_id(m.id);
+  ack.issuer(c.issuer());
+  ack.sequence_number(c.sequence_number());
+  fw::ModeRequest request{};
+  if (peers_.duplicate(m.id) && c.kind() != msg::CMD_DISARM) {
+    ack.accepted(false);
+    ack.reason("vehicle id " + std::to_string(m.id) + " is already in use by another vehicle");
+  } else if (!request_for(c.kind(), request)) {
+    ack.accepted(false);
+    ack.reason("unknown command kind");
+  } else {
+    if (c.kind() == msg::CMD_TAKEOFF) {
+      const float altitude = c.altitude_m() > 0 ? c.altitude_m() : config_.core.takeoff_altitude_m;
+      m.sim->core().set_takeoff_altitude(altitude);
+    }
+    const fw::ModeTransition t = m.sim->core().request(request);
+    ack.accepted(t.accepted);
+    ack.reason(t.reason);
+  }
+  ack.accepted() ? ++m.executed : ++m.refused;
+  ack.mode_after(to_msg(m.sim->core().mode()));
+  ack_->write(&ack);
+  executed_[key] = ack;
+}
+
+void Fleet::advance_to(double t_s) {
+  msg::Command c;
+  while (idl::take_next(commands_, c)) {
+    for (Member& m : members_) {
+      if (c.target_id() == 0 || c.target_id() == m.id) execute(m, c);
+    }
+  }
+  for (Member& m : members_) {
+    if (peers_.duplicate(m.id) && !m.duplicate_reported) {
+      m.duplicate_reported = true;
+      spdlog::error("vehicle id {} is already in use by another vehicle: refusing to fly", m.id);
+    }
+    while (m.sim->time_s() + 0.5 * m.sim->period_s() < t_s) m.last = &m.sim->step(m.hold, Environment{});
+  }
+}
+
+void Fleet::publish_telemetry() {
+  const auto wall_ns = static_cast<std::uint64_t>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(
+          std::chrono::system_clock::now().time_since_epoch())
+          .count());
+  for (const Member& m : members_) {
+    if (!m.last) continue;
+    const fw::CoreOutput& o = *m.last;
+    msg::Telemetry t;
+    t.vehicle_id(m.id);
+    t.sample_stamp_ns(static_cast<std::uint64_t>(m.sim->time_s() * 1e9));
+    t.publish_stamp_ns(wall_ns);
+    t.mode(to_msg(o.mode));
+    const auto state = [&](int i) {
+      return vec(o.axis[0].estimate[i], o.axis[1].estimate[i], o.axis[2].estimate[i]);
+    };
+    t.position_m(state(fw::kPos));
+    t.velocity_m_s(state(fw::kVel));
+    t.disturbance_m_s2(state(fw::kAccDisturbance));
+    t.reference_m(vec(o.axis[0].reference_m, o.axis[1].reference_m, o.axis[2].reference_m));
+    t.input(vec(o.input[0], o.input[1], o.input[2]));
+    t.yaw_rad(o.yaw_rad);
+    std::uint16_t iterations = 0;
+    float residual = 0;
+    for (const fw::AxisReport& a : o.axis) {
+      iterations = std::max(iterations, a.qp.iterations);
+      residual = std::max(residual, a.qp.residual);
+    }
+    t.qp_iterations(iterations);
+    t.qp_residual(residual);
+    telemetry_->write(&t);
+  }
+}
+
+void Fleet::publish_status(std::uint64_t stamp_ns) {
+  for (const Member& m : members_) {
+    const fw::FlightCore& core = m.sim->core();
+    msg::Status s;
+    s.vehicle_id(m.id);
+    s.stamp_ns(stamp_ns);
+    s.wire_version(msg::kWireVersion);
+    s.instance(instance_);
+    s.mode(to_msg(core.mode()));
+    s.link(msg::LINK_DDS);
+    std::uint32_t accepted = 0, rejected = 0;
+    for (int a = 0; a < fw::kAxes; ++a) {
+      const fw::KalmanCounters& k = core.filter(a).counters();
+      accepted += k.accepted;
+      rejected += k.not_finite + k.out_of_range;
+    }
+    std::uint32_t health = peers_.duplicate(m.id) ? msg::kHealthDuplicateId : 0;
+    if (m.last) {
+      for (const fw::AxisReport& a : m.last->axis) {
+        if (a.qp.iterations > 0 && !a.qp.converged) health |= msg::kHealthQpNotConverged;
+      }
+    }
+    s.health(health);
+    s.failsafe(core.mode() == fw::FlightMode::kEmergencyLand);
+    s.control_steps(static_cast<std::uint64_t>(m.sim->time_s() / m.sim->period_s() + 0.5));
+    s.samples_accepted(accepted);
+    s.samples_rejected(rejected);
+    s.commands_executed(m.executed);
+    s.commands_refused(m.refused);
+    s.vehicle_type(config_.name.substr(0, 32));
+    status_->write(&s);
+  }
+}
+
+}  // namespace swarm::agent
