@@ -9,7 +9,8 @@ const char* to_string(MpcBuildError e) {
     case MpcBuildError::kBadBlocks: return "move blocks must be 1..20 positive lengths adding up to the horizon";
     case MpcBuildError::kBadWeights: return "weights must be finite, Q and S >= 0, P > 0";
     case MpcBuildError::kBadBounds: return "input_min must be below input_max";
-    case MpcBuildError::kNotPositiveDefinite: return "QP Hessian is not positive definite (raise input_weight)";
+    case MpcBuildError::kNotPositiveDefinite:
+      return "QP Hessian is not positive definite in float32: raise input_weight or check the model";
   }
   return "unknown";
 }

@@ -1,0 +1,1 @@
+swarm_test(ids_test unit ids_test.cpp LIBS swarm_dds)
