@@ -45,12 +45,6 @@ void stop(const std::vector<pid_t>& pids) {
   for (pid_t p : pids) ::waitpid(p, nullptr, 0);
 }
 
-std::uint64_t wall_ns() {
-  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                        std::chrono::system_clock::now().time_since_epoch())
-                                        .count());
-}
-
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
@@ -105,7 +99,7 @@ int main(int argc, char** argv) {
     msg::Telemetry t;
     while (clock_type::now() < end) {
       while (idl::take_next(reader, t)) {
-        latency_ms.push_back(static_cast<double>(wall_ns() - t.publish_stamp_ns()) / 1e6);
+        latency_ms.push_back(static_cast<double>(idl::wall_clock_ns() - t.publish_stamp_ns()) / 1e6);
       }
       std::this_thread::sleep_for(std::chrono::microseconds(200));
     }

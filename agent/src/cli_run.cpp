@@ -70,11 +70,7 @@ int run(const Options& o) {
       starts.push_back({o.start[0] + static_cast<double>(k % side), o.start[1] + static_cast<double>(k / side),
                         o.start[2]});
     }
-    const auto start_ns = static_cast<std::uint64_t>(
-        std::chrono::duration_cast<std::chrono::nanoseconds>(
-            std::chrono::system_clock::now().time_since_epoch())
-            .count());
-    PeerWatch peers(ids, start_ns);
+    PeerWatch peers(ids, idl::wall_clock_ns());
     idl::Participant participant(domain, peers.participant_name(), &peers);
     Fleet node(participant, peers, vehicle, tables, ids, starts, o.seed ? o.seed : ids.front());
     std::signal(SIGINT, on_signal);

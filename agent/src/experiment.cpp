@@ -201,12 +201,11 @@ ExperimentResult run_experiment(const ExperimentSpec& spec, fw::ControllerKind c
     }
     if (csv) {
       *csv << t << ',' << fw::to_string(out.mode);
-      const PlantState& tr = before;
       for (int a = 0; a < fw::kAxes; ++a) {
         const fw::AxisReport& ax = out.axis[a];
         *csv << ',' << ax.reference_m << ',' << ax.estimate[fw::kPos] << ','
              << ax.estimate[fw::kVel] << ',' << ax.estimate[fw::kAccDisturbance] << ','
-             << tr.position_m[a] << ',' << tr.velocity_m_s[a] << ',' << ax.input << ','
+             << before.position_m[a] << ',' << before.velocity_m_s[a] << ',' << ax.input << ','
              << ax.qp.iterations;
       }
       *csv << ',' << out.axis[0].sampled << ',' << out.axis[2].sampled << '\n';

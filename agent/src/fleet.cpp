@@ -2,8 +2,6 @@
 
 #include <spdlog/spdlog.h>
 
-#include <chrono>
-#include <random>
 #include <string>
 
 namespace swarm::agent {
@@ -40,7 +38,7 @@ Fleet::Fleet(idl::Participant& participant, const PeerWatch& peers, const Vehicl
              const std::vector<Vec3>& starts, std::uint64_t seed)
     : peers_(peers),
       config_(config),
-      instance_(std::random_device{}() * 0x100000001ULL ^ std::random_device{}()) {
+      instance_(idl::random_instance()) {
   for (std::size_t k = 0; k < ids.size(); ++k) {
     Member m;
     m.id = ids[k];
@@ -112,10 +110,7 @@ void Fleet::advance_to(double t_s) {
 }
 
 void Fleet::publish_telemetry() {
-  const auto wall_ns = static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(
-          std::chrono::system_clock::now().time_since_epoch())
-          .count());
+  const std::uint64_t wall_ns = idl::wall_clock_ns();
   for (const Member& m : members_) {
     if (!m.last) continue;
     const fw::CoreOutput& o = *m.last;

@@ -112,9 +112,9 @@ void FlightCore::control_yaw() {
   // Propagate with the rate commanded last step, then command toward the heading reference.
   yaw_ = tables_->yaw.a * yaw_ + tables_->yaw.b * out_.yaw_rate_rad_s;
   const YawConfig& c = config_->yaw;
-  Real rate = c.heading_gain * (yaw_reference_rad_ - yaw_[0]) - c.rate_damping * yaw_[1];
-  rate = rate > c.max_rate_rad_s ? c.max_rate_rad_s : (rate < -c.max_rate_rad_s ? -c.max_rate_rad_s : rate);
-  out_.yaw_rate_rad_s = rate;
+  out_.yaw_rate_rad_s =
+      clamp(c.heading_gain * (yaw_reference_rad_ - yaw_[0]) - c.rate_damping * yaw_[1],
+            -c.max_rate_rad_s, c.max_rate_rad_s);
   out_.yaw_rad = yaw_[0];
 }
 

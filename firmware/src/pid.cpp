@@ -2,10 +2,6 @@
 
 namespace swarm::fw {
 
-namespace {
-Real clamp(Real v, Real lo, Real hi) { return v < lo ? lo : (v > hi ? hi : v); }
-}  // namespace
-
 Real AxisPid::step(const PidConfig& c, Real period_s, const PidInput& in) {
   const Real speed = clamp(c.position_gain * (in.reference_m - in.position_m) +
                                c.feedforward * in.reference_velocity_m_s,

@@ -1,13 +1,12 @@
 #include "swarm/groundstation/commander.hpp"
 
 #include <map>
-#include <random>
 #include <thread>
 
 namespace swarm::gs {
 
 Commander::Commander(idl::Participant& p)
-    : issuer_(std::random_device{}() * 0x100000001ULL ^ std::random_device{}()) {
+    : issuer_(idl::random_instance()) {
   commands_ = p.writer(p.topic<msg::CommandPubSubType>(idl::kCommandTopic), "command_writer");
   acks_ = p.reader(p.topic<msg::CommandAckPubSubType>(idl::kCommandAckTopic), "command_reader");
 }

@@ -50,10 +50,8 @@ std::string table(const gs::SwarmView& view, clock_type::time_point now) {
       pos = fmt::format("{:6.2f} {:6.2f} {:6.2f}", p.x(), p.y(), p.z());
       dist = v.telemetry->disturbance_m_s2().y();
     }
-    out += fmt::format("{:>5} {:<15} {:<8} {:<4} {:>22} {:8.3f} {:8.2f}\n", id,
-                       v.status ? gs::to_string(v.status->mode()) : "unknown",
-                       gs::to_string(v.state()),
-                       v.status && v.status->link() == msg::LINK_XBEE ? "xbee" : "dds", pos, dist,
+    out += fmt::format("{:>5} {:<15} {:<8} {:<4} {:>22} {:8.3f} {:8.2f}\n", id, v.mode_name(),
+                       gs::to_string(v.state()), v.link_name(), pos, dist,
                        std::chrono::duration<double>(now - v.last_seen).count());
   }
   return out;
@@ -102,10 +100,9 @@ int status(const Common& c, bool json) {
     for (const auto& [id, v] : view.vehicles()) {
       nlohmann::json j;
       j["id"] = id;
-      j["mode"] = v.status ? gs::to_string(v.status->mode())
-                           : (v.telemetry ? gs::to_string(v.telemetry->mode()) : "unknown");
+      j["mode"] = v.mode_name();
       j["state"] = gs::to_string(v.state());
-      j["link"] = v.status && v.status->link() == msg::LINK_XBEE ? "xbee" : "dds";
+      j["link"] = v.link_name();
       if (v.telemetry) {
         j["position_m"] = vec(v.telemetry->position_m());
         j["velocity_m_s"] = vec(v.telemetry->velocity_m_s());

@@ -25,6 +25,15 @@ VehicleState VehicleView::state() const {
   return alive ? VehicleState::kOk : VehicleState::kLost;
 }
 
+const char* VehicleView::mode_name() const {
+  if (status) return to_string(status->mode());
+  return telemetry ? to_string(telemetry->mode()) : "unknown";
+}
+
+const char* VehicleView::link_name() const {
+  return status && status->link() == msg::LINK_XBEE ? "xbee" : "dds";
+}
+
 SwarmView::SwarmView(idl::Participant& p) {
   telemetry_ = p.reader(p.topic<msg::TelemetryPubSubType>(idl::kTelemetryTopic), "telemetry_reader");
   status_ = p.reader(p.topic<msg::StatusPubSubType>(idl::kStatusTopic), "status_reader",

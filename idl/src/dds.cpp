@@ -2,12 +2,25 @@
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 
+#include <chrono>
 #include <cstdlib>
+#include <random>
 #include <filesystem>
 #include <mutex>
 #include <stdexcept>
 
 namespace swarm::idl {
+
+std::uint64_t wall_clock_ns() {
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                        std::chrono::system_clock::now().time_since_epoch())
+                                        .count());
+}
+
+std::uint64_t random_instance() {
+  std::random_device device;
+  return (static_cast<std::uint64_t>(device()) << 32) ^ device();
+}
 
 std::string config_dir() {
   if (const char* env = std::getenv("SWARM_CONFIG_DIR")) return env;

@@ -109,7 +109,7 @@ class BoxQpSolver {
       bool any_bound = false;
       for (int i = 0; i < N; ++i) {
         if (state[i] == 0) {
-          x[i] = y[i] < lo[i] ? lo[i] : (y[i] > hi[i] ? hi[i] : y[i]);
+          x[i] = clamp(y[i], lo[i], hi[i]);
         } else {
           any_bound = true;
         }
@@ -148,9 +148,7 @@ class BoxQpSolver {
     const Vec g = h_ * x + c;
     Real r = 0;
     for (int i = 0; i < N; ++i) {
-      Real step = x[i] - g[i];
-      step = step < lo[i] ? lo[i] : (step > hi[i] ? hi[i] : step);
-      const Real d = std::fabs(x[i] - step);
+      const Real d = std::fabs(x[i] - clamp(x[i] - g[i], lo[i], hi[i]));
       if (d > r) r = d;
     }
     return r;

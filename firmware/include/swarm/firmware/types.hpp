@@ -25,6 +25,9 @@ inline constexpr int kBlocks = 20;
 enum class Axis : std::uint8_t { kX = 0, kY = 1, kZ = 2 };
 inline constexpr int kAxes = 3;
 
+// The core's one clamp (std::clamp would pull <algorithm> into every MCU translation unit).
+constexpr Real clamp(Real v, Real lo, Real hi) { return v < lo ? lo : (v > hi ? hi : v); }
+
 // Indices into the per-axis state vector.
 inline constexpr int kPos = 0;
 inline constexpr int kVel = 1;

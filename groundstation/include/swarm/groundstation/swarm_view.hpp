@@ -30,6 +30,9 @@ struct VehicleView {
   bool alive = true;
   idl::dds::InstanceHandle_t status_writer;  // the writer whose liveliness is this vehicle's
   VehicleState state() const;
+  // Mode from the status, else from telemetry, else "unknown".
+  const char* mode_name() const;
+  const char* link_name() const;  // "dds" or "xbee"
 };
 
 class SwarmView {

@@ -48,6 +48,11 @@ void load_qos_profiles();
 // The domain: $SWARM_DOMAIN, else 0. Throws DdsError if the variable is not a domain id (0-232).
 int default_domain();
 
+// Wall clock (UTC, ns since 1970): the stamp receivers on one host measure latency with.
+std::uint64_t wall_clock_ns();
+// A random 64-bit id for this process (Status.instance, Command.issuer).
+std::uint64_t random_instance();
+
 // Vehicle ids as people write them: "all" (an empty list) or ids and ranges like "1,3-5".
 // Throws std::invalid_argument naming the bad part.
 std::vector<std::uint16_t> parse_ids(const std::string& text);
