@@ -5,10 +5,12 @@ find_package(fmt REQUIRED)
 
 add_library(swarm_gs_lib STATIC src/swarm_view.cpp src/commander.cpp src/scenario.cpp src/mission.cpp
   src/agent_processes.cpp src/assignment.cpp src/path.cpp src/formation.cpp src/plan.cpp
-  src/path_kinds.cpp src/plan_sender.cpp src/recorder.cpp src/csv_export.cpp src/flight_report.cpp src/flight_plots.cpp)
+  src/path_kinds.cpp src/plan_sender.cpp src/recorder.cpp src/csv_export.cpp src/flight_report.cpp src/flight_plots.cpp
+  src/identify.cpp src/onboard_log.cpp)
 target_include_directories(swarm_gs_lib PUBLIC include)
 target_link_libraries(swarm_gs_lib PUBLIC swarm_dds swarm_config swarm_mcap PRIVATE fmt::fmt swarm_warnings)
 
-add_executable(swarm-gs src/main.cpp src/cli_common.cpp src/cli_launch.cpp src/cli_plan.cpp src/cli_record.cpp src/cli_export.cpp src/cli_report.cpp src/cli_replay.cpp)
+add_executable(swarm-gs src/main.cpp src/cli_common.cpp src/cli_launch.cpp src/cli_plan.cpp src/cli_record.cpp src/cli_export.cpp src/cli_report.cpp src/cli_replay.cpp
+  src/cli_identify.cpp)
 target_link_libraries(swarm-gs PRIVATE swarm_gs_lib CLI11::CLI11 spdlog::spdlog
   nlohmann_json::nlohmann_json swarm_warnings)

@@ -10,6 +10,9 @@
 #include "cli.hpp"
 #include "swarm/agent/experiment.hpp"
 #include "swarm/agent/experiment_report.hpp"
+#include "swarm/agent/sim_vehicle.hpp"
+#include "swarm/agent/vehicle_log.hpp"
+#include "swarm/idl/mcap_writer.hpp"
 
 namespace swarm::agent::cli {
 
@@ -25,6 +28,7 @@ struct Options {
   std::uint64_t seed = 1;
   bool json = false;
   std::string csv;
+  std::string log;
   std::string dir;
 };
 
@@ -55,6 +59,14 @@ int run(const Options& o) {
   }
   if (!o.csv.empty() && fs::is_directory(o.csv)) {
     spdlog::error("--csv {}: is a directory; give a file name", o.csv);
+    return 2;
+  }
+  if (!o.log.empty() && (o.all || o.compare)) {
+    spdlog::error("--log writes one run: use it with one FILE and without --compare");
+    return 2;
+  }
+  if (!o.log.empty() && fs::exists(o.log)) {
+    spdlog::error("--log {}: exists; an experiment does not replace a log", o.log);
     return 2;
   }
   std::vector<std::string> files;
@@ -91,9 +103,11 @@ int run(const Options& o) {
   std::vector<ExperimentResult> results[2];
   const fs::path csv_tmp = o.csv + ".partial";
   // A run that fails leaves no half-written CSV behind.
+  const fs::path log_tmp = o.log + ".partial";
   const auto discard_partial = [&] {
     std::error_code ec;
     if (!o.csv.empty()) fs::remove(csv_tmp, ec);
+    if (!o.log.empty()) fs::remove(log_tmp, ec);
   };
   try {
     std::unique_ptr<std::ofstream> csv;
@@ -104,11 +118,22 @@ int run(const Options& o) {
         return 1;
       }
     }
+    // The onboard log of the one vehicle (id 1), stamped with the experiment's time.
+    std::unique_ptr<idl::McapWriter> log_file;
+    std::unique_ptr<VehicleLogWriter> log;
+    StepObserver observer;
+    if (!o.log.empty()) {
+      log_file = std::make_unique<idl::McapWriter>(log_tmp.string());
+      log = std::make_unique<VehicleLogWriter>(*log_file, std::vector<std::uint16_t>{1});
+      observer = [&log](double t_s, const fw::CoreOutput& out, const SimVehicle& vehicle) {
+        log->append(1, static_cast<std::uint64_t>(std::llround(t_s * 1e9)), out, vehicle);
+      };
+    }
     const std::size_t total = specs.size() * controllers.size();
     std::size_t done = 0;
     for (const ExperimentSpec& s : specs) {
       for (std::size_t c = 0; c < controllers.size(); ++c) {
-        ExperimentResult r = run_experiment(s, controllers[c], o.seed, csv.get());
+        ExperimentResult r = run_experiment(s, controllers[c], o.seed, csv.get(), observer);
         ++done;
         spdlog::info("[{}/{}] {} {}: sigma x {:.2f} cm, y {:.2f} cm ({:.3f} s wall)", done, total,
                      r.experiment, r.controller, r.tracking[0].sigma_cm, r.tracking[1].sigma_cm,
@@ -124,6 +149,11 @@ int run(const Options& o) {
         return 1;
       }
       fs::rename(csv_tmp, o.csv);
+    }
+    if (log_file) {
+      log_file->close();
+      fs::rename(log_tmp, o.log);
+      spdlog::info("log {}: {} control steps", o.log, log_file->message_count());
     }
   } catch (const idl::ConfigError& e) {
     discard_partial();
@@ -169,6 +199,8 @@ Command add_experiment(CLI::App& app) {
       ->check(CLI::NonNegativeNumber);
   sub->add_flag("--json", o->json, "Print the result as one JSON object");
   sub->add_option("--csv", o->csv, "Write every control step of the run to this CSV file");
+  sub->add_option("--log", o->log,
+                  "Write the vehicle's onboard log (every control step, MCAP, as `run --log`) to this file");
   return {sub, [o] { return run(*o); }};
 }
 

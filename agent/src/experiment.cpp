@@ -1,8 +1,10 @@
 #include "swarm/agent/experiment.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <random>
 
 #include "swarm/agent/sim_vehicle.hpp"
@@ -65,6 +67,45 @@ struct Running {
   }
 };
 
+// The pilot of PilotSpec. Converts the acceleration it wants into inputs with the gain it has a
+// feel for (the vehicle's model), and trims what that gets wrong with the integral.
+class Pilot {
+ public:
+  Pilot(const PilotSpec& spec, const VehicleConfig& vehicle, std::uint64_t seed)
+      : spec_(spec), rng_(seed ^ 0x5bd1e995ULL) {
+    for (int a = 0; a < 3; ++a) {
+      const fw::AxisModelParams& m = a == 2 ? vehicle.core.altitude : vehicle.core.horizontal;
+      const fw::MpcConfig& mpc = a == 2 ? vehicle.core.mpc_altitude : vehicle.core.mpc_horizontal;
+      gain_[a] = m.input_gain / (1 - m.lag_pole);
+      offset_[a] = -m.accel_offset_m_s2 / gain_[a];  // hover thrust on z
+      min_[a] = mpc.input_min;
+      max_[a] = mpc.input_max;
+    }
+  }
+
+  void inputs(double t, double dt, const Vec3& target, const PlantState& seen, fw::Real out[3]) {
+    std::uniform_real_distribution<double> unit(-1, 1);
+    std::uniform_real_distribution<double> hold(spec_.step_min_s, spec_.step_max_s);
+    for (int a = 0; a < 3; ++a) {
+      if (t >= next_switch_[a]) {
+        excitation_[a] = spec_.excitation[a] * unit(rng_);
+        next_switch_[a] = t + hold(rng_);
+      }
+      const double e = target[a] - seen.position_m[a];
+      integral_[a] += e * dt;
+      const double accel = spec_.position_gain[a] * e + spec_.integral_gain[a] * integral_[a] -
+                           spec_.velocity_gain[a] * seen.velocity_m_s[a];
+      out[a] = static_cast<fw::Real>(std::clamp(offset_[a] + accel / gain_[a] + excitation_[a], min_[a], max_[a]));
+    }
+  }
+
+ private:
+  const PilotSpec& spec_;
+  std::mt19937_64 rng_;
+  double gain_[3], offset_[3], min_[3], max_[3];
+  double integral_[3] = {0, 0, 0}, excitation_[3] = {0, 0, 0}, next_switch_[3] = {0, 0, 0};
+};
+
 void csv_header(std::ostream& out) {
   out << "t_s,mode";
   for (const char* a : {"x", "y", "z"}) {
@@ -117,12 +158,22 @@ ExperimentSpec load_experiment(const std::string& path) {
     push.accel_m_s2 = read_vec3(p, "accel_m_s2", {0, 0, 0}, 100);
     s.wind.pushes.push_back(push);
   }
+  if (root.has("pilot")) {
+    const idl::ConfigNode p = root.child("pilot");
+    s.pilot.enabled = true;
+    s.pilot.position_gain = read_vec3(p, "position_gain", s.pilot.position_gain, 100);
+    s.pilot.velocity_gain = read_vec3(p, "velocity_gain", s.pilot.velocity_gain, 100);
+    s.pilot.integral_gain = read_vec3(p, "integral_gain", s.pilot.integral_gain, 100);
+    s.pilot.excitation = read_vec3(p, "excitation", s.pilot.excitation, 1e4);
+    s.pilot.step_min_s = p.number("step_min_s", s.pilot.step_min_s, 0.01, 100.0);
+    s.pilot.step_max_s = p.number("step_max_s", s.pilot.step_max_s, s.pilot.step_min_s, 100.0);
+  }
   root.finish();
   return s;
 }
 
 ExperimentResult run_experiment(const ExperimentSpec& spec, fw::ControllerKind controller,
-                                std::uint64_t seed, std::ostream* csv) {
+                                std::uint64_t seed, std::ostream* csv, const StepObserver& observer) {
   const auto wall_start = std::chrono::steady_clock::now();
   VehicleConfig vehicle = spec.vehicle;
   vehicle.core.controller = controller;
@@ -131,7 +182,10 @@ ExperimentResult run_experiment(const ExperimentSpec& spec, fw::ControllerKind c
 
   const Trajectory trajectory(spec.trajectory);
   const double dt = vehicle.core.period_s;
-  SimVehicle sim(vehicle, tables, trajectory.start(), fw::FlightMode::kTracking, seed);
+  SimVehicle sim(vehicle, tables, trajectory.start(),
+                 spec.pilot.enabled ? fw::FlightMode::kManual : fw::FlightMode::kTracking, seed);
+  std::optional<Pilot> pilot;
+  if (spec.pilot.enabled) pilot.emplace(spec.pilot, vehicle, seed);
   ReferenceSampler reference(trajectory, dt);
   WindModel wind(spec.wind, seed ^ 0x9e3779b97f4a7c15ULL);
 
@@ -163,8 +217,14 @@ ExperimentResult run_experiment(const ExperimentSpec& spec, fw::ControllerKind c
     const double t = sim.time_s();
     const Environment env = wind.at(t, dt);
     const PlantState before = sim.truth();  // truth at time t, the time of this step's estimate
+    if (pilot) {
+      fw::Real input[3];
+      pilot->inputs(t, dt, trajectory.at(t), before, input);
+      sim.core().set_pilot_input(input);
+    }
     const fw::CoreOutput& out = sim.step(reference.window(), env);
     reference.advance();
+    if (observer) observer(t, out, sim);
 
     if (!out.axis[0].estimate.allFinite() || !out.axis[1].estimate.allFinite() ||
         !out.axis[2].estimate.allFinite() || !std::isfinite(before.position_m[0]) ||

@@ -158,9 +158,10 @@ void Fleet::advance_to(double t_s) {
       spdlog::error("vehicle id {} is already in use by another vehicle: refusing to fly", m.id);
     }
     while (m.sim->time_s() + 0.5 * m.sim->period_s() < t_s) {
-      const fw::ReferenceWindow& w = m.follower->before_step(m.sim->time_s(), m.sim->core(), m.hold);
+      const double step_s = m.sim->time_s();
+      const fw::ReferenceWindow& w = m.follower->before_step(step_s, m.sim->core(), m.hold);
       m.last = &m.sim->step(w, Environment{});
-      if (log_) log_->append(m.id, stamp_ns(m.sim->time_s()), *m.last, *m.sim);
+      if (log_) log_->append(m.id, stamp_ns(step_s), *m.last, *m.sim);
     }
   }
 }

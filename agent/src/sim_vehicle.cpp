@@ -21,6 +21,7 @@ SimVehicle::SimVehicle(const VehicleConfig& config, const fw::CoreTables& tables
                                         static_cast<fw::Real>(start[1]),
                                         static_cast<fw::Real>(start[2])};
   core_.init(&config_.core, &tables, position, initial);
+  truth_at_step_ = plant_.state();
 }
 
 const fw::CoreOutput& SimVehicle::step(const fw::ReferenceWindow& trajectory,
@@ -32,6 +33,7 @@ const fw::CoreOutput& SimVehicle::step(const fw::ReferenceWindow& trajectory,
   input.y_input = out.input[1];
   input.thrust_input = out.input[2];
   input.yaw_rate_rad_s = out.yaw_rate_rad_s;
+  truth_at_step_ = plant_.state();
   plant_.step(input, env, period_s_);
   ++steps_;
   return out;

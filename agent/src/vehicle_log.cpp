@@ -42,6 +42,7 @@ void VehicleLogWriter::append(std::uint16_t id, std::uint64_t stamp_ns, const fw
     l.reference_m(r.reference_m);
     l.input(r.input);
     l.sampled(r.sampled);
+    l.measurement(r.measurement);
     l.verdict(static_cast<std::uint8_t>(r.verdict));
     l.qp_iterations(r.qp.iterations);
     l.qp_residual(r.qp.residual);
@@ -51,8 +52,8 @@ void VehicleLogWriter::append(std::uint16_t id, std::uint64_t stamp_ns, const fw
   }
   log.yaw_rad(out.yaw_rad);
   log.yaw_rate_command_rad_s(out.yaw_rate_rad_s);
-  log.truth_position_m(vec(vehicle.truth().position_m));
-  log.truth_velocity_m_s(vec(vehicle.truth().velocity_m_s));
+  log.truth_position_m(vec(vehicle.truth_at_step().position_m));
+  log.truth_velocity_m_s(vec(vehicle.truth_at_step().velocity_m_s));
   // CDR exactly as DDS would carry it, encapsulation included.
   type_.serialize(&log, &payload_);
   file_.write(channel_.at(id), sequence_[id]++, stamp_ns, stamp_ns, payload_.data, payload_.length);

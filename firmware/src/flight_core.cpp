@@ -93,7 +93,8 @@ void FlightCore::estimate(const SensorSample& sample) {
     AxisReport& r = out_.axis[a];
     r.sampled = a < 2 ? sample.flow_fresh : sample.sonar_fresh;
     if (r.sampled) {
-      r.verdict = kf_[a].correct(a < 2 ? sample.flow_velocity_m_s[a] : sample.sonar_altitude_m);
+      r.measurement = a < 2 ? sample.flow_velocity_m_s[a] : sample.sonar_altitude_m;
+      r.verdict = kf_[a].correct(r.measurement);
     } else {
       kf_[a].mark_predict_only();
     }

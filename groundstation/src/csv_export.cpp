@@ -122,9 +122,11 @@ std::optional<CsvFormat> csv_format(const std::string& schema) {
   if (schema == "swarm::msg::VehicleLog") {
     std::vector<std::string> header{"vehicle_id", "stamp_ns", "mode"};
     for (const char* a : {"x", "y", "z"}) {
+      // The raw sample is a velocity on x and y (optical flow) and an altitude on z (sonar).
+      const char* measurement = std::string(a) == "z" ? "measurement_m" : "measurement_m_s";
       for (const char* f : {"position_m", "velocity_m_s", "acceleration_m_s2", "input_acceleration_m_s2",
-                            "disturbance_m_s2", "reference_m", "input_ppm", "sampled", "verdict", "qp_iterations",
-                            "qp_residual", "qp_active_lower", "qp_active_upper", "qp_converged"}) {
+                            "disturbance_m_s2", "reference_m", "input_ppm", "sampled", measurement, "verdict",
+                            "qp_iterations", "qp_residual", "qp_active_lower", "qp_active_upper", "qp_converged"}) {
         header.push_back(std::string(a) + "_" + f);
       }
     }
@@ -137,7 +139,7 @@ std::optional<CsvFormat> csv_format(const std::string& schema) {
           for (const msg::AxisLog& a : l.axis()) {
             for (float e : a.estimate()) r.push_back(num(e));
             r.insert(r.end(), {num(a.reference_m()), num(a.input()), a.sampled() ? "1" : "0",
-                               std::to_string(a.verdict()), std::to_string(a.qp_iterations()), num(a.qp_residual()),
+                               a.sampled() ? num(a.measurement()) : "", std::to_string(a.verdict()), std::to_string(a.qp_iterations()), num(a.qp_residual()),
                                std::to_string(a.qp_active_lower()), std::to_string(a.qp_active_upper()),
                                a.qp_converged() ? "1" : "0"});
           }

@@ -13,12 +13,7 @@ namespace swarm::gs {
 
 namespace {
 
-
 bool controlled(msg::FlightMode m) { return m == msg::MODE_HOLD || m == msg::MODE_TRACKING; }
-bool airborne(msg::FlightMode m) {
-  return m == msg::MODE_TAKEOFF || m == msg::MODE_HOLD || m == msg::MODE_TRACKING || m == msg::MODE_LANDING ||
-         m == msg::MODE_EMERGENCY_LAND || m == msg::MODE_MANUAL;
-}
 
 struct Sample {
   double t_s;

@@ -182,6 +182,7 @@ int main(int argc, char** argv) {
   const gs::cli::Command exporter = gs::cli::add_export(app);
   const gs::cli::Command report = gs::cli::add_report(app);
   const gs::cli::Command replay = gs::cli::add_replay(app, c);
+  const gs::cli::Command identify = gs::cli::add_identify(app);
 
   const Cmd cmds[] = {
       {"arm", "Arm vehicles on the ground", msg::CMD_ARM},
@@ -223,6 +224,7 @@ int main(int argc, char** argv) {
     if (exporter.app->parsed()) return exporter.run();
     if (report.app->parsed()) return report.run();
     if (replay.app->parsed()) return replay.run();
+    if (identify.app->parsed()) return identify.run();
     for (const gs::cli::Command& p : plans) {
       if (p.app->parsed()) return p.run();
     }

@@ -13,6 +13,11 @@ const char* to_string(VehicleState s) {
   return "?";
 }
 
+bool airborne(msg::FlightMode m) {
+  return m == msg::MODE_TAKEOFF || m == msg::MODE_HOLD || m == msg::MODE_TRACKING || m == msg::MODE_LANDING ||
+         m == msg::MODE_EMERGENCY_LAND || m == msg::MODE_MANUAL;
+}
+
 const char* to_string(msg::FlightMode m) {
   static const char* const names[] = {"disarmed", "armed",   "takeoff",        "hold",  "tracking",
                                       "landing",  "landed",  "emergency_land", "manual"};

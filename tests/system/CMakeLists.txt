@@ -8,3 +8,5 @@ swarm_test(formation_flight_test system formation_flight_test.cpp LIBS swarm_gs_
 add_dependencies(formation_flight_test swarm-agent swarm-gs)
 swarm_test(record_test system record_test.cpp LIBS swarm_dds nlohmann_json::nlohmann_json)
 add_dependencies(record_test swarm-agent swarm-gs)
+swarm_test(identify_flight_test system identify_flight_test.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(identify_flight_test swarm-agent swarm-gs)

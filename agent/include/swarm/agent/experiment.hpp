@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <ostream>
 #include <string>
@@ -30,6 +31,21 @@ struct WindSpec {
   std::vector<Push> pushes;
 };
 
+// A person flying the vehicle by hand (thesis ch. 3: the identification flight "conducted by a
+// human operator"): manual mode, inputs from what the pilot sees (the true position, not the
+// sensors) toward the trajectory, plus random input steps that excite every axis. The inputs then
+// do not answer sensor noise, as in the thesis's flight, which keeps identification unbiased.
+struct PilotSpec {
+  bool enabled = false;
+  // Commanded acceleration per metre of position error and per m/s of velocity [1/s^2, 1/s].
+  Vec3 position_gain{1.0, 1.0, 2.0};
+  Vec3 velocity_gain{1.5, 1.5, 3.0};
+  Vec3 integral_gain{0.3, 0.3, 0.6};  // per m s of error: how a person trims the thrust and tilt [1/s^3]
+  Vec3 excitation{120, 120, 40};   // amplitude of the random input steps [input units]
+  double step_min_s = 0.3;         // each step lasts a random time in [min, max]
+  double step_max_s = 1.5;
+};
+
 struct ExperimentSpec {
   std::string name;
   std::string description;
@@ -38,6 +54,7 @@ struct ExperimentSpec {
   double metrics_start_s = 0;
   TrajectorySpec trajectory;
   WindSpec wind;
+  PilotSpec pilot;
   VehicleConfig vehicle;
 };
 
@@ -72,9 +89,15 @@ struct ExperimentResult {
   double input_saturated_fraction = 0;  // share of steps with a horizontal input at its bound
 };
 
+class SimVehicle;
+// Sees every control step just flown: its time, the core's output and the vehicle (e.g. to write the
+// onboard log).
+using StepObserver = std::function<void(double t_s, const fw::CoreOutput&, const SimVehicle&)>;
+
 // Flies the experiment with the given controller and seed. If csv is set, writes one row per step.
 // Throws std::runtime_error if the simulation diverges (a non-finite state or input).
 ExperimentResult run_experiment(const ExperimentSpec& spec, fw::ControllerKind controller,
-                                std::uint64_t seed, std::ostream* csv = nullptr);
+                                std::uint64_t seed, std::ostream* csv = nullptr,
+                                const StepObserver& observer = {});
 
 }  // namespace swarm::agent

@@ -24,6 +24,8 @@ class SimVehicle {
 
   double time_s() const { return static_cast<double>(steps_) * period_s_; }
   const PlantState& truth() const { return plant_.state(); }
+  // The truth at the time of the last step, when its samples were taken and its input began.
+  const PlantState& truth_at_step() const { return truth_at_step_; }
   const Sensors& sensors() const { return sensors_; }
   fw::FlightCore& core() { return core_; }
   const fw::FlightCore& core() const { return core_; }
@@ -36,6 +38,7 @@ class SimVehicle {
   fw::FlightCore core_;
   double period_s_;
   std::uint64_t steps_ = 0;
+  PlantState truth_at_step_;
 };
 
 }  // namespace swarm::agent

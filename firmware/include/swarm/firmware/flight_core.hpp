@@ -74,6 +74,7 @@ struct AxisReport {
   Real input = 0;         // command sent to the actuator
   QpStats qp;             // MPC only
   bool sampled = false;   // a measurement arrived this step
+  Real measurement = 0;   // that measurement as it came (x, y: flow velocity [m/s]; z: sonar [m])
   SampleVerdict verdict = SampleVerdict::kAccepted;
 };
 

@@ -21,6 +21,8 @@ namespace swarm::gs {
 enum class VehicleState { kOk, kLost, kConflict };
 const char* to_string(VehicleState s);
 const char* to_string(msg::FlightMode m);
+// The modes in which the vehicle is off the ground (or may be).
+bool airborne(msg::FlightMode m);
 // The limits a vehicle announces in its status.
 VehicleLimits limits_of(const msg::Status& s);
 
