@@ -7,6 +7,9 @@ add_library(swarm_firmware STATIC
   src/pid.cpp
   src/flight_modes.cpp
   src/flight_core.cpp
+  src/xbee_frame.cpp
+  src/radio_auth.cpp
+  src/radio_reliability.cpp
 )
 target_include_directories(swarm_firmware PUBLIC include)
 # Eigen's headers only; on the MCU there is no CMake package, so use the Debian header path directly.
