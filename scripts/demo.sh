@@ -3,7 +3,7 @@
 # with the MPC and the PID baseline side by side (like its Table 8.1), then launches a simulated
 # swarm of six vehicles on DDS that flies a mission of formations (line, circle, grid) and a group
 # trajectory and lands, records it (MCAP) and reports the flight (Table 8.1 per vehicle, the swarm's
-# closest approach).
+# closest approach); last, a vehicle is flown by hand and identified from its onboard log (thesis ch. 3).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -11,8 +11,10 @@ bash scripts/build.sh
 build/bin/swarm-agent experiment --all --compare
 # The demo's own recording: the previous run's is replaced.
 mkdir -p build/demo
-rm -f build/demo/formations.mcap
+rm -f build/demo/formations.mcap build/demo/excite.mcap build/demo/excite-vehicle-1.yaml
 # A domain of its own, so the demo never commands vehicles someone else is flying on domain 0.
 build/bin/swarm-gs --domain "${SWARM_DEMO_DOMAIN:-42}" launch configs/scenarios/formations.yaml --speed 4 \
   --record build/demo/formations.mcap
 build/bin/swarm-gs report build/demo/formations.mcap
+build/bin/swarm-agent experiment configs/identification/excite.yaml --log build/demo/excite.mcap >/dev/null
+build/bin/swarm-gs identify build/demo/excite.mcap --agent 1

@@ -50,7 +50,7 @@ int run_export(const ExportOptions& o) {
     std::map<std::uint16_t, std::optional<CsvFormat>> format;                                // by channel
     std::map<std::string, std::uint64_t> rows;
     std::uint64_t undecodable = 0;
-    std::vector<std::string> row;
+    std::vector<std::vector<std::string>> rows_of;
     reader.read(
         [&](const idl::McapMessage& m) {
           auto f = format.find(m.channel_id);
@@ -63,7 +63,7 @@ int run_export(const ExportOptions& o) {
           }
           if (!f->second) return;
           std::uint16_t id = 0;
-          if (!f->second->row(m.data.data(), m.data.size(), id, row)) {
+          if (!f->second->rows(m.data.data(), m.data.size(), id, rows_of)) {
             ++undecodable;
             return;
           }
@@ -77,10 +77,12 @@ int run_export(const ExportOptions& o) {
             for (const std::string& h : f->second->header) *file << ',' << h;
             *file << '\n';
           }
-          *file << m.log_time_ns;
-          for (const std::string& v : row) *file << ',' << v;
-          *file << '\n';
-          ++rows[fmt::format("{}_{}", base_name(topic), id)];
+          for (const auto& row : rows_of) {
+            *file << m.log_time_ns;
+            for (const std::string& v : row) *file << ',' << v;
+            *file << '\n';
+          }
+          rows[fmt::format("{}_{}", base_name(topic), id)] += rows_of.size();
         },
         read_progress(o.file));
     for (auto& [key, f] : out) {

@@ -30,10 +30,12 @@ std::vector<std::string> cat(std::vector<std::vector<std::string>> parts) {
 
 template <class PubSubType, class T>
 CsvFormat format(std::vector<std::string> header, std::function<void(const T&, std::uint16_t&, std::vector<std::string>&)> f) {
-  return {std::move(header), [f](const std::uint8_t* d, std::size_t n, std::uint16_t& id, std::vector<std::string>& row) {
+  return {std::move(header),
+          [f](const std::uint8_t* d, std::size_t n, std::uint16_t& id, std::vector<std::vector<std::string>>& rows) {
             T t;
             if (!decode_cdr<PubSubType>(d, n, t)) return false;
-            f(t, id, row);
+            rows.resize(1);
+            f(t, id, rows[0]);
             return true;
           }};
 }
@@ -148,6 +150,28 @@ std::optional<CsvFormat> csv_format(const std::string& schema) {
           add(r, l.truth_position_m());
           add(r, l.truth_velocity_m_s());
         });
+  }
+  if (schema == "swarm::msg::Trajectory") {
+    // One row per point: a plan is a table of its own.
+    return CsvFormat{
+        cat({{"vehicle_id", "issuer", "sequence_number", "start_stamp_ns", "point", "t_s"}, xyz("position", "_m"),
+             {"yaw_rad"}}),
+        [](const std::uint8_t* d, std::size_t n, std::uint16_t& id, std::vector<std::vector<std::string>>& rows) {
+          msg::Trajectory t;
+          if (!decode_cdr<msg::TrajectoryPubSubType>(d, n, t)) return false;
+          id = t.vehicle_id();
+          rows.clear();
+          for (std::size_t i = 0; i < t.points().size(); ++i) {
+            const msg::TrajectoryPoint& p = t.points()[i];
+            std::vector<std::string> r = {std::to_string(t.vehicle_id()), std::to_string(t.issuer()),
+                                          std::to_string(t.sequence_number()), std::to_string(t.start_stamp_ns()),
+                                          std::to_string(i), num(p.t_s())};
+            add(r, p.position_m());
+            r.push_back(num(p.yaw_rad()));
+            rows.push_back(std::move(r));
+          }
+          return true;
+        }};
   }
   return std::nullopt;
 }

@@ -146,6 +146,21 @@ TEST(Record, ALaunchRecordsEveryTopicAndTheFileReadsBackWithItsSchemas) {
   EXPECT_EQ(rows, recorded);
   EXPECT_TRUE(std::filesystem::exists(csv + "/status_2.csv"));
   EXPECT_TRUE(std::filesystem::exists(csv + "/sim_truth_2.csv"));
+  // A trajectory is a table of its own: a row per point of every plan sent (the goto's load and
+  // start), the points as recorded.
+  std::ifstream plan(csv + "/trajectory_1.csv");
+  std::getline(plan, header);
+  EXPECT_EQ(header, "log_time_ns,vehicle_id,issuer,sequence_number,start_stamp_ns,point,t_s,position_x_m,position_y_m,"
+                    "position_z_m,yaw_rad");
+  std::size_t plan_rows = 0, plan_points = 0;
+  for (std::string line; std::getline(plan, line);) ++plan_rows;
+  for (const auto& m : j["messages"]) {
+    if (topic_of[m["channel_id"].get<int>()] == "swarm/trajectory" && m["decoded"]["vehicle_id"] == 1) {
+      plan_points += m["decoded"]["points"].size();
+    }
+  }
+  EXPECT_GT(plan_points, 1u);
+  EXPECT_EQ(plan_rows, plan_points);
   // A second export does not write over the first without --force.
   EXPECT_EQ(run_command(kGs + " export " + file + " --csv " + csv).status, 2);
 

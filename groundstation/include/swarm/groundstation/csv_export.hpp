@@ -1,6 +1,6 @@
 // Recorded swarm messages as CSV rows: for each type the ground station knows (by its schema name),
-// a header with units and the row of one message, decoded from its CDR bytes with the generated
-// types. Used by `swarm-gs export`.
+// a header with units and the rows of one message (one, or one per point of a trajectory), decoded
+// from its CDR bytes with the generated types. Used by `swarm-gs export`.
 #pragma once
 
 #include <cstddef>
@@ -14,10 +14,10 @@ namespace swarm::gs {
 
 struct CsvFormat {
   std::vector<std::string> header;  // after the leading "log_time_ns" column
-  // Decodes one message: its vehicle id and the row's values; false if the bytes do not decode.
+  // Decodes one message: its vehicle id and the rows' values; false if the bytes do not decode.
   std::function<bool(const std::uint8_t* data, std::size_t size, std::uint16_t& vehicle_id,
-                     std::vector<std::string>& row)>
-      row;
+                     std::vector<std::vector<std::string>>& rows)>
+      rows;
 };
 
 // None for a schema this ground station does not know.
