@@ -7,6 +7,11 @@ add_library(swarm_config STATIC src/config_reader.cpp)
 target_include_directories(swarm_config PUBLIC include)
 target_link_libraries(swarm_config PUBLIC yaml-cpp PRIVATE swarm_warnings)
 
+# Serial devices and pseudo-terminals of the radio path (swarm-agent --link xbee, swarm-bridge).
+add_library(swarm_serial STATIC src/serial_port.cpp)
+target_include_directories(swarm_serial PUBLIC include)
+target_link_libraries(swarm_serial PRIVATE swarm_warnings)
+
 # MCAP files (recordings, vehicle logs): no DDS here either.
 add_library(swarm_mcap STATIC src/mcap_writer.cpp src/mcap_reader.cpp)
 target_include_directories(swarm_mcap PUBLIC include)
