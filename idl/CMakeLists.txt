@@ -1,11 +1,12 @@
 find_package(yaml-cpp REQUIRED)
+find_package(fmt REQUIRED)
 
 # The strict YAML reader every host program loads its configuration with (vehicles, experiments,
 # scenarios). It lives beside the DDS helpers because it is the other thing all swarm processes
 # share; it knows nothing of DDS.
-add_library(swarm_config STATIC src/config_reader.cpp)
+add_library(swarm_config STATIC src/config_reader.cpp src/radios_config.cpp)
 target_include_directories(swarm_config PUBLIC include)
-target_link_libraries(swarm_config PUBLIC yaml-cpp PRIVATE swarm_warnings)
+target_link_libraries(swarm_config PUBLIC yaml-cpp PRIVATE fmt::fmt swarm_warnings)
 
 # Serial devices and pseudo-terminals of the radio path (swarm-agent --link xbee, swarm-bridge).
 add_library(swarm_serial STATIC src/serial_port.cpp)
