@@ -93,7 +93,8 @@ int run(const Options& o) {
     // then the wall clock, shared by every agent on synchronised hosts.
     const std::uint64_t wall_t0 = idl::wall_clock_ns();
     const Fleet::Clock swarm_clock{o.epoch_ns < 0 ? wall_t0 : static_cast<std::uint64_t>(o.epoch_ns), o.speed};
-    Fleet node(participant, peers, vehicle, tables, ids, starts, o.seed ? o.seed : ids.front(), swarm_clock);
+    DdsLink link(participant, peers);
+    Fleet node(link, vehicle, tables, ids, starts, o.seed ? o.seed : ids.front(), swarm_clock);
     // The onboard log: flushed every half second, so a vehicle killed outright loses at most that.
     std::unique_ptr<idl::McapWriter> log_file;
     std::unique_ptr<VehicleLogWriter> log;

@@ -34,10 +34,10 @@ bool request_for(msg::CommandKind k, fw::ModeRequest& out) {
 
 }  // namespace
 
-Fleet::Fleet(idl::Participant& participant, const PeerWatch& peers, const VehicleConfig& config,
-             const fw::CoreTables& tables, const std::vector<std::uint16_t>& ids,
-             const std::vector<Vec3>& starts, std::uint64_t seed, Clock clock)
-    : peers_(peers),
+Fleet::Fleet(FleetLink& link, const VehicleConfig& config, const fw::CoreTables& tables,
+             const std::vector<std::uint16_t>& ids, const std::vector<Vec3>& starts, std::uint64_t seed,
+             Clock clock)
+    : link_(link),
       clock_(clock),
       config_(config),
       instance_(idl::random_instance()) {
@@ -52,24 +52,12 @@ Fleet::Fleet(idl::Participant& participant, const PeerWatch& peers, const Vehicl
     m.follower = std::make_unique<TrajectoryFollower>(config);
     members_.push_back(std::move(m));
   }
-  telemetry_ = participant.writer(participant.topic<msg::TelemetryPubSubType>(idl::kTelemetryTopic),
-                                  "telemetry_writer");
-  status_ = participant.writer(participant.topic<msg::StatusPubSubType>(idl::kStatusTopic),
-                               "status_writer");
-  ack_ = participant.writer(participant.topic<msg::CommandAckPubSubType>(idl::kCommandAckTopic),
-                            "command_writer");
-  commands_ = participant.reader(participant.topic<msg::CommandPubSubType>(idl::kCommandTopic),
-                                 "command_reader");
-  trajectories_ = participant.reader(
-      participant.topic<msg::TrajectoryPubSubType>(idl::kTrajectoryTopic), "trajectory_reader");
-  truth_ = participant.writer(participant.topic<msg::SimTruthPubSubType>(idl::kSimTruthTopic),
-                              "telemetry_writer");
 }
 
 void Fleet::take_trajectory(Member& m, const msg::Trajectory& t) {
   const auto key = std::make_tuple(m.id, t.issuer(), t.sequence_number(), t.start_stamp_ns());
   if (const auto done = trajectory_answers_.find(key); done != trajectory_answers_.end()) {
-    ack_->write(&done->second);  // delivered again: answer again, do nothing again
+    link_.send_ack(done->second);  // delivered again: answer again, do nothing again
     return;
   }
   msg::CommandAck ack;
@@ -79,7 +67,7 @@ void Fleet::take_trajectory(Member& m, const msg::Trajectory& t) {
   ack.trajectory_start_ns(t.start_stamp_ns());
   TrajectoryFollower& f = *m.follower;
   std::string why;
-  if (peers_.duplicate(m.id)) {
+  if (link_.duplicate(m.id)) {
     why = "vehicle id " + std::to_string(m.id) + " is already in use by another vehicle";
   } else if (f.pending_issuer() != t.issuer() || f.pending_sequence() != t.sequence_number()) {
     // New plan (a start for a plan never loaded here, e.g. after a restart, loads it first).
@@ -97,7 +85,7 @@ void Fleet::take_trajectory(Member& m, const msg::Trajectory& t) {
   ack.reason(why.empty() ? (t.start_stamp_ns() ? "scheduled" : "loaded") : why.substr(0, 96));
   ack.accepted() ? ++m.executed : ++m.refused;
   ack.mode_after(to_msg(m.sim->core().mode()));
-  ack_->write(&ack);
+  link_.send_ack(ack);
   trajectory_answers_[key] = ack;
 }
 
@@ -106,7 +94,7 @@ void Fleet::execute(Member& m, const msg::Command& c) {
   // the same acknowledgement again.
   const auto key = std::make_tuple(m.id, c.issuer(), c.sequence_number());
   if (const auto done = executed_.find(key); done != executed_.end()) {
-    ack_->write(&done->second);
+    link_.send_ack(done->second);
     return;
   }
   msg::CommandAck ack;
@@ -114,7 +102,7 @@ void Fleet::execute(Member& m, const msg::Command& c) {
   ack.issuer(c.issuer());
   ack.sequence_number(c.sequence_number());
   fw::ModeRequest request{};
-  if (peers_.duplicate(m.id) && c.kind() != msg::CMD_DISARM) {
+  if (link_.duplicate(m.id) && c.kind() != msg::CMD_DISARM) {
     ack.accepted(false);
     ack.reason("vehicle id " + std::to_string(m.id) + " is already in use by another vehicle");
   } else if (!request_for(c.kind(), request)) {
@@ -135,25 +123,25 @@ void Fleet::execute(Member& m, const msg::Command& c) {
   }
   ack.accepted() ? ++m.executed : ++m.refused;
   ack.mode_after(to_msg(m.sim->core().mode()));
-  ack_->write(&ack);
+  link_.send_ack(ack);
   executed_[key] = ack;
 }
 
 void Fleet::advance_to(double t_s) {
   msg::Command c;
-  while (idl::take_next(commands_, c)) {
+  while (link_.take_command(c)) {
     for (Member& m : members_) {
       if (c.target_id() == 0 || c.target_id() == m.id) execute(m, c);
     }
   }
   msg::Trajectory traj;
-  while (idl::take_next(trajectories_, traj)) {
+  while (link_.take_trajectory(traj)) {
     for (Member& m : members_) {
       if (traj.vehicle_id() == m.id) take_trajectory(m, traj);
     }
   }
   for (Member& m : members_) {
-    if (peers_.duplicate(m.id) && !m.duplicate_reported) {
+    if (link_.duplicate(m.id) && !m.duplicate_reported) {
       m.duplicate_reported = true;
       spdlog::error("vehicle id {} is already in use by another vehicle: refusing to fly", m.id);
     }
@@ -193,14 +181,14 @@ void Fleet::publish_telemetry() {
     }
     t.qp_iterations(iterations);
     t.qp_residual(residual);
-    telemetry_->write(&t);
+    link_.send_telemetry(t);
     msg::SimTruth truth;
     truth.vehicle_id(m.id);
     truth.sample_stamp_ns(t.sample_stamp_ns());
     const PlantState& p = m.sim->truth();
     truth.position_m(vec(fw::Real(p.position_m[0]), fw::Real(p.position_m[1]), fw::Real(p.position_m[2])));
     truth.velocity_m_s(vec(fw::Real(p.velocity_m_s[0]), fw::Real(p.velocity_m_s[1]), fw::Real(p.velocity_m_s[2])));
-    truth_->write(&truth);
+    link_.send_truth(truth);
   }
 }
 
@@ -214,14 +202,14 @@ void Fleet::publish_status() {
     s.wire_version(msg::kWireVersion);
     s.instance(instance_);
     s.mode(to_msg(core.mode()));
-    s.link(msg::LINK_DDS);
+    s.link(link_.kind());
     std::uint32_t accepted = 0, rejected = 0;
     for (int a = 0; a < fw::kAxes; ++a) {
       const fw::KalmanCounters& k = core.filter(a).counters();
       accepted += k.accepted;
       rejected += k.not_finite + k.out_of_range;
     }
-    std::uint32_t health = peers_.duplicate(m.id) ? msg::kHealthDuplicateId : 0;
+    std::uint32_t health = link_.duplicate(m.id) ? msg::kHealthDuplicateId : 0;
     if (m.last) {
       for (const fw::AxisReport& a : m.last->axis) {
         if (a.qp.iterations > 0 && !a.qp.converged) health |= msg::kHealthQpNotConverged;
@@ -249,7 +237,7 @@ void Fleet::publish_status() {
     s.trajectory_sequence(m.follower->sequence());
     s.trajectory_started_ns(m.follower->started_s() < 0 ? 0 : stamp_ns(m.follower->started_s()));
     s.trajectory_completed(m.follower->completed());
-    status_->write(&s);
+    link_.send_status(s);
   }
 }
 

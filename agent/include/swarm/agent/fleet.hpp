@@ -1,7 +1,7 @@
-// The simulated vehicles of one process on DDS: each a SimVehicle of its own, all sharing the
-// process's participant and its writers (telemetry, status, acknowledgements are keyed by vehicle
-// id) and one command reader that dispatches by target. Each command is executed once and
-// acknowledged. DDS stays here; the vehicle loop and the flight core know nothing of it.
+// The simulated vehicles of one process: each a SimVehicle of its own, all sharing the process's
+// link to the swarm (its DDS participant, or its XBee radio: fleet_link.hpp), whose messages are
+// keyed by vehicle id; commands are dispatched by target. Each command is executed once and
+// acknowledged. The vehicle loop and the flight core know nothing of the link.
 #pragma once
 
 #include <algorithm>
@@ -13,7 +13,7 @@
 #include <utility>
 #include <vector>
 
-#include "swarm/agent/peer_watch.hpp"
+#include "swarm/agent/fleet_link.hpp"
 #include "swarm/agent/sim_vehicle.hpp"
 #include "swarm/agent/trajectory_follower.hpp"
 #include "swarm/agent/vehicle_log.hpp"
@@ -30,9 +30,8 @@ class Fleet {
     double rate = 1.0;
   };
 
-  // peers must be the listener of `participant` (it reports ids flown elsewhere). Vehicle k flies
-  // ids[k] from starts[k].
-  Fleet(idl::Participant& participant, const PeerWatch& peers, const VehicleConfig& config,
+  // link must outlive the fleet. Vehicle k flies ids[k] from starts[k].
+  Fleet(FleetLink& link, const VehicleConfig& config,
         const fw::CoreTables& tables, const std::vector<std::uint16_t>& ids,
         const std::vector<Vec3>& starts, std::uint64_t seed, Clock clock);
 
@@ -68,18 +67,12 @@ class Fleet {
     return clock_.epoch_ns + static_cast<std::uint64_t>(std::llround(std::max(t_s, 0.0) * 1e9));
   }
 
-  const PeerWatch& peers_;
+  FleetLink& link_;
   Clock clock_;
   VehicleLogWriter* log_ = nullptr;
   const VehicleConfig& config_;
   std::vector<Member> members_;
   std::uint64_t instance_;
-  idl::dds::DataWriter* telemetry_;
-  idl::dds::DataWriter* status_;
-  idl::dds::DataWriter* ack_;
-  idl::dds::DataReader* commands_;
-  idl::dds::DataReader* trajectories_;
-  idl::dds::DataWriter* truth_;
   // Acknowledgement of every command executed, by (id, issuer, sequence): a repeated command is
   // not executed again, its acknowledgement is sent again.
   std::map<std::tuple<std::uint16_t, std::uint64_t, std::uint32_t>, msg::CommandAck> executed_;
