@@ -17,6 +17,7 @@ add_subdirectory(firmware)
 add_subdirectory(agent)
 add_subdirectory(idl)
 add_subdirectory(groundstation)
+add_subdirectory(bridge)
 add_subdirectory(system)
 
 # The flight core as built by the mcu preset keeps the core's rules (no runtime needs, no statics).

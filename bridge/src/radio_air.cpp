@@ -12,10 +12,6 @@ namespace {
 constexpr double kUartBitsPerByte = 10.0;
 constexpr double kNsPerS = 1e9;
 constexpr double kNsPerMs = 1e6;
-// Unescaped serial sizes of the two frames a packet crosses the serial lines as; escaping in AP=2
-// is ignored here, it only moves the idle latency by a few bytes' worth of microseconds.
-constexpr std::size_t kRequestFrameBytes = fw::kXbeeFrameOverhead + fw::kXbeeTransmitRequestHeader;
-constexpr std::size_t kReceiveFrameBytes = fw::kXbeeFrameOverhead + fw::kXbeeReceivePacketHeader;
 // ZigBee reserves the 16-bit addresses 0xFFF8-0xFFFF (broadcast groups, FFFE "unknown").
 constexpr std::uint16_t kFirstReserved16 = 0xFFF8;
 
@@ -30,6 +26,13 @@ void require(bool ok, const char* what) {
 
 std::vector<std::uint8_t> frame_data_of(std::size_t length, const std::uint8_t* buffer) {
   return std::vector<std::uint8_t>(buffer, buffer + length);
+}
+
+// What a frame takes on a serial line in that mode; AP=2 escapes make it mode- and
+// content-dependent.
+std::size_t wire_bytes(fw::XbeeApiMode mode, const std::uint8_t* frame_data, std::size_t length) {
+  std::uint8_t wire[fw::kXbeeMaxEncodedFrame];
+  return fw::xbee_encode(mode, frame_data, length, wire, sizeof wire);
 }
 
 }  // namespace
@@ -86,9 +89,8 @@ std::size_t RadioAir::add_module(std::uint64_t address64, bool is_coordinator,
   } else {
     // A real network hands out random 16-bit addresses; a fold of the 64-bit one is as arbitrary
     // but stays the same whatever order the modules are added in or what the RNG has drawn.
-    auto fold = static_cast<std::uint16_t>((address64 ^ (address64 >> 16) ^ (address64 >> 32) ^
-                                            (address64 >> 48)) &
-                                           0xFFFFu);
+    auto fold = static_cast<std::uint16_t>(
+        (address64 ^ (address64 >> 16) ^ (address64 >> 32) ^ (address64 >> 48)) & 0xFFFFu);
     auto taken = [&](std::uint16_t a) {
       if (a == 0x0000 || a >= kFirstReserved16) return true;
       return std::any_of(modules_.begin(), modules_.end(),
@@ -187,8 +189,7 @@ std::pair<std::int64_t, std::size_t> RadioAir::next_channel_start() const {
     const std::deque<TxJob>& tx = modules_[i].tx;
     if (tx.empty() || tx.front().on_air) continue;
     const TxJob& job = tx.front();
-    if (job.ready_ns < best_ready_ns ||
-        (job.ready_ns == best_ready_ns && job.order < best_order)) {
+    if (job.ready_ns < best_ready_ns || (job.ready_ns == best_ready_ns && job.order < best_order)) {
       best_ready_ns = job.ready_ns;
       best_order = job.order;
       best = i;
@@ -224,7 +225,8 @@ void RadioAir::handle_frame_in(std::int64_t now_ns, std::size_t module,
   if (type == fw::XbeeFrameType::kTransmitRequest) {
     fw::XbeeTransmitRequest request;
     if (fw::xbee_parse(frame_data.data(), frame_data.size(), request) == fw::XbeeParseError::kOk) {
-      handle_transmit_request(now_ns, module, request);
+      handle_transmit_request(now_ns, module, request,
+                              wire_bytes(m.api_mode, frame_data.data(), frame_data.size()));
       return;
     }
   } else if (type == fw::XbeeFrameType::kAtCommand) {
@@ -242,7 +244,8 @@ void RadioAir::handle_frame_in(std::int64_t now_ns, std::size_t module,
 }
 
 void RadioAir::handle_transmit_request(std::int64_t now_ns, std::size_t module,
-                                       const fw::XbeeTransmitRequest& request) {
+                                       const fw::XbeeTransmitRequest& request,
+                                       std::size_t request_wire_bytes) {
   Module& m = modules_[module];
   ++m.stats.transmit_requests;
   const bool broadcast = request.destination64 == fw::kXbeeBroadcast64;
@@ -257,8 +260,8 @@ void RadioAir::handle_transmit_request(std::int64_t now_ns, std::size_t module,
   if (m.tx.size() >= config_.tx_buffer_frames) {
     ++m.stats.buffer_overflows;
     ++m.stats.deliveries_failed;
-    send_status(now_ns, module, request.frame_id, request.destination16, 0,
-                kDeliveryResourceError, kDiscoveryNone);
+    send_status(now_ns, module, request.frame_id, request.destination16, 0, kDeliveryResourceError,
+                kDiscoveryNone);
     return;
   }
 
@@ -266,6 +269,7 @@ void RadioAir::handle_transmit_request(std::int64_t now_ns, std::size_t module,
   job.frame_id = request.frame_id;
   job.destination16 = request.destination16;
   job.rf_data.assign(request.rf_data, request.rf_data + request.rf_length);
+  job.request_wire_bytes = request_wire_bytes;
   job.accepted_ns = now_ns;
   if (broadcast) {
     job.kind = TxKind::kBroadcast;
@@ -273,9 +277,9 @@ void RadioAir::handle_transmit_request(std::int64_t now_ns, std::size_t module,
     job.kind = TxKind::kUnknown;
     for (std::size_t i = 0; i < modules_.size(); ++i) {
       if (i == module) continue;  // a module does not reach itself over the air
-      const bool match = request.destination64 == kCoordinator64 ? modules_[i].is_coordinator
-                                                                 : modules_[i].address64 ==
-                                                                       request.destination64;
+      const bool match = request.destination64 == kCoordinator64
+                             ? modules_[i].is_coordinator
+                             : modules_[i].address64 == request.destination64;
       if (match) {
         job.kind = TxKind::kUnicast;
         job.target = i;
@@ -283,8 +287,8 @@ void RadioAir::handle_transmit_request(std::int64_t now_ns, std::size_t module,
       }
     }
   }
-  const bool retries = job.kind == TxKind::kUnicast &&
-                       (request.options & kTransmitOptionDisableRetries) == 0;
+  const bool retries =
+      job.kind == TxKind::kUnicast && (request.options & kTransmitOptionDisableRetries) == 0;
   job.max_attempts = 1 + (retries ? config_.mac_retries : 0u);
   m.tx.push_back(std::move(job));
   m.stats.max_queue_depth = std::max(m.stats.max_queue_depth, m.tx.size());
@@ -364,8 +368,8 @@ void RadioAir::handle_at_command(std::int64_t now_ns, std::size_t module,
   // Bytes already fed were decoded in the old mode when they arrived.
   if (new_mode != m.api_mode) {
     const fw::XbeeDecoderCounters& c = m.decoder.counters();
-    m.earlier_bad += std::uint64_t{c.bad_checksum} + c.oversize + c.empty + c.truncated +
-                     c.bad_escape;
+    m.earlier_bad +=
+        std::uint64_t{c.bad_checksum} + c.oversize + c.empty + c.truncated + c.bad_escape;
     m.earlier_garbage += c.garbage_bytes;
     m.decoder = fw::XbeeDecoder(new_mode);
     m.api_mode = new_mode;
@@ -419,8 +423,7 @@ void RadioAir::end_attempt(std::int64_t now_ns, std::size_t module) {
   switch (job.kind) {
     case TxKind::kUnicast: {
       if (!job.last_attempt_lost) {
-        const std::int64_t at_ns = now_ns + post_air_delay_ns(job.rf_data.size());
-        send_receive_packet(at_ns, job.target, module, kReceiveAcknowledged, job.rf_data);
+        const std::int64_t at_ns = deliver(now_ns, job.target, module, kReceiveAcknowledged, job);
         ++m.stats.deliveries_ok;
         send_status(at_ns, module, job.frame_id, modules_[job.target].address16, retries_used,
                     kDeliverySuccess, job.discovery_status);
@@ -433,7 +436,8 @@ void RadioAir::end_attempt(std::int64_t now_ns, std::size_t module) {
       } else {
         const std::int64_t gave_up_ns = now_ns + ms_to_ns(config_.mac_ack_wait_ms);
         ++m.stats.deliveries_failed;
-        send_status(gave_up_ns + post_air_delay_ns(job.rf_data.size()), module, job.frame_id,
+        const std::size_t would_be_bytes = receive_wire_bytes(job, module, job.target);
+        send_status(gave_up_ns + post_air_delay_ns(job, would_be_bytes), module, job.frame_id,
                     job.destination16, retries_used, kDeliveryNetworkAckFailure,
                     job.discovery_status);
         finish_head(gave_up_ns, module);
@@ -447,11 +451,12 @@ void RadioAir::end_attempt(std::int64_t now_ns, std::size_t module) {
           ++modules_[r].stats.broadcasts_missed;
           continue;
         }
-        send_receive_packet(now_ns + post_air_delay_ns(job.rf_data.size()), r, module,
-                            kReceiveBroadcast, job.rf_data);
+        deliver(now_ns, r, module, kReceiveBroadcast, job);
       }
       ++m.stats.deliveries_ok;
-      send_status(now_ns + post_air_delay_ns(job.rf_data.size()), module, job.frame_id,
+      // Timed as if the sender had been a receiver too.
+      const std::size_t own_bytes = receive_wire_bytes(job, module, module);
+      send_status(now_ns + post_air_delay_ns(job, own_bytes), module, job.frame_id,
                   fw::kXbeeUnknown16, 0, kDeliverySuccess, kDiscoveryNone);
       finish_head(now_ns, module);
       break;
@@ -468,10 +473,11 @@ void RadioAir::end_attempt(std::int64_t now_ns, std::size_t module) {
   }
 }
 
-std::int64_t RadioAir::post_air_delay_ns(std::size_t rf_bytes) {
-  const std::int64_t accounted_ns = uart_ns(kRequestFrameBytes + rf_bytes) + airtime_ns(rf_bytes) +
-                                    uart_ns(kReceiveFrameBytes + rf_bytes);
-  const std::int64_t base_ns = std::max<std::int64_t>(0, ms_to_ns(config_.latency_ms) - accounted_ns);
+std::int64_t RadioAir::post_air_delay_ns(const TxJob& job, std::size_t receive_wire_bytes) {
+  const std::int64_t accounted_ns = uart_ns(job.request_wire_bytes) +
+                                    airtime_ns(job.rf_data.size()) + uart_ns(receive_wire_bytes);
+  const std::int64_t base_ns =
+      std::max<std::int64_t>(0, ms_to_ns(config_.latency_ms) - accounted_ns);
   const std::int64_t jitter_ns = uniform_ns(-config_.jitter_ms, config_.jitter_ms);
   return std::max<std::int64_t>(0, base_ns + jitter_ns);
 }
@@ -493,8 +499,8 @@ void RadioAir::send_status(std::int64_t at_ns, std::size_t module, std::uint8_t 
   schedule(at_ns, EventKind::kEmit, module, frame_data_of(length, buffer));
 }
 
-void RadioAir::send_receive_packet(std::int64_t at_ns, std::size_t receiver, std::size_t sender,
-                                   std::uint8_t options, const std::vector<std::uint8_t>& rf_data) {
+std::vector<std::uint8_t> RadioAir::receive_packet_frame(
+    std::size_t sender, std::uint8_t options, const std::vector<std::uint8_t>& rf_data) const {
   fw::XbeeReceivePacket packet;
   packet.source64 = modules_[sender].address64;
   packet.source16 = modules_[sender].address16;
@@ -503,7 +509,23 @@ void RadioAir::send_receive_packet(std::int64_t at_ns, std::size_t receiver, std
   packet.rf_length = rf_data.size();
   std::uint8_t buffer[fw::kXbeeMaxFrameData];
   const std::size_t length = fw::xbee_build(packet, buffer, sizeof buffer);
-  schedule(at_ns, EventKind::kEmit, receiver, frame_data_of(length, buffer));
+  return frame_data_of(length, buffer);
+}
+
+std::size_t RadioAir::receive_wire_bytes(const TxJob& job, std::size_t sender,
+                                         std::size_t receiver) const {
+  const std::vector<std::uint8_t> frame =
+      receive_packet_frame(sender, kReceiveAcknowledged, job.rf_data);
+  return wire_bytes(modules_[receiver].api_mode, frame.data(), frame.size());
+}
+
+std::int64_t RadioAir::deliver(std::int64_t now_ns, std::size_t receiver, std::size_t sender,
+                               std::uint8_t options, const TxJob& job) {
+  std::vector<std::uint8_t> frame = receive_packet_frame(sender, options, job.rf_data);
+  const std::size_t bytes = wire_bytes(modules_[receiver].api_mode, frame.data(), frame.size());
+  const std::int64_t at_ns = now_ns + post_air_delay_ns(job, bytes);
+  schedule(at_ns, EventKind::kEmit, receiver, std::move(frame));
+  return at_ns;
 }
 
 void RadioAir::emit_now(std::int64_t now_ns, std::size_t module,

@@ -88,9 +88,18 @@ SerialPort& SerialPort::operator=(SerialPort&& other) noexcept {
 std::size_t SerialPort::read(std::uint8_t* data, std::size_t capacity) {
   const ssize_t n = ::read(fd_, data, capacity);
   if (n > 0) return static_cast<std::size_t>(n);
-  if (n < 0 && (errno == EAGAIN || errno == EINTR)) return 0;
-  if (n < 0 && !gone(errno)) throw SerialError(error_text(path_, "read failed"));
-  // EOF on a terminal or EIO: the device went away (unplugged, or the far end of a pty closed).
+  // A raw terminal with VMIN = VTIME = 0 returns 0 when nothing is there, and also after a
+  // hangup: poll tells them apart.
+  if (n == 0) {
+    pollfd p{fd_, POLLIN, 0};
+    if (::poll(&p, 1, 0) > 0 && (p.revents & (POLLHUP | POLLERR | POLLNVAL))) {
+      throw SerialError(path_ + ": the device is gone");
+    }
+    return 0;
+  }
+  if (errno == EAGAIN || errno == EINTR) return 0;
+  if (!gone(errno)) throw SerialError(error_text(path_, "read failed"));
+  // EIO: the device went away (unplugged, or the far end of a pty closed).
   throw SerialError(path_ + ": the device is gone");
 }
 

@@ -10,3 +10,5 @@ swarm_test(record_test system record_test.cpp LIBS swarm_dds nlohmann_json::nloh
 add_dependencies(record_test swarm-agent swarm-gs)
 swarm_test(identify_flight_test system identify_flight_test.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(identify_flight_test swarm-agent swarm-gs)
+swarm_test(radio_sim_test system radio_sim_test.cpp LIBS swarm_serial swarm_firmware nlohmann_json::nlohmann_json)
+add_dependencies(radio_sim_test swarm-bridge)

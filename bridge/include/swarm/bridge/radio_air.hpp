@@ -29,6 +29,14 @@
 // - Transmit Status (when the request's frame id is not 0) comes when the destination emits the
 //   Receive Packet, or as late as that would have been when every attempt was lost: a ZigBee
 //   module reports the network-level outcome, not the first MAC ACK.
+//
+// Refusals (Transmit Status at once, nothing on the air): RF data above max_rf_payload (unicast)
+// or max_broadcast_rf_payload: 0x74; transmit buffer full: 0x32 (Digi's "resource error", what a
+// module reports when it runs out of buffers). A 64-bit destination no other module has (its own
+// included) costs one discovery broadcast and ends in 0x24 after address_discovery_timeout_ms.
+// AT commands: NP, SH, SL, MY, AP, NI, AI are answered, AC and WR accepted as no-ops; AP (1 or 2)
+// and NI can be set; any other command gets 0x02, a parameter a register does not take 0x03. As
+// on a real module, frame id 0 asks for no response.
 #pragma once
 
 #include <cstddef>
@@ -70,12 +78,12 @@ inline constexpr std::uint64_t kCoordinator64 = 0;
 inline constexpr std::size_t kMaxNodeIdentifierChars = 20;  // NI, as on a real module
 
 struct AirConfig {
-  double bandwidth_bps = 20000.0;  // effective shared channel rate, see the timing model
+  double bandwidth_bps = 20000.0;   // effective shared channel rate, see the timing model
   std::size_t overhead_bytes = 30;  // per packet on the air, on top of the RF data
   double latency_ms = 150.0;        // mean one-way delay at an idle channel, serial to serial
   double jitter_ms = 20.0;          // half-width of the uniform jitter on that delay
-  double loss = 0.0;                // probability one over-the-air attempt (or broadcast copy) is lost
-  unsigned mac_retries = 3;         // ZigBee: 3 MAC retries per hop
+  double loss = 0.0;         // probability one over-the-air attempt (or broadcast copy) is lost
+  unsigned mac_retries = 3;  // ZigBee: 3 MAC retries per hop
   // IEEE 802.15.4 at 2.4 GHz: macAckWaitDuration 54 symbols = 864 us; backoff up to
   // (2^5 - 1) * 320 us on the last retry, uniform from 0 up to this bound here.
   double mac_ack_wait_ms = 0.864;
@@ -94,7 +102,7 @@ struct AirConfig {
 };
 
 struct ModuleStats {
-  std::uint64_t frames_in = 0;   // good API frames read from the serial port
+  std::uint64_t frames_in = 0;  // good API frames read from the serial port
   // Frames the module ignored: bad checksum, bad length, bad escape, cut short by a new frame, or
   // a known frame type whose fields do not parse.
   std::uint64_t frames_bad = 0;
@@ -106,10 +114,10 @@ struct ModuleStats {
   std::uint64_t deliveries_ok = 0;
   std::uint64_t deliveries_failed = 0;  // every failure status, whether or not it was reported
   std::uint64_t retries = 0;
-  std::uint64_t buffer_overflows = 0;  // refused with 0x32
-  std::uint64_t oversize = 0;          // refused with 0x74
-  std::size_t max_queue_depth = 0;     // of the transmit buffer
-  std::uint64_t packets_received = 0;  // Receive Packets emitted
+  std::uint64_t buffer_overflows = 0;   // refused with 0x32
+  std::uint64_t oversize = 0;           // refused with 0x74
+  std::size_t max_queue_depth = 0;      // of the transmit buffer
+  std::uint64_t packets_received = 0;   // Receive Packets emitted
   std::uint64_t broadcasts_missed = 0;  // broadcast copies lost on the way to this module
 };
 
@@ -160,6 +168,7 @@ class RadioAir {
     std::uint8_t frame_id = 0;
     std::uint16_t destination16 = fw::kXbeeUnknown16;
     std::vector<std::uint8_t> rf_data;
+    std::size_t request_wire_bytes = 0;  // the Transmit Request as it crossed the serial line
     TxKind kind = TxKind::kUnicast;
     std::size_t target = 0;  // unicast only
     unsigned max_attempts = 1;
@@ -167,9 +176,9 @@ class RadioAir {
     bool last_attempt_lost = false;
     std::uint8_t discovery_status = kDiscoveryNone;
     std::int64_t accepted_ns = 0;
-    std::int64_t ready_ns = 0;     // when the next attempt may take the channel
-    std::int64_t airtime_ns = 0;   // of the attempt on the air
-    std::uint64_t order = 0;       // FIFO tie-break between modules ready at the same time
+    std::int64_t ready_ns = 0;    // when the next attempt may take the channel
+    std::int64_t airtime_ns = 0;  // of the attempt on the air
+    std::uint64_t order = 0;      // FIFO tie-break between modules ready at the same time
     bool on_air = false;
   };
 
@@ -215,20 +224,27 @@ class RadioAir {
   void handle_frame_in(std::int64_t now_ns, std::size_t module,
                        const std::vector<std::uint8_t>& frame_data);
   void handle_transmit_request(std::int64_t now_ns, std::size_t module,
-                               const fw::XbeeTransmitRequest& request);
+                               const fw::XbeeTransmitRequest& request,
+                               std::size_t request_wire_bytes);
   void handle_at_command(std::int64_t now_ns, std::size_t module, const fw::XbeeAtCommand& command);
   void start_attempt(std::int64_t now_ns, std::size_t module);
   void end_attempt(std::int64_t now_ns, std::size_t module);
   void prepare_head(std::int64_t now_ns, std::size_t module);
   void finish_head(std::int64_t now_ns, std::size_t module);
-  // Delay after the air so that an idle channel gives latency_ms serial to serial, jitter included.
-  std::int64_t post_air_delay_ns(std::size_t rf_bytes);
+  // Delay after the air so that an idle channel gives latency_ms serial to serial, jitter included,
+  // for a Receive Packet of receive_wire_bytes on the receiver's port.
+  std::int64_t post_air_delay_ns(const TxJob& job, std::size_t receive_wire_bytes);
+  std::vector<std::uint8_t> receive_packet_frame(std::size_t sender, std::uint8_t options,
+                                                 const std::vector<std::uint8_t>& rf_data) const;
+  std::size_t receive_wire_bytes(const TxJob& job, std::size_t sender, std::size_t receiver) const;
   void send_status(std::int64_t at_ns, std::size_t module, std::uint8_t frame_id,
                    std::uint16_t destination16, unsigned retries, std::uint8_t delivery,
                    std::uint8_t discovery);
-  void send_receive_packet(std::int64_t at_ns, std::size_t receiver, std::size_t sender,
-                           std::uint8_t options, const std::vector<std::uint8_t>& rf_data);
-  void emit_now(std::int64_t now_ns, std::size_t module, const std::vector<std::uint8_t>& frame_data);
+  // Schedules the Receive Packet on the receiver's port and returns when it is emitted.
+  std::int64_t deliver(std::int64_t now_ns, std::size_t receiver, std::size_t sender,
+                       std::uint8_t options, const TxJob& job);
+  void emit_now(std::int64_t now_ns, std::size_t module,
+                const std::vector<std::uint8_t>& frame_data);
   void refresh_decoder_stats(Module& module);
 
   std::int64_t uart_ns(std::size_t bytes) const;

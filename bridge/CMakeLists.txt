@@ -1,0 +1,12 @@
+find_package(CLI11 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(nlohmann_json REQUIRED)
+
+# The radio side: the emulated XBee network (and, with the relay, the DDS bridge).
+add_library(swarm_bridge_lib STATIC src/radio_air.cpp)
+target_include_directories(swarm_bridge_lib PUBLIC include)
+target_link_libraries(swarm_bridge_lib PUBLIC swarm_firmware PRIVATE swarm_warnings)
+
+add_executable(swarm-bridge src/main.cpp src/cli_radio_sim.cpp)
+target_link_libraries(swarm-bridge PRIVATE swarm_bridge_lib swarm_serial swarm_config swarm_dds CLI11::CLI11
+  spdlog::spdlog nlohmann_json::nlohmann_json swarm_warnings)
