@@ -10,6 +10,7 @@ add_library(swarm_firmware STATIC
   src/xbee_frame.cpp
   src/radio_auth.cpp
   src/radio_reliability.cpp
+  src/radio_packets.cpp
 )
 target_include_directories(swarm_firmware PUBLIC include)
 # Eigen's headers only; on the MCU there is no CMake package, so use the Debian header path directly.
