@@ -19,8 +19,9 @@ target_link_libraries(swarm_agent_lib PUBLIC swarm_firmware swarm_config spdlog:
   PRIVATE swarm_warnings)
 
 # The vehicle on DDS.
-add_library(swarm_agent_dds STATIC src/fleet.cpp src/fleet_link.cpp src/peer_watch.cpp src/vehicle_log.cpp)
-target_link_libraries(swarm_agent_dds PUBLIC swarm_agent_lib swarm_dds swarm_mcap PRIVATE swarm_warnings)
+add_library(swarm_agent_dds STATIC src/fleet.cpp src/fleet_link.cpp src/peer_watch.cpp src/vehicle_log.cpp
+  src/xbee_link.cpp)
+target_link_libraries(swarm_agent_dds PUBLIC swarm_agent_lib swarm_dds swarm_mcap swarm_serial swarm_config PRIVATE swarm_warnings)
 
 add_executable(swarm-agent src/main.cpp src/cli_experiment.cpp src/cli_tune_pid.cpp src/cli_run.cpp)
 target_link_libraries(swarm-agent PRIVATE swarm_agent_dds CLI11::CLI11 swarm_warnings)

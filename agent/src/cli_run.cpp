@@ -12,6 +12,7 @@
 
 #include "cli.hpp"
 #include "swarm/agent/fleet.hpp"
+#include "swarm/agent/xbee_link.hpp"
 
 namespace swarm::agent::cli {
 
@@ -34,6 +35,10 @@ struct Options {
   double duration_s = 0;
   std::int64_t epoch_ns = -1;
   std::string log;  // MCAP file of every control step ("": none)
+  std::string link;  // "dds" (default) or "xbee:DEVICE"
+  std::string radios;
+  int baud = 115200;
+  int api_mode = 2;
 };
 
 int run(const Options& o) {
@@ -87,14 +92,52 @@ int run(const Options& o) {
                     ids.size(), o.start.size());
       return 2;
     }
-    PeerWatch peers(ids, idl::wall_clock_ns());
-    idl::Participant participant(domain, peers.participant_name(), &peers);
     // Without a launch's epoch the process's own start is the epoch: at speed 1 the swarm clock is
     // then the wall clock, shared by every agent on synchronised hosts.
     const std::uint64_t wall_t0 = idl::wall_clock_ns();
     const Fleet::Clock swarm_clock{o.epoch_ns < 0 ? wall_t0 : static_cast<std::uint64_t>(o.epoch_ns), o.speed};
-    DdsLink link(participant, peers);
-    Fleet node(link, vehicle, tables, ids, starts, o.seed ? o.seed : ids.front(), swarm_clock);
+    // The vehicles' link: a DDS participant of their own, or an XBee radio and nothing else.
+    std::unique_ptr<PeerWatch> peers;
+    std::unique_ptr<idl::Participant> participant;
+    std::unique_ptr<FleetLink> link;
+    XbeeLink* radio = nullptr;
+    if (o.link.rfind("xbee:", 0) == 0) {
+      if (ids.size() != 1) {
+        spdlog::error("--link xbee: one vehicle per radio: give --id, not --ids");
+        return 2;
+      }
+      idl::RadiosConfig radios;
+      const std::string radios_path = o.radios.empty() ? config_dir() + "/radios.yaml" : o.radios;
+      try {
+        radios = idl::load_radios(radios_path);
+      } catch (const idl::ConfigError& e) {
+        spdlog::error("{}", e.what());
+        return 2;
+      }
+      const idl::RadioEntry* entry = radios.find(ids.front());
+      if (!entry) {
+        spdlog::error("--link {}: {} has no radio for vehicle {}", o.link, radios_path, ids.front());
+        return 2;
+      }
+      try {
+        auto x = std::make_unique<XbeeLink>(o.link.substr(5), o.baud,
+                                            o.api_mode == 1 ? fw::XbeeApiMode::kUnescaped : fw::XbeeApiMode::kEscaped,
+                                            *entry, vehicle.radio, vehicle.core.period_s, swarm_clock.epoch_ns);
+        radio = x.get();
+        link = std::move(x);
+      } catch (const idl::SerialError& e) {
+        spdlog::error("--link: {}", e.what());
+        return 2;
+      }
+    } else if (!o.link.empty() && o.link != "dds") {
+      spdlog::error("--link {}: give dds or xbee:DEVICE", o.link);
+      return 2;
+    } else {
+      peers = std::make_unique<PeerWatch>(ids, idl::wall_clock_ns());
+      participant = std::make_unique<idl::Participant>(domain, peers->participant_name(), peers.get());
+      link = std::make_unique<DdsLink>(*participant, *peers);
+    }
+    Fleet node(*link, vehicle, tables, ids, starts, o.seed ? o.seed : ids.front(), swarm_clock);
     // The onboard log: flushed every half second, so a vehicle killed outright loses at most that.
     std::unique_ptr<idl::McapWriter> log_file;
     std::unique_ptr<VehicleLogWriter> log;
@@ -113,8 +156,11 @@ int run(const Options& o) {
       }
       node.set_log(log.get());
     }
-    spdlog::info("vehicles {} ({}) on domain {}, speed {}x", idl::format_ids(ids), vehicle.name,
-                 domain, o.speed);
+    if (radio) {
+      spdlog::info("vehicle {} ({}) on radio {}, speed {}x", ids.front(), vehicle.name, o.link.substr(5), o.speed);
+    } else {
+      spdlog::info("vehicles {} ({}) on domain {}, speed {}x", idl::format_ids(ids), vehicle.name, domain, o.speed);
+    }
     if (o.speed != 1.0 && o.epoch_ns < 0) {
       spdlog::warn("at {}x without --epoch-ns the swarm clock is this process's own: vehicles of other "
                    "processes cannot start plans with these (swarm-gs launch gives them one epoch)", o.speed);
@@ -136,6 +182,7 @@ int run(const Options& o) {
       const auto now = clock::now();
       const double sim_t = sim_t0 + std::chrono::duration<double>(now - t0).count() * o.speed;
       if (o.duration_s > 0 && sim_t >= o.duration_s) break;
+      if (radio) radio->poll();
       node.advance_to(sim_t);
       if (now >= next_telemetry) {
         node.publish_telemetry();
@@ -171,7 +218,7 @@ int run(const Options& o) {
 
 Command add_run(CLI::App& app) {
   auto o = std::make_shared<Options>();
-  CLI::App* sub = app.add_subcommand("run", "Fly simulated vehicles in real time on DDS");
+  CLI::App* sub = app.add_subcommand("run", "Fly simulated vehicles in real time on DDS (or one on an XBee radio)");
   CLI::Option* id = sub->add_option("--id", o->id, "Vehicle id (1-65535)")->check(CLI::Range(1, 65535));
   CLI::Option* ids = sub->add_option("--ids", o->ids, "Many vehicles in this process, e.g. 1-100 (one participant)");
   id->excludes(ids);
@@ -196,6 +243,13 @@ Command add_run(CLI::App& app) {
       ->check(CLI::NonNegativeNumber);
   sub->add_option("--log", o->log,
                   "Write every control step (estimator, reference, input, QP, truth) into this MCAP file");
+  sub->add_option("--link", o->link,
+                  "dds (default), or xbee:DEVICE: speak only XBee API frames on that serial device, as the MCU");
+  sub->add_option("--radios", o->radios, "With --link xbee: the radios file (default configs/radios.yaml)");
+  sub->add_option("--baud", o->baud, "With --link xbee: the serial device's baud rate")
+      ->check(CLI::IsMember({9600, 19200, 38400, 57600, 115200, 230400}));
+  sub->add_option("--api-mode", o->api_mode, "With --link xbee: the module's API mode (AP)")
+      ->check(CLI::IsMember({1, 2}));
   sub->add_option("--epoch-ns", o->epoch_ns,
                   "Shared clock of a launch: wall-clock time [ns since 1970] at which simulated time "
                   "is 0 (default: this process's start)")

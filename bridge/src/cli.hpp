@@ -4,7 +4,9 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <cstdint>
 #include <functional>
+#include <string>
 
 namespace swarm::bridge::cli {
 
@@ -17,5 +19,18 @@ struct Command {
 extern std::atomic<bool> g_stop;
 
 Command add_radio_sim(CLI::App& app);
+
+// The bridge itself: options on the top-level command (swarm-bridge --port DEV ...).
+struct BridgeCliOptions {
+  std::string port;
+  int baud = 115200;
+  int api_mode = 2;
+  std::string radios;
+  int domain = -1;
+  std::int64_t epoch_ns = -1;
+  double speed = 1.0;
+};
+void add_bridge_options(CLI::App& app, BridgeCliOptions& o);
+int run_bridge(const BridgeCliOptions& o);
 
 }  // namespace swarm::bridge::cli

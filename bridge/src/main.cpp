@@ -19,13 +19,15 @@ int main(int argc, char** argv) {
   spdlog::set_default_logger(spdlog::stderr_color_mt("swarm-bridge"));
   spdlog::set_pattern("[%H:%M:%S.%e] [%^%l%$] %v");
   CLI::App app{"swarm-bridge: XBee radio vehicles on DDS, and an emulated XBee network"};
-  app.require_subcommand(1);
+  app.require_subcommand(0, 1);
   app.fallthrough();
   std::string level = "info";
   app.add_option("--log-level", level, "trace, debug, info, warn, error, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));
   app.parse_complete_callback([&] { spdlog::set_level(spdlog::level::from_str(level)); });
   namespace cli = swarm::bridge::cli;
+  cli::BridgeCliOptions bridge;
+  cli::add_bridge_options(app, bridge);
   const cli::Command commands[] = {cli::add_radio_sim(app)};
   try {
     app.parse(argc, argv);
@@ -38,5 +40,9 @@ int main(int argc, char** argv) {
   for (const cli::Command& c : commands) {
     if (c.app->parsed()) return c.run();
   }
-  return 2;
+  if (bridge.port.empty()) {
+    spdlog::error("give --port DEV (the coordinator's serial device), or a subcommand (radio-sim)");
+    return 2;
+  }
+  return cli::run_bridge(bridge);
 }

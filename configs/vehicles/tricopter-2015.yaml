@@ -98,6 +98,14 @@ flight:
   volume_min_m: [-20, -20, 0]  # [m] flight volume, world frame (each -1e4 to 1e4)
   volume_max_m: [20, 20, 3.5]  # [m] above volume_min_m on every axis; 3.5 m keeps the sonar in range
 
+radio:                      # over an XBee radio (swarm-agent run --link xbee:DEV): the link is shared
+  # by the swarm (~20 kbit/s for ten vehicles in the reference design), so each vehicle keeps to a
+  # budget of API-frame bytes written to its module. Acknowledgements go first, then status, and
+  # telemetry takes what is left (a 32-byte packet is 50 bytes framed: 1200 bit/s leaves ~2 Hz).
+  budget_bps: 1200          # [bit/s] framing included
+  telemetry_max_hz: 5       # [Hz] never faster, whatever the budget leaves
+  status_interval_s: 2      # [s] the status packet (its heartbeat; ~100 bytes framed)
+
 plant:                      # the simulated airframe: identified values with a real vehicle's offsets
   gravity_m_s2: 9.81
   attitude_time_constant_scale: 1.15   # true/identified time constant of the attitude loop

@@ -18,11 +18,21 @@ struct FlightEnvelope {
   Vec3 volume_max_m{20, 20, 3.5};
 };
 
+// What the vehicle sends over an XBee radio (swarm-agent run --link xbee): the link is shared by
+// the whole swarm, so each vehicle keeps to a budget; acknowledgements go first, then status, and
+// telemetry takes what is left, up to its own rate.
+struct RadioBudget {
+  double budget_bps = 1200;        // API frames written to the module, framing included
+  double telemetry_max_hz = 5;
+  double status_interval_s = 2;
+};
+
 struct VehicleConfig {
   std::string name;
   std::string source;  // file it came from
   fw::CoreConfig core;
   FlightEnvelope envelope;
+  RadioBudget radio;
   PlantConfig plant;
   SensorConfig sensors;
 };

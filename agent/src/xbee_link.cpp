@@ -1,0 +1,389 @@
+#include "swarm/agent/xbee_link.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace swarm::agent {
+
+namespace {
+
+// Answers remembered for resends: more than the bridge can have in flight (kRetryCapacity) plus a
+// plan's worth of chunks being retried.
+constexpr std::size_t kAnswersKept = 64;
+// What the budget may save up: one status packet and a telemetry packet, framed.
+constexpr double kBurstBytes = 160;
+// Telemetry leaves this much in the budget, so that the status (which goes first) always fits.
+constexpr double kStatusReserveBytes = 110;
+
+fw::FlightMode to_fw(msg::FlightMode m) { return static_cast<fw::FlightMode>(m); }
+
+msg::CommandKind to_msg(fw::RadioCommandKind k) {
+  switch (k) {
+    case fw::RadioCommandKind::kArm: return msg::CMD_ARM;
+    case fw::RadioCommandKind::kDisarm: return msg::CMD_DISARM;
+    case fw::RadioCommandKind::kTakeoff: return msg::CMD_TAKEOFF;
+    case fw::RadioCommandKind::kHold: return msg::CMD_HOLD;
+    case fw::RadioCommandKind::kLand: return msg::CMD_LAND;
+    case fw::RadioCommandKind::kEmergencyLand: return msg::CMD_EMERGENCY_LAND;
+  }
+  return msg::CMD_HOLD;
+}
+
+void copy_text(char* out, std::size_t capacity, const std::string& text) {
+  const std::size_t n = std::min(capacity - 1, text.size());
+  std::memcpy(out, text.data(), n);
+  out[n] = '\0';
+}
+
+}  // namespace
+
+XbeeLink::XbeeLink(std::string device, int baud, fw::XbeeApiMode mode, const idl::RadioEntry& radio,
+                   const RadioBudget& budget, double period_s, std::uint64_t epoch_ns)
+    : device_(std::move(device)),
+      baud_(baud),
+      mode_(mode),
+      radio_(radio),
+      budget_(budget),
+      period_s_(period_s),
+      epoch_ns_(epoch_ns),
+      decoder_(mode) {
+  std::memcpy(key_.bytes, radio_.key.data(), sizeof key_.bytes);
+  gate_.init(key_, radio_.vehicle_id);
+  // Throws for a device that is not there at all: a typo should stop the vehicle from starting.
+  port_ = std::make_unique<idl::SerialPort>(device_, baud_);
+  tokens_at_ = clock::now();
+  tokens_bytes_ = kBurstBytes;
+}
+
+bool XbeeLink::open() {
+  if (port_) return true;
+  const auto now = clock::now();
+  if (now < next_open_) return false;
+  next_open_ = now + std::chrono::milliseconds(500);
+  try {
+    port_ = std::make_unique<idl::SerialPort>(device_, baud_);
+    decoder_.reset();
+    ++counters_.reconnects;
+    spdlog::info("vehicle {}: radio {} is back", radio_.vehicle_id, device_);
+    return true;
+  } catch (const idl::SerialError&) {
+    return false;
+  }
+}
+
+void XbeeLink::poll() {
+  if (!open()) return;
+  std::uint8_t buf[512];
+  try {
+    for (std::size_t n; (n = port_->read(buf, sizeof buf)) > 0;) {
+      for (std::size_t i = 0; i < n; ++i) {
+        if (decoder_.push(buf[i]) != fw::XbeePush::kFrame) continue;
+        ++counters_.frames_good;
+        fw::XbeeReceivePacket rx;
+        if (fw::xbee_parse(decoder_.frame_data(), decoder_.frame_length(), rx) != fw::XbeeParseError::kOk) {
+          continue;  // Transmit Status and AT responses: nothing to do for a vehicle
+        }
+        receive(rx.rf_data, rx.rf_length);
+      }
+    }
+  } catch (const idl::SerialError& e) {
+    spdlog::warn("vehicle {}: {}; reopening it", radio_.vehicle_id, e.what());
+    port_.reset();
+  }
+  const fw::XbeeDecoderCounters& c = decoder_.counters();
+  counters_.frames_bad = c.bad_checksum + c.oversize + c.truncated + c.bad_escape + c.empty;
+}
+
+void XbeeLink::receive(const std::uint8_t* rf, std::size_t length) {
+  fw::ReliableFrame frame;
+  if (fw::decode_reliable(rf, length, frame) != fw::PacketError::kOk || frame.link.vehicle_id != radio_.vehicle_id) {
+    ++counters_.packets_bad;
+    return;
+  }
+  const fw::CommandVerdict v = gate_.check(frame.link.session, frame.link.sequence, frame.mac.data,
+                                           frame.mac.length, frame.link.tag);
+  switch (v) {
+    case fw::CommandVerdict::kForged:
+      ++counters_.forged;
+      spdlog::warn("vehicle {}: refused a forged packet (sequence {})", radio_.vehicle_id, frame.link.sequence);
+      return;
+    case fw::CommandVerdict::kTooOld:
+    case fw::CommandVerdict::kStaleSession:
+      ++counters_.replayed;
+      spdlog::warn("vehicle {}: refused a replayed packet (session {}, sequence {})", radio_.vehicle_id,
+                   frame.link.session, frame.link.sequence);
+      return;
+    case fw::CommandVerdict::kDuplicate: {
+      ++counters_.duplicates;
+      const auto it = answers_.find({frame.link.session, frame.link.sequence});
+      if (it != answers_.end()) {
+        transmit(it->second.data(), it->second.size());
+      } else {
+        fw::AckBody lost;
+        lost.accepted = false;
+        lost.reason = fw::AckReason::kAnswerLost;
+        answer({frame.link.session, frame.link.sequence}, lost);
+      }
+      return;
+    }
+    case fw::CommandVerdict::kExecute:
+      break;
+  }
+  if (frame.type == fw::RadioPacketType::kCommand) {
+    on_command(frame);
+  } else if (frame.type == fw::RadioPacketType::kTrajectoryChunk) {
+    on_chunk(frame);
+  } else {
+    ++counters_.packets_bad;
+  }
+}
+
+void XbeeLink::on_command(const fw::ReliableFrame& frame) {
+  fw::CommandBody body;
+  if (fw::decode_body(frame.body, frame.body_length, body) != fw::PacketError::kOk) {
+    fw::AckBody bad;
+    bad.reason = fw::AckReason::kMalformed;
+    answer({frame.link.session, frame.link.sequence}, bad);
+    return;
+  }
+  msg::Command c;
+  c.target_id(radio_.vehicle_id);
+  c.issuer(frame.link.session);
+  c.sequence_number(frame.link.sequence);
+  c.kind(to_msg(body.kind));
+  c.altitude_m(body.altitude_m);
+  commands_.push_back(c);
+}
+
+void XbeeLink::on_chunk(const fw::ReliableFrame& frame) {
+  const RadioRef ref{frame.link.session, frame.link.sequence};
+  fw::TrajectoryChunkBody chunk;
+  fw::AckBody ack;
+  if (fw::decode_body(frame.body, frame.body_length, chunk) != fw::PacketError::kOk) {
+    ack.reason = fw::AckReason::kMalformed;
+    answer(ref, ack);
+    return;
+  }
+  if (chunk.point_count == 0) {
+    // A start for the plan loaded last; any other plan must be loaded first.
+    if (chunk.plan_handle != loaded_handle_) {
+      ack.reason = fw::AckReason::kPlanUnknown;
+      answer(ref, ack);
+      return;
+    }
+    msg::Trajectory t;
+    t.vehicle_id(radio_.vehicle_id);
+    t.issuer(chunk.plan_handle);
+    t.sequence_number(chunk.plan_handle);
+    t.start_stamp_ns(stamp_of(chunk.start_step));
+    t.points(loaded_points_);
+    trajectory_refs_[{chunk.plan_handle, t.start_stamp_ns()}] = ref;
+    trajectories_.push_back(std::move(t));
+    return;
+  }
+  if (assembling_.handle != chunk.plan_handle || assembling_.chunk_count != chunk.chunk_count) {
+    assembling_ = Plan{chunk.plan_handle, chunk.chunk_count, {}};
+  }
+  assembling_.chunks[chunk.chunk_index].assign(chunk.points, chunk.points + chunk.point_count);
+  if (assembling_.chunks.size() < assembling_.chunk_count) {
+    ack.accepted = true;
+    ack.reason = fw::AckReason::kChunkStored;
+    answer(ref, ack);
+    return;
+  }
+  // Complete: the fleet checks and loads it, and its answer goes back on this chunk's sequence.
+  std::vector<msg::TrajectoryPoint> points;
+  for (const auto& [index, list] : assembling_.chunks) {
+    for (const fw::RadioTrajectoryPoint& p : list) {
+      msg::TrajectoryPoint q;
+      q.t_s(p.t_s);
+      msg::Vec3 v;
+      v.x(p.position_m[0]);
+      v.y(p.position_m[1]);
+      v.z(p.position_m[2]);
+      q.position_m(v);
+      q.yaw_rad(p.yaw_rad);
+      points.push_back(q);
+    }
+  }
+  loaded_handle_ = assembling_.handle;
+  loaded_points_ = points;
+  msg::Trajectory t;
+  t.vehicle_id(radio_.vehicle_id);
+  t.issuer(assembling_.handle);
+  t.sequence_number(assembling_.handle);
+  t.start_stamp_ns(0);
+  t.points(std::move(points));
+  trajectory_refs_[{assembling_.handle, 0}] = ref;
+  trajectories_.push_back(std::move(t));
+  assembling_ = Plan{};
+}
+
+bool XbeeLink::take_command(msg::Command& c) {
+  if (commands_.empty()) return false;
+  c = commands_.front();
+  commands_.pop_front();
+  return true;
+}
+
+bool XbeeLink::take_trajectory(msg::Trajectory& t) {
+  if (trajectories_.empty()) return false;
+  t = std::move(trajectories_.front());
+  trajectories_.pop_front();
+  return true;
+}
+
+void XbeeLink::send_ack(const msg::CommandAck& a) {
+  fw::AckBody body;
+  body.accepted = a.accepted();
+  body.mode_after = to_fw(a.mode_after());
+  copy_text(body.text, sizeof body.text, a.reason().to_string());
+  const auto traj = trajectory_refs_.find({static_cast<std::uint16_t>(a.issuer()), a.trajectory_start_ns()});
+  if (a.issuer() <= 0xFFFF && traj != trajectory_refs_.end() && a.sequence_number() == a.issuer()) {
+    const bool start = a.trajectory_start_ns() != 0;
+    body.reason = !a.accepted() ? fw::AckReason::kPlanRefused
+                                : (start ? fw::AckReason::kPlanScheduled : fw::AckReason::kPlanLoaded);
+    body.start_step = start ? step_of(a.trajectory_start_ns()) : 0;
+    const RadioRef ref = traj->second;
+    trajectory_refs_.erase(traj);
+    answer(ref, body);
+    return;
+  }
+  body.reason = a.accepted() ? fw::AckReason::kOk : fw::AckReason::kRefusedByMode;
+  answer({static_cast<std::uint32_t>(a.issuer()), a.sequence_number()}, body);
+}
+
+void XbeeLink::answer(const RadioRef& ref, const fw::AckBody& body) {
+  fw::CommandAckPacket p;
+  p.link.vehicle_id = radio_.vehicle_id;
+  p.link.session = ref.session;
+  p.link.sequence = ref.sequence;
+  p.body = body;
+  std::uint8_t out[fw::kMaxRfPayloadBytes];
+  const std::size_t n = fw::encode(p, out, sizeof out);
+  if (n == 0) return;
+  const fw::MacSpan span = fw::mac_span(out, n);
+  fw::write_tag(out, n,
+                fw::compute_tag(key_, fw::MacDomain::kAck, radio_.vehicle_id, ref.session, ref.sequence, span.data,
+                                span.length));
+  const auto key = std::make_pair(ref.session, ref.sequence);
+  if (answers_.emplace(key, std::vector<std::uint8_t>(out, out + n)).second) {
+    answer_order_.push_back(key);
+    if (answer_order_.size() > kAnswersKept) {
+      answers_.erase(answer_order_.front());
+      answer_order_.pop_front();
+    }
+  }
+  within_budget(n + 18);  // acks go out regardless; what they cost comes out of telemetry's share
+  transmit(out, n);
+}
+
+bool XbeeLink::within_budget(std::size_t bytes, double reserve) {
+  const auto now = clock::now();
+  tokens_bytes_ = std::min(kBurstBytes, tokens_bytes_ + std::chrono::duration<double>(now - tokens_at_).count() *
+                                                          budget_.budget_bps / 8);
+  tokens_at_ = now;
+  if (tokens_bytes_ < static_cast<double>(bytes) + reserve) return false;
+  tokens_bytes_ -= static_cast<double>(bytes);
+  return true;
+}
+
+void XbeeLink::transmit(const std::uint8_t* rf, std::size_t length) {
+  if (!open()) return;
+  fw::XbeeTransmitRequest tx;
+  tx.frame_id = 0;  // no Transmit Status: the ack layer knows what arrived
+  tx.destination64 = 0;  // the coordinator
+  tx.destination16 = fw::kXbeeUnknown16;
+  std::memcpy(tx.rf_data, rf, length);
+  tx.rf_length = length;
+  std::uint8_t data[fw::kXbeeMaxFrameData];
+  const std::size_t n = fw::xbee_build(tx, data, sizeof data);
+  std::uint8_t wire[fw::kXbeeMaxEncodedFrame];
+  const std::size_t w = fw::xbee_encode(mode_, data, n, wire, sizeof wire);
+  if (w == 0) return;
+  try {
+    port_->write(wire, w);
+    counters_.bytes_sent += w;
+  } catch (const idl::SerialError& e) {
+    spdlog::warn("vehicle {}: {}; reopening it", radio_.vehicle_id, e.what());
+    port_.reset();
+  }
+}
+
+void XbeeLink::send_telemetry(const msg::Telemetry& t) {
+  const auto now = clock::now();
+  if (now < next_telemetry_) return;
+  fw::TelemetryPacket p;
+  p.vehicle_id = radio_.vehicle_id;
+  p.control_step = step_of(t.sample_stamp_ns());
+  p.mode = to_fw(t.mode());
+  p.qp_iterations = t.qp_iterations();
+  const msg::Vec3* v[4] = {&t.position_m(), &t.velocity_m_s(), &t.reference_m(), &t.disturbance_m_s2()};
+  fw::Real* out[4] = {p.position_m, p.velocity_m_s, p.reference_m, p.disturbance_m_s2};
+  for (int k = 0; k < 4; ++k) {
+    out[k][0] = v[k]->x();
+    out[k][1] = v[k]->y();
+    out[k][2] = v[k]->z();
+  }
+  p.yaw_rad = t.yaw_rad();
+  std::uint8_t buf[fw::kTelemetryBytes];
+  const std::size_t n = fw::encode(p, buf, sizeof buf);
+  if (n == 0 || !within_budget(n + 18, kStatusReserveBytes)) {
+    ++counters_.telemetry_skipped;
+    return;
+  }
+  next_telemetry_ = now + std::chrono::duration_cast<clock::duration>(
+                              std::chrono::duration<double>(1.0 / budget_.telemetry_max_hz));
+  ++counters_.telemetry_sent;
+  transmit(buf, n);
+}
+
+void XbeeLink::send_status(const msg::Status& s) {
+  const auto now = clock::now();
+  if (now < next_status_) return;
+  fw::StatusPacket p;
+  p.vehicle_id = radio_.vehicle_id;
+  p.control_steps = static_cast<std::uint32_t>(s.control_steps());
+  p.mode = to_fw(s.mode());
+  p.health = s.health();
+  p.failsafe = s.failsafe();
+  p.samples_accepted = s.samples_accepted();
+  p.samples_rejected = s.samples_rejected();
+  p.commands_executed = s.commands_executed();
+  p.commands_refused = s.commands_refused();
+  const msg::VehicleLimits& l = s.limits();
+  p.limits.speed_m_s = l.speed_m_s();
+  p.limits.vertical_speed_m_s = l.vertical_speed_m_s();
+  p.limits.acceleration_m_s2 = l.acceleration_m_s2();
+  p.limits.volume_min_m[0] = l.volume_min_m().x();
+  p.limits.volume_min_m[1] = l.volume_min_m().y();
+  p.limits.volume_min_m[2] = l.volume_min_m().z();
+  p.limits.volume_max_m[0] = l.volume_max_m().x();
+  p.limits.volume_max_m[1] = l.volume_max_m().y();
+  p.limits.volume_max_m[2] = l.volume_max_m().z();
+  p.limits.period_s = l.period_s();
+  p.trajectory_handle = s.trajectory_issuer() <= 0xFFFF ? static_cast<std::uint16_t>(s.trajectory_issuer()) : 0;
+  p.trajectory_started_step = s.trajectory_started_ns() ? step_of(s.trajectory_started_ns()) : 0;
+  p.trajectory_completed = s.trajectory_completed();
+  copy_text(p.vehicle_type, sizeof p.vehicle_type, s.vehicle_type().to_string());
+  std::uint8_t buf[fw::kMaxStatusBytes];
+  const std::size_t n = fw::encode(p, buf, sizeof buf);
+  if (n == 0 || !within_budget(n + 18)) return;  // tried again on the next status
+  next_status_ = now + std::chrono::duration_cast<clock::duration>(
+                           std::chrono::duration<double>(budget_.status_interval_s));
+  transmit(buf, n);
+}
+
+std::uint32_t XbeeLink::step_of(std::uint64_t stamp_ns) const {
+  if (stamp_ns <= epoch_ns_) return 0;
+  return static_cast<std::uint32_t>(std::llround(static_cast<double>(stamp_ns - epoch_ns_) * 1e-9 / period_s_));
+}
+
+std::uint64_t XbeeLink::stamp_of(std::uint32_t step) const {
+  return epoch_ns_ + static_cast<std::uint64_t>(std::llround(static_cast<double>(step) * period_s_ * 1e9));
+}
+
+}  // namespace swarm::agent

@@ -1,0 +1,127 @@
+// The relay between DDS and the radio vehicles (swarm-bridge --port DEV): what radio vehicles send
+// (telemetry, status, acks) is published on the same topics as DDS-native vehicles, with the link
+// marked xbee; commands and trajectories on DDS for them become authenticated radio packets,
+// resent with backoff until acknowledged (firmware/radio_reliability.hpp), each executed once.
+// Link statistics are published per vehicle.
+//
+// This class does no serial I/O: the driver hands it what the coordinator module received and
+// sends the RF data it returns, so it is tested without a device.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <map>
+#include <optional>
+#include <set>
+#include <tuple>
+#include <vector>
+
+#include "swarm/firmware/radio_packets.hpp"
+#include "swarm/firmware/radio_reliability.hpp"
+#include "swarm/idl/dds.hpp"
+#include "swarm/idl/radios_config.hpp"
+
+namespace swarm::bridge {
+
+struct BridgeOptions {
+  // The swarm clock of the vehicles' control steps: step k is epoch_ns + k * period. With no epoch
+  // it is estimated from the first status heard (arrival time less the steps flown).
+  std::optional<std::uint64_t> epoch_ns;
+  double clock_rate = 1.0;           // swarm-clock seconds per wall second (a launch's speed)
+  fw::RetryConfig retry;             // per command and chunk
+  double lost_after_s = 3.0;         // a vehicle heard from no longer than this is alive
+};
+
+struct RadioOut {
+  std::uint64_t destination = 0;  // 64-bit address
+  std::uint8_t frame_id = 0;      // for the Transmit Status (0: none wanted)
+  std::vector<std::uint8_t> rf;
+};
+
+class RadioBridge {
+ public:
+  using Clock = std::chrono::steady_clock;
+  RadioBridge(idl::Participant& participant, const idl::RadiosConfig& radios, BridgeOptions options);
+
+  // Commands and trajectories from DDS, queued for the radio.
+  void poll_dds();
+  // RF data the coordinator received from `source`.
+  void on_receive(std::uint64_t source, const std::uint8_t* rf, std::size_t length, Clock::time_point now);
+  // The coordinator's delivery report for a frame id handed out in RadioOut.
+  void on_transmit_status(std::uint8_t frame_id, std::uint8_t delivery_status, std::uint8_t retries);
+  // What is due on the radio now: commands and chunks first sent or resent; answers given up on.
+  std::vector<RadioOut> due(Clock::time_point now);
+  // Liveliness of each heard vehicle's status and the link statistics, about once a second.
+  void housekeeping(Clock::time_point now);
+  // Counts of the coordinator's frame decoder, reported in every vehicle's link statistics.
+  void set_frame_errors(std::uint64_t good, std::uint64_t bad_checksum) {
+    frames_good_ = good;
+    frames_bad_checksum_ = bad_checksum;
+  }
+
+  struct VehicleCounters {
+    std::uint64_t packets_in = 0, packets_bad = 0, bytes_up = 0, bytes_down = 0;
+    std::uint64_t acks_forged = 0, delivery_failures = 0, commands_failed = 0;
+  };
+  const VehicleCounters* counters(std::uint16_t id) const;
+
+ private:
+  // What a radio sequence answers on DDS.
+  struct Answer {
+    enum Kind { kCommand, kChunk, kLoad, kStart } kind = kCommand;
+    std::uint64_t issuer = 0;
+    std::uint32_t sequence = 0;       // DDS sequence
+    std::uint64_t start_ns = 0;       // trajectories: the start answered (0: the load)
+    Clock::time_point first_sent{};
+  };
+  struct Queued {
+    std::vector<std::uint8_t> payload;  // [packet type][body]
+    Answer answer;
+  };
+  struct Vehicle {
+    idl::RadioEntry radio;
+    fw::MacKey key;
+    fw::RetryQueue queue;
+    std::deque<Queued> backlog;  // waiting for room in the queue
+    std::map<std::uint32_t, Answer> in_flight;
+    std::map<std::tuple<std::uint64_t, std::uint32_t, std::uint64_t>, msg::CommandAck> answered;
+    std::set<std::tuple<std::uint64_t, std::uint32_t, std::uint64_t>> pending;
+    std::map<std::uint16_t, std::pair<std::uint64_t, std::uint32_t>> plans;  // handle -> DDS plan
+    idl::dds::DataWriter* status_writer = nullptr;
+    std::optional<Clock::time_point> heard;
+    std::uint32_t steps = 0;  // the latest full control-step count (status)
+    double period_s = 0.0114;
+    VehicleCounters counters;
+    VehicleCounters counted_at_last_stats;
+    double latency_s = 0;
+  };
+
+  void command(Vehicle& v, const msg::Command& c);
+  void trajectory(Vehicle& v, const msg::Trajectory& t);
+  void publish_ack(Vehicle& v, const Answer& a, bool accepted, msg::FlightMode mode, const std::string& reason);
+  void on_ack(Vehicle& v, const fw::CommandAckPacket& p, Clock::time_point now);
+  std::uint64_t stamp_of(const Vehicle& v, std::uint32_t step) const;
+  std::uint32_t step_of(const Vehicle& v, std::uint64_t stamp_ns) const;
+  std::uint32_t now_ms(Clock::time_point t) const;
+
+  idl::Participant& participant_;
+  BridgeOptions options_;
+  std::map<std::uint16_t, Vehicle> vehicles_;
+  std::map<std::uint64_t, std::uint16_t> by_address_;
+  std::uint32_t session_;
+  std::optional<std::uint64_t> epoch_ns_;
+  Clock::time_point start_;
+  std::map<std::uint8_t, std::uint16_t> frame_owner_;  // Transmit Status frame id -> vehicle
+  std::uint8_t next_frame_id_ = 1;
+  std::uint64_t frames_good_ = 0, frames_bad_checksum_ = 0;
+  Clock::time_point next_stats_{};
+  idl::dds::DataWriter* telemetry_;
+  idl::dds::DataWriter* ack_;
+  idl::dds::DataWriter* link_stats_;
+  idl::dds::DataReader* commands_;
+  idl::dds::DataReader* trajectories_;
+};
+
+}  // namespace swarm::bridge

@@ -1,0 +1,127 @@
+// swarm-bridge --port DEV --radios FILE: the radio vehicles on DDS (radio_bridge.hpp) through the
+// coordinator module on a serial device, which may go away and come back.
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cstring>
+#include <memory>
+#include <thread>
+
+#include "cli.hpp"
+#include "swarm/bridge/radio_bridge.hpp"
+#include "swarm/firmware/xbee_frame.hpp"
+#include "swarm/idl/config_reader.hpp"
+#include "swarm/idl/dds.hpp"
+#include "swarm/idl/serial_port.hpp"
+
+namespace swarm::bridge::cli {
+
+namespace {
+
+int run(const BridgeCliOptions& o) {
+  const std::string radios_path = o.radios.empty() ? idl::config_dir() + "/radios.yaml" : o.radios;
+  idl::RadiosConfig radios;
+  try {
+    radios = idl::load_radios(radios_path);
+  } catch (const idl::ConfigError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  }
+  const auto mode = o.api_mode == 1 ? fw::XbeeApiMode::kUnescaped : fw::XbeeApiMode::kEscaped;
+  std::unique_ptr<idl::SerialPort> port;
+  try {
+    port = std::make_unique<idl::SerialPort>(o.port, o.baud);
+  } catch (const idl::SerialError& e) {
+    spdlog::error("--port: {}", e.what());
+    return 2;
+  }
+  try {
+    idl::load_qos_profiles();
+    const int domain = o.domain >= 0 ? o.domain : idl::default_domain();
+    idl::Participant participant(domain, "swarm-bridge");
+    BridgeOptions options;
+    if (o.epoch_ns >= 0) options.epoch_ns = static_cast<std::uint64_t>(o.epoch_ns);
+    options.clock_rate = o.speed;
+    RadioBridge bridge(participant, radios, options);
+    spdlog::info("bridge: {} radio vehicles through {} (AP={}) on domain {}", radios.vehicles.size(), o.port,
+                 o.api_mode, domain);
+    fw::XbeeDecoder decoder(mode);
+    auto next_open = std::chrono::steady_clock::now();
+    std::uint8_t buf[1024];
+    while (!g_stop) {
+      const auto now = std::chrono::steady_clock::now();
+      if (!port && now >= next_open) {
+        next_open = now + std::chrono::milliseconds(500);
+        try {
+          port = std::make_unique<idl::SerialPort>(o.port, o.baud);
+          decoder.reset();
+          spdlog::info("bridge: {} is back", o.port);
+        } catch (const idl::SerialError&) {
+        }
+      }
+      try {
+        if (port) {
+          port->wait_readable(5);
+          for (std::size_t n; (n = port->read(buf, sizeof buf)) > 0;) {
+            for (std::size_t i = 0; i < n; ++i) {
+              if (decoder.push(buf[i]) != fw::XbeePush::kFrame) continue;
+              fw::XbeeReceivePacket rx;
+              fw::XbeeTransmitStatus ts;
+              if (fw::xbee_parse(decoder.frame_data(), decoder.frame_length(), rx) == fw::XbeeParseError::kOk) {
+                bridge.on_receive(rx.source64, rx.rf_data, rx.rf_length, std::chrono::steady_clock::now());
+              } else if (fw::xbee_parse(decoder.frame_data(), decoder.frame_length(), ts) == fw::XbeeParseError::kOk) {
+                bridge.on_transmit_status(ts.frame_id, ts.delivery_status, ts.retry_count);
+              }
+            }
+          }
+          bridge.set_frame_errors(decoder.counters().frames_good, decoder.counters().bad_checksum);
+        } else {
+          std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        }
+        bridge.poll_dds();
+        for (const RadioOut& out : bridge.due(std::chrono::steady_clock::now())) {
+          if (!port) continue;  // the queue resends it when the device is back
+          fw::XbeeTransmitRequest tx;
+          tx.frame_id = out.frame_id;
+          tx.destination64 = out.destination;
+          tx.destination16 = fw::kXbeeUnknown16;
+          std::memcpy(tx.rf_data, out.rf.data(), out.rf.size());
+          tx.rf_length = out.rf.size();
+          std::uint8_t data[fw::kXbeeMaxFrameData];
+          std::uint8_t wire[fw::kXbeeMaxEncodedFrame];
+          const std::size_t n = fw::xbee_build(tx, data, sizeof data);
+          const std::size_t w = fw::xbee_encode(mode, data, n, wire, sizeof wire);
+          if (w) port->write(wire, w);
+        }
+      } catch (const idl::SerialError& e) {
+        spdlog::warn("bridge: {}; reopening it every 0.5 s", e.what());
+        port.reset();
+      }
+      bridge.housekeeping(std::chrono::steady_clock::now());
+    }
+  } catch (const idl::DdsError& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+  spdlog::info("bridge: stopped");
+  return 0;
+}
+
+}  // namespace
+
+void add_bridge_options(CLI::App& app, BridgeCliOptions& o) {
+  app.add_option("--port", o.port, "Serial device of the coordinator XBee (a USB module, or radio-sim's pty)");
+  app.add_option("--baud", o.baud, "Its baud rate")->check(CLI::IsMember({9600, 19200, 38400, 57600, 115200, 230400}));
+  app.add_option("--api-mode", o.api_mode, "Its API mode (AP)")->check(CLI::IsMember({1, 2}));
+  app.add_option("--radios", o.radios, "Radios file (default configs/radios.yaml)");
+  app.add_option("--domain", o.domain, "DDS domain (default $SWARM_DOMAIN, else 0)")->check(CLI::Range(0, 232));
+  app.add_option("--epoch-ns", o.epoch_ns,
+                 "Swarm clock at the vehicles' control step 0 [ns since 1970] (a launch's epoch; default: estimated)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--speed", o.speed, "Swarm-clock seconds per wall second (a launch's speed)")
+      ->check(CLI::Range(0.01, 100.0));
+}
+
+int run_bridge(const BridgeCliOptions& o) { return run(o); }
+
+}  // namespace swarm::bridge::cli

@@ -1,0 +1,438 @@
+#include "swarm/bridge/radio_bridge.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <ctime>
+#include <limits>
+
+namespace swarm::bridge {
+
+namespace {
+
+msg::Vec3 vec(fw::Real x, fw::Real y, fw::Real z) {
+  msg::Vec3 v;
+  v.x(x);
+  v.y(y);
+  v.z(z);
+  return v;
+}
+msg::Vec3 vec(const fw::Real* a) { return vec(a[0], a[1], a[2]); }
+
+bool radio_kind(msg::CommandKind k, fw::RadioCommandKind& out) {
+  switch (k) {
+    case msg::CMD_ARM: out = fw::RadioCommandKind::kArm; return true;
+    case msg::CMD_DISARM: out = fw::RadioCommandKind::kDisarm; return true;
+    case msg::CMD_TAKEOFF: out = fw::RadioCommandKind::kTakeoff; return true;
+    case msg::CMD_HOLD: out = fw::RadioCommandKind::kHold; return true;
+    case msg::CMD_LAND: out = fw::RadioCommandKind::kLand; return true;
+    case msg::CMD_EMERGENCY_LAND: out = fw::RadioCommandKind::kEmergencyLand; return true;
+  }
+  return false;
+}
+
+// A plan's handle on the radio: one of the 65535 non-zero values, from its DDS identity.
+std::uint16_t plan_handle(std::uint64_t issuer, std::uint32_t sequence) {
+  std::uint64_t h = issuer * 0x9E3779B97F4A7C15ULL ^ (static_cast<std::uint64_t>(sequence) + 0x632BE59BD9B4E019ULL);
+  h ^= h >> 29;
+  h *= 0xBF58476D1CE4E5B9ULL;
+  h ^= h >> 32;
+  const auto v = static_cast<std::uint16_t>(h);
+  return v == 0 ? 1 : v;
+}
+
+std::vector<std::uint8_t> payload_of(fw::RadioPacketType type, const std::uint8_t* body, std::size_t n) {
+  std::vector<std::uint8_t> p(n + 1);
+  p[0] = static_cast<std::uint8_t>(type);
+  std::memcpy(p.data() + 1, body, n);
+  return p;
+}
+
+}  // namespace
+
+RadioBridge::RadioBridge(idl::Participant& participant, const idl::RadiosConfig& radios, BridgeOptions options)
+    : participant_(participant), options_(options), epoch_ns_(options.epoch_ns), start_(Clock::now()) {
+  // Sessions are epochs (radio_reliability.hpp): a restarted bridge starts above the last one.
+  session_ = static_cast<std::uint32_t>(std::time(nullptr));
+  for (const auto& [id, r] : radios.vehicles) {
+    Vehicle& v = vehicles_[id];
+    v.radio = r;
+    std::memcpy(v.key.bytes, r.key.data(), sizeof v.key.bytes);
+    v.queue.init(&options_.retry);
+    by_address_[r.address] = id;
+  }
+  telemetry_ = participant.writer(participant.topic<msg::TelemetryPubSubType>(idl::kTelemetryTopic),
+                                  "telemetry_writer");
+  ack_ = participant.writer(participant.topic<msg::CommandAckPubSubType>(idl::kCommandAckTopic), "command_writer");
+  link_stats_ = participant.writer(participant.topic<msg::LinkStatsPubSubType>(idl::kLinkStatsTopic),
+                                   "status_writer");
+  commands_ = participant.reader(participant.topic<msg::CommandPubSubType>(idl::kCommandTopic), "command_reader");
+  trajectories_ = participant.reader(participant.topic<msg::TrajectoryPubSubType>(idl::kTrajectoryTopic),
+                                     "trajectory_reader");
+}
+
+const RadioBridge::VehicleCounters* RadioBridge::counters(std::uint16_t id) const {
+  const auto it = vehicles_.find(id);
+  return it == vehicles_.end() ? nullptr : &it->second.counters;
+}
+
+std::uint32_t RadioBridge::now_ms(Clock::time_point t) const {
+  return static_cast<std::uint32_t>(std::chrono::duration_cast<std::chrono::milliseconds>(t - start_).count());
+}
+
+std::uint64_t RadioBridge::stamp_of(const Vehicle& v, std::uint32_t step) const {
+  return epoch_ns_.value_or(0) + static_cast<std::uint64_t>(std::llround(static_cast<double>(step) * v.period_s * 1e9));
+}
+
+std::uint32_t RadioBridge::step_of(const Vehicle& v, std::uint64_t stamp_ns) const {
+  const std::uint64_t epoch = epoch_ns_.value_or(0);
+  if (stamp_ns <= epoch) return 0;
+  return static_cast<std::uint32_t>(std::llround(static_cast<double>(stamp_ns - epoch) * 1e-9 / v.period_s));
+}
+
+void RadioBridge::poll_dds() {
+  msg::Command c;
+  while (idl::take_next(commands_, c)) {
+    if (c.target_id() == 0) {
+      // "Every vehicle": one unicast each, to those heard from.
+      for (auto& [id, v] : vehicles_) {
+        if (v.heard) command(v, c);
+      }
+    } else if (auto it = vehicles_.find(c.target_id()); it != vehicles_.end()) {
+      command(it->second, c);
+    }
+  }
+  msg::Trajectory t;
+  while (idl::take_next(trajectories_, t)) {
+    if (auto it = vehicles_.find(t.vehicle_id()); it != vehicles_.end()) trajectory(it->second, t);
+  }
+}
+
+void RadioBridge::command(Vehicle& v, const msg::Command& c) {
+  const auto key = std::make_tuple(c.issuer(), c.sequence_number(), std::uint64_t{0});
+  // The ground station repeats a command until it is answered: over the radio it goes once (and
+  // is resent by the queue); a repeat after the answer gets the answer again.
+  if (const auto done = v.answered.find(key); done != v.answered.end()) {
+    ack_->write(&done->second);
+    return;
+  }
+  if (!v.pending.insert(key).second) return;
+  Answer a;
+  a.kind = Answer::kCommand;
+  a.issuer = c.issuer();
+  a.sequence = c.sequence_number();
+  fw::CommandBody body;
+  if (!radio_kind(c.kind(), body.kind)) {
+    publish_ack(v, a, false, msg::MODE_DISARMED, "unknown command kind");
+    return;
+  }
+  body.altitude_m = c.altitude_m();
+  std::uint8_t buf[fw::kMaxReliableBodyBytes];
+  const std::size_t n = fw::encode_body(body, buf, sizeof buf);
+  if (n == 0) {
+    publish_ack(v, a, false, msg::MODE_DISARMED, "the altitude cannot be sent over the radio (0 to 65 m)");
+    return;
+  }
+  v.backlog.push_back({payload_of(fw::RadioPacketType::kCommand, buf, n), a});
+}
+
+void RadioBridge::trajectory(Vehicle& v, const msg::Trajectory& t) {
+  const auto key = std::make_tuple(t.issuer(), t.sequence_number(), t.start_stamp_ns());
+  if (const auto done = v.answered.find(key); done != v.answered.end()) {
+    ack_->write(&done->second);
+    return;
+  }
+  if (!v.pending.insert(key).second) return;
+  const std::uint16_t handle = plan_handle(t.issuer(), t.sequence_number());
+  v.plans[handle] = {t.issuer(), t.sequence_number()};
+  Answer a;
+  a.issuer = t.issuer();
+  a.sequence = t.sequence_number();
+  a.start_ns = t.start_stamp_ns();
+  const std::size_t points = t.points().size();
+  const auto chunks = static_cast<std::uint16_t>((points + fw::kTrajectoryPointsPerChunk - 1) / fw::kTrajectoryPointsPerChunk);
+  std::uint8_t buf[fw::kMaxReliableBodyBytes];
+  if (t.start_stamp_ns() != 0) {
+    fw::TrajectoryChunkBody start;
+    start.plan_handle = handle;
+    start.chunk_count = std::max<std::uint16_t>(chunks, 1);
+    start.start_step = step_of(v, t.start_stamp_ns());
+    start.point_count = 0;
+    const std::size_t n = fw::encode_body(start, buf, sizeof buf);
+    a.kind = Answer::kStart;
+    if (n == 0 || start.start_step == 0) {
+      publish_ack(v, a, false, msg::MODE_DISARMED, "the start cannot be sent over the radio");
+      return;
+    }
+    v.backlog.push_back({payload_of(fw::RadioPacketType::kTrajectoryChunk, buf, n), a});
+    return;
+  }
+  if (points == 0 || chunks > fw::kMaxTrajectoryChunks) {
+    a.kind = Answer::kLoad;
+    publish_ack(v, a, false, msg::MODE_DISARMED, "the plan has no points, or too many for the radio");
+    return;
+  }
+  std::vector<Queued> parts;
+  for (std::uint16_t c = 0; c < chunks; ++c) {
+    fw::TrajectoryChunkBody chunk;
+    chunk.plan_handle = handle;
+    chunk.chunk_index = c;
+    chunk.chunk_count = chunks;
+    chunk.start_step = 0;
+    const std::size_t first = static_cast<std::size_t>(c) * fw::kTrajectoryPointsPerChunk;
+    chunk.point_count = static_cast<std::uint8_t>(std::min<std::size_t>(fw::kTrajectoryPointsPerChunk, points - first));
+    for (std::size_t i = 0; i < chunk.point_count; ++i) {
+      const msg::TrajectoryPoint& p = t.points()[first + i];
+      chunk.points[i].t_s = p.t_s();
+      chunk.points[i].position_m[0] = p.position_m().x();
+      chunk.points[i].position_m[1] = p.position_m().y();
+      chunk.points[i].position_m[2] = p.position_m().z();
+      chunk.points[i].yaw_rad = p.yaw_rad();
+    }
+    const std::size_t n = fw::encode_body(chunk, buf, sizeof buf);
+    if (n == 0) {
+      a.kind = Answer::kLoad;
+      publish_ack(v, a, false, msg::MODE_DISARMED,
+                  "points " + std::to_string(first) + "-" + std::to_string(first + chunk.point_count - 1) +
+                      " cannot be sent over the radio (position or time out of range)");
+      return;
+    }
+    Answer part = a;
+    part.kind = c + 1 == chunks ? Answer::kLoad : Answer::kChunk;
+    parts.push_back({payload_of(fw::RadioPacketType::kTrajectoryChunk, buf, n), part});
+  }
+  for (Queued& q : parts) v.backlog.push_back(std::move(q));
+}
+
+void RadioBridge::publish_ack(Vehicle& v, const Answer& a, bool accepted, msg::FlightMode mode,
+                              const std::string& reason) {
+  if (a.kind == Answer::kChunk) return;
+  msg::CommandAck ack;
+  ack.vehicle_id(v.radio.vehicle_id);
+  ack.issuer(a.issuer);
+  ack.sequence_number(a.sequence);
+  ack.accepted(accepted);
+  ack.mode_after(mode);
+  ack.reason(reason.substr(0, 96));
+  ack.trajectory_start_ns(a.kind == Answer::kStart ? a.start_ns : 0);
+  ack_->write(&ack);
+  const auto key = std::make_tuple(a.issuer, a.sequence, a.kind == Answer::kStart ? a.start_ns : std::uint64_t{0});
+  v.pending.erase(key);
+  v.answered[key] = ack;
+}
+
+std::vector<RadioOut> RadioBridge::due(Clock::time_point now) {
+  std::vector<RadioOut> out;
+  const std::uint32_t ms = now_ms(now);
+  for (auto& [id, v] : vehicles_) {
+    // Commands wait for room in the queue (and in the vehicle's replay window) in order.
+    while (!v.backlog.empty()) {
+      std::uint32_t seq = 0;
+      const Queued& q = v.backlog.front();
+      if (v.queue.push(q.payload.data(), q.payload.size(), &seq) != fw::PushResult::kQueued) break;
+      Answer a = q.answer;
+      a.first_sent = now;
+      v.in_flight[seq] = a;
+      v.backlog.pop_front();
+    }
+    for (fw::RetryAction act = v.queue.due(ms); act.event != fw::RetryEvent::kNone; act = v.queue.due(ms)) {
+      const auto f = v.in_flight.find(act.sequence);
+      if (act.event == fw::RetryEvent::kFailed) {
+        ++v.counters.commands_failed;
+        if (f != v.in_flight.end()) {
+          publish_ack(v, f->second, false, msg::MODE_DISARMED,
+                      "no answer over the radio after " + std::to_string(options_.retry.max_attempts) + " sends");
+          v.in_flight.erase(f);
+        }
+        continue;
+      }
+      const auto type = static_cast<fw::RadioPacketType>(act.payload[0]);
+      const fw::ReliableFields link{id, session_, act.sequence, {}};
+      RadioOut o;
+      o.destination = v.radio.address;
+      o.rf.resize(fw::kMaxRfPayloadBytes);
+      const std::size_t n = fw::encode_reliable(type, link, act.payload + 1, act.payload_length - 1, o.rf.data(), o.rf.size());
+      if (n == 0) continue;
+      o.rf.resize(n);
+      const fw::MacSpan span = fw::mac_span(o.rf.data(), n);
+      fw::write_tag(o.rf.data(), n,
+                    fw::compute_tag(v.key, fw::MacDomain::kCommand, id, session_, act.sequence, span.data, span.length));
+      o.frame_id = next_frame_id_;
+      frame_owner_[o.frame_id] = id;
+      next_frame_id_ = static_cast<std::uint8_t>(next_frame_id_ == 255 ? 1 : next_frame_id_ + 1);
+      v.counters.bytes_down += n;
+      out.push_back(std::move(o));
+    }
+  }
+  return out;
+}
+
+void RadioBridge::on_transmit_status(std::uint8_t frame_id, std::uint8_t delivery_status, std::uint8_t) {
+  const auto owner = frame_owner_.find(frame_id);
+  if (owner == frame_owner_.end()) return;
+  if (delivery_status != 0) ++vehicles_[owner->second].counters.delivery_failures;
+  frame_owner_.erase(owner);
+}
+
+void RadioBridge::on_receive(std::uint64_t source, const std::uint8_t* rf, std::size_t length, Clock::time_point now) {
+  const auto who = by_address_.find(source);
+  if (who == by_address_.end()) return;  // a module not in the radios file
+  Vehicle& v = vehicles_[who->second];
+  v.counters.bytes_up += length;
+  fw::RadioHeader h;
+  if (fw::peek_header(rf, length, h) != fw::PacketError::kOk || h.vehicle_id != v.radio.vehicle_id) {
+    ++v.counters.packets_bad;
+    return;
+  }
+  const std::uint64_t wall = idl::wall_clock_ns();
+  switch (h.type) {
+    case fw::RadioPacketType::kTelemetry: {
+      fw::TelemetryPacket p;
+      if (fw::decode(rf, length, p) != fw::PacketError::kOk) break;
+      v.heard = now;
+      ++v.counters.packets_in;
+      if (!epoch_ns_) return;  // stamps need the first status
+      msg::Telemetry t;
+      t.vehicle_id(p.vehicle_id);
+      t.sample_stamp_ns(stamp_of(v, fw::extend_telemetry_step(p.control_step, v.steps)));
+      t.publish_stamp_ns(wall);
+      t.mode(static_cast<msg::FlightMode>(p.mode));
+      t.position_m(vec(p.position_m));
+      t.velocity_m_s(vec(p.velocity_m_s));
+      t.disturbance_m_s2(vec(p.disturbance_m_s2));
+      t.reference_m(vec(p.reference_m));
+      // Not carried by the radio (they are in the vehicle's onboard log).
+      const float nan = std::numeric_limits<float>::quiet_NaN();
+      t.input(vec(nan, nan, nan));
+      t.yaw_rad(p.yaw_rad);
+      t.qp_iterations(p.qp_iterations);
+      t.qp_residual(nan);
+      telemetry_->write(&t);
+      return;
+    }
+    case fw::RadioPacketType::kStatus: {
+      fw::StatusPacket p;
+      if (fw::decode(rf, length, p) != fw::PacketError::kOk) break;
+      v.heard = now;
+      ++v.counters.packets_in;
+      v.steps = p.control_steps;
+      if (p.limits.period_s > 0) v.period_s = p.limits.period_s;
+      if (!epoch_ns_) {
+        // Step 0 was this many swarm seconds ago (less the link's delay, unknown here).
+        const double flown_ns = static_cast<double>(p.control_steps) * v.period_s * 1e9 / options_.clock_rate;
+        epoch_ns_ = wall - static_cast<std::uint64_t>(std::min(flown_ns, static_cast<double>(wall)));
+      }
+      if (!v.status_writer) {
+        // A writer of its own per vehicle: liveliness belongs to a writer, and each radio vehicle
+        // must be able to go LOST on its own.
+        v.status_writer = participant_.writer(participant_.topic<msg::StatusPubSubType>(idl::kStatusTopic),
+                                              "status_writer");
+      }
+      msg::Status s;
+      s.vehicle_id(p.vehicle_id);
+      s.stamp_ns(stamp_of(v, p.control_steps));
+      s.clock_rate(static_cast<float>(options_.clock_rate));
+      s.wire_version(msg::kWireVersion);
+      s.instance(v.radio.address);
+      s.mode(static_cast<msg::FlightMode>(p.mode));
+      s.link(msg::LINK_XBEE);
+      s.health(p.health);
+      s.failsafe(p.failsafe);
+      s.control_steps(p.control_steps);
+      s.samples_accepted(p.samples_accepted);
+      s.samples_rejected(p.samples_rejected);
+      s.commands_executed(p.commands_executed);
+      s.commands_refused(p.commands_refused);
+      s.vehicle_type(std::string(p.vehicle_type));
+      msg::VehicleLimits l;
+      l.speed_m_s(p.limits.speed_m_s);
+      l.vertical_speed_m_s(p.limits.vertical_speed_m_s);
+      l.acceleration_m_s2(p.limits.acceleration_m_s2);
+      l.volume_min_m(vec(p.limits.volume_min_m));
+      l.volume_max_m(vec(p.limits.volume_max_m));
+      l.period_s(p.limits.period_s);
+      s.limits(l);
+      if (const auto plan = v.plans.find(p.trajectory_handle); plan != v.plans.end()) {
+        s.trajectory_issuer(plan->second.first);
+        s.trajectory_sequence(plan->second.second);
+      }
+      s.trajectory_started_ns(p.trajectory_started_step ? stamp_of(v, p.trajectory_started_step) : 0);
+      s.trajectory_completed(p.trajectory_completed);
+      v.status_writer->write(&s);
+      return;
+    }
+    case fw::RadioPacketType::kCommandAck: {
+      fw::CommandAckPacket p;
+      if (fw::decode(rf, length, p) != fw::PacketError::kOk) break;
+      v.heard = now;
+      ++v.counters.packets_in;
+      on_ack(v, p, now);
+      return;
+    }
+    default:
+      break;
+  }
+  ++v.counters.packets_bad;
+}
+
+void RadioBridge::on_ack(Vehicle& v, const fw::CommandAckPacket& p, Clock::time_point now) {
+  if (p.link.session != session_ ||
+      !fw::verify_tag(v.key, fw::MacDomain::kAck, v.radio.vehicle_id, p.link.session, p.link.sequence, p.mac.bytes,
+                      p.mac.length, p.link.tag)) {
+    ++v.counters.acks_forged;
+    return;
+  }
+  v.queue.ack(p.link.sequence);
+  const auto f = v.in_flight.find(p.link.sequence);
+  if (f == v.in_flight.end()) return;  // answered before
+  const Answer a = f->second;
+  v.in_flight.erase(f);
+  // One way: half the round trip of the first send (retries make it longer; the estimate says so).
+  const double rtt = std::chrono::duration<double>(now - a.first_sent).count();
+  v.latency_s = v.latency_s == 0 ? rtt / 2 : 0.8 * v.latency_s + 0.2 * rtt / 2;
+  const std::string text = p.body.text[0] ? std::string(p.body.text) : fw::to_string(p.body.reason);
+  const auto mode = static_cast<msg::FlightMode>(p.body.mode_after);
+  if (a.kind == Answer::kChunk) {
+    if (!p.body.accepted) publish_ack(v, {Answer::kLoad, a.issuer, a.sequence, 0, {}}, false, mode, text);
+    return;
+  }
+  if (a.kind == Answer::kStart && p.body.reason == fw::AckReason::kPlanUnknown) {
+    publish_ack(v, a, false, mode, "the vehicle does not hold this plan (restarted?): send it again");
+    return;
+  }
+  publish_ack(v, a, p.body.accepted, mode, text);
+}
+
+void RadioBridge::housekeeping(Clock::time_point now) {
+  for (auto& [id, v] : vehicles_) {
+    const bool alive =
+        v.heard && std::chrono::duration<double>(now - *v.heard).count() < options_.lost_after_s;
+    if (alive && v.status_writer) v.status_writer->assert_liveliness();
+  }
+  if (now < next_stats_) return;
+  const double dt = next_stats_ == Clock::time_point{} ? 1.0
+                                                       : 1.0 + std::chrono::duration<double>(now - next_stats_).count();
+  next_stats_ = now + std::chrono::seconds(1);
+  for (auto& [id, v] : vehicles_) {
+    if (!v.heard) continue;
+    msg::LinkStats s;
+    s.vehicle_id(id);
+    s.stamp_ns(idl::wall_clock_ns());
+    s.link(msg::LINK_XBEE);
+    s.frames_good(static_cast<std::uint32_t>(frames_good_));
+    s.frames_bad_checksum(static_cast<std::uint32_t>(frames_bad_checksum_));
+    s.packets_bad(static_cast<std::uint32_t>(v.counters.packets_bad));
+    s.bytes_per_s_up(static_cast<float>(static_cast<double>(v.counters.bytes_up - v.counted_at_last_stats.bytes_up) / dt));
+    s.bytes_per_s_down(
+        static_cast<float>(static_cast<double>(v.counters.bytes_down - v.counted_at_last_stats.bytes_down) / dt));
+    s.delivery_failures(static_cast<std::uint32_t>(v.counters.delivery_failures + v.counters.commands_failed));
+    s.retries(v.queue.counters().retries);
+    s.latency_estimate_s(static_cast<float>(v.latency_s));
+    link_stats_->write(&s);
+    v.counted_at_last_stats = v.counters;
+  }
+}
+
+}  // namespace swarm::bridge
