@@ -79,7 +79,12 @@ int run(const BridgeCliOptions& o) {
           std::this_thread::sleep_for(std::chrono::milliseconds(5));
         }
         bridge.poll_dds();
-        for (const RadioOut& out : bridge.due(std::chrono::steady_clock::now())) {
+        // A coordinator buffers a few frames only (a full buffer refuses with 0x32): no more than
+        // kFramesInFlight await their Transmit Status; the rest wait in the retry queues.
+        constexpr std::size_t kFramesInFlight = 3;
+        const auto t = std::chrono::steady_clock::now();
+        const std::size_t busy = bridge.frames_unconfirmed(t);
+        for (const RadioOut& out : bridge.due(t, port && busy < kFramesInFlight ? kFramesInFlight - busy : 0)) {
           if (!port) continue;  // the queue resends it when the device is back
           fw::XbeeTransmitRequest tx;
           tx.frame_id = out.frame_id;

@@ -223,7 +223,14 @@ void RadioBridge::publish_ack(Vehicle& v, const Answer& a, bool accepted, msg::F
   v.answered[key] = ack;
 }
 
-std::vector<RadioOut> RadioBridge::due(Clock::time_point now) {
+std::size_t RadioBridge::frames_unconfirmed(Clock::time_point now) {
+  for (auto it = frame_owner_.begin(); it != frame_owner_.end();) {
+    it = now - it->second.sent > std::chrono::seconds(2) ? frame_owner_.erase(it) : std::next(it);
+  }
+  return frame_owner_.size();
+}
+
+std::vector<RadioOut> RadioBridge::due(Clock::time_point now, std::size_t room) {
   std::vector<RadioOut> out;
   const std::uint32_t ms = now_ms(now);
   for (auto& [id, v] : vehicles_) {
@@ -237,7 +244,9 @@ std::vector<RadioOut> RadioBridge::due(Clock::time_point now) {
       v.in_flight[seq] = a;
       v.backlog.pop_front();
     }
-    for (fw::RetryAction act = v.queue.due(ms); act.event != fw::RetryEvent::kNone; act = v.queue.due(ms)) {
+    while (out.size() < room) {
+      const fw::RetryAction act = v.queue.due(ms);
+      if (act.event == fw::RetryEvent::kNone) break;
       const auto f = v.in_flight.find(act.sequence);
       if (act.event == fw::RetryEvent::kFailed) {
         ++v.counters.commands_failed;
@@ -260,7 +269,7 @@ std::vector<RadioOut> RadioBridge::due(Clock::time_point now) {
       fw::write_tag(o.rf.data(), n,
                     fw::compute_tag(v.key, fw::MacDomain::kCommand, id, session_, act.sequence, span.data, span.length));
       o.frame_id = next_frame_id_;
-      frame_owner_[o.frame_id] = id;
+      frame_owner_[o.frame_id] = {id, now};
       next_frame_id_ = static_cast<std::uint8_t>(next_frame_id_ == 255 ? 1 : next_frame_id_ + 1);
       v.counters.bytes_down += n;
       out.push_back(std::move(o));
@@ -272,7 +281,7 @@ std::vector<RadioOut> RadioBridge::due(Clock::time_point now) {
 void RadioBridge::on_transmit_status(std::uint8_t frame_id, std::uint8_t delivery_status, std::uint8_t) {
   const auto owner = frame_owner_.find(frame_id);
   if (owner == frame_owner_.end()) return;
-  if (delivery_status != 0) ++vehicles_[owner->second].counters.delivery_failures;
+  if (delivery_status != 0) ++vehicles_[owner->second.vehicle].counters.delivery_failures;
   frame_owner_.erase(owner);
 }
 
@@ -386,6 +395,9 @@ void RadioBridge::on_ack(Vehicle& v, const fw::CommandAckPacket& p, Clock::time_
   }
   v.queue.ack(p.link.sequence);
   const auto f = v.in_flight.find(p.link.sequence);
+  spdlog::debug("bridge: vehicle {} answered {} ({}): {} {}", v.radio.vehicle_id, p.link.sequence,
+               f == v.in_flight.end() ? "done" : std::to_string(static_cast<int>(f->second.kind)), p.body.accepted,
+               fw::to_string(p.body.reason));
   if (f == v.in_flight.end()) return;  // answered before
   const Answer a = f->second;
   v.in_flight.erase(f);

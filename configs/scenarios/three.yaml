@@ -21,6 +21,15 @@ processes: per-vehicle      # per-vehicle: one swarm-agent process per vehicle; 
                             #     (default per-vehicle)
 discovery_timeout_s: 30     # [s, wall clock] every vehicle must be seen on DDS within this long
                             #     (default 30; 1-600)
+link: dds                   # dds: each vehicle a DDS participant; xbee: the vehicles' only link is an
+                            #     XBee radio: the launch starts the radio emulator (swarm-bridge
+                            #     radio-sim), the bridge, and agents with --link xbee (default dds)
+# radio:                    # with link: xbee (every key optional)
+#   latency_ms: 150         # [ms] mean one-way delay on an idle channel (0-10000)
+#   kbps: 20                # [kbit/s] the channel the whole swarm shares (0.1-1000)
+#   loss: 0.0               # probability one over-the-air attempt is lost (0-0.9)
+#   api_mode: 2             # XBee API mode of every module, 1 or 2
+#   radios: ""              # radios file, relative to this file (default configs/radios.yaml)
 record: ""                  # MCAP file to record the swarm into while it flies (like swarm-gs record;
                             #     relative to the working directory; the file must not exist yet;
                             #     default "": no recording; `--record` overrides)

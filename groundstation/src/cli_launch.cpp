@@ -60,11 +60,13 @@ struct Options {
 };
 
 // swarm-agent beside the running swarm-gs (both land in build/bin).
-std::string default_agent_bin() {
+// A program of the project beside this one (build/bin), else from PATH.
+std::string sibling_bin(const char* name) {
   std::error_code ec;
   const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
-  return ec ? "swarm-agent" : (self.parent_path() / "swarm-agent").string();
+  return ec ? name : (self.parent_path() / name).string();
 }
+std::string default_agent_bin() { return sibling_bin("swarm-agent"); }
 
 // What the launch tells its user: as log lines when the output is not a terminal; on a terminal
 // the latest of them are drawn under the live table instead, so they do not tear it.
@@ -129,6 +131,8 @@ class Launch {
   std::int64_t epoch_ns_ = 0;
   AgentProcesses procs_;
   AgentProcesses recorder_;  // swarm-gs record, when the launch records
+  AgentProcesses radio_;     // link: xbee: the radio emulator and the bridge
+  std::string radio_links_;  // their devices' stable names
   std::string record_file_;
   std::unique_ptr<idl::Participant> participant_;
   std::unique_ptr<SwarmView> view_;
@@ -163,12 +167,42 @@ std::vector<std::string> Launch::agent_argv(const std::vector<const ScenarioVehi
     a.insert(a.end(), {"--ids", idl::format_ids(ids)});
   }
   a.insert(a.end(), {"--start", starts});
+  if (s_.xbee) {
+    a.insert(a.end(), {"--link", fmt::format("xbee:{}/vehicle-{}", radio_links_, ids[0]), "--api-mode",
+                       std::to_string(s_.radio.api_mode)});
+    if (!s_.radio.radios.empty()) a.insert(a.end(), {"--radios", s_.radio.radios});
+  }
   if (!vs[0]->vehicle_file.empty()) a.insert(a.end(), {"--vehicle", vs[0]->vehicle_file});
   if (!vs[0]->controller.empty()) a.insert(a.end(), {"--controller", vs[0]->controller});
   return a;
 }
 
 void Launch::spawn_all() {
+  if (s_.xbee) {
+    // The emulated radio network first, then the bridge on its coordinator, then the vehicles.
+    radio_links_ = log_dir_ + "/radio";
+    const auto ids = s_.ids();
+    std::vector<std::string> sim = {sibling_bin("swarm-bridge"), "radio-sim", "--vehicles", std::to_string(ids.back()),
+                                    "--latency-ms", fmt::format("{}", s_.radio.latency_ms), "--kbps",
+                                    fmt::format("{}", s_.radio.kbps), "--loss", fmt::format("{}", s_.radio.loss),
+                                    "--api-mode", std::to_string(s_.radio.api_mode), "--links", radio_links_};
+    if (!s_.radio.radios.empty()) sim.insert(sim.end(), {"--radios", s_.radio.radios});
+    radio_.spawn(sim, log_dir_ + "/radio-sim.log", {});
+    const std::string coordinator = radio_links_ + "/coordinator";
+    const auto deadline = clock_type::now() + std::chrono::seconds(10);
+    while (!std::filesystem::exists(coordinator) && clock_type::now() < deadline && radio_.reap().empty()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    if (!std::filesystem::exists(coordinator)) {
+      throw std::runtime_error("the radio emulator did not start; see " + log_dir_ + "/radio-sim.log:\n    | " +
+                               tail_of_file(log_dir_ + "/radio-sim.log", 3));
+    }
+    std::vector<std::string> bridge = {sibling_bin("swarm-bridge"), "--port", coordinator, "--domain",
+                                       std::to_string(domain_), "--epoch-ns", std::to_string(epoch_ns_), "--speed",
+                                       fmt::format("{}", speed_), "--api-mode", std::to_string(s_.radio.api_mode)};
+    if (!s_.radio.radios.empty()) bridge.insert(bridge.end(), {"--radios", s_.radio.radios});
+    radio_.spawn(bridge, log_dir_ + "/bridge.log", {});
+  }
   if (s_.one_process) {
     std::vector<const ScenarioVehicle*> all;
     for (const ScenarioVehicle& v : s_.vehicles) all.push_back(&v);
@@ -290,8 +324,12 @@ int Launch::run() {
     spdlog::error("{}", e.what());
     return 1;
   }
-  events_.info(fmt::format("started {} vehicles in {} process(es) on domain {}; logs in {}",
-                           s_.vehicles.size(), procs_.children().size(), domain_, log_dir_));
+  events_.info(fmt::format("started {} vehicles in {} process(es) on domain {}{}; logs in {}",
+                           s_.vehicles.size(), procs_.children().size(), domain_,
+                           s_.xbee ? fmt::format(", over emulated XBee radios ({} kbit/s, {} ms, loss {})",
+                                                 s_.radio.kbps, s_.radio.latency_ms, s_.radio.loss)
+                                   : "",
+                           log_dir_));
   participant_ = std::make_unique<idl::Participant>(domain_, "swarm-gs launch");
   view_ = std::make_unique<SwarmView>(*participant_);
   commander_ = std::make_unique<Commander>(*participant_);
@@ -310,6 +348,16 @@ int Launch::run() {
     watch_children();
     if (!ended_.empty()) {
       end_reason = "a vehicle process ended";
+      break;
+    }
+    if (!radio_.reap().empty()) {
+      for (const ChildProcess& r : radio_.children()) {
+        if (r.running) continue;
+        fail(fmt::format("the radio {} (pid {}) {}; the end of {}:\n    | {}",
+                         r.log_path.find("bridge") != std::string::npos ? "bridge" : "emulator", r.pid, r.describe(),
+                         r.log_path, tail_of_file(r.log_path, 1)));
+      }
+      end_reason = "the radio link ended";
       break;
     }
     if (!recorder_.reap().empty()) {
@@ -393,6 +441,9 @@ int Launch::run() {
                        c.describe(),
                        !c.killed ? "" : hurried ? " (killed on a second signal)" : " after the grace period"));
     }
+  }
+  if (radio_.running() > 0) {
+    radio_.stop_all(std::chrono::seconds(5), [&] { return g_signals.load() > signals_seen + 1; });
   }
   // The recorder last, so that it has the vehicles' last samples.
   if (recorder_.running() > 0) {

@@ -114,11 +114,11 @@ std::vector<Point3> points(const ConfigNode& n, const std::string& key) {
   return out;
 }
 
-void read_plan_step(const ConfigNode& n, MissionStep& s, const std::string& path) {
+void read_plan_step(const ConfigNode& n, MissionStep& s, const std::string& path, double default_lead_s) {
   constexpr double kDeg = 3.14159265358979323846 / 180.0;
   s.governed = n.boolean("governed", false);
   s.allow_partial = n.boolean("allow_partial", false);
-  s.lead_s = n.number("lead_s", 2.0, 0.2, 60.0);
+  s.lead_s = n.number("lead_s", default_lead_s, 0.2, 600.0);
   s.settle_timeout_s = n.number("settle_timeout_s", 30.0, 1.0, 3600.0);
   if (s.action == MissionStep::Action::kFormation) {
     FormationSpec& f = s.formation;
@@ -193,7 +193,7 @@ void read_plan_step(const ConfigNode& n, MissionStep& s, const std::string& path
   s.text = fmt::format("trajectory {} ({})", kind, idl::format_ids(s.agents));
 }
 
-MissionStep read_step(const ConfigNode& n, const std::vector<std::uint16_t>& ids, const std::string& path) {
+MissionStep read_step(const ConfigNode& n, const std::vector<std::uint16_t>& ids, const std::string& path, double default_lead_s) {
   MissionStep s;
   s.line = n.line();
   const std::string action =
@@ -227,7 +227,7 @@ MissionStep read_step(const ConfigNode& n, const std::vector<std::uint16_t>& ids
   s.ack_timeout_s = n.number("timeout_s", 5.0, 0.1, 600.0);
   if (s.action == MissionStep::Action::kFormation || s.action == MissionStep::Action::kTrajectory ||
       s.action == MissionStep::Action::kGoto) {
-    read_plan_step(n, s, path);
+    read_plan_step(n, s, path, default_lead_s);
     return s;
   }
   if (s.action == MissionStep::Action::kTakeoff) {
@@ -295,6 +295,20 @@ Scenario load_scenario(const std::string& path) {
   s.duration_s = root.number("duration_s", 0.0, 0.0, 1e6);
   s.one_process = root.choice("processes", "per-vehicle", {"per-vehicle", "one"}) == "one";
   s.discovery_timeout_s = root.number("discovery_timeout_s", 30.0, 1.0, 600.0);
+  s.xbee = root.choice("link", "dds", {"dds", "xbee"}) == "xbee";
+  if (root.has("radio")) {
+    const ConfigNode r = root.child("radio");
+    if (!s.xbee) throw error_at(root, "radio", "a radio: section needs link: xbee");
+    s.radio.latency_ms = r.number("latency_ms", s.radio.latency_ms, 0.0, 10000.0);
+    s.radio.kbps = r.number("kbps", s.radio.kbps, 0.1, 1000.0);
+    s.radio.loss = r.number("loss", s.radio.loss, 0.0, 0.9);
+    s.radio.api_mode = r.integer("api_mode", s.radio.api_mode, 1, 2);
+    s.radio.radios = r.string("radios", "");
+    if (!s.radio.radios.empty() && std::filesystem::path(s.radio.radios).is_relative()) {
+      s.radio.radios = (std::filesystem::path(path).parent_path() / s.radio.radios).string();
+    }
+  }
+  if (s.xbee && s.one_process) throw error_at(root, "processes", "link: xbee flies one vehicle per process (one radio each)");
   s.vehicles = read_vehicles(root, path);
   std::sort(s.vehicles.begin(), s.vehicles.end(),
             [](const ScenarioVehicle& a, const ScenarioVehicle& b) { return a.id < b.id; });
@@ -312,7 +326,10 @@ Scenario load_scenario(const std::string& path) {
   s.record = root.string("record", "");
   s.separation.separation_m = root.number("separation_m", 0.5, 0.05, 100.0);
   s.separation.margin_m = root.number("separation_margin_m", 0.15, 0.0, 100.0);
-  for (const ConfigNode& n : root.children("mission")) s.mission.push_back(read_step(n, ids, path));
+  // A plan's start must reach every vehicle, and their confirmations come back, within half the lead:
+  // over the radio that is two crossings of the ~150 ms link for each vehicle, in turn.
+  const double default_lead_s = s.xbee ? 4.0 * s.speed : 2.0;
+  for (const ConfigNode& n : root.children("mission")) s.mission.push_back(read_step(n, ids, path, default_lead_s));
   root.finish();
   return s;
 }

@@ -30,7 +30,9 @@ struct BridgeOptions {
   // it is estimated from the first status heard (arrival time less the steps flown).
   std::optional<std::uint64_t> epoch_ns;
   double clock_rate = 1.0;           // swarm-clock seconds per wall second (a launch's speed)
-  fw::RetryConfig retry;             // per command and chunk
+  // Per command and chunk. The first wait covers a round trip of the link (2 x 150 ms) and some
+  // queueing behind other vehicles' traffic; sooner, resends would only add to the load.
+  fw::RetryConfig retry{700, 2, 4000, 6};
   double lost_after_s = 3.0;         // a vehicle heard from no longer than this is alive
 };
 
@@ -51,8 +53,12 @@ class RadioBridge {
   void on_receive(std::uint64_t source, const std::uint8_t* rf, std::size_t length, Clock::time_point now);
   // The coordinator's delivery report for a frame id handed out in RadioOut.
   void on_transmit_status(std::uint8_t frame_id, std::uint8_t delivery_status, std::uint8_t retries);
-  // What is due on the radio now: commands and chunks first sent or resent; answers given up on.
-  std::vector<RadioOut> due(Clock::time_point now);
+  // What is due on the radio now, at most `room` frames: commands and chunks first sent or resent
+  // (answers given up on are published). A coordinator holds only a few frames: the driver passes
+  // the room it has (frames_unconfirmed() counts those awaiting their Transmit Status).
+  std::vector<RadioOut> due(Clock::time_point now, std::size_t room);
+  // Frames handed out whose Transmit Status has not come (those older than 2 s are forgotten).
+  std::size_t frames_unconfirmed(Clock::time_point now);
   // Liveliness of each heard vehicle's status and the link statistics, about once a second.
   void housekeeping(Clock::time_point now);
   // Counts of the coordinator's frame decoder, reported in every vehicle's link statistics.
@@ -113,7 +119,11 @@ class RadioBridge {
   std::uint32_t session_;
   std::optional<std::uint64_t> epoch_ns_;
   Clock::time_point start_;
-  std::map<std::uint8_t, std::uint16_t> frame_owner_;  // Transmit Status frame id -> vehicle
+  struct FrameOwner {
+    std::uint16_t vehicle;
+    Clock::time_point sent;
+  };
+  std::map<std::uint8_t, FrameOwner> frame_owner_;  // Transmit Status frame id -> vehicle
   std::uint8_t next_frame_id_ = 1;
   std::uint64_t frames_good_ = 0, frames_bad_checksum_ = 0;
   Clock::time_point next_stats_{};

@@ -52,6 +52,16 @@ struct SeparationSpec {
 const char* to_string(MissionStep::Action a);
 msg::CommandKind command_kind(MissionStep::Action a);  // not for kWait
 
+// link: xbee: the vehicles reach DDS only through an emulated XBee network (swarm-bridge radio-sim)
+// and a bridge, as radio vehicles would.
+struct RadioSpec {
+  double latency_ms = 150;
+  double kbps = 20;
+  double loss = 0;
+  int api_mode = 2;
+  std::string radios;  // radios file ("": configs/radios.yaml)
+};
+
 struct Scenario {
   std::string source;
   std::string name;
@@ -59,6 +69,8 @@ struct Scenario {
   double speed = 1.0;
   double duration_s = 0;  // simulated; 0: end with the mission (or on a signal when there is none)
   bool one_process = false;
+  bool xbee = false;  // link: xbee
+  RadioSpec radio;
   double discovery_timeout_s = 30;  // wall clock
   std::vector<ScenarioVehicle> vehicles;  // sorted by id
   std::vector<MissionStep> mission;
