@@ -199,6 +199,15 @@ int run(const Options& o) {
       std::this_thread::sleep_until(now + std::chrono::duration_cast<clock::duration>(wall_period));
     }
     spdlog::info("vehicles {} stopping", idl::format_ids(ids));
+    for (const std::string& c : node.counts()) spdlog::info("{}", c);
+    if (radio) {
+      const XbeeLinkCounters& c = radio->counters();
+      const fw::CommandGateCounters& g = radio->gate_counters();
+      spdlog::info("radio: {} packets executed, {} resends answered again, {} forged and {} replayed refused; "
+                   "telemetry {} sent, {} left out for the budget; {} bytes written, {} bad frames",
+                   g.executed, c.duplicates, c.forged, c.replayed, c.telemetry_sent, c.telemetry_skipped,
+                   c.bytes_sent, c.frames_bad);
+    }
     if (log_file) {
       node.set_log(nullptr);
       log_file->close();

@@ -154,6 +154,15 @@ void Fleet::advance_to(double t_s) {
   }
 }
 
+std::vector<std::string> Fleet::counts() const {
+  std::vector<std::string> out;
+  for (const Member& m : members_) {
+    out.push_back("vehicle " + std::to_string(m.id) + ": " + std::to_string(m.executed) + " commands executed, " +
+                  std::to_string(m.refused) + " refused");
+  }
+  return out;
+}
+
 void Fleet::publish_telemetry() {
   const std::uint64_t wall_ns = idl::wall_clock_ns();
   for (const Member& m : members_) {

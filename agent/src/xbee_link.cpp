@@ -211,6 +211,9 @@ void XbeeLink::on_chunk(const fw::ReliableFrame& frame) {
   }
   loaded_handle_ = assembling_.handle;
   loaded_points_ = points;
+  spdlog::debug("vehicle {}: plan {} complete: {} chunks, {} points, first ({:.2f}, {:.2f}, {:.2f})", radio_.vehicle_id,
+                assembling_.handle, assembling_.chunk_count, points.size(), points.front().position_m().x(),
+                points.front().position_m().y(), points.front().position_m().z());
   msg::Trajectory t;
   t.vehicle_id(radio_.vehicle_id);
   t.issuer(assembling_.handle);
@@ -343,7 +346,8 @@ void XbeeLink::send_telemetry(const msg::Telemetry& t) {
 
 void XbeeLink::send_status(const msg::Status& s) {
   const auto now = clock::now();
-  if (now < next_status_) return;
+  // A new mode is news: it goes out at once, the rest at the status interval.
+  if (now < next_status_ && static_cast<int>(s.mode()) == last_status_mode_) return;
   fw::StatusPacket p;
   p.vehicle_id = radio_.vehicle_id;
   p.control_steps = static_cast<std::uint32_t>(s.control_steps());
@@ -374,6 +378,7 @@ void XbeeLink::send_status(const msg::Status& s) {
   if (n == 0 || !within_budget(n + 18)) return;  // tried again on the next status
   next_status_ = now + std::chrono::duration_cast<clock::duration>(
                            std::chrono::duration<double>(budget_.status_interval_s));
+  last_status_mode_ = static_cast<int>(s.mode());
   transmit(buf, n);
 }
 

@@ -33,6 +33,7 @@ struct Options {
   double loss = 0;
   int api_mode = 2;
   double route_spikes = 0;
+  int mac_retries = 3;
   std::uint64_t seed = 1;
   std::string links;
   double duration_s = 0;
@@ -64,6 +65,7 @@ int run(const Options& o) {
   air_config.bandwidth_bps = o.kbps * 1000;
   air_config.loss = o.loss;
   air_config.route_discovery = o.route_spikes;
+  air_config.mac_retries = static_cast<unsigned>(o.mac_retries);
   air_config.seed = o.seed;
   std::unique_ptr<RadioAir> air;
   try {
@@ -171,6 +173,9 @@ Command add_radio_sim(CLI::App& app) {
   sub->add_option("--route-spikes", o->route_spikes,
                   "Probability a unicast first waits 500-800 ms for a route discovery")
       ->check(CLI::Range(0.0, 1.0));
+  sub->add_option("--mac-retries", o->mac_retries,
+                  "Retries of a lost unicast attempt by the modules themselves (ZigBee: 3); 0 lets --loss through")
+      ->check(CLI::Range(0, 10));
   sub->add_option("--seed", o->seed, "Seed of loss and jitter");
   sub->add_option("--links", o->links, "Also make DIR/coordinator and DIR/vehicle-N symlinks to the ptys");
   sub->add_option("--duration", o->duration_s, "Stop after this long [s] (0: until signalled)")

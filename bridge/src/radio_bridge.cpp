@@ -406,8 +406,11 @@ void RadioBridge::on_ack(Vehicle& v, const fw::CommandAckPacket& p, Clock::time_
   v.latency_s = v.latency_s == 0 ? rtt / 2 : 0.8 * v.latency_s + 0.2 * rtt / 2;
   const std::string text = p.body.text[0] ? std::string(p.body.text) : fw::to_string(p.body.reason);
   const auto mode = static_cast<msg::FlightMode>(p.body.mode_after);
-  if (a.kind == Answer::kChunk) {
-    if (!p.body.accepted) publish_ack(v, {Answer::kLoad, a.issuer, a.sequence, 0, {}}, false, mode, text);
+  if (a.kind == Answer::kChunk || a.kind == Answer::kLoad) {
+    // The plan is complete when its last missing chunk arrives, whichever that is: the plan's
+    // answer (loaded or refused) comes on that chunk's sequence; the others are only stored.
+    if (p.body.reason == fw::AckReason::kChunkStored || p.body.reason == fw::AckReason::kAnswerLost) return;
+    publish_ack(v, {Answer::kLoad, a.issuer, a.sequence, 0, {}}, p.body.accepted, mode, text);
     return;
   }
   if (a.kind == Answer::kStart && p.body.reason == fw::AckReason::kPlanUnknown) {

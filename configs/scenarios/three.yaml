@@ -28,6 +28,7 @@ link: dds                   # dds: each vehicle a DDS participant; xbee: the veh
 #   latency_ms: 150         # [ms] mean one-way delay on an idle channel (0-10000)
 #   kbps: 20                # [kbit/s] the channel the whole swarm shares (0.1-1000)
 #   loss: 0.0               # probability one over-the-air attempt is lost (0-0.9)
+#   mac_retries: 3          # the modules' own retries of a lost unicast (ZigBee: 3; 0-10)
 #   api_mode: 2             # XBee API mode of every module, 1 or 2
 #   radios: ""              # radios file, relative to this file (default configs/radios.yaml)
 record: ""                  # MCAP file to record the swarm into while it flies (like swarm-gs record;

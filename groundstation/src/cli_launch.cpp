@@ -185,6 +185,7 @@ void Launch::spawn_all() {
     std::vector<std::string> sim = {sibling_bin("swarm-bridge"), "radio-sim", "--vehicles", std::to_string(ids.back()),
                                     "--latency-ms", fmt::format("{}", s_.radio.latency_ms), "--kbps",
                                     fmt::format("{}", s_.radio.kbps), "--loss", fmt::format("{}", s_.radio.loss),
+                                    "--mac-retries", std::to_string(s_.radio.mac_retries),
                                     "--api-mode", std::to_string(s_.radio.api_mode), "--links", radio_links_};
     if (!s_.radio.radios.empty()) sim.insert(sim.end(), {"--radios", s_.radio.radios});
     radio_.spawn(sim, log_dir_ + "/radio-sim.log", {});

@@ -65,9 +65,13 @@ std::vector<std::uint16_t> MissionRunner::unsettled() const {
     const auto mode = it == view_.vehicles().end() ? std::nullopt : it->second.mode();
     // The last mode of a vehicle that is not alive says nothing about where it is now.
     const bool alive = it != view_.vehicles().end() && it->second.state() == VehicleState::kOk;
-    const bool there = alive && mode &&
-                       (s.action == MissionStep::Action::kTakeoff ? *mode == msg::MODE_HOLD
-                                                                  : on_the_ground(*mode));
+    // The next step plans from the telemetry's position: it must be of the settled vehicle too, not
+    // older (a radio vehicle's status can overtake telemetry the link lost).
+    const auto& t = it == view_.vehicles().end() ? std::nullopt : it->second.telemetry;
+    const bool there = alive && mode && t &&
+                       (s.action == MissionStep::Action::kTakeoff
+                            ? *mode == msg::MODE_HOLD && t->mode() == msg::MODE_HOLD
+                            : on_the_ground(*mode) && on_the_ground(t->mode()));
     if (!there) out.push_back(id);
   }
   return out;
@@ -141,7 +145,9 @@ std::vector<std::uint16_t> unfinished(const SwarmView& view, const PlanSender& s
     const bool done = it != view.vehicles().end() && it->second.status &&
                       it->second.status->trajectory_issuer() == sender.issuer() &&
                       it->second.status->trajectory_sequence() == sender.sequence_of(id) &&
-                      it->second.status->trajectory_completed();
+                      it->second.status->trajectory_completed() &&
+                      // and a position from after it, for the next step to plan from
+                      it->second.telemetry && it->second.telemetry->sample_stamp_ns() >= it->second.status->stamp_ns();
     if (!done) out.push_back(id);
   }
   return out;

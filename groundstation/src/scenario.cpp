@@ -193,7 +193,8 @@ void read_plan_step(const ConfigNode& n, MissionStep& s, const std::string& path
   s.text = fmt::format("trajectory {} ({})", kind, idl::format_ids(s.agents));
 }
 
-MissionStep read_step(const ConfigNode& n, const std::vector<std::uint16_t>& ids, const std::string& path, double default_lead_s) {
+MissionStep read_step(const ConfigNode& n, const std::vector<std::uint16_t>& ids, const std::string& path,
+                      double default_lead_s, double default_timeout_s) {
   MissionStep s;
   s.line = n.line();
   const std::string action =
@@ -224,7 +225,7 @@ MissionStep read_step(const ConfigNode& n, const std::vector<std::uint16_t>& ids
       throw error_at(n, "agents", fmt::format("vehicle {} is not in this scenario", id));
     }
   }
-  s.ack_timeout_s = n.number("timeout_s", 5.0, 0.1, 600.0);
+  s.ack_timeout_s = n.number("timeout_s", default_timeout_s, 0.1, 600.0);
   if (s.action == MissionStep::Action::kFormation || s.action == MissionStep::Action::kTrajectory ||
       s.action == MissionStep::Action::kGoto) {
     read_plan_step(n, s, path, default_lead_s);
@@ -302,6 +303,7 @@ Scenario load_scenario(const std::string& path) {
     s.radio.latency_ms = r.number("latency_ms", s.radio.latency_ms, 0.0, 10000.0);
     s.radio.kbps = r.number("kbps", s.radio.kbps, 0.1, 1000.0);
     s.radio.loss = r.number("loss", s.radio.loss, 0.0, 0.9);
+    s.radio.mac_retries = r.integer("mac_retries", s.radio.mac_retries, 0, 10);
     s.radio.api_mode = r.integer("api_mode", s.radio.api_mode, 1, 2);
     s.radio.radios = r.string("radios", "");
     if (!s.radio.radios.empty() && std::filesystem::path(s.radio.radios).is_relative()) {
@@ -328,8 +330,12 @@ Scenario load_scenario(const std::string& path) {
   s.separation.margin_m = root.number("separation_margin_m", 0.15, 0.0, 100.0);
   // A plan's start must reach every vehicle, and their confirmations come back, within half the lead:
   // over the radio that is two crossings of the ~150 ms link for each vehicle, in turn.
+  // Answers too: a lossy link may need several of the bridge's resends.
   const double default_lead_s = s.xbee ? 4.0 * s.speed : 2.0;
-  for (const ConfigNode& n : root.children("mission")) s.mission.push_back(read_step(n, ids, path, default_lead_s));
+  const double default_timeout_s = s.xbee ? 20.0 : 5.0;
+  for (const ConfigNode& n : root.children("mission")) {
+    s.mission.push_back(read_step(n, ids, path, default_lead_s, default_timeout_s));
+  }
   root.finish();
   return s;
 }

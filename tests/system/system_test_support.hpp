@@ -17,7 +17,7 @@ namespace swarm::test {
 
 // One domain per test case, fixed by its slot, so cases that ctest runs side by side never hear
 // each other. Slots: swarm_dds_test 0-19, launch_test 20-39, formation_flight_test 40-49, record_test
-// 50-59.
+// 50-59, radio_flight_test 60-69.
 inline int test_domain(int slot) { return 100 + slot; }
 
 struct CommandResult {

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <map>
 #include <tuple>
 #include <utility>
@@ -45,6 +46,8 @@ class Fleet {
   void publish_status();
 
   std::size_t size() const { return members_.size(); }
+  // Commands and plan answers each vehicle has executed and refused: "vehicle 3: 8 executed, 0 refused".
+  std::vector<std::string> counts() const;
   // Every control step from now on also goes into this log (nullptr: none); it must outlive the
   // fleet or be unset first.
   void set_log(VehicleLogWriter* log) { log_ = log; }

@@ -116,6 +116,7 @@ class XbeeLink : public FleetLink {
   clock::time_point tokens_at_{};
   clock::time_point next_telemetry_{};
   clock::time_point next_status_{};
+  int last_status_mode_ = -1;
 };
 
 }  // namespace swarm::agent

@@ -58,6 +58,7 @@ struct RadioSpec {
   double latency_ms = 150;
   double kbps = 20;
   double loss = 0;
+  int mac_retries = 3;
   int api_mode = 2;
   std::string radios;  // radios file ("": configs/radios.yaml)
 };

@@ -1,0 +1,105 @@
+// Radio vehicles as full members of the swarm, with real processes: swarm-gs launch of a
+// `link: xbee` scenario starts the radio emulator, the bridge and agents that speak only XBee
+// frames on their ptys; the ground station commands them on DDS as any other vehicle.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "system_test_support.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using swarm::test::run_command;
+using swarm::test::test_domain;
+
+const std::string kGs = std::string(SWARM_BIN_DIR) + "/swarm-gs";
+const std::string kConfigs = std::string(SWARM_SOURCE_DIR) + "/configs";
+
+fs::path temp_dir(const std::string& name) {
+  const auto d = fs::temp_directory_path() / ("radio_flight_test_" + std::to_string(::getpid())) / name;
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string read(const fs::path& p) {
+  std::ifstream f(p);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+// The last row of a CSV as column -> value.
+std::map<std::string, std::string> last_row(const fs::path& csv) {
+  std::ifstream f(csv);
+  std::string header, line, last;
+  std::getline(f, header);
+  while (std::getline(f, line)) last = line;
+  std::map<std::string, std::string> row;
+  std::stringstream h(header), v(last);
+  for (std::string name, value; std::getline(h, name, ',') && std::getline(v, value, ',');) row[name] = value;
+  return row;
+}
+
+// Flies configs/scenarios/radio.yaml (with `loss` on the air) recorded, and checks what every
+// vehicle says it executed: arm, takeoff, two formations (a load and a start each), land, disarm.
+void fly_radio_mission(int slot, double loss, const std::string& name) {
+  const fs::path dir = temp_dir(name);
+  std::string scenario = read(kConfigs + "/scenarios/radio.yaml");
+  // The modules' own retries would hide the loss; without them every fifth frame is lost, and the
+  // bridge's resends and the vehicle's duplicate suppression do the work.
+  scenario = std::regex_replace(scenario, std::regex("\\n  loss: [0-9.]+"),
+                                "\n  loss: " + std::to_string(loss) + (loss > 0 ? "\n  mac_retries: 0" : ""));
+  std::ofstream(dir / "radio.yaml") << scenario;
+  const auto r = run_command(kGs + " --domain " + std::to_string(test_domain(slot)) + " launch " +
+                                 (dir / "radio.yaml").string() + " --log-dir " + (dir / "logs").string() +
+                                 " --record " + (dir / "flight.mcap").string(),
+                             240);
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("over emulated XBee radios"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("no failures"), std::string::npos) << r.out;
+  ASSERT_EQ(run_command(kGs + " export " + (dir / "flight.mcap").string() + " --csv " + (dir / "csv").string()).status, 0);
+  for (int id = 1; id <= 3; ++id) {
+    const auto status = last_row(dir / "csv" / ("status_" + std::to_string(id) + ".csv"));
+    ASSERT_FALSE(status.empty()) << "no status of vehicle " << id;
+    EXPECT_EQ(status.at("link"), "xbee") << id;
+    // Exactly once each, however often the bridge had to send it: the vehicle's own count.
+    const std::string log = read(dir / "logs" / ("agent-" + std::to_string(id) + ".log"));
+    EXPECT_NE(log.find("vehicle " + std::to_string(id) + ": 8 commands executed, 0 refused"), std::string::npos)
+        << log;
+    // Telemetry and link statistics reached DDS for the radio vehicle too.
+    EXPECT_TRUE(fs::exists(dir / "csv" / ("telemetry_" + std::to_string(id) + ".csv"))) << id;
+    const auto link = last_row(dir / "csv" / ("link_stats_" + std::to_string(id) + ".csv"));
+    ASSERT_FALSE(link.empty()) << id;
+    EXPECT_GT(std::stod(link.at("latency_estimate_s")), 0.1) << id;  // the 150 ms link, each way
+    if (loss > 0) {
+      EXPECT_GT(std::stoi(link.at("retries")), 0) << id;
+    }
+  }
+  // The agents said what the radio did: under loss the bridge resent, and a resend of something
+  // already executed was answered again, never executed again.
+  if (loss > 0) {
+    int resends = 0;
+    for (int id = 1; id <= 3; ++id) {
+      const std::string log = read(dir / "logs" / ("agent-" + std::to_string(id) + ".log"));
+      std::smatch m;
+      ASSERT_TRUE(std::regex_search(log, m, std::regex("(\\d+) resends answered again"))) << log;
+      resends += std::stoi(m[1]);
+    }
+    EXPECT_GT(resends, 0);
+  }
+}
+
+TEST(RadioFlight, ThreeRadioVehiclesTakeOffFlyFormationsAndLand) { fly_radio_mission(60, 0.0, "clean"); }
+
+TEST(RadioFlight, UnderTwentyPercentLossEveryCommandIsExecutedExactlyOnce) {
+  fly_radio_mission(61, 0.2, "lossy");
+}
+
+}  // namespace
