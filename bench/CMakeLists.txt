@@ -1,3 +1,4 @@
+find_package(nlohmann_json REQUIRED)
 find_package(benchmark REQUIRED)
 add_executable(bench_flight_core flight_core_bench.cpp)
 target_link_libraries(bench_flight_core PRIVATE swarm_agent_lib benchmark::benchmark swarm_warnings)
@@ -12,3 +13,8 @@ add_executable(bench_record record_bench.cpp)
 target_link_libraries(bench_record PRIVATE swarm_gs_lib swarm_warnings)
 target_compile_definitions(bench_record PRIVATE SWARM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(bench_record swarm-agent swarm-gs)
+
+add_executable(bench_radio radio_bench.cpp)
+target_link_libraries(bench_radio PRIVATE swarm_gs_lib nlohmann_json::nlohmann_json swarm_warnings)
+target_compile_definitions(bench_radio PRIVATE SWARM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+add_dependencies(bench_radio swarm-agent swarm-gs swarm-bridge)

@@ -173,9 +173,9 @@ VehicleConfig read_vehicle(const idl::ConfigNode& root) {
   }
 
   const idl::ConfigNode radio = root.child("radio");
-  v.radio.budget_bps = radio.number("budget_bps", 1200, 100, 250000);
+  v.radio.budget_bps = radio.number("budget_bps", 1000, 100, 250000);
   v.radio.telemetry_max_hz = radio.number("telemetry_max_hz", 5, 0.1, 100);
-  v.radio.status_interval_s = radio.number("status_interval_s", 2, 0.1, 60);
+  v.radio.status_interval_s = radio.number("status_interval_s", 5, 0.1, 60);
 
   // The simulated airframe: the identified model's numbers, with the offsets of a real vehicle.
   const idl::ConfigNode pl = root.child("plant");

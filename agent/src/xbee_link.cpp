@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <tuple>
 
 namespace swarm::agent {
 
@@ -346,8 +347,11 @@ void XbeeLink::send_telemetry(const msg::Telemetry& t) {
 
 void XbeeLink::send_status(const msg::Status& s) {
   const auto now = clock::now();
-  // A new mode is news: it goes out at once, the rest at the status interval.
-  if (now < next_status_ && static_cast<int>(s.mode()) == last_status_mode_) return;
+  // News goes out at once (a new mode or health, a plan begun or finished), the rest at the
+  // status interval.
+  const auto news = std::make_tuple(static_cast<int>(s.mode()), s.health(), s.trajectory_issuer(),
+                                    s.trajectory_started_ns() != 0, s.trajectory_completed());
+  if (now < next_status_ && news == last_status_news_) return;
   fw::StatusPacket p;
   p.vehicle_id = radio_.vehicle_id;
   p.control_steps = static_cast<std::uint32_t>(s.control_steps());
@@ -378,7 +382,7 @@ void XbeeLink::send_status(const msg::Status& s) {
   if (n == 0 || !within_budget(n + 18)) return;  // tried again on the next status
   next_status_ = now + std::chrono::duration_cast<clock::duration>(
                            std::chrono::duration<double>(budget_.status_interval_s));
-  last_status_mode_ = static_cast<int>(s.mode());
+  last_status_news_ = news;
   transmit(buf, n);
 }
 

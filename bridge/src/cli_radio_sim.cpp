@@ -115,6 +115,8 @@ int run(const Options& o) {
   spdlog::info("radio-sim: coordinator and {} vehicles, {} kbit/s, {} ms +- {} ms, loss {}, AP={}", o.vehicles,
                o.kbps, o.latency_ms, air_config.jitter_ms, o.loss, o.api_mode);
 
+  // API-frame bytes the users wrote to each module (framing included), for the link's load.
+  std::vector<std::uint64_t> serial_in(ptys.size(), 0);
   std::vector<pollfd> fds;
   for (const idl::Pty& p : ptys) fds.push_back({p.master(), POLLIN, 0});
   const std::int64_t start = now_ns();
@@ -129,7 +131,10 @@ int run(const Options& o) {
     ::poll(fds.data(), fds.size(), static_cast<int>((wait_ns + 999'999) / 1'000'000));
     const std::int64_t t = now_ns();
     for (std::size_t i = 0; i < ptys.size(); ++i) {
-      for (std::size_t n; (n = ptys[i].read(buf, sizeof buf)) > 0;) air->feed(i, buf, n, t);
+      for (std::size_t n; (n = ptys[i].read(buf, sizeof buf)) > 0;) {
+        air->feed(i, buf, n, t);
+        serial_in[i] += n;
+      }
     }
     air->advance(t);
     for (std::size_t i = 0; i < ptys.size(); ++i) {
@@ -150,7 +155,24 @@ int run(const Options& o) {
   }
   std::error_code ec;
   for (const fs::path& l : links) fs::remove(l, ec);
-  spdlog::info("radio-sim: stopped");
+  // The load of the run, for benchmarks: API frames from the vehicles and from the coordinator, and
+  // the air (payload plus the per-packet overhead of the timing model).
+  const double seconds = std::max(1e-3, static_cast<double>(now_ns() - start) * 1e-9);
+  std::uint64_t from_vehicles = 0, on_air = 0, ok = 0, failed = 0;
+  for (std::size_t i = 0; i < ptys.size(); ++i) {
+    if (i > 0) from_vehicles += serial_in[i];
+    on_air += air->stats(i).bytes_on_air;
+    ok += air->stats(i).deliveries_ok;
+    failed += air->stats(i).deliveries_failed;
+  }
+  const nlohmann::json stats = {{"seconds", seconds},
+                                {"vehicles_api_bit_s", 8.0 * static_cast<double>(from_vehicles) / seconds},
+                                {"coordinator_api_bit_s", 8.0 * static_cast<double>(serial_in[0]) / seconds},
+                                {"air_bit_s", 8.0 * static_cast<double>(on_air) / seconds},
+                                {"channel_busy", air->channel_utilisation()},
+                                {"delivered", ok},
+                                {"failed", failed}};
+  spdlog::info("radio-sim: stopped; load {}", stats.dump());
   return 0;
 }
 

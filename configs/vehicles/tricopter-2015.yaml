@@ -101,10 +101,13 @@ flight:
 radio:                      # over an XBee radio (swarm-agent run --link xbee:DEV): the link is shared
   # by the swarm (~20 kbit/s for ten vehicles in the reference design), so each vehicle keeps to a
   # budget of API-frame bytes written to its module. Acknowledgements go first, then status, and
-  # telemetry takes what is left (a 32-byte packet is 50 bytes framed: 1200 bit/s leaves ~2 Hz).
-  budget_bps: 1200          # [bit/s] framing included
+  # telemetry takes what is left (a 32-byte packet is 50 bytes framed: 1000 bit/s leaves ~2 Hz).
+  # Ten vehicles at these rates write ~10 kbit/s of API frames, which leaves the shared channel
+  # room for commands and plans (build/bin/bench_radio).
+  budget_bps: 1000          # [bit/s] framing included
   telemetry_max_hz: 5       # [Hz] never faster, whatever the budget leaves
-  status_interval_s: 2      # [s] the status packet (its heartbeat; ~100 bytes framed)
+  status_interval_s: 5      # [s] the status packet (~100 bytes framed); a change (mode, health, a
+                            #     plan begun or finished) goes out at once
 
 plant:                      # the simulated airframe: identified values with a real vehicle's offsets
   gravity_m_s2: 9.81

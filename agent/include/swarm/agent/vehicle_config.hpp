@@ -22,9 +22,9 @@ struct FlightEnvelope {
 // the whole swarm, so each vehicle keeps to a budget; acknowledgements go first, then status, and
 // telemetry takes what is left, up to its own rate.
 struct RadioBudget {
-  double budget_bps = 1200;        // API frames written to the module, framing included
+  double budget_bps = 1000;        // API frames written to the module, framing included
   double telemetry_max_hz = 5;
-  double status_interval_s = 2;
+  double status_interval_s = 5;    // a change (mode, health, plan) goes out at once
 };
 
 struct VehicleConfig {

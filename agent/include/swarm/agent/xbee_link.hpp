@@ -17,6 +17,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "swarm/agent/fleet_link.hpp"
@@ -116,7 +117,7 @@ class XbeeLink : public FleetLink {
   clock::time_point tokens_at_{};
   clock::time_point next_telemetry_{};
   clock::time_point next_status_{};
-  int last_status_mode_ = -1;
+  std::tuple<int, std::uint32_t, std::uint64_t, bool, bool> last_status_news_{-1, 0, 0, false, false};
 };
 
 }  // namespace swarm::agent

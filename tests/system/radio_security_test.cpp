@@ -1,0 +1,187 @@
+// A radio vehicle (swarm-agent --link xbee on the radio emulator) against a ground station that
+// plays the bridge itself on the coordinator's pty: authentic commands are executed once and
+// answered with authentic acks; a resend is answered again, not executed again; a forged command
+// and a replayed one from an older session are refused without an answer.
+#include <gtest/gtest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "swarm/firmware/radio_packets.hpp"
+#include "swarm/firmware/xbee_frame.hpp"
+#include "swarm/idl/radios_config.hpp"
+#include "swarm/idl/serial_port.hpp"
+
+extern char** environ;
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace swarm;
+using clock_type = std::chrono::steady_clock;
+
+pid_t spawn_logged(std::vector<std::string> args, const fs::path& log) {
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  std::vector<char*> argv;
+  for (auto& s : args) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  EXPECT_EQ(::posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&actions);
+  return pid;
+}
+
+void stop(pid_t pid) {
+  ::kill(pid, SIGTERM);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+}
+
+std::string read(const fs::path& p) {
+  std::ifstream f(p);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+class Ground {
+ public:
+  Ground(const std::string& device, const idl::RadioEntry& radio) : port_(device, 115200), radio_(radio) {
+    std::memcpy(key_.bytes, radio.key.data(), sizeof key_.bytes);
+  }
+
+  // A command packet as the bridge would send it; `key` signs it (the vehicle's, or a forger's).
+  std::vector<std::uint8_t> command(std::uint32_t session, std::uint32_t sequence, fw::RadioCommandKind kind,
+                                    const fw::MacKey& key) {
+    fw::CommandBody body;
+    body.kind = kind;
+    std::uint8_t b[fw::kMaxReliableBodyBytes];
+    const std::size_t bn = fw::encode_body(body, b, sizeof b);
+    std::vector<std::uint8_t> p(fw::kMaxRfPayloadBytes);
+    const std::size_t n = fw::encode_reliable(fw::RadioPacketType::kCommand, {radio_.vehicle_id, session, sequence, {}},
+                                              b, bn, p.data(), p.size());
+    p.resize(n);
+    const fw::MacSpan span = fw::mac_span(p.data(), n);
+    fw::write_tag(p.data(), n,
+                  fw::compute_tag(key, fw::MacDomain::kCommand, radio_.vehicle_id, session, sequence, span.data,
+                                  span.length));
+    return p;
+  }
+
+  void send(const std::vector<std::uint8_t>& rf) {
+    fw::XbeeTransmitRequest tx;
+    tx.frame_id = 1;
+    tx.destination64 = radio_.address;
+    tx.destination16 = fw::kXbeeUnknown16;
+    std::memcpy(tx.rf_data, rf.data(), rf.size());
+    tx.rf_length = rf.size();
+    std::uint8_t data[fw::kXbeeMaxFrameData], wire[fw::kXbeeMaxEncodedFrame];
+    const std::size_t n = fw::xbee_build(tx, data, sizeof data);
+    const std::size_t w = fw::xbee_encode(fw::XbeeApiMode::kEscaped, data, n, wire, sizeof wire);
+    port_.write(wire, w);
+  }
+
+  // The vehicle's next ack for (session, sequence) within timeout_ms, its tag checked.
+  std::optional<fw::CommandAckPacket> ack(std::uint32_t session, std::uint32_t sequence, int timeout_ms = 3000) {
+    const auto end = clock_type::now() + std::chrono::milliseconds(timeout_ms);
+    std::uint8_t buf[256];
+    while (clock_type::now() < end) {
+      port_.wait_readable(10);
+      const std::size_t n = port_.read(buf, sizeof buf);
+      for (std::size_t i = 0; i < n; ++i) {
+        if (decoder_.push(buf[i]) != fw::XbeePush::kFrame) continue;
+        fw::XbeeReceivePacket rx;
+        if (fw::xbee_parse(decoder_.frame_data(), decoder_.frame_length(), rx) != fw::XbeeParseError::kOk) continue;
+        fw::CommandAckPacket p;
+        if (fw::decode(rx.rf_data, rx.rf_length, p) != fw::PacketError::kOk) continue;  // telemetry, status
+        if (p.link.session != session || p.link.sequence != sequence) continue;
+        EXPECT_TRUE(fw::verify_tag(key_, fw::MacDomain::kAck, radio_.vehicle_id, session, sequence, p.mac.bytes,
+                                   p.mac.length, p.link.tag))
+            << "an ack whose tag does not verify";
+        return p;
+      }
+    }
+    return std::nullopt;
+  }
+
+  const fw::MacKey& key() const { return key_; }
+
+ private:
+  idl::SerialPort port_;
+  idl::RadioEntry radio_;
+  fw::MacKey key_;
+  fw::XbeeDecoder decoder_{fw::XbeeApiMode::kEscaped};
+};
+
+TEST(RadioSecurity, ForgedAndReplayedCommandsAreRefusedAndAResendIsNotExecutedAgain) {
+  const fs::path dir = fs::temp_directory_path() / ("radio_security_test_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string bin = SWARM_BIN_DIR;
+  const pid_t sim = spawn_logged({bin + "/swarm-bridge", "radio-sim", "--vehicles", "1", "--links", (dir / "radio").string()},
+                                 dir / "radio-sim.log");
+  for (int i = 0; i < 250 && !fs::exists(dir / "radio" / "coordinator"); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_TRUE(fs::exists(dir / "radio" / "vehicle-1")) << read(dir / "radio-sim.log");
+  const pid_t agent = spawn_logged({bin + "/swarm-agent", "run", "--id", "1", "--link",
+                                    "xbee:" + (dir / "radio" / "vehicle-1").string()},
+                                   dir / "agent.log");
+  const idl::RadiosConfig radios = idl::load_radios(std::string(SWARM_SOURCE_DIR) + "/configs/radios.yaml");
+  {
+    Ground ground((dir / "radio" / "coordinator").string(), *radios.find(1));
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the agent opens its radio
+    const std::uint32_t session = 1000;
+
+    // Authentic: executed and answered.
+    const auto arm = ground.command(session, 1, fw::RadioCommandKind::kArm, ground.key());
+    ground.send(arm);
+    auto a = ground.ack(session, 1);
+    ASSERT_TRUE(a) << read(dir / "agent.log");
+    EXPECT_TRUE(a->body.accepted);
+    EXPECT_EQ(a->body.mode_after, fw::FlightMode::kArmed);
+
+    // The same frame again (a resend, or someone replaying it at once): the same answer, no second
+    // execution.
+    ground.send(arm);
+    a = ground.ack(session, 1);
+    ASSERT_TRUE(a);
+    EXPECT_TRUE(a->body.accepted);
+
+    // Forged: a tag made without the vehicle's key. No answer.
+    fw::MacKey wrong = ground.key();
+    wrong.bytes[0] ^= 0x01;
+    ground.send(ground.command(session, 2, fw::RadioCommandKind::kDisarm, wrong));
+    EXPECT_FALSE(ground.ack(session, 2, 1000));
+
+    // A newer session moves the vehicle on; a command recorded in the older one is refused.
+    ground.send(ground.command(session + 1, 1, fw::RadioCommandKind::kDisarm, ground.key()));
+    a = ground.ack(session + 1, 1);
+    ASSERT_TRUE(a);
+    EXPECT_TRUE(a->body.accepted);
+    EXPECT_EQ(a->body.mode_after, fw::FlightMode::kDisarmed);
+    ground.send(ground.command(session, 3, fw::RadioCommandKind::kArm, ground.key()));
+    EXPECT_FALSE(ground.ack(session, 3, 1000));
+  }
+  stop(agent);
+  stop(sim);
+  const std::string log = read(dir / "agent.log");
+  EXPECT_NE(log.find("refused a forged packet"), std::string::npos) << log;
+  EXPECT_NE(log.find("refused a replayed packet"), std::string::npos) << log;
+  EXPECT_NE(log.find("vehicle 1: 2 commands executed, 0 refused"), std::string::npos) << log;
+  EXPECT_NE(log.find("1 resends answered again, 1 forged and 1 replayed refused"), std::string::npos) << log;
+  fs::remove_all(dir);
+}
+
+}  // namespace
