@@ -370,6 +370,7 @@ void RadioBridge::on_receive(std::uint64_t source, const std::uint8_t* rf, std::
       s.trajectory_started_ns(p.trajectory_started_step ? stamp_of(v, p.trajectory_started_step) : 0);
       s.trajectory_completed(p.trajectory_completed);
       v.status_writer->write(&s);
+      v.status = s;
       return;
     }
     case fw::RadioPacketType::kCommandAck: {
@@ -427,6 +428,13 @@ void RadioBridge::housekeeping(Clock::time_point now) {
     if (alive && v.status_writer) v.status_writer->assert_liveliness();
   }
   if (now < next_stats_) return;
+  // The radio carries a status every few seconds; DDS readers that join meanwhile (swarm-gs status)
+  // get the last one again every second while the vehicle is heard.
+  for (auto& [id, v] : vehicles_) {
+    if (v.status && v.heard && std::chrono::duration<double>(now - *v.heard).count() < options_.lost_after_s) {
+      v.status_writer->write(&*v.status);
+    }
+  }
   const double dt = next_stats_ == Clock::time_point{} ? 1.0
                                                        : 1.0 + std::chrono::duration<double>(now - next_stats_).count();
   next_stats_ = now + std::chrono::seconds(1);

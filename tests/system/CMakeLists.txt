@@ -12,7 +12,7 @@ swarm_test(identify_flight_test system identify_flight_test.cpp LIBS nlohmann_js
 add_dependencies(identify_flight_test swarm-agent swarm-gs)
 swarm_test(radio_sim_test system radio_sim_test.cpp LIBS swarm_serial swarm_firmware nlohmann_json::nlohmann_json)
 add_dependencies(radio_sim_test swarm-bridge)
-swarm_test(radio_flight_test system radio_flight_test.cpp)
+swarm_test(radio_flight_test system radio_flight_test.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(radio_flight_test swarm-agent swarm-gs swarm-bridge)
 swarm_test(radio_security_test system radio_security_test.cpp LIBS swarm_serial swarm_firmware swarm_config)
 add_dependencies(radio_security_test swarm-agent swarm-bridge)

@@ -2,7 +2,15 @@
 // `link: xbee` scenario starts the radio emulator, the bridge and agents that speak only XBee
 // frames on their ptys; the ground station commands them on DDS as any other vehicle.
 #include <gtest/gtest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <chrono>
+#include <nlohmann/json.hpp>
+#include <thread>
 
 #include <filesystem>
 #include <fstream>
@@ -13,6 +21,8 @@
 #include <vector>
 
 #include "system_test_support.hpp"
+
+extern char** environ;
 
 namespace {
 
@@ -100,6 +110,76 @@ TEST(RadioFlight, ThreeRadioVehiclesTakeOffFlyFormationsAndLand) { fly_radio_mis
 
 TEST(RadioFlight, UnderTwentyPercentLossEveryCommandIsExecutedExactlyOnce) {
   fly_radio_mission(61, 0.2, "lossy");
+}
+
+pid_t spawn_logged(std::vector<std::string> args, const fs::path& log) {
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  EXPECT_EQ(::posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&actions);
+  return pid;
+}
+
+void stop(pid_t pid) {
+  ::kill(pid, SIGTERM);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+}
+
+// The vehicle as `swarm-gs status` sees it: its state and link ("" when it is not there).
+std::pair<std::string, std::string> seen(int domain, int id) {
+  const auto r = run_command(kGs + " --domain " + std::to_string(domain) + " status --wait 3 --json 2>/dev/null");
+  if (r.status != 0 || r.out.find('[') == std::string::npos) return {"", ""};
+  for (const auto& v : nlohmann::json::parse(r.out.substr(r.out.find('[')))) {
+    if (v["id"] == id) return {v["state"], v["link"]};
+  }
+  return {"", ""};
+}
+
+TEST(RadioFlight, TheBridgeAndTheVehicleSurviveTheRadioGoingAwayAndComingBack) {
+  const fs::path dir = temp_dir("unplugged");
+  const int domain = test_domain(62);
+  const std::string bin = SWARM_BIN_DIR;
+  const fs::path links = dir / "radio";
+  const auto start_radio = [&] {
+    const pid_t p = spawn_logged({bin + "/swarm-bridge", "radio-sim", "--vehicles", "1", "--links", links.string()},
+                                 dir / "radio-sim.log");
+    for (int i = 0; i < 250 && !fs::exists(links / "vehicle-1"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    return p;
+  };
+  pid_t radio = start_radio();
+  ASSERT_TRUE(fs::exists(links / "coordinator"));
+  const pid_t bridge = spawn_logged({bin + "/swarm-bridge", "--port", (links / "coordinator").string(), "--domain",
+                                     std::to_string(domain)},
+                                    dir / "bridge.log");
+  const pid_t agent = spawn_logged({bin + "/swarm-agent", "run", "--id", "1", "--link",
+                                    "xbee:" + (links / "vehicle-1").string()},
+                                   dir / "agent.log");
+  std::pair<std::string, std::string> v;
+  for (int i = 0; i < 5 && v.first != "OK"; ++i) v = seen(domain, 1);
+  EXPECT_EQ(v, std::make_pair(std::string("OK"), std::string("xbee"))) << read(dir / "bridge.log");
+  // The radio goes away (a USB module unplugged): the ground station no longer sees the vehicle as
+  // OK, and neither the bridge nor the agent gives up.
+  stop(radio);
+  std::this_thread::sleep_for(std::chrono::seconds(4));
+  EXPECT_NE(seen(domain, 1).first, "OK");
+  radio = start_radio();
+  for (int i = 0, done = 0; i < 6 && !done; ++i) {
+    v = seen(domain, 1);
+    done = v.first == "OK";
+  }
+  EXPECT_EQ(v, std::make_pair(std::string("OK"), std::string("xbee"))) << read(dir / "bridge.log") << read(dir / "agent.log");
+  stop(agent);
+  stop(bridge);
+  stop(radio);
+  EXPECT_NE(read(dir / "bridge.log").find("is back"), std::string::npos) << read(dir / "bridge.log");
+  EXPECT_NE(read(dir / "agent.log").find("is back"), std::string::npos) << read(dir / "agent.log");
 }
 
 }  // namespace

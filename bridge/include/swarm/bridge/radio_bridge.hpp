@@ -97,6 +97,7 @@ class RadioBridge {
     std::set<std::tuple<std::uint64_t, std::uint32_t, std::uint64_t>> pending;
     std::map<std::uint16_t, std::pair<std::uint64_t, std::uint32_t>> plans;  // handle -> DDS plan
     idl::dds::DataWriter* status_writer = nullptr;
+    std::optional<msg::Status> status;  // the last one heard, published again every second
     std::optional<Clock::time_point> heard;
     std::uint32_t steps = 0;  // the latest full control-step count (status)
     double period_s = 0.0114;
