@@ -3,7 +3,8 @@
 # with the MPC and the PID baseline side by side (like its Table 8.1), then launches a simulated
 # swarm of six vehicles on DDS that flies a mission of formations (line, circle, grid) and a group
 # trajectory and lands, records it (MCAP) and reports the flight (Table 8.1 per vehicle, the swarm's
-# closest approach); last, a vehicle is flown by hand and identified from its onboard log (thesis ch. 3).
+# closest approach); then three radio vehicles fly through an emulated XBee network and the bridge;
+# last, a vehicle is flown by hand and identified from its onboard log (thesis ch. 3).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -16,5 +17,7 @@ rm -f build/demo/formations.mcap build/demo/excite.mcap build/demo/excite-vehicl
 build/bin/swarm-gs --domain "${SWARM_DEMO_DOMAIN:-42}" launch configs/scenarios/formations.yaml --speed 4 \
   --record build/demo/formations.mcap
 build/bin/swarm-gs report build/demo/formations.mcap
+# Three vehicles whose only link is an (emulated) XBee radio, through the bridge.
+build/bin/swarm-gs --domain "${SWARM_DEMO_RADIO_DOMAIN:-43}" launch configs/scenarios/radio.yaml
 build/bin/swarm-agent experiment configs/identification/excite.yaml --log build/demo/excite.mcap >/dev/null
 build/bin/swarm-gs identify build/demo/excite.mcap --agent 1
