@@ -217,19 +217,22 @@ std::int64_t quantise(const Quantiser& q, Real value, EncodeReport* report) {
     return q.not_finite_code;
   }
   const Real x = value * q.codes_per_unit;
+  // Every code fits 32 bits (the widest is the trajectory time, 3.6e6): the conversions go through
+  // int32, which the FPU does itself, not the 64-bit runtime helpers the MCU build has no use for.
+  const auto to_real = [](std::int64_t c) { return static_cast<Real>(static_cast<std::int32_t>(c)); };
   // Compared as reals first: converting an out-of-range real to an integer is undefined.
-  if (x >= static_cast<Real>(q.max_code) + Real(0.5)) {
+  if (x >= to_real(q.max_code) + Real(0.5)) {
     if (report != nullptr) ++report->saturated;
     return q.max_code;
   }
-  if (x <= static_cast<Real>(q.min_code) - Real(0.5)) {
+  if (x <= to_real(q.min_code) - Real(0.5)) {
     if (report != nullptr) ++report->saturated;
     return q.min_code;
   }
   // Truncation and the remainder are exact for every float, so rounding sees the true fraction
   // (adding 0.5 first would round 0.49999997 up).
-  std::int64_t code = static_cast<std::int64_t>(x);
-  const Real fraction = x - static_cast<Real>(code);
+  std::int64_t code = static_cast<std::int32_t>(x);
+  const Real fraction = x - to_real(code);
   if (fraction >= Real(0.5)) {
     ++code;
   } else if (fraction <= Real(-0.5)) {
@@ -243,7 +246,7 @@ std::int64_t quantise(const Quantiser& q, Real value, EncodeReport* report) {
 
 Real dequantise(const Quantiser& q, std::int64_t code) {
   if (code == q.not_finite_code) return std::numeric_limits<Real>::quiet_NaN();
-  return static_cast<Real>(code) / q.codes_per_unit;
+  return static_cast<Real>(static_cast<std::int32_t>(code)) / q.codes_per_unit;
 }
 
 // ---- Header ------------------------------------------------------------------------------------

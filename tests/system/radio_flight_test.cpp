@@ -22,8 +22,6 @@
 
 #include "system_test_support.hpp"
 
-extern char** environ;
-
 namespace {
 
 namespace fs = std::filesystem;
@@ -112,25 +110,6 @@ TEST(RadioFlight, UnderTwentyPercentLossEveryCommandIsExecutedExactlyOnce) {
   fly_radio_mission(61, 0.2, "lossy");
 }
 
-pid_t spawn_logged(std::vector<std::string> args, const fs::path& log) {
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  EXPECT_EQ(::posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ), 0);
-  posix_spawn_file_actions_destroy(&actions);
-  return pid;
-}
-
-void stop(pid_t pid) {
-  ::kill(pid, SIGTERM);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-}
 
 // The vehicle as `swarm-gs status` sees it: its state and link ("" when it is not there).
 std::pair<std::string, std::string> seen(int domain, int id) {
@@ -148,17 +127,17 @@ TEST(RadioFlight, TheBridgeAndTheVehicleSurviveTheRadioGoingAwayAndComingBack) {
   const std::string bin = SWARM_BIN_DIR;
   const fs::path links = dir / "radio";
   const auto start_radio = [&] {
-    const pid_t p = spawn_logged({bin + "/swarm-bridge", "radio-sim", "--vehicles", "1", "--links", links.string()},
+    const pid_t p = swarm::test::spawn_logged({bin + "/swarm-bridge", "radio-sim", "--vehicles", "1", "--links", links.string()},
                                  dir / "radio-sim.log");
     for (int i = 0; i < 250 && !fs::exists(links / "vehicle-1"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
     return p;
   };
   pid_t radio = start_radio();
   ASSERT_TRUE(fs::exists(links / "coordinator"));
-  const pid_t bridge = spawn_logged({bin + "/swarm-bridge", "--port", (links / "coordinator").string(), "--domain",
+  const pid_t bridge = swarm::test::spawn_logged({bin + "/swarm-bridge", "--port", (links / "coordinator").string(), "--domain",
                                      std::to_string(domain)},
                                     dir / "bridge.log");
-  const pid_t agent = spawn_logged({bin + "/swarm-agent", "run", "--id", "1", "--link",
+  const pid_t agent = swarm::test::spawn_logged({bin + "/swarm-agent", "run", "--id", "1", "--link",
                                     "xbee:" + (links / "vehicle-1").string()},
                                    dir / "agent.log");
   std::pair<std::string, std::string> v;
@@ -166,7 +145,7 @@ TEST(RadioFlight, TheBridgeAndTheVehicleSurviveTheRadioGoingAwayAndComingBack) {
   EXPECT_EQ(v, std::make_pair(std::string("OK"), std::string("xbee"))) << read(dir / "bridge.log");
   // The radio goes away (a USB module unplugged): the ground station no longer sees the vehicle as
   // OK, and neither the bridge nor the agent gives up.
-  stop(radio);
+  swarm::test::stop_process(radio);
   std::this_thread::sleep_for(std::chrono::seconds(4));
   EXPECT_NE(seen(domain, 1).first, "OK");
   radio = start_radio();
@@ -175,9 +154,9 @@ TEST(RadioFlight, TheBridgeAndTheVehicleSurviveTheRadioGoingAwayAndComingBack) {
     done = v.first == "OK";
   }
   EXPECT_EQ(v, std::make_pair(std::string("OK"), std::string("xbee"))) << read(dir / "bridge.log") << read(dir / "agent.log");
-  stop(agent);
-  stop(bridge);
-  stop(radio);
+  swarm::test::stop_process(agent);
+  swarm::test::stop_process(bridge);
+  swarm::test::stop_process(radio);
   EXPECT_NE(read(dir / "bridge.log").find("is back"), std::string::npos) << read(dir / "bridge.log");
   EXPECT_NE(read(dir / "agent.log").find("is back"), std::string::npos) << read(dir / "agent.log");
 }

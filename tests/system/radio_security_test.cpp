@@ -22,8 +22,7 @@
 #include "swarm/firmware/xbee_frame.hpp"
 #include "swarm/idl/radios_config.hpp"
 #include "swarm/idl/serial_port.hpp"
-
-extern char** environ;
+#include "system_test_support.hpp"
 
 namespace {
 
@@ -31,25 +30,6 @@ namespace fs = std::filesystem;
 using namespace swarm;
 using clock_type = std::chrono::steady_clock;
 
-pid_t spawn_logged(std::vector<std::string> args, const fs::path& log) {
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
-  std::vector<char*> argv;
-  for (auto& s : args) argv.push_back(s.data());
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  EXPECT_EQ(::posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ), 0);
-  posix_spawn_file_actions_destroy(&actions);
-  return pid;
-}
-
-void stop(pid_t pid) {
-  ::kill(pid, SIGTERM);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-}
 
 std::string read(const fs::path& p) {
   std::ifstream f(p);
@@ -129,13 +109,13 @@ TEST(RadioSecurity, ForgedAndReplayedCommandsAreRefusedAndAResendIsNotExecutedAg
   const fs::path dir = fs::temp_directory_path() / ("radio_security_test_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const std::string bin = SWARM_BIN_DIR;
-  const pid_t sim = spawn_logged({bin + "/swarm-bridge", "radio-sim", "--vehicles", "1", "--links", (dir / "radio").string()},
+  const pid_t sim = swarm::test::spawn_logged({bin + "/swarm-bridge", "radio-sim", "--vehicles", "1", "--links", (dir / "radio").string()},
                                  dir / "radio-sim.log");
   for (int i = 0; i < 250 && !fs::exists(dir / "radio" / "coordinator"); ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   ASSERT_TRUE(fs::exists(dir / "radio" / "vehicle-1")) << read(dir / "radio-sim.log");
-  const pid_t agent = spawn_logged({bin + "/swarm-agent", "run", "--id", "1", "--link",
+  const pid_t agent = swarm::test::spawn_logged({bin + "/swarm-agent", "run", "--id", "1", "--link",
                                     "xbee:" + (dir / "radio" / "vehicle-1").string()},
                                    dir / "agent.log");
   const idl::RadiosConfig radios = idl::load_radios(std::string(SWARM_SOURCE_DIR) + "/configs/radios.yaml");
@@ -174,8 +154,8 @@ TEST(RadioSecurity, ForgedAndReplayedCommandsAreRefusedAndAResendIsNotExecutedAg
     ground.send(ground.command(session, 3, fw::RadioCommandKind::kArm, ground.key()));
     EXPECT_FALSE(ground.ack(session, 3, 1000));
   }
-  stop(agent);
-  stop(sim);
+  swarm::test::stop_process(agent);
+  swarm::test::stop_process(sim);
   const std::string log = read(dir / "agent.log");
   EXPECT_NE(log.find("refused a forged packet"), std::string::npos) << log;
   EXPECT_NE(log.find("refused a replayed packet"), std::string::npos) << log;

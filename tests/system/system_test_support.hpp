@@ -3,6 +3,9 @@
 #pragma once
 
 #include <dirent.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
 #include <sys/types.h>
 #include <sys/wait.h>
 
@@ -13,7 +16,32 @@
 #include <string>
 #include <vector>
 
+extern "C" char** environ;
+
 namespace swarm::test {
+
+// Starts args[0] (a path) in the background, stdout and stderr appended to `log`; -1 if it cannot.
+inline pid_t spawn_logged(std::vector<std::string> args, const std::string& log) {
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  if (::posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ) != 0) pid = -1;
+  posix_spawn_file_actions_destroy(&actions);
+  return pid;
+}
+
+// SIGTERM, then waits for it to end.
+inline void stop_process(pid_t pid) {
+  if (pid <= 0) return;
+  ::kill(pid, SIGTERM);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+}
 
 // One domain per test case, fixed by its slot, so cases that ctest runs side by side never hear
 // each other. Slots: swarm_dds_test 0-19, launch_test 20-39, formation_flight_test 40-49, record_test
