@@ -14,10 +14,6 @@ namespace {
 // Answers remembered for resends: more than the bridge can have in flight (kRetryCapacity) plus a
 // plan's worth of chunks being retried.
 constexpr std::size_t kAnswersKept = 64;
-// What the budget may save up: one status packet and a telemetry packet, framed.
-constexpr double kBurstBytes = 160;
-// Telemetry leaves this much in the budget, so that the status (which goes first) always fits.
-constexpr double kStatusReserveBytes = 110;
 
 fw::FlightMode to_fw(msg::FlightMode m) { return static_cast<fw::FlightMode>(m); }
 
@@ -47,7 +43,6 @@ XbeeLink::XbeeLink(std::string device, int baud, fw::XbeeApiMode mode, const idl
       baud_(baud),
       mode_(mode),
       radio_(radio),
-      budget_(budget),
       period_s_(period_s),
       epoch_ns_(epoch_ns),
       decoder_(mode) {
@@ -55,8 +50,11 @@ XbeeLink::XbeeLink(std::string device, int baud, fw::XbeeApiMode mode, const idl
   gate_.init(key_, radio_.vehicle_id);
   // Throws for a device that is not there at all: a typo should stop the vehicle from starting.
   port_ = std::make_unique<idl::SerialPort>(device_, baud_);
-  tokens_at_ = clock::now();
-  tokens_bytes_ = kBurstBytes;
+  budget_config_.budget_bps = static_cast<fw::Real>(budget.budget_bps);
+  budget_config_.telemetry_max_hz = static_cast<fw::Real>(budget.telemetry_max_hz);
+  budget_config_.status_interval_s = static_cast<fw::Real>(budget.status_interval_s);
+  started_ = clock::now();
+  link_budget_.init(&budget_config_, now_ms());
 }
 
 bool XbeeLink::open() {
@@ -281,18 +279,13 @@ void XbeeLink::answer(const RadioRef& ref, const fw::AckBody& body) {
       answer_order_.pop_front();
     }
   }
-  within_budget(n + 18);  // acks go out regardless; what they cost comes out of telemetry's share
+  link_budget_.admit(fw::LinkTraffic::kAck, static_cast<std::uint32_t>(n), now_ms());  // always admitted
   transmit(out, n);
 }
 
-bool XbeeLink::within_budget(std::size_t bytes, double reserve) {
-  const auto now = clock::now();
-  tokens_bytes_ = std::min(kBurstBytes, tokens_bytes_ + std::chrono::duration<double>(now - tokens_at_).count() *
-                                                          budget_.budget_bps / 8);
-  tokens_at_ = now;
-  if (tokens_bytes_ < static_cast<double>(bytes) + reserve) return false;
-  tokens_bytes_ -= static_cast<double>(bytes);
-  return true;
+std::uint32_t XbeeLink::now_ms() const {
+  return static_cast<std::uint32_t>(
+      std::chrono::duration_cast<std::chrono::milliseconds>(clock::now() - started_).count());
 }
 
 void XbeeLink::transmit(const std::uint8_t* rf, std::size_t length) {
@@ -318,8 +311,6 @@ void XbeeLink::transmit(const std::uint8_t* rf, std::size_t length) {
 }
 
 void XbeeLink::send_telemetry(const msg::Telemetry& t) {
-  const auto now = clock::now();
-  if (now < next_telemetry_) return;
   fw::TelemetryPacket p;
   p.vehicle_id = radio_.vehicle_id;
   p.control_step = step_of(t.sample_stamp_ns());
@@ -335,23 +326,19 @@ void XbeeLink::send_telemetry(const msg::Telemetry& t) {
   p.yaw_rad = t.yaw_rad();
   std::uint8_t buf[fw::kTelemetryBytes];
   const std::size_t n = fw::encode(p, buf, sizeof buf);
-  if (n == 0 || !within_budget(n + 18, kStatusReserveBytes)) {
-    ++counters_.telemetry_skipped;
+  if (n == 0 || !link_budget_.admit(fw::LinkTraffic::kTelemetry, static_cast<std::uint32_t>(n), now_ms())) {
+    counters_.telemetry_skipped = link_budget_.skipped_telemetry();
     return;
   }
-  next_telemetry_ = now + std::chrono::duration_cast<clock::duration>(
-                              std::chrono::duration<double>(1.0 / budget_.telemetry_max_hz));
   ++counters_.telemetry_sent;
   transmit(buf, n);
 }
 
 void XbeeLink::send_status(const msg::Status& s) {
-  const auto now = clock::now();
   // News goes out at once (a new mode or health, a plan begun or finished), the rest at the
   // status interval.
   const auto news = std::make_tuple(static_cast<int>(s.mode()), s.health(), s.trajectory_issuer(),
                                     s.trajectory_started_ns() != 0, s.trajectory_completed());
-  if (now < next_status_ && news == last_status_news_) return;
   fw::StatusPacket p;
   p.vehicle_id = radio_.vehicle_id;
   p.control_steps = static_cast<std::uint32_t>(s.control_steps());
@@ -379,9 +366,10 @@ void XbeeLink::send_status(const msg::Status& s) {
   copy_text(p.vehicle_type, sizeof p.vehicle_type, s.vehicle_type().to_string());
   std::uint8_t buf[fw::kMaxStatusBytes];
   const std::size_t n = fw::encode(p, buf, sizeof buf);
-  if (n == 0 || !within_budget(n + 18)) return;  // tried again on the next status
-  next_status_ = now + std::chrono::duration_cast<clock::duration>(
-                           std::chrono::duration<double>(budget_.status_interval_s));
+  if (n == 0 ||
+      !link_budget_.admit(fw::LinkTraffic::kStatus, static_cast<std::uint32_t>(n), now_ms(), news != last_status_news_)) {
+    return;  // tried again with the next status
+  }
   last_status_news_ = news;
   transmit(buf, n);
 }

@@ -64,6 +64,9 @@ void fly_radio_mission(int slot, double loss, const std::string& name) {
   // bridge's resends and the vehicle's duplicate suppression do the work.
   scenario = std::regex_replace(scenario, std::regex("\\n  loss: [0-9.]+"),
                                 "\n  loss: " + std::to_string(loss) + (loss > 0 ? "\n  mac_retries: 0" : ""));
+  // A lossy link also needs a longer lead: every start and its confirmation may take several
+  // resends (half the lead is theirs; 30 s simulated at 2x gives each 7.5 s).
+  if (loss > 0) scenario = std::regex_replace(scenario, std::regex("(do: formation,)"), "$1 lead_s: 30,");
   std::ofstream(dir / "radio.yaml") << scenario;
   const auto r = run_command(kGs + " --domain " + std::to_string(test_domain(slot)) + " launch " +
                                  (dir / "radio.yaml").string() + " --log-dir " + (dir / "logs").string() +

@@ -1,7 +1,7 @@
 // A vehicle whose only link is an XBee radio (swarm-agent run --link xbee:DEV), as the MCU will
 // fly: API frames on a serial device, compact radio packets (firmware/radio_packets.hpp) to and
 // from the ground bridge's coordinator, every command authenticated and executed once
-// (radio_reliability.hpp), telemetry kept to the vehicle's link budget.
+// (radio_reliability.hpp), telemetry kept to the vehicle's link budget (link_budget.hpp).
 //
 // The fleet sees DDS messages; this link translates. A radio command becomes a Command whose
 // issuer is the bridge's session and whose sequence is the radio sequence; a trajectory arrives in
@@ -22,6 +22,7 @@
 
 #include "swarm/agent/fleet_link.hpp"
 #include "swarm/agent/vehicle_config.hpp"
+#include "swarm/firmware/link_budget.hpp"
 #include "swarm/firmware/radio_packets.hpp"
 #include "swarm/firmware/xbee_frame.hpp"
 #include "swarm/idl/radios_config.hpp"
@@ -74,8 +75,7 @@ class XbeeLink : public FleetLink {
   void on_chunk(const fw::ReliableFrame& frame);
   // Sends an ack for (session, sequence) and keeps it to answer a resend with.
   void answer(const RadioRef& ref, const fw::AckBody& body);
-  // Whether `bytes` more may go out now, leaving `reserve` (acks pass regardless, and are counted).
-  bool within_budget(std::size_t bytes, double reserve = 0);
+  std::uint32_t now_ms() const;
   void transmit(const std::uint8_t* rf, std::size_t length);
   bool open();
   std::uint32_t step_of(std::uint64_t stamp_ns) const;
@@ -86,7 +86,6 @@ class XbeeLink : public FleetLink {
   fw::XbeeApiMode mode_;
   idl::RadioEntry radio_;
   fw::MacKey key_;
-  RadioBudget budget_;
   double period_s_;
   std::uint64_t epoch_ns_;
   std::unique_ptr<idl::SerialPort> port_;
@@ -113,10 +112,10 @@ class XbeeLink : public FleetLink {
   // by (plan handle, start stamp).
   std::map<std::pair<std::uint16_t, std::uint64_t>, RadioRef> trajectory_refs_;
 
-  double tokens_bytes_ = 0;
-  clock::time_point tokens_at_{};
-  clock::time_point next_telemetry_{};
-  clock::time_point next_status_{};
+  // Acks first, then status, telemetry with what is left (firmware/link_budget.hpp).
+  fw::LinkBudgetConfig budget_config_;
+  fw::LinkBudget link_budget_;
+  clock::time_point started_{};
   std::tuple<int, std::uint32_t, std::uint64_t, bool, bool> last_status_news_{-1, 0, 0, false, false};
 };
 

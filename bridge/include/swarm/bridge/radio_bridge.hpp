@@ -31,9 +31,9 @@ struct BridgeOptions {
   std::optional<std::uint64_t> epoch_ns;
   double clock_rate = 1.0;           // swarm-clock seconds per wall second (a launch's speed)
   // Per command and chunk. The first wait covers a round trip of the link (2 x 150 ms) and some
-  // queueing behind other vehicles' traffic; the waits stay short (2 s at most) and the attempts
-  // many, so that a lossy link delays a command by seconds, not tens of seconds, before it is lost.
-  fw::RetryConfig retry{500, 2, 2000, 10};
+  // queueing behind other vehicles' traffic; the waits stay short (1 s at most) and the attempts
+  // many, so that a lossy link delays a command by a second or two, and gives up only after ~10 s.
+  fw::RetryConfig retry{500, 2, 1000, 12};
   double lost_after_s = 3.0;         // a vehicle heard from no longer than this is alive
 };
 
