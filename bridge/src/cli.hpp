@@ -29,6 +29,7 @@ struct BridgeCliOptions {
   int domain = -1;
   std::int64_t epoch_ns = -1;
   double speed = 1.0;
+  std::string session_file = "~/.swarm-bridge-session";
 };
 void add_bridge_options(CLI::App& app, BridgeCliOptions& o);
 int run_bridge(const BridgeCliOptions& o);

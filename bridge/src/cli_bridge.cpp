@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <memory>
 #include <thread>
@@ -18,7 +19,12 @@ namespace swarm::bridge::cli {
 
 namespace {
 
-int run(const BridgeCliOptions& o) {
+int run(const BridgeCliOptions& options_in) {
+  BridgeCliOptions o = options_in;
+  if (o.session_file == "~/.swarm-bridge-session") {
+    const char* home = std::getenv("HOME");
+    o.session_file = std::string(home && *home ? home : "/tmp") + "/.swarm-bridge-session";
+  }
   const std::string radios_path = o.radios.empty() ? idl::config_dir() + "/radios.yaml" : o.radios;
   idl::RadiosConfig radios;
   try {
@@ -42,6 +48,7 @@ int run(const BridgeCliOptions& o) {
     BridgeOptions options;
     if (o.epoch_ns >= 0) options.epoch_ns = static_cast<std::uint64_t>(o.epoch_ns);
     options.clock_rate = o.speed;
+    options.session_file = o.session_file;
     RadioBridge bridge(participant, radios, options);
     spdlog::info("bridge: {} radio vehicles through {} (AP={}) on domain {}", radios.vehicles.size(), o.port,
                  o.api_mode, domain);
@@ -123,6 +130,8 @@ void add_bridge_options(CLI::App& app, BridgeCliOptions& o) {
   app.add_option("--epoch-ns", o.epoch_ns,
                  "Swarm clock at the vehicles' control step 0 [ns since 1970] (a launch's epoch; default: estimated)")
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--session-file", o.session_file,
+                 "Where the radio session is kept across restarts (default ~/.swarm-bridge-session; \"\": not kept)");
   app.add_option("--speed", o.speed, "Swarm-clock seconds per wall second (a launch's speed)")
       ->check(CLI::Range(0.01, 100.0));
 }

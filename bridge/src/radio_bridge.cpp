@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <ctime>
+#include <fstream>
 #include <limits>
 
 namespace swarm::bridge {
@@ -53,9 +54,19 @@ std::vector<std::uint8_t> payload_of(fw::RadioPacketType type, const std::uint8_
 }  // namespace
 
 RadioBridge::RadioBridge(idl::Participant& participant, const idl::RadiosConfig& radios, BridgeOptions options)
-    : participant_(participant), options_(options), epoch_ns_(options.epoch_ns), start_(Clock::now()) {
+    : participant_(participant), options_(options), start_(Clock::now()) {
   // Sessions are epochs (radio_reliability.hpp): a restarted bridge starts above the last one.
   session_ = static_cast<std::uint32_t>(std::time(nullptr));
+  if (!options_.session_file.empty()) {
+    std::uint32_t last = 0;
+    if (std::ifstream in(options_.session_file); in >> last && last >= session_) session_ = last + 1;
+    std::ofstream out(options_.session_file, std::ios::trunc);
+    out << session_ << '\n';
+    if (!out.flush()) {
+      throw idl::DdsError("cannot keep the radio session in " + options_.session_file +
+                          ": a restarted bridge could repeat it");
+    }
+  }
   for (const auto& [id, r] : radios.vehicles) {
     Vehicle& v = vehicles_[id];
     v.radio = r;
@@ -83,11 +94,11 @@ std::uint32_t RadioBridge::now_ms(Clock::time_point t) const {
 }
 
 std::uint64_t RadioBridge::stamp_of(const Vehicle& v, std::uint32_t step) const {
-  return epoch_ns_.value_or(0) + static_cast<std::uint64_t>(std::llround(static_cast<double>(step) * v.period_s * 1e9));
+  return v.epoch_ns.value_or(0) + static_cast<std::uint64_t>(std::llround(static_cast<double>(step) * v.period_s * 1e9));
 }
 
 std::uint32_t RadioBridge::step_of(const Vehicle& v, std::uint64_t stamp_ns) const {
-  const std::uint64_t epoch = epoch_ns_.value_or(0);
+  const std::uint64_t epoch = v.epoch_ns.value_or(0);
   if (stamp_ns <= epoch) return 0;
   return static_cast<std::uint32_t>(std::llround(static_cast<double>(stamp_ns - epoch) * 1e-9 / v.period_s));
 }
@@ -251,8 +262,15 @@ std::vector<RadioOut> RadioBridge::due(Clock::time_point now, std::size_t room) 
       if (act.event == fw::RetryEvent::kFailed) {
         ++v.counters.commands_failed;
         if (f != v.in_flight.end()) {
-          publish_ack(v, f->second, false, msg::MODE_DISARMED,
-                      "no answer over the radio after " + std::to_string(options_.retry.max_attempts) + " sends");
+          // A lost chunk loses its plan: the load is answered as failed (once; later chunks of it
+          // find it answered).
+          Answer a = f->second;
+          if (a.kind == Answer::kChunk) a.kind = Answer::kLoad;
+          const auto key = std::make_tuple(a.issuer, a.sequence, a.kind == Answer::kStart ? a.start_ns : std::uint64_t{0});
+          if (!v.answered.count(key)) {
+            publish_ack(v, a, false, msg::MODE_DISARMED,
+                        "no answer over the radio after " + std::to_string(options_.retry.max_attempts) + " sends");
+          }
           v.in_flight.erase(f);
         }
         continue;
@@ -302,7 +320,7 @@ void RadioBridge::on_receive(std::uint64_t source, const std::uint8_t* rf, std::
       if (fw::decode(rf, length, p) != fw::PacketError::kOk) break;
       v.heard = now;
       ++v.counters.packets_in;
-      if (!epoch_ns_) return;  // stamps need the first status
+      if (!v.epoch_ns) return;  // stamps need the first status
       msg::Telemetry t;
       t.vehicle_id(p.vehicle_id);
       t.sample_stamp_ns(stamp_of(v, fw::extend_telemetry_step(p.control_step, v.steps)));
@@ -326,13 +344,15 @@ void RadioBridge::on_receive(std::uint64_t source, const std::uint8_t* rf, std::
       if (fw::decode(rf, length, p) != fw::PacketError::kOk) break;
       v.heard = now;
       ++v.counters.packets_in;
-      v.steps = p.control_steps;
       if (p.limits.period_s > 0) v.period_s = p.limits.period_s;
-      if (!epoch_ns_) {
+      if (options_.epoch_ns) {
+        v.epoch_ns = options_.epoch_ns;
+      } else if (!v.epoch_ns || p.control_steps < v.steps) {
         // Step 0 was this many swarm seconds ago (less the link's delay, unknown here).
         const double flown_ns = static_cast<double>(p.control_steps) * v.period_s * 1e9 / options_.clock_rate;
-        epoch_ns_ = wall - static_cast<std::uint64_t>(std::min(flown_ns, static_cast<double>(wall)));
+        v.epoch_ns = wall - static_cast<std::uint64_t>(std::min(flown_ns, static_cast<double>(wall)));
       }
+      v.steps = p.control_steps;
       if (!v.status_writer) {
         // A writer of its own per vehicle: liveliness belongs to a writer, and each radio vehicle
         // must be able to go LOST on its own.

@@ -53,7 +53,8 @@ vehicles:
 #   do:        arm | disarm | takeoff | hold | land | emergency | wait (required)
 #   agents:    targets: "all" (every vehicle of this scenario) or ids and ranges "1,3-5"
 #              (default all; not for wait)
-#   timeout_s: [s, wall clock] every target must acknowledge within this long (default 5; 0.1-600;
+#   timeout_s: [s, wall clock] every target must acknowledge within this long (default 5, with
+#              link: xbee 20; 0.1-600;
 #              not for wait)
 #   takeoff:   altitude_m [m] (default 0: the vehicle's own takeoff altitude; else 0.3-4)
 #   takeoff, land, emergency: settle_timeout_s [s, simulated] every target must reach hold
@@ -61,7 +62,8 @@ vehicles:
 #   wait:      seconds [s, simulated] (required; 0-1e6)
 #   formation, trajectory, goto: plans from where the targets are, sent to all, started together
 #     (see formations.yaml): lead_s [s, simulated] between every target being ready and the start
-#     (default 2; 0.2-60); governed: let the governors slow a too fast plan (default false);
+#     (default 2, with link: xbee 6 s of wall clock: 6 x speed; 0.2-600); governed: let the
+#     governors slow a too fast plan (default false);
 #     allow_partial: start without targets that are not ready, if still safe (default false);
 #     settle_timeout_s [s, simulated] after the plan's end for every target to hold (default 30)
 #   formation: shape line | column | grid | circle | wedge | custom (required); spacing_m [m]

@@ -33,7 +33,10 @@ bool LinkBudget::admit(LinkTraffic kind, std::uint32_t rf_bytes, std::uint32_t n
   const Real cost = static_cast<Real>(rf_bytes + kTransmitFramingBytes);
   switch (kind) {
     case LinkTraffic::kAck:
-      tokens_ -= cost;  // may go below zero: telemetry then waits until it is paid back
+      // May go below zero (telemetry then waits until it is paid back), but not without end: a
+      // plan's worth of chunk acks must not silence the heartbeat for longer than the bridge waits.
+      tokens_ -= cost;
+      if (tokens_ < -kBurstBytes) tokens_ = -kBurstBytes;
       return true;
     case LinkTraffic::kStatus:
       if (status_sent_ && !news && !reached(now_ms, next_status_ms_)) return false;

@@ -314,7 +314,8 @@ OutputErrorFit fit_output_error(const std::vector<const AxisSeries*>& series,
     const auto& v = sm[run.series];
     // The lag's own state at the run's start, decaying; it starts where the run's first window does.
     const std::size_t first = run.begin - std::min(run.begin, run.lead);
-    std::vector<double> decay(std::min(v.size(), run.end + run.lead + 1), 0);
+    // Over the whole series: the derivative's taps at the run's last steps reach beyond it.
+    std::vector<double> decay(v.size(), 0);
     double d = 1;
     for (std::size_t m = first; m < decay.size(); ++m, d *= pole) decay[m] = d;
     const std::vector<double> ic = apply_derivative(v, decay, order, dt);

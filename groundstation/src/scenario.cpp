@@ -331,7 +331,8 @@ Scenario load_scenario(const std::string& path) {
   // A plan's start must reach every vehicle, and their confirmations come back, within half the lead:
   // over the radio that is two crossings of the ~150 ms link for each vehicle, in turn.
   // Answers too: a lossy link may need several of the bridge's resends.
-  const double default_lead_s = s.xbee ? 4.0 * s.speed : 2.0;
+  // Six seconds of wall clock, so that a start survives a resend or a busy machine.
+  const double default_lead_s = s.xbee ? 6.0 * s.speed : 2.0;
   const double default_timeout_s = s.xbee ? 20.0 : 5.0;
   for (const ConfigNode& n : root.children("mission")) {
     s.mission.push_back(read_step(n, ids, path, default_lead_s, default_timeout_s));

@@ -62,6 +62,9 @@ SerialPort::SerialPort(const std::string& path, int baud) : path_(path) {
   if (fd_ < 0) throw SerialError(error_text(path, "cannot open"));
   try {
     make_raw(fd_, speed_of(baud), path);
+    // What waited in the device while nobody had it open is stale (an emulator's queue, a module's
+    // buffer): a vehicle must not execute commands a bridge gave up on long ago.
+    ::tcflush(fd_, TCIFLUSH);
   } catch (...) {
     ::close(fd_);
     fd_ = -1;

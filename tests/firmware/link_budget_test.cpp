@@ -27,12 +27,13 @@ TEST(LinkBudget, AcksAlwaysGoAndTheirCostComesOutOfTelemetry) {
   LinkBudgetConfig c;
   LinkBudget b;
   b.init(&c, 0);
-  for (int i = 0; i < 10; ++i) EXPECT_TRUE(b.admit(LinkTraffic::kAck, 40, 0));
-  EXPECT_LT(b.tokens_bytes(), 0);
+  for (int i = 0; i < 100; ++i) EXPECT_TRUE(b.admit(LinkTraffic::kAck, 40, 0));
+  // A plan's worth of acks runs a debt of at most one burst: telemetry is back (160 B of debt, then
+  // 50 + 110 B, at 125 B/s) within about 2.6 s, before the bridge would call the vehicle lost.
+  EXPECT_EQ(b.tokens_bytes(), -LinkBudget::kBurstBytes);
   EXPECT_FALSE(b.admit(LinkTraffic::kTelemetry, 32, 0));
-  // Paid back (580 bytes of acks less the 160 saved: 420 B at 125 B/s) after about 4.7 s.
-  EXPECT_FALSE(b.admit(LinkTraffic::kTelemetry, 32, 4000));
-  EXPECT_TRUE(b.admit(LinkTraffic::kTelemetry, 32, 5000));
+  EXPECT_FALSE(b.admit(LinkTraffic::kTelemetry, 32, 2000));
+  EXPECT_TRUE(b.admit(LinkTraffic::kTelemetry, 32, 2600));
 }
 
 TEST(LinkBudget, NewsGoesOutAtOnceAndTelemetryKeepsItsRate) {

@@ -15,6 +15,7 @@
 #include <map>
 #include <optional>
 #include <set>
+#include <string>
 #include <tuple>
 #include <vector>
 
@@ -27,14 +28,20 @@ namespace swarm::bridge {
 
 struct BridgeOptions {
   // The swarm clock of the vehicles' control steps: step k is epoch_ns + k * period. With no epoch
-  // it is estimated from the first status heard (arrival time less the steps flown).
+  // it is estimated per vehicle (each counts from its own boot) from its first status (arrival time
+  // less the steps flown), and again when its count goes back (it restarted).
   std::optional<std::uint64_t> epoch_ns;
   double clock_rate = 1.0;           // swarm-clock seconds per wall second (a launch's speed)
   // Per command and chunk. The first wait covers a round trip of the link (2 x 150 ms) and some
   // queueing behind other vehicles' traffic; the waits stay short (1 s at most) and the attempts
   // many, so that a lossy link delays a command by a second or two, and gives up only after ~10 s.
   fw::RetryConfig retry{500, 2, 1000, 12};
-  double lost_after_s = 3.0;         // a vehicle heard from no longer than this is alive
+  // A vehicle heard from no longer than this is alive: more than the longest silence its budget
+  // allows after a burst of acks (link_budget.hpp), less than two status intervals.
+  double lost_after_s = 6.0;
+  // Sessions are epochs (radio_reliability.hpp): the last one is kept here so that a bridge
+  // restarted within a second, or on a clock that went back, still starts above it ("": not kept).
+  std::string session_file;
 };
 
 struct RadioOut {
@@ -100,6 +107,7 @@ class RadioBridge {
     std::optional<msg::Status> status;  // the last one heard, published again every second
     std::optional<Clock::time_point> heard;
     std::uint32_t steps = 0;  // the latest full control-step count (status)
+    std::optional<std::uint64_t> epoch_ns;  // swarm clock at its step 0
     double period_s = 0.0114;
     VehicleCounters counters;
     VehicleCounters counted_at_last_stats;
@@ -119,7 +127,6 @@ class RadioBridge {
   std::map<std::uint16_t, Vehicle> vehicles_;
   std::map<std::uint64_t, std::uint16_t> by_address_;
   std::uint32_t session_;
-  std::optional<std::uint64_t> epoch_ns_;
   Clock::time_point start_;
   struct FrameOwner {
     std::uint16_t vehicle;

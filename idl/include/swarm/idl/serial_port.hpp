@@ -57,8 +57,8 @@ class Pty {
 
   int master() const { return master_; }
   const std::string& path() const { return path_; }
-  // Non-blocking; 0: nothing. Bytes written while nobody has the device open are dropped, like a
-  // radio module talking to an unplugged cable.
+  // Non-blocking; 0: nothing. Bytes written while nobody has the device open wait in it (up to the
+  // pty's buffer) and are flushed by the SerialPort that opens it next.
   std::size_t read(std::uint8_t* data, std::size_t capacity);
   void write(const std::uint8_t* data, std::size_t size);
 
