@@ -14,6 +14,8 @@ namespace {
 // Answers remembered for resends: more than the bridge can have in flight (kRetryCapacity) plus a
 // plan's worth of chunks being retried.
 constexpr std::size_t kAnswersKept = 64;
+// Plans being assembled, and plans loaded (a start may name any of them).
+constexpr std::size_t kPlansKept = 4;
 
 fw::FlightMode to_fw(msg::FlightMode m) { return static_cast<fw::FlightMode>(m); }
 
@@ -167,8 +169,10 @@ void XbeeLink::on_chunk(const fw::ReliableFrame& frame) {
     return;
   }
   if (chunk.point_count == 0) {
-    // A start for the plan loaded last; any other plan must be loaded first.
-    if (chunk.plan_handle != loaded_handle_) {
+    // A start for a plan loaded here; any other plan must be loaded first (or sent again with its
+    // start in its chunks).
+    const auto loaded = loaded_.find(chunk.plan_handle);
+    if (loaded == loaded_.end()) {
       ack.reason = fw::AckReason::kPlanUnknown;
       answer(ref, ack);
       return;
@@ -178,16 +182,33 @@ void XbeeLink::on_chunk(const fw::ReliableFrame& frame) {
     t.issuer(chunk.plan_handle);
     t.sequence_number(chunk.plan_handle);
     t.start_stamp_ns(stamp_of(chunk.start_step));
-    t.points(loaded_points_);
+    t.points(loaded->second);
     trajectory_refs_[{chunk.plan_handle, t.start_stamp_ns()}] = ref;
     trajectories_.push_back(std::move(t));
     return;
   }
-  if (assembling_.handle != chunk.plan_handle || assembling_.chunk_count != chunk.chunk_count) {
-    assembling_ = Plan{chunk.plan_handle, chunk.chunk_count, {}};
+  // Plans are assembled side by side: a late resend of another plan's chunk must not wipe this one.
+  auto it = assembling_.find(chunk.plan_handle);
+  if (it != assembling_.end() && it->second.chunk_count != chunk.chunk_count) {
+    assembling_.erase(it);  // the handle came back with another plan
+    it = assembling_.end();
   }
-  assembling_.chunks[chunk.chunk_index].assign(chunk.points, chunk.points + chunk.point_count);
-  if (assembling_.chunks.size() < assembling_.chunk_count) {
+  if (it == assembling_.end()) {
+    if (assembling_.size() >= kPlansKept) {
+      auto oldest = assembling_.begin();
+      for (auto p = assembling_.begin(); p != assembling_.end(); ++p) {
+        if (p->second.touched < oldest->second.touched) oldest = p;
+      }
+      assembling_.erase(oldest);
+    }
+    it = assembling_.emplace(chunk.plan_handle, Plan{chunk.chunk_count, 0, 0, {}}).first;
+  }
+  Plan& plan = it->second;
+  plan.touched = ++chunks_seen_;
+  // Load and start at once (the bridge sends a plan this way to a vehicle that does not hold it).
+  if (chunk.start_step != 0) plan.start_step = chunk.start_step;
+  plan.chunks[chunk.chunk_index].assign(chunk.points, chunk.points + chunk.point_count);
+  if (plan.chunks.size() < plan.chunk_count) {
     ack.accepted = true;
     ack.reason = fw::AckReason::kChunkStored;
     answer(ref, ack);
@@ -195,7 +216,7 @@ void XbeeLink::on_chunk(const fw::ReliableFrame& frame) {
   }
   // Complete: the fleet checks and loads it, and its answer goes back on this chunk's sequence.
   std::vector<msg::TrajectoryPoint> points;
-  for (const auto& [index, list] : assembling_.chunks) {
+  for (const auto& [index, list] : plan.chunks) {
     for (const fw::RadioTrajectoryPoint& p : list) {
       msg::TrajectoryPoint q;
       q.t_s(p.t_s);
@@ -208,20 +229,28 @@ void XbeeLink::on_chunk(const fw::ReliableFrame& frame) {
       points.push_back(q);
     }
   }
-  loaded_handle_ = assembling_.handle;
-  loaded_points_ = points;
-  spdlog::debug("vehicle {}: plan {} complete: {} chunks, {} points, first ({:.2f}, {:.2f}, {:.2f})", radio_.vehicle_id,
-                assembling_.handle, assembling_.chunk_count, points.size(), points.front().position_m().x(),
-                points.front().position_m().y(), points.front().position_m().z());
+  const std::uint16_t handle = chunk.plan_handle;
+  const std::uint64_t start_ns = plan.start_step ? stamp_of(plan.start_step) : 0;
+  assembling_.erase(it);
+  if (!loaded_.count(handle)) {
+    loaded_order_.push_back(handle);
+    if (loaded_order_.size() > kPlansKept) {
+      loaded_.erase(loaded_order_.front());
+      loaded_order_.pop_front();
+    }
+  }
+  loaded_[handle] = points;
+  spdlog::debug("vehicle {}: plan {} complete: {} points, first ({:.2f}, {:.2f}, {:.2f})", radio_.vehicle_id, handle,
+                points.size(), points.front().position_m().x(), points.front().position_m().y(),
+                points.front().position_m().z());
   msg::Trajectory t;
   t.vehicle_id(radio_.vehicle_id);
-  t.issuer(assembling_.handle);
-  t.sequence_number(assembling_.handle);
-  t.start_stamp_ns(0);
+  t.issuer(handle);
+  t.sequence_number(handle);
+  t.start_stamp_ns(start_ns);
   t.points(std::move(points));
-  trajectory_refs_[{assembling_.handle, 0}] = ref;
+  trajectory_refs_[{handle, start_ns}] = ref;
   trajectories_.push_back(std::move(t));
-  assembling_ = Plan{};
 }
 
 bool XbeeLink::take_command(msg::Command& c) {

@@ -99,15 +99,18 @@ class XbeeLink : public FleetLink {
   // Answers given, by (session, sequence), to repeat on a resend; the oldest are forgotten.
   std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::uint8_t>> answers_;
   std::deque<std::pair<std::uint32_t, std::uint32_t>> answer_order_;
-  // A plan being assembled from its chunks, and the last complete one (a start refers to it).
+  // Plans being assembled from their chunks, by handle, and the last few complete ones (a start
+  // names one of them).
   struct Plan {
-    std::uint16_t handle = 0;
     std::uint16_t chunk_count = 0;
+    std::uint32_t start_step = 0;  // a load and start at once
+    std::uint64_t touched = 0;     // when a chunk last came: the stalest is dropped first
     std::map<std::uint16_t, std::vector<fw::RadioTrajectoryPoint>> chunks;
   };
-  Plan assembling_;
-  std::uint16_t loaded_handle_ = 0;
-  std::vector<msg::TrajectoryPoint> loaded_points_;
+  std::map<std::uint16_t, Plan> assembling_;
+  std::uint64_t chunks_seen_ = 0;
+  std::map<std::uint16_t, std::vector<msg::TrajectoryPoint>> loaded_;
+  std::deque<std::uint16_t> loaded_order_;
   // The fleet's answer to a trajectory goes to the radio packet that completed or started it:
   // by (plan handle, start stamp).
   std::map<std::pair<std::uint16_t, std::uint64_t>, RadioRef> trajectory_refs_;
