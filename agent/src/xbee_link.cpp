@@ -325,10 +325,8 @@ void XbeeLink::transmit(const std::uint8_t* rf, std::size_t length) {
   tx.destination16 = fw::kXbeeUnknown16;
   std::memcpy(tx.rf_data, rf, length);
   tx.rf_length = length;
-  std::uint8_t data[fw::kXbeeMaxFrameData];
-  const std::size_t n = fw::xbee_build(tx, data, sizeof data);
   std::uint8_t wire[fw::kXbeeMaxEncodedFrame];
-  const std::size_t w = fw::xbee_encode(mode_, data, n, wire, sizeof wire);
+  const std::size_t w = fw::xbee_encode(mode_, tx, wire, sizeof wire);
   if (w == 0) return;
   try {
     port_->write(wire, w);

@@ -99,10 +99,8 @@ int run(const BridgeCliOptions& options_in) {
           tx.destination16 = fw::kXbeeUnknown16;
           std::memcpy(tx.rf_data, out.rf.data(), out.rf.size());
           tx.rf_length = out.rf.size();
-          std::uint8_t data[fw::kXbeeMaxFrameData];
           std::uint8_t wire[fw::kXbeeMaxEncodedFrame];
-          const std::size_t n = fw::xbee_build(tx, data, sizeof data);
-          const std::size_t w = fw::xbee_encode(mode, data, n, wire, sizeof wire);
+          const std::size_t w = fw::xbee_encode(mode, tx, wire, sizeof wire);
           if (w) port->write(wire, w);
         }
       } catch (const idl::SerialError& e) {

@@ -380,4 +380,11 @@ XbeePush XbeeDecoder::evaluate_window() {
   return XbeePush::kNeedMore;
 }
 
+std::size_t xbee_encode(XbeeApiMode mode, const XbeeTransmitRequest& frame, std::uint8_t* out,
+                        std::size_t capacity) {
+  std::uint8_t data[kXbeeMaxFrameData];
+  const std::size_t n = xbee_build(frame, data, sizeof data);
+  return n == 0 ? 0 : xbee_encode(mode, data, n, out, capacity);
+}
+
 }  // namespace swarm::fw

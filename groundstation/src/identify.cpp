@@ -40,6 +40,26 @@ bool solve(std::vector<std::vector<double>>& m, std::vector<double>& b) {
   return true;
 }
 
+// Least squares from its normal equations, Jacobi-scaled: the columns differ by orders of magnitude
+// (the lagged input is ~1e4 input units). An empty column (e.g. drag off) is pinned to 0.
+bool solve_normal_equations(std::vector<std::vector<double>> normal, std::vector<double> rhs,
+                            std::vector<double>& p) {
+  const std::size_t cols = rhs.size();
+  for (std::size_t i = 0; i < cols; ++i) {
+    if (normal[i][i] == 0) normal[i][i] = 1;
+  }
+  std::vector<double> scale(cols);
+  for (std::size_t i = 0; i < cols; ++i) scale[i] = 1 / std::sqrt(normal[i][i]);
+  for (std::size_t i = 0; i < cols; ++i) {
+    for (std::size_t j = 0; j < cols; ++j) normal[i][j] *= scale[i] * scale[j];
+    rhs[i] *= scale[i];
+  }
+  if (!solve(normal, rhs)) return false;
+  for (std::size_t i = 0; i < cols; ++i) rhs[i] *= scale[i];
+  p = std::move(rhs);
+  return true;
+}
+
 // The smoothed signals of one control step.
 // One sample's part in a step's derivative: taken at tj from the step (f into control step m).
 struct Tap {
@@ -334,21 +354,9 @@ OutputErrorFit fit_output_error(const std::vector<const AxisSeries*>& series,
       ++count;
     }
   }
-  for (std::size_t i = 0; i < cols; ++i) {
-    if (normal[i][i] == 0) normal[i][i] = 1;  // an empty column (drag off): pinned to 0
-  }
-  // Jacobi scaling: the columns differ by orders of magnitude (the lagged input is ~1e4 input units).
-  std::vector<double> scale(cols);
-  for (std::size_t i = 0; i < cols; ++i) scale[i] = 1 / std::sqrt(normal[i][i]);
-  std::vector<std::vector<double>> m(cols, std::vector<double>(cols));
-  std::vector<double> p(cols);
-  for (std::size_t i = 0; i < cols; ++i) {
-    for (std::size_t j = 0; j < cols; ++j) m[i][j] = normal[i][j] * scale[i] * scale[j];
-    p[i] = rhs[i] * scale[i];
-  }
   OutputErrorFit f;
-  if (!solve(m, p)) return f;
-  for (std::size_t i = 0; i < cols; ++i) p[i] *= scale[i];
+  std::vector<double> p;
+  if (!solve_normal_equations(normal, rhs, p)) return f;
   double fit = 0;
   for (std::size_t i = 0; i < cols; ++i) fit += p[i] * rhs[i];
   f.sse = std::max(0.0, yy - fit);
@@ -379,14 +387,9 @@ std::pair<double, double> one_step_fit(const std::vector<std::vector<Smoothed>>&
       }
     }
   }
-  std::vector<double> scale(cols);
-  for (std::size_t i = 0; i < cols; ++i) scale[i] = normal[i][i] > 0 ? 1 / std::sqrt(normal[i][i]) : 1;
-  for (std::size_t i = 0; i < cols; ++i) {
-    for (std::size_t j = 0; j < cols; ++j) normal[i][j] *= scale[i] * scale[j];
-    rhs[i] *= scale[i];
-  }
-  if (!solve(normal, rhs)) return {std::nan(""), std::nan("")};
-  return {rhs[0] * scale[0], rhs[1] * scale[1]};
+  std::vector<double> p;
+  if (!solve_normal_equations(normal, rhs, p)) return {std::nan(""), std::nan("")};
+  return {p[0], p[1]};
 }
 
 // Minimises f over log(tau) in [lo, hi]: a grid, then golden section around its best point. False

@@ -121,6 +121,10 @@ struct XbeeAtCommandResponse {  // 0x88
 // longer than its array or the result would not fit `capacity` or kXbeeMaxFrameData, so a frame
 // that was built can always be encoded.
 std::size_t xbee_build(const XbeeTransmitRequest& frame, std::uint8_t* out, std::size_t capacity);
+// The Transmit Request as it goes on the wire in that API mode (built and encoded); 0 if it does
+// not fit `capacity` (kXbeeMaxEncodedFrame always does).
+std::size_t xbee_encode(XbeeApiMode mode, const XbeeTransmitRequest& frame, std::uint8_t* out,
+                        std::size_t capacity);
 std::size_t xbee_build(const XbeeTransmitStatus& frame, std::uint8_t* out, std::size_t capacity);
 std::size_t xbee_build(const XbeeReceivePacket& frame, std::uint8_t* out, std::size_t capacity);
 std::size_t xbee_build(const XbeeAtCommand& frame, std::uint8_t* out, std::size_t capacity);
