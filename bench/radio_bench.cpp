@@ -3,7 +3,10 @@
 // while this process sends a command to one vehicle every 200 ms round robin on DDS and times its
 // acknowledgement (swarm-gs -> bridge -> 150 ms link -> vehicle -> ack -> DDS).
 //  - the link's load: API frames the vehicles write (framing included), and the air;
-//  - command latency, p50 and p99.
+//  - command latency one way, p50 and p99: from the command's write on DDS to the vehicle's answer,
+//    by the answer's own stamp (the vehicle's control step on the launch's swarm clock, which at
+//    speed 1 is this machine's wall clock, to a control step);
+//  - the round trip, until the ack is back on DDS.
 // Run: build/bin/bench_radio [--vehicles 10] [--seconds 60]
 #include <unistd.h>
 
@@ -71,8 +74,12 @@ int main(int argc, char** argv) {
     return 1;
   }
   const std::uint64_t issuer = idl::random_instance();
-  std::map<std::pair<std::uint16_t, std::uint32_t>, clock_type::time_point> sent;
-  std::vector<double> latency_ms;
+  struct Sent {
+    clock_type::time_point at;
+    std::uint64_t wall_ns;
+  };
+  std::map<std::pair<std::uint16_t, std::uint32_t>, Sent> sent;
+  std::vector<double> round_trip_ms, one_way_ms;
   std::uint32_t seq = 0;
   std::size_t unanswered = 0;
   const auto end = clock_type::now() + std::chrono::duration_cast<clock_type::duration>(std::chrono::duration<double>(seconds));
@@ -85,15 +92,18 @@ int main(int argc, char** argv) {
       c.issuer(issuer);
       c.sequence_number(++seq);
       c.kind((seq - 1) / static_cast<std::uint32_t>(vehicles) % 2 == 0 ? msg::CMD_ARM : msg::CMD_DISARM);
+      sent[{c.target_id(), seq}] = {clock_type::now(), idl::wall_clock_ns()};
       commands->write(&c);
-      sent[{c.target_id(), seq}] = clock_type::now();
       next += std::chrono::milliseconds(200);
     }
     msg::CommandAck a;
     while (idl::take_next(acks, a)) {
       const auto it = sent.find({a.vehicle_id(), a.sequence_number()});
       if (a.issuer() != issuer || it == sent.end()) continue;
-      latency_ms.push_back(std::chrono::duration<double, std::milli>(clock_type::now() - it->second).count());
+      round_trip_ms.push_back(std::chrono::duration<double, std::milli>(clock_type::now() - it->second.at).count());
+      if (a.answer_stamp_ns() != 0) {
+        one_way_ms.push_back((static_cast<double>(a.answer_stamp_ns()) - static_cast<double>(it->second.wall_ns)) * 1e-6);
+      }
       sent.erase(it);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
@@ -110,8 +120,12 @@ int main(int argc, char** argv) {
                 stats["vehicles_api_bit_s"].get<double>(), stats["vehicles_api_bit_s"].get<double>() / 200,
                 stats["air_bit_s"].get<double>(), 100 * stats["channel_busy"].get<double>());
   }
-  std::printf("  command -> ack latency over %zu commands: p50 %.0f ms, p99 %.0f ms, max %.0f ms; %zu unanswered\n",
-              latency_ms.size(), percentile(latency_ms, 0.5), percentile(latency_ms, 0.99),
-              latency_ms.empty() ? 0.0 : *std::max_element(latency_ms.begin(), latency_ms.end()), unanswered);
+  const auto line = [](const char* what, const std::vector<double>& ms) {
+    std::printf("  %s over %zu commands: p50 %.0f ms, p99 %.0f ms, max %.0f ms\n", what, ms.size(), percentile(ms, 0.5),
+                percentile(ms, 0.99), ms.empty() ? 0.0 : *std::max_element(ms.begin(), ms.end()));
+  };
+  line("command latency, swarm-gs -> vehicle's ack (one way)", one_way_ms);
+  line("round trip, until the ack is back on DDS", round_trip_ms);
+  std::printf("  %zu unanswered\n", unanswered);
   return 0;
 }

@@ -85,6 +85,7 @@ void Fleet::take_trajectory(Member& m, const msg::Trajectory& t) {
   ack.reason(why.empty() ? (t.start_stamp_ns() ? "scheduled" : "loaded") : why.substr(0, 96));
   ack.accepted() ? ++m.executed : ++m.refused;
   ack.mode_after(to_msg(m.sim->core().mode()));
+  ack.answer_stamp_ns(stamp_ns(m.sim->time_s()));
   link_.send_ack(ack);
   trajectory_answers_[key] = ack;
 }
@@ -123,6 +124,7 @@ void Fleet::execute(Member& m, const msg::Command& c) {
   }
   ack.accepted() ? ++m.executed : ++m.refused;
   ack.mode_after(to_msg(m.sim->core().mode()));
+  ack.answer_stamp_ns(stamp_ns(m.sim->time_s()));
   link_.send_ack(ack);
   executed_[key] = ack;
 }

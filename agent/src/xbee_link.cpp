@@ -11,9 +11,6 @@ namespace swarm::agent {
 
 namespace {
 
-// Answers remembered for resends: more than the bridge can have in flight (kRetryCapacity) plus a
-// plan's worth of chunks being retried.
-constexpr std::size_t kAnswersKept = 64;
 // Plans being assembled, and plans loaded (a start may name any of them).
 constexpr std::size_t kPlansKept = 4;
 
@@ -119,18 +116,23 @@ void XbeeLink::receive(const std::uint8_t* rf, std::size_t length) {
       return;
     case fw::CommandVerdict::kDuplicate: {
       ++counters_.duplicates;
-      const auto it = answers_.find({frame.link.session, frame.link.sequence});
-      if (it != answers_.end()) {
-        transmit(it->second.data(), it->second.size());
-      } else {
-        fw::AckBody lost;
-        lost.accepted = false;
-        lost.reason = fw::AckReason::kAnswerLost;
-        answer({frame.link.session, frame.link.sequence}, lost);
+      const std::uint8_t* kept = nullptr;
+      std::size_t kept_length = 0;
+      switch (answers_.find(frame.link.session, frame.link.sequence, &kept, &kept_length)) {
+        case fw::AnswerLookup::kFound: transmit(kept, kept_length); break;
+        case fw::AnswerLookup::kPending: break;  // the answer is on its way
+        case fw::AnswerLookup::kLost: {
+          fw::AckBody lost;
+          lost.accepted = false;
+          lost.reason = fw::AckReason::kAnswerLost;
+          answer({frame.link.session, frame.link.sequence}, lost);
+          break;
+        }
       }
       return;
     }
     case fw::CommandVerdict::kExecute:
+      answers_.expect(frame.link.session, frame.link.sequence);
       break;
   }
   if (frame.type == fw::RadioPacketType::kCommand) {
@@ -271,6 +273,7 @@ void XbeeLink::send_ack(const msg::CommandAck& a) {
   fw::AckBody body;
   body.accepted = a.accepted();
   body.mode_after = to_fw(a.mode_after());
+  body.answer_step = static_cast<std::uint16_t>(step_of(a.answer_stamp_ns()) & 0xFFFFu);
   copy_text(body.text, sizeof body.text, a.reason().to_string());
   const auto traj = trajectory_refs_.find({static_cast<std::uint16_t>(a.issuer()), a.trajectory_start_ns()});
   if (a.issuer() <= 0xFFFF && traj != trajectory_refs_.end() && a.sequence_number() == a.issuer()) {
@@ -300,14 +303,7 @@ void XbeeLink::answer(const RadioRef& ref, const fw::AckBody& body) {
   fw::write_tag(out, n,
                 fw::compute_tag(key_, fw::MacDomain::kAck, radio_.vehicle_id, ref.session, ref.sequence, span.data,
                                 span.length));
-  const auto key = std::make_pair(ref.session, ref.sequence);
-  if (answers_.emplace(key, std::vector<std::uint8_t>(out, out + n)).second) {
-    answer_order_.push_back(key);
-    if (answer_order_.size() > kAnswersKept) {
-      answers_.erase(answer_order_.front());
-      answer_order_.pop_front();
-    }
-  }
+  answers_.keep(ref.session, ref.sequence, out, n);
   link_budget_.admit(fw::LinkTraffic::kAck, static_cast<std::uint32_t>(n), now_ms());  // always admitted
   transmit(out, n);
 }

@@ -157,45 +157,70 @@ void RadioBridge::trajectory(Vehicle& v, const msg::Trajectory& t) {
   }
   if (!v.pending.insert(key).second) return;
   const std::uint16_t handle = plan_handle(t.issuer(), t.sequence_number());
-  v.plans[handle] = {t.issuer(), t.sequence_number()};
   Answer a;
   a.issuer = t.issuer();
   a.sequence = t.sequence_number();
   a.start_ns = t.start_stamp_ns();
+  a.handle = handle;
   const std::size_t points = t.points().size();
-  const auto chunks = static_cast<std::uint16_t>((points + fw::kTrajectoryPointsPerChunk - 1) / fw::kTrajectoryPointsPerChunk);
-  std::uint8_t buf[fw::kMaxReliableBodyBytes];
   if (t.start_stamp_ns() != 0) {
+    // A start names a plan loaded before; the vehicle answers kPlanUnknown if it does not hold it.
     fw::TrajectoryChunkBody start;
     start.plan_handle = handle;
-    start.chunk_count = std::max<std::uint16_t>(chunks, 1);
+    const auto held = v.plans.find(handle);
+    const std::size_t held_points = held == v.plans.end() ? points : held->second.points.size();
+    start.chunk_count = static_cast<std::uint16_t>(
+        std::max<std::size_t>(1, (held_points + fw::kTrajectoryPointsPerChunk - 1) / fw::kTrajectoryPointsPerChunk));
     start.start_step = step_of(v, t.start_stamp_ns());
     start.point_count = 0;
+    std::uint8_t buf[fw::kMaxReliableBodyBytes];
     const std::size_t n = fw::encode_body(start, buf, sizeof buf);
     a.kind = Answer::kStart;
     if (n == 0 || start.start_step == 0) {
       publish_ack(v, a, false, msg::MODE_DISARMED, "the start cannot be sent over the radio");
       return;
     }
+    // Not loaded through this bridge (it restarted): the sample carries the plan.
+    if (held == v.plans.end() && points > 0) hold_plan(v, handle, {t.issuer(), t.sequence_number(), t.points()});
     v.backlog.push_back({payload_of(fw::RadioPacketType::kTrajectoryChunk, buf, n), a});
     return;
   }
-  if (points == 0 || chunks > fw::kMaxTrajectoryChunks) {
-    a.kind = Answer::kLoad;
+  a.kind = Answer::kLoad;
+  if (points == 0 || (points + fw::kTrajectoryPointsPerChunk - 1) / fw::kTrajectoryPointsPerChunk >
+                         static_cast<std::size_t>(fw::kMaxTrajectoryChunks)) {
     publish_ack(v, a, false, msg::MODE_DISARMED, "the plan has no points, or too many for the radio");
     return;
   }
+  queue_chunks(v, hold_plan(v, handle, {t.issuer(), t.sequence_number(), t.points()}), a, 0);
+}
+
+const RadioBridge::Plan& RadioBridge::hold_plan(Vehicle& v, std::uint16_t handle, Plan plan) {
+  // Kept to send again on a start, and to name in status the plan a vehicle flies; a vehicle's
+  // last kPlansHeld are more than it keeps itself.
+  constexpr std::size_t kPlansHeld = 16;
+  if (!v.plans.count(handle)) v.plan_order.push_back(handle);
+  while (v.plan_order.size() > kPlansHeld) {
+    v.plans.erase(v.plan_order.front());
+    v.plan_order.pop_front();
+  }
+  return v.plans[handle] = std::move(plan);
+}
+
+bool RadioBridge::queue_chunks(Vehicle& v, const Plan& plan, Answer a, std::uint32_t start_step) {
+  const std::size_t points = plan.points.size();
+  const auto chunks = static_cast<std::uint16_t>((points + fw::kTrajectoryPointsPerChunk - 1) / fw::kTrajectoryPointsPerChunk);
   std::vector<Queued> parts;
+  std::uint8_t buf[fw::kMaxReliableBodyBytes];
   for (std::uint16_t c = 0; c < chunks; ++c) {
     fw::TrajectoryChunkBody chunk;
-    chunk.plan_handle = handle;
+    chunk.plan_handle = a.handle;
     chunk.chunk_index = c;
     chunk.chunk_count = chunks;
-    chunk.start_step = 0;
+    chunk.start_step = start_step;
     const std::size_t first = static_cast<std::size_t>(c) * fw::kTrajectoryPointsPerChunk;
     chunk.point_count = static_cast<std::uint8_t>(std::min<std::size_t>(fw::kTrajectoryPointsPerChunk, points - first));
     for (std::size_t i = 0; i < chunk.point_count; ++i) {
-      const msg::TrajectoryPoint& p = t.points()[first + i];
+      const msg::TrajectoryPoint& p = plan.points[first + i];
       chunk.points[i].t_s = p.t_s();
       chunk.points[i].position_m[0] = p.position_m().x();
       chunk.points[i].position_m[1] = p.position_m().y();
@@ -204,21 +229,23 @@ void RadioBridge::trajectory(Vehicle& v, const msg::Trajectory& t) {
     }
     const std::size_t n = fw::encode_body(chunk, buf, sizeof buf);
     if (n == 0) {
-      a.kind = Answer::kLoad;
       publish_ack(v, a, false, msg::MODE_DISARMED,
                   "points " + std::to_string(first) + "-" + std::to_string(first + chunk.point_count - 1) +
                       " cannot be sent over the radio (position or time out of range)");
-      return;
+      return false;
     }
+    // Any chunk may be the one that completes the plan; the answer comes on it. Before the
+    // last one is sent, a chunk failing fails the load (or the start) as a whole.
     Answer part = a;
-    part.kind = c + 1 == chunks ? Answer::kLoad : Answer::kChunk;
+    if (a.kind == Answer::kLoad && c + 1 < chunks) part.kind = Answer::kChunk;
     parts.push_back({payload_of(fw::RadioPacketType::kTrajectoryChunk, buf, n), part});
   }
   for (Queued& q : parts) v.backlog.push_back(std::move(q));
+  return true;
 }
 
 void RadioBridge::publish_ack(Vehicle& v, const Answer& a, bool accepted, msg::FlightMode mode,
-                              const std::string& reason) {
+                              const std::string& reason, std::uint64_t answer_stamp_ns) {
   if (a.kind == Answer::kChunk) return;
   msg::CommandAck ack;
   ack.vehicle_id(v.radio.vehicle_id);
@@ -228,6 +255,7 @@ void RadioBridge::publish_ack(Vehicle& v, const Answer& a, bool accepted, msg::F
   ack.mode_after(mode);
   ack.reason(reason.substr(0, 96));
   ack.trajectory_start_ns(a.kind == Answer::kStart ? a.start_ns : 0);
+  ack.answer_stamp_ns(answer_stamp_ns);
   ack_->write(&ack);
   const auto key = std::make_tuple(a.issuer, a.sequence, a.kind == Answer::kStart ? a.start_ns : std::uint64_t{0});
   v.pending.erase(key);
@@ -384,8 +412,8 @@ void RadioBridge::on_receive(std::uint64_t source, const std::uint8_t* rf, std::
       l.period_s(p.limits.period_s);
       s.limits(l);
       if (const auto plan = v.plans.find(p.trajectory_handle); plan != v.plans.end()) {
-        s.trajectory_issuer(plan->second.first);
-        s.trajectory_sequence(plan->second.second);
+        s.trajectory_issuer(plan->second.issuer);
+        s.trajectory_sequence(plan->second.sequence);
       }
       s.trajectory_started_ns(p.trajectory_started_step ? stamp_of(v, p.trajectory_started_step) : 0);
       s.trajectory_completed(p.trajectory_completed);
@@ -427,18 +455,45 @@ void RadioBridge::on_ack(Vehicle& v, const fw::CommandAckPacket& p, Clock::time_
   v.latency_s = v.latency_s == 0 ? rtt / 2 : 0.8 * v.latency_s + 0.2 * rtt / 2;
   const std::string text = p.body.text[0] ? std::string(p.body.text) : fw::to_string(p.body.reason);
   const auto mode = static_cast<msg::FlightMode>(p.body.mode_after);
+  // The vehicle's own time of answering: its 16 low step bits, next to the last status' count.
+  const std::uint64_t answered_ns = v.epoch_ns ? stamp_of(v, fw::extend_step(p.body.answer_step, 16, v.steps)) : 0;
+  const bool carries_points = a.kind == Answer::kChunk || a.kind == Answer::kLoad || (a.kind == Answer::kStart && a.resent);
+  if (p.body.reason == fw::AckReason::kChunkStored && carries_points) return;
+  const auto plan = v.plans.find(a.handle);
+  if (carries_points && p.body.reason == fw::AckReason::kAnswerLost) {
+    // The vehicle completed the plan long ago and no longer holds the answer: the plan goes again,
+    // once, and the vehicle answers it as it did (the flight core answers a repeat the same).
+    if (plan == v.plans.end() || a.resent) {
+      publish_ack(v, a.kind == Answer::kStart ? a : Answer{Answer::kLoad, a.issuer, a.sequence, 0, a.handle, true, {}},
+                  false, mode, "the vehicle's answer to this plan was lost: send it again");
+      return;
+    }
+    Answer again = a;
+    again.resent = true;
+    if (again.kind == Answer::kChunk) again.kind = Answer::kLoad;
+    queue_chunks(v, plan->second, again, again.kind == Answer::kStart ? step_of(v, a.start_ns) : 0);
+    return;
+  }
+  if (a.kind == Answer::kStart && !a.resent && p.body.reason == fw::AckReason::kPlanUnknown) {
+    // The vehicle does not hold the plan (it restarted, or loaded others since): it goes again
+    // with the start in its chunks, loaded and started at once.
+    if (plan == v.plans.end()) {
+      publish_ack(v, a, false, mode, "the vehicle does not hold this plan and the bridge no longer has it");
+      return;
+    }
+    Answer again = a;
+    again.resent = true;
+    queue_chunks(v, plan->second, again, step_of(v, a.start_ns));
+    return;
+  }
   if (a.kind == Answer::kChunk || a.kind == Answer::kLoad) {
     // The plan is complete when its last missing chunk arrives, whichever that is: the plan's
-    // answer (loaded or refused) comes on that chunk's sequence; the others are only stored.
-    if (p.body.reason == fw::AckReason::kChunkStored || p.body.reason == fw::AckReason::kAnswerLost) return;
-    publish_ack(v, {Answer::kLoad, a.issuer, a.sequence, 0, {}}, p.body.accepted, mode, text);
+    // answer (loaded or refused) comes on that chunk's sequence.
+    publish_ack(v, {Answer::kLoad, a.issuer, a.sequence, 0, a.handle, a.resent, {}}, p.body.accepted, mode, text,
+                answered_ns);
     return;
   }
-  if (a.kind == Answer::kStart && p.body.reason == fw::AckReason::kPlanUnknown) {
-    publish_ack(v, a, false, mode, "the vehicle does not hold this plan (restarted?): send it again");
-    return;
-  }
-  publish_ack(v, a, p.body.accepted, mode, text);
+  publish_ack(v, a, p.body.accepted, mode, text, answered_ns);
 }
 
 void RadioBridge::housekeeping(Clock::time_point now) {

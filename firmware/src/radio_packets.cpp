@@ -14,7 +14,7 @@ static_assert(kRadioHeaderBytes + 4 + 1 + 1 + 2 + 4 + 4 + 2 + 2 + 2 + 2 + 2 + 3 
                   kStatusFixedBytes,
               "status layout");
 static_assert(kCommandBodyBytes == 1 + 2, "command layout");
-static_assert(kAckBodyFixedBytes == 1 + 1 + 1 + 4 + 1, "ack layout");
+static_assert(kAckBodyFixedBytes == 1 + 1 + 1 + 4 + 2 + 1, "ack layout");
 static_assert(kChunkBodyFixedBytes == 2 + 2 + 2 + 4 + 4 + 1, "chunk layout");
 static_assert(kChunkFirstPointBytes == 3 * 2 + 2 && kChunkPointBytes == 2 + kChunkFirstPointBytes,
               "chunk point layout");
@@ -268,12 +268,12 @@ PacketError peek_header(const std::uint8_t* bytes, std::size_t length, RadioHead
 
 // ---- Telemetry ---------------------------------------------------------------------------------
 
-std::uint32_t extend_telemetry_step(std::uint32_t step28, std::uint32_t near_step) {
-  constexpr std::uint32_t kHalf = 1u << (kTelemetryStepBits - 1);
-  constexpr std::uint32_t kPeriod = 1u << kTelemetryStepBits;
-  // How far forward step28 is from near_step, modulo 2^28; more than half way round means behind.
-  const std::uint32_t ahead = (step28 - near_step) & kTelemetryStepMask;
-  return ahead < kHalf ? near_step + ahead : near_step + ahead - kPeriod;
+std::uint32_t extend_step(std::uint32_t low, int bits, std::uint32_t near_step) {
+  const std::uint32_t mask = bits >= 32 ? 0xFFFFFFFFu : (1u << bits) - 1u;
+  const std::uint32_t half = (mask >> 1) + 1u;
+  // How far forward low is from near_step, modulo 2^bits; more than half way round means behind.
+  const std::uint32_t ahead = (low - near_step) & mask;
+  return ahead < half ? near_step + ahead : near_step + ahead - mask - 1u;
 }
 
 std::size_t encode(const TelemetryPacket& p, std::uint8_t* out, std::size_t capacity,
@@ -508,6 +508,7 @@ std::size_t encode_body(const AckBody& b, std::uint8_t* out, std::size_t capacit
   w.u8(static_cast<std::uint8_t>(b.mode_after));
   w.u8(static_cast<std::uint8_t>(b.reason));
   w.u32(b.start_step);
+  w.u16(b.answer_step);
   std::uint8_t text[kMaxAckTextChars];
   const std::size_t n = copy_text(b.text, kMaxAckTextChars, text, r);
   w.u8(static_cast<std::uint8_t>(n));
@@ -534,6 +535,7 @@ PacketError decode_body(const std::uint8_t* bytes, std::size_t length, AckBody& 
   b.mode_after = static_cast<FlightMode>(mode);
   b.reason = static_cast<AckReason>(reason);
   b.start_step = r.u32();
+  b.answer_step = r.u16();
   r.u8();  // the text length, read above
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint8_t c = r.u8();

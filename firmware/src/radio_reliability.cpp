@@ -5,6 +5,7 @@ namespace {
 
 static_assert(kReplayWindow == 64, "the replay window is one uint64 bitmap");
 static_assert(kMaxCommandPayloadBytes <= 255, "payload length is stored in a byte");
+static_assert(kMaxAnswerBytes <= 255, "an answer's length is stored in a byte");
 static_assert(kMaxRetryTimeoutMs < (1u << 30), "timeouts must stay far below 2^31 ms to compare");
 
 // now_ms is at or after deadline_ms on a clock that wraps every 2^32 ms.
@@ -77,6 +78,44 @@ CommandVerdict CommandGate::check(std::uint32_t session, std::uint32_t sequence,
 
 MacTag CommandGate::ack_tag(std::uint32_t session, std::uint32_t sequence) const {
   return compute_tag(key_, MacDomain::kAck, vehicle_id_, session, sequence, nullptr, 0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// AnswerCache
+
+void AnswerCache::expect(std::uint32_t session, std::uint32_t sequence) {
+  Slot& s = slot(sequence);
+  s.used = true;
+  s.answered = false;
+  s.session = session;
+  s.sequence = sequence;
+  s.length = 0;
+}
+
+bool AnswerCache::keep(std::uint32_t session, std::uint32_t sequence, const std::uint8_t* bytes,
+                       std::size_t length) {
+  Slot& s = slot(sequence);
+  if (length > kMaxAnswerBytes) {
+    s.used = false;
+    return false;
+  }
+  s.used = true;
+  s.answered = true;
+  s.session = session;
+  s.sequence = sequence;
+  s.length = static_cast<std::uint8_t>(length);
+  for (std::size_t i = 0; i < length; ++i) s.bytes[i] = bytes[i];
+  return true;
+}
+
+AnswerLookup AnswerCache::find(std::uint32_t session, std::uint32_t sequence, const std::uint8_t** bytes,
+                               std::size_t* length) const {
+  const Slot& s = slots_[sequence % kReplayWindow];
+  if (!s.used || s.session != session || s.sequence != sequence) return AnswerLookup::kLost;
+  if (!s.answered) return AnswerLookup::kPending;
+  *bytes = s.bytes;
+  *length = s.length;
+  return AnswerLookup::kFound;
 }
 
 // ---------------------------------------------------------------------------------------------

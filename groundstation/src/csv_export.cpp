@@ -98,7 +98,8 @@ std::optional<CsvFormat> csv_format(const std::string& schema) {
   }
   if (schema == "swarm::msg::CommandAck") {
     return format<msg::CommandAckPubSubType, msg::CommandAck>(
-        {"vehicle_id", "issuer", "sequence_number", "accepted", "mode_after", "reason", "trajectory_start_ns"},
+        {"vehicle_id", "issuer", "sequence_number", "accepted", "mode_after", "reason", "trajectory_start_ns",
+         "answer_stamp_ns"},
         [](const msg::CommandAck& a, std::uint16_t& id, std::vector<std::string>& r) {
           id = a.vehicle_id();
           std::string reason = a.reason().to_string();
@@ -106,7 +107,8 @@ std::optional<CsvFormat> csv_format(const std::string& schema) {
             if (ch == ',' || ch == '\n') ch = ';';  // one field
           }
           r = {std::to_string(a.vehicle_id()), std::to_string(a.issuer()), std::to_string(a.sequence_number()),
-               a.accepted() ? "1" : "0", to_string(a.mode_after()), reason, std::to_string(a.trajectory_start_ns())};
+               a.accepted() ? "1" : "0", to_string(a.mode_after()), reason, std::to_string(a.trajectory_start_ns()),
+               std::to_string(a.answer_stamp_ns())};
         });
   }
   if (schema == "swarm::msg::LinkStats") {

@@ -44,9 +44,9 @@ const Bytes kGoldenStatus = {
     0x70, 0x74, 0x65, 0x72, 0x2D, 0x32, 0x30, 0x31, 0x35};
 const Bytes kGoldenCommand = {0x01, 0x03, 0x07, 0x00, 0x00, 0xF1, 0x53, 0x65, 0x2A, 0x00, 0x00, 0x00,
                               0x02, 0xDC, 0x05, 0xA0, 0xA1, 0xA2, 0xA3, 0xA4, 0xA5, 0xA6, 0xA7};
-const Bytes kGoldenAck = {0x01, 0x04, 0x07, 0x00, 0x00, 0xF1, 0x53, 0x65, 0x2A, 0x00,
-                          0x00, 0x00, 0x01, 0x02, 0x00, 0x00, 0x00, 0x00, 0x00, 0x02,
-                          0x6F, 0x6B, 0xB0, 0xB1, 0xB2, 0xB3, 0xB4, 0xB5, 0xB6, 0xB7};
+const Bytes kGoldenAck = {0x01, 0x04, 0x07, 0x00, 0x00, 0xF1, 0x53, 0x65, 0x2A, 0x00, 0x00, 0x00,
+                          0x01, 0x02, 0x00, 0x00, 0x00, 0x00, 0x00, 0x34, 0x12, 0x02, 0x6F, 0x6B,
+                          0xB0, 0xB1, 0xB2, 0xB3, 0xB4, 0xB5, 0xB6, 0xB7};
 const Bytes kGoldenChunk = {
     0x01, 0x05, 0x07, 0x00, 0x00, 0xF1, 0x53, 0x65, 0x2B, 0x00, 0x00, 0x00, 0x34, 0x12, 0x00, 0x00,
     0x02, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x03, 0x00, 0x00, 0x00, 0x00, 0xF4,
@@ -139,6 +139,7 @@ CommandAckPacket typical_ack() {
   p.body.mode_after = FlightMode::kTakeoff;
   p.body.reason = AckReason::kOk;
   p.body.start_step = 0;
+  p.body.answer_step = 0x1234;
   set_text(p.body.text, "ok");
   return p;
 }
@@ -225,7 +226,7 @@ TEST(RadioPackets, SizesAreTheDocumentedOnes) {
   EXPECT_EQ(kStatusFixedBytes, 51u);
   EXPECT_EQ(kMaxStatusBytes, 83u);
   EXPECT_EQ(kCommandBytes, 23u);
-  EXPECT_EQ(kAckFixedBytes, 28u);
+  EXPECT_EQ(kAckFixedBytes, 30u);
   EXPECT_EQ(kMaxAckBytes, 84u);
   EXPECT_EQ(kMaxChunkBytes, 83u);
   EXPECT_EQ(enc(start_chunk()).size(), 35u);
@@ -301,6 +302,7 @@ TEST(RadioPackets, GoldenAck) {
   EXPECT_EQ(p.body.mode_after, FlightMode::kTakeoff);
   EXPECT_EQ(p.body.reason, AckReason::kOk);
   EXPECT_EQ(p.body.start_step, 0u);
+  EXPECT_EQ(p.body.answer_step, 0x1234u);
   EXPECT_STREQ(p.body.text, "ok");
   EXPECT_TRUE(tags_equal(p.link.tag, tag_from(0xB0)));
 }
@@ -389,6 +391,7 @@ TEST(RadioPackets, AckRoundTripEveryReasonAndMode) {
       in.body.reason = static_cast<AckReason>(reason);
       in.body.mode_after = static_cast<FlightMode>(mode);
       in.body.start_step = 0xFEDCBA98u;
+      in.body.answer_step = static_cast<std::uint16_t>(0xFFFF - reason * 97 - mode);
       set_text(in.body.text, "hold refused: vehicle is on the ground; take off first");
       CommandAckPacket out;
       ASSERT_EQ(dec(enc(in), out), PacketError::kOk);
@@ -396,6 +399,7 @@ TEST(RadioPackets, AckRoundTripEveryReasonAndMode) {
       EXPECT_EQ(out.body.reason, in.body.reason);
       EXPECT_EQ(out.body.mode_after, in.body.mode_after);
       EXPECT_EQ(out.body.start_step, in.body.start_step);
+      EXPECT_EQ(out.body.answer_step, in.body.answer_step);
       EXPECT_STREQ(out.body.text, in.body.text);
     }
     EXPECT_STRNE(to_string(static_cast<AckReason>(reason)), "unknown");
@@ -621,6 +625,18 @@ TEST(RadioPackets, ExtendTelemetryStep) {
     const std::int32_t offset = static_cast<std::int32_t>(rng() % (1u << 27)) - (1 << 26);
     const std::uint32_t near = truth + static_cast<std::uint32_t>(offset);
     ASSERT_EQ(extend_telemetry_step(truth & kTelemetryStepMask, near), truth);
+  }
+}
+
+TEST(RadioPackets, ExtendAnAcksSixteenBitStep) {
+  EXPECT_EQ(extend_step(0x1234, 16, 0x00051230u), 0x00051234u);
+  EXPECT_EQ(extend_step(0xFFF0, 16, 0x00060010u), 0x0005FFF0u);  // a little behind, across a wrap
+  EXPECT_EQ(extend_step(0x0010, 16, 0x0005FFF0u), 0x00060010u);  // a little ahead, across a wrap
+  std::mt19937 rng(7);
+  for (int i = 0; i < 10000; ++i) {
+    const std::uint32_t truth = static_cast<std::uint32_t>(rng());
+    const std::int32_t offset = static_cast<std::int32_t>(rng() % (1u << 15)) - (1 << 14);
+    ASSERT_EQ(extend_step(truth & 0xFFFFu, 16, truth + static_cast<std::uint32_t>(offset)), truth);
   }
 }
 
@@ -1017,12 +1033,12 @@ TEST(RadioPackets, UnknownEnumsAndReservedBitsAreOutOfRange) {
   }
   // Length prefixes above their maximum.
   expect_out_of_range(kGoldenStatus, 50, kMaxVehicleTypeChars + 1, "name length");
-  expect_out_of_range(kGoldenAck, 19, kMaxAckTextChars + 1, "text length");
+  expect_out_of_range(kGoldenAck, 21, kMaxAckTextChars + 1, "text length");
   expect_out_of_range(kGoldenChunk, 26, kTrajectoryPointsPerChunk + 1, "point count");
   // Characters that are not printable ASCII.
   for (int c : {0x00, 0x09, 0x1F, 0x7F, 0x80, 0xFF}) {
     expect_out_of_range(kGoldenStatus, 55, static_cast<std::uint8_t>(c), "name char");
-    expect_out_of_range(kGoldenAck, 21, static_cast<std::uint8_t>(c), "text char");
+    expect_out_of_range(kGoldenAck, 23, static_cast<std::uint8_t>(c), "text char");
   }
 }
 

@@ -221,6 +221,57 @@ TEST(CommandGate, InitForgetsEverything) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// AnswerCache
+
+TEST(AnswerCache, AResendGetsTheAnswerGivenOrNothingWhileItIsStillComing) {
+  AnswerCache cache;
+  const std::uint8_t* bytes = nullptr;
+  std::size_t length = 0;
+  EXPECT_EQ(cache.find(kSession, 5, &bytes, &length), AnswerLookup::kLost);
+  cache.expect(kSession, 5);
+  EXPECT_EQ(cache.find(kSession, 5, &bytes, &length), AnswerLookup::kPending);
+  const std::uint8_t answer[3] = {0xA1, 0xB2, 0xC3};
+  ASSERT_TRUE(cache.keep(kSession, 5, answer, sizeof answer));
+  ASSERT_EQ(cache.find(kSession, 5, &bytes, &length), AnswerLookup::kFound);
+  ASSERT_EQ(length, sizeof answer);
+  EXPECT_EQ(std::memcmp(bytes, answer, length), 0);
+  // Another session's sequence 5 is not this one.
+  EXPECT_EQ(cache.find(kSession + 1, 5, &bytes, &length), AnswerLookup::kLost);
+}
+
+TEST(AnswerCache, HoldsAWholeWindowOfAnswersAndForgetsWhatFellOutOfIt) {
+  AnswerCache cache;
+  for (std::uint32_t s = 1; s <= static_cast<std::uint32_t>(kReplayWindow); ++s) {
+    const std::uint8_t b = static_cast<std::uint8_t>(s);
+    cache.expect(kSession, s);
+    ASSERT_TRUE(cache.keep(kSession, s, &b, 1));
+  }
+  const std::uint8_t* bytes = nullptr;
+  std::size_t length = 0;
+  for (std::uint32_t s = 1; s <= static_cast<std::uint32_t>(kReplayWindow); ++s) {
+    ASSERT_EQ(cache.find(kSession, s, &bytes, &length), AnswerLookup::kFound) << s;
+    EXPECT_EQ(bytes[0], static_cast<std::uint8_t>(s));
+  }
+  // Sequence 1 + window takes the slot of 1, which the gate now calls too old anyway.
+  cache.expect(kSession, 1 + kReplayWindow);
+  EXPECT_EQ(cache.find(kSession, 1, &bytes, &length), AnswerLookup::kLost);
+  EXPECT_EQ(cache.find(kSession, 2, &bytes, &length), AnswerLookup::kFound);
+}
+
+TEST(AnswerCache, AnAnswerLongerThanAFrameIsNotKept) {
+  AnswerCache cache;
+  std::uint8_t big[kMaxAnswerBytes + 1] = {};
+  cache.expect(kSession, 9);
+  EXPECT_FALSE(cache.keep(kSession, 9, big, sizeof big));
+  const std::uint8_t* bytes = nullptr;
+  std::size_t length = 0;
+  EXPECT_EQ(cache.find(kSession, 9, &bytes, &length), AnswerLookup::kLost);
+  EXPECT_TRUE(cache.keep(kSession, 9, big, kMaxAnswerBytes));
+  EXPECT_EQ(cache.find(kSession, 9, &bytes, &length), AnswerLookup::kFound);
+  EXPECT_EQ(length, kMaxAnswerBytes);
+}
+
+// ---------------------------------------------------------------------------------------------
 // RetryQueue
 
 TEST(RetryConfig, DefaultsAreValidAndBadValuesAreCaught) {
@@ -529,6 +580,8 @@ TEST(RadioLink, ThousandCommandsOverALossyLinkRunExactlyOnceAndAreAllAcked) {
   // CommandGate.WithoutAFloorAFreshGateTakesAnyAuthenticSession).
   CommandGate vehicle;
   vehicle.init(key, kVehicle, kSession);
+  AnswerCache answers;  // what the vehicle repeats to a resend
+  int answers_missing = 0;
 
   Link link(20240611u);
   std::vector<Frame> to_vehicle;
@@ -612,7 +665,20 @@ TEST(RadioLink, ThousandCommandsOverALossyLinkRunExactlyOnceAndAreAllAcked) {
     take_arrived(to_vehicle, now, arrived);
     for (const Frame& f : arrived) {
       const CommandVerdict v = vehicle.check(f.session, f.sequence, f.payload, f.length, f.tag);
+      MacTag ack_tag = vehicle.ack_tag(f.session, f.sequence);
+      if (v == CommandVerdict::kDuplicate) {
+        const std::uint8_t* kept = nullptr;
+        std::size_t kept_length = 0;
+        if (answers.find(f.session, f.sequence, &kept, &kept_length) != AnswerLookup::kFound ||
+            kept_length != sizeof ack_tag.bytes) {
+          ++answers_missing;
+        } else {
+          std::memcpy(ack_tag.bytes, kept, kept_length);
+        }
+      }
       if (v == CommandVerdict::kExecute) {
+        answers.expect(f.session, f.sequence);
+        answers.keep(f.session, f.sequence, ack_tag.bytes, sizeof ack_tag.bytes);
         if (f.sequence >= 1 && f.sequence <= static_cast<std::uint32_t>(kCommands)) {
           ++executions[f.sequence];
         }
@@ -627,7 +693,7 @@ TEST(RadioLink, ThousandCommandsOverALossyLinkRunExactlyOnceAndAreAllAcked) {
       Frame ack;
       ack.session = f.session;
       ack.sequence = f.sequence;
-      ack.tag = vehicle.ack_tag(f.session, f.sequence);
+      ack.tag = ack_tag;
       ack.arrive_ms = now + link.delay_ms();
       to_bridge.push_back(ack);
     }
@@ -653,6 +719,7 @@ TEST(RadioLink, ThousandCommandsOverALossyLinkRunExactlyOnceAndAreAllAcked) {
   EXPECT_EQ(payload_mismatches, 0);
   EXPECT_EQ(genuine_refused, 0);  // in particular, no resend ever fell out of the window
   EXPECT_EQ(bad_acks, 0);
+  EXPECT_EQ(answers_missing, 0);  // every resend found the answer it was given
 
   const RetryCounters& rc = bridge.counters();
   EXPECT_EQ(rc.sent, static_cast<std::uint32_t>(kCommands));

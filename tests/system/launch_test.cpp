@@ -95,6 +95,16 @@ class Launch : public ::testing::Test {
     }
     // Whatever a failed test left: never leave vehicles flying into the next test.
     for (pid_t p : processes_on_domain("swarm-agent", domain_)) ::kill(p, SIGKILL);
+    // A failure shows what the vehicles said too, not only the launcher.
+    if (HasFailure() && domain_ != 0) {
+      std::error_code ec;
+      for (const auto& f : std::filesystem::directory_iterator(dir_ / ("logs-" + std::to_string(domain_)), ec)) {
+        std::ifstream in(f.path());
+        std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+        if (text.size() > 4000) text = "..." + text.substr(text.size() - 4000);
+        std::printf("---- %s\n%s\n", f.path().filename().c_str(), text.c_str());
+      }
+    }
   }
 
   std::filesystem::path dir_;

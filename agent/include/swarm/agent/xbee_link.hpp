@@ -24,6 +24,7 @@
 #include "swarm/agent/vehicle_config.hpp"
 #include "swarm/firmware/link_budget.hpp"
 #include "swarm/firmware/radio_packets.hpp"
+#include "swarm/firmware/radio_reliability.hpp"
 #include "swarm/firmware/xbee_frame.hpp"
 #include "swarm/idl/radios_config.hpp"
 #include "swarm/idl/serial_port.hpp"
@@ -96,9 +97,8 @@ class XbeeLink : public FleetLink {
 
   std::deque<msg::Command> commands_;
   std::deque<msg::Trajectory> trajectories_;
-  // Answers given, by (session, sequence), to repeat on a resend; the oldest are forgotten.
-  std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::uint8_t>> answers_;
-  std::deque<std::pair<std::uint32_t, std::uint32_t>> answer_order_;
+  // Answers given, to repeat on a resend (the flight core's, as the MCU keeps them).
+  fw::AnswerCache answers_;
   // Plans being assembled from their chunks, by handle, and the last few complete ones (a start
   // names one of them).
   struct Plan {

@@ -88,7 +88,15 @@ class RadioBridge {
     std::uint64_t issuer = 0;
     std::uint32_t sequence = 0;       // DDS sequence
     std::uint64_t start_ns = 0;       // trajectories: the start answered (0: the load)
+    std::uint16_t handle = 0;         // trajectories: the plan's radio handle
+    bool resent = false;              // a plan sent again (the vehicle lost it or its answer)
     Clock::time_point first_sent{};
+  };
+  // A plan sent to a vehicle, kept to send again to a vehicle that lost it.
+  struct Plan {
+    std::uint64_t issuer = 0;
+    std::uint32_t sequence = 0;
+    std::vector<msg::TrajectoryPoint> points;
   };
   struct Queued {
     std::vector<std::uint8_t> payload;  // [packet type][body]
@@ -102,7 +110,8 @@ class RadioBridge {
     std::map<std::uint32_t, Answer> in_flight;
     std::map<std::tuple<std::uint64_t, std::uint32_t, std::uint64_t>, msg::CommandAck> answered;
     std::set<std::tuple<std::uint64_t, std::uint32_t, std::uint64_t>> pending;
-    std::map<std::uint16_t, std::pair<std::uint64_t, std::uint32_t>> plans;  // handle -> DDS plan
+    std::map<std::uint16_t, Plan> plans;  // by handle: the last kPlansHeld
+    std::deque<std::uint16_t> plan_order;
     idl::dds::DataWriter* status_writer = nullptr;
     std::optional<msg::Status> status;  // the last one heard, published again every second
     std::optional<Clock::time_point> heard;
@@ -116,7 +125,12 @@ class RadioBridge {
 
   void command(Vehicle& v, const msg::Command& c);
   void trajectory(Vehicle& v, const msg::Trajectory& t);
-  void publish_ack(Vehicle& v, const Answer& a, bool accepted, msg::FlightMode mode, const std::string& reason);
+  const Plan& hold_plan(Vehicle& v, std::uint16_t handle, Plan plan);
+  // Queues the plan's chunks (with the start step: load and start at once); false, with the load
+  // or start refused, if a point cannot be sent.
+  bool queue_chunks(Vehicle& v, const Plan& plan, Answer a, std::uint32_t start_step);
+  void publish_ack(Vehicle& v, const Answer& a, bool accepted, msg::FlightMode mode, const std::string& reason,
+                   std::uint64_t answer_stamp_ns = 0);
   void on_ack(Vehicle& v, const fw::CommandAckPacket& p, Clock::time_point now);
   std::uint64_t stamp_of(const Vehicle& v, std::uint32_t step) const;
   std::uint32_t step_of(const Vehicle& v, std::uint64_t stamp_ns) const;

@@ -197,10 +197,13 @@ struct TelemetryPacket {
   Real yaw_rad = 0;
 };
 
-// The full step whose low 28 bits are step28 and which is nearest to near_step (e.g. the last
-// Status' control_steps, or the previous extended telemetry step). Exact while the two are less
-// than 2^27 steps (17 days) apart.
-std::uint32_t extend_telemetry_step(std::uint32_t step28, std::uint32_t near_step);
+// The full step whose low `bits` bits are `low` and which is nearest to near_step (e.g. the last
+// Status' control_steps, or the previous extended step). Exact while the two are less than
+// 2^(bits-1) steps apart: 17 days for telemetry's 28 bits, 6 minutes for an ack's 16.
+std::uint32_t extend_step(std::uint32_t low, int bits, std::uint32_t near_step);
+inline std::uint32_t extend_telemetry_step(std::uint32_t step28, std::uint32_t near_step) {
+  return extend_step(step28, kTelemetryStepBits, near_step);
+}
 
 // ---- Status (vehicle -> bridge, ~1 Hz) ---------------------------------------------------------
 //
@@ -341,11 +344,15 @@ struct CommandPacket {
 
 // ---- Command ack (vehicle -> bridge) -----------------------------------------------------------
 //
-// 28 bytes + reason text (<= 56), so 28..84: reliable prefix, body
+// 30 bytes + reason text (<= 54), so 30..84: reliable prefix, body
 //   [12] flags: bit 0 accepted, bits 1..7 zero   [13] mode after (0..8)   [14] reason (AckReason)
 //   [15..18] start step (u32): for a chunk that started a plan, the step it will begin at;
 //            0 for commands and loads (the DDS trajectory_start_ns 0 / non-0 distinction)
-//   [19] text length (0..56), then printable ASCII
+//   [19..20] answer step: the low 16 bits of the control step the vehicle answered on (the bridge
+//            restores the rest with extend_step() against the last status: 65536 steps of 11.4 ms
+//            are 12 minutes), so that the time from the ground station to the vehicle is known
+//            one way, not only as half a round trip
+//   [21] text length (0..54), then printable ASCII
 // then the tag (MacDomain::kAck over mac_span). Answers the (session, sequence) of the command or
 // chunk; the bridge maps that back to the DDS issuer and sequence it sent it for.
 //
@@ -373,8 +380,8 @@ inline constexpr int kAckReasonCount = 12;
 // outside the enum.
 const char* to_string(AckReason r);
 
-inline constexpr std::size_t kAckBodyFixedBytes = 8;
-inline constexpr std::size_t kMaxAckTextChars = 56;  // the flight-mode machine's reasons fit whole
+inline constexpr std::size_t kAckBodyFixedBytes = 10;
+inline constexpr std::size_t kMaxAckTextChars = 54;  // the flight-mode machine's refusals fit whole
 inline constexpr std::size_t kAckFixedBytes = kReliableOverheadBytes + kAckBodyFixedBytes;
 inline constexpr std::size_t kMaxAckBytes = kAckFixedBytes + kMaxAckTextChars;
 
@@ -383,6 +390,7 @@ struct AckBody {
   FlightMode mode_after = FlightMode::kDisarmed;
   AckReason reason = AckReason::kOk;
   std::uint32_t start_step = 0;
+  std::uint16_t answer_step = 0;  // low 16 bits of the vehicle's control step when it answered
   // NUL-terminated; encode truncates to kMaxAckTextChars and replaces non-printables with '?'
   // (both counted as saturated).
   char text[kMaxAckTextChars + 1] = {};

@@ -129,6 +129,40 @@ class CommandGate {
   CommandGateCounters counters_;
 };
 
+// The answers a vehicle gave, so that a resend (kDuplicate) gets the same ack bytes again without
+// reaching the flight modes. One slot per sequence of the gate's window: a duplicate is always
+// within the window, so its answer is here unless it has not been given yet (the command is still
+// being executed: the answer is on its way and the resend needs none) or it was never kept.
+inline constexpr std::size_t kMaxAnswerBytes = static_cast<std::size_t>(kMaxRfPayloadBytes);
+
+enum class AnswerLookup : std::uint8_t {
+  kFound,    // send bytes() again
+  kPending,  // executed, answer not given yet: nothing to send
+  kLost,     // nothing kept for it (an answer longer than kMaxAnswerBytes, or a session moved on)
+};
+
+class AnswerCache {
+ public:
+  // (session, sequence) was passed to execution (CommandVerdict::kExecute).
+  void expect(std::uint32_t session, std::uint32_t sequence);
+  // Keeps the answer sent for (session, sequence); false (nothing kept) if it is too long.
+  bool keep(std::uint32_t session, std::uint32_t sequence, const std::uint8_t* bytes, std::size_t length);
+  AnswerLookup find(std::uint32_t session, std::uint32_t sequence, const std::uint8_t** bytes,
+                    std::size_t* length) const;
+
+ private:
+  struct Slot {
+    bool used = false;
+    bool answered = false;
+    std::uint32_t session = 0;
+    std::uint32_t sequence = 0;
+    std::uint8_t length = 0;
+    std::uint8_t bytes[kMaxAnswerBytes] = {};
+  };
+  Slot& slot(std::uint32_t sequence) { return slots_[sequence % kReplayWindow]; }
+  Slot slots_[kReplayWindow];
+};
+
 // ---------------------------------------------------------------------------------------------
 // Bridge side.
 

@@ -1,0 +1,176 @@
+// Plans over the radio when the vehicle no longer holds them, with real processes (radio emulator,
+// bridge, an agent speaking XBee frames): a vehicle that restarted between the load of a plan and
+// its start answers the start "plan unknown", and the bridge sends the plan again with the start in
+// its chunks, so the start is accepted and flown as if nothing had happened. The vehicle's answers
+// carry its own time, so the ground station knows when it answered, one way.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+
+#include "swarm/groundstation/commander.hpp"
+#include "swarm/groundstation/swarm_view.hpp"
+#include "system_test_support.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace swarm;
+using clock_type = std::chrono::steady_clock;
+
+std::string read(const fs::path& p) {
+  std::ifstream f(p);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+class RadioPlan : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("radio_plan_test_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    sim_ = test::spawn_logged({bin_ + "/swarm-bridge", "radio-sim", "--vehicles", "1", "--links", (dir_ / "radio").string()},
+                              dir_ / "radio-sim.log");
+    for (int i = 0; i < 250 && !fs::exists(dir_ / "radio" / "vehicle-1"); ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    ASSERT_TRUE(fs::exists(dir_ / "radio" / "coordinator")) << read(dir_ / "radio-sim.log");
+    // One swarm clock for the bridge and every life of the vehicle, as a launch gives them.
+    bridge_ = test::spawn_logged({bin_ + "/swarm-bridge", "--port", (dir_ / "radio" / "coordinator").string(), "--domain",
+                                  std::to_string(domain_), "--epoch-ns", std::to_string(epoch_ns_)},
+                                 dir_ / "bridge.log");
+    start_agent("agent-1.log");
+  }
+
+  void TearDown() override {
+    test::stop_process(agent_);
+    test::stop_process(bridge_);
+    test::stop_process(sim_);
+    if (HasFailure()) {
+      for (const char* f : {"bridge.log", "agent-1.log", "agent-2.log"}) std::printf("---- %s\n%s\n", f, read(dir_ / f).c_str());
+    }
+  }
+
+  void start_agent(const std::string& log) {
+    agent_ = test::spawn_logged({bin_ + "/swarm-agent", "run", "--id", "1", "--epoch-ns", std::to_string(epoch_ns_),
+                                 "--link", "xbee:" + (dir_ / "radio" / "vehicle-1").string()},
+                                dir_ / log);
+  }
+
+  // Polls the view until `done` holds or timeout_s passes.
+  template <class Pred>
+  bool until(gs::SwarmView& view, double timeout_s, Pred done) {
+    const auto end = clock_type::now() + std::chrono::duration<double>(timeout_s);
+    while (clock_type::now() < end) {
+      view.poll();
+      if (done()) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return false;
+  }
+
+  // Arms and takes off; returns once the vehicle holds in the air.
+  void take_off(gs::Commander& commander, gs::SwarmView& view) {
+    for (msg::CommandKind k : {msg::CMD_ARM, msg::CMD_TAKEOFF}) {
+      const auto out = commander.send({1}, k, 1.0f, std::chrono::seconds(10));
+      ASSERT_EQ(out.size(), 1u);
+      ASSERT_EQ(out[0].result, gs::CommandOutcome::Result::kAccepted) << out[0].reason;
+    }
+    ASSERT_TRUE(until(view, 30, [&] {
+      const auto it = view.vehicles().find(1);
+      return it != view.vehicles().end() && it->second.telemetry && it->second.telemetry->mode() == msg::MODE_HOLD;
+    }));
+  }
+
+  std::string bin_ = SWARM_BIN_DIR;
+  fs::path dir_;
+  int domain_ = test::test_domain(63);
+  std::uint64_t epoch_ns_ = idl::wall_clock_ns();
+  pid_t sim_ = -1, bridge_ = -1, agent_ = -1;
+};
+
+TEST_F(RadioPlan, AVehicleThatRestartedGetsThePlanAgainWithItsStart) {
+  idl::load_qos_profiles();
+  idl::Participant participant(domain_, "radio plan test");
+  gs::SwarmView view(participant);
+  gs::Commander commander(participant);
+  auto* plans = participant.writer(participant.topic<msg::TrajectoryPubSubType>(idl::kTrajectoryTopic),
+                                   "trajectory_writer");
+  auto* acks = participant.reader(participant.topic<msg::CommandAckPubSubType>(idl::kCommandAckTopic),
+                                  "command_reader");
+  ASSERT_TRUE(until(view, 20, [&] { return view.with_status() == 1; })) << "the radio vehicle was not heard";
+  take_off(commander, view);
+  const msg::Vec3 here = view.vehicles().at(1).telemetry->position_m();
+
+  // A short plan of 12 points (three chunks) from where the vehicle holds, 30 cm along x.
+  msg::Trajectory t;
+  t.vehicle_id(1);
+  t.issuer(0xA11CE);
+  t.sequence_number(7);
+  std::vector<msg::TrajectoryPoint> points;
+  for (int i = 0; i < 12; ++i) {
+    msg::TrajectoryPoint p;
+    p.t_s(0.5f * static_cast<float>(i));
+    msg::Vec3 at = here;
+    at.x(here.x() + 0.3f * static_cast<float>(i) / 11.0f);
+    p.position_m(at);
+    points.push_back(p);
+  }
+  t.points(points);
+  // The answer to a sample: the ack of its issuer and sequence with its start stamp.
+  const auto answer = [&](std::uint64_t start_ns, double timeout_s) {
+    std::optional<msg::CommandAck> got;
+    until(view, timeout_s, [&] {
+      msg::CommandAck a;
+      while (idl::take_next(acks, a)) {
+        if (a.vehicle_id() == 1 && a.issuer() == t.issuer() && a.sequence_number() == t.sequence_number() &&
+            a.trajectory_start_ns() == start_ns) {
+          got = a;
+        }
+      }
+      return got.has_value();
+    });
+    return got;
+  };
+  const std::uint64_t load_sent_ns = idl::wall_clock_ns();
+  plans->write(&t);
+  const auto loaded = answer(0, 15);
+  ASSERT_TRUE(loaded) << "the load was not answered";
+  ASSERT_TRUE(loaded->accepted()) << loaded->reason();
+  // Answered on the vehicle after it was sent, and before its answer came back here.
+  EXPECT_GT(loaded->answer_stamp_ns(), load_sent_ns);
+  EXPECT_LT(loaded->answer_stamp_ns(), idl::wall_clock_ns());
+
+  // The vehicle restarts: it forgets the plan (and is on the ground again).
+  test::stop_process(agent_);
+  start_agent("agent-2.log");
+  ASSERT_TRUE(until(view, 20, [&] {
+    const auto it = view.vehicles().find(1);
+    return it != view.vehicles().end() && it->second.status && it->second.status->mode() == msg::MODE_DISARMED;
+  }));
+  take_off(commander, view);
+
+  // The start: the bridge sends it as a start, the vehicle says it does not hold the plan, and the
+  // bridge sends the plan again with the start in its chunks.
+  const std::uint64_t start_ns = idl::wall_clock_ns() + 4'000'000'000ull;
+  t.start_stamp_ns(start_ns);
+  plans->write(&t);
+  const auto started = answer(start_ns, 15);
+  ASSERT_TRUE(started) << "the start was not answered";
+  EXPECT_TRUE(started->accepted()) << started->reason();
+  EXPECT_LT(started->answer_stamp_ns(), start_ns);
+  // And it flies it: the vehicle reports that plan begun at that step.
+  EXPECT_TRUE(until(view, 15, [&] {
+    const auto& s = view.vehicles().at(1).status;
+    return s && s->trajectory_issuer() == t.issuer() && s->trajectory_sequence() == t.sequence_number() &&
+           s->trajectory_started_ns() != 0;
+  }));
+  const auto& s = *view.vehicles().at(1).status;
+  EXPECT_NEAR(static_cast<double>(s.trajectory_started_ns()), static_cast<double>(start_ns), 0.02e9);
+}
+
+}  // namespace
