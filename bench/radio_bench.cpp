@@ -84,8 +84,9 @@ int main(int argc, char** argv) {
   std::size_t unanswered = 0;
   const auto end = clock_type::now() + std::chrono::duration_cast<clock_type::duration>(std::chrono::duration<double>(seconds));
   auto next = clock_type::now();
-  while (clock_type::now() < end) {
-    if (clock_type::now() >= next) {
+  // Commands go out until the end; their answers are awaited 3 s longer.
+  while (clock_type::now() < end + std::chrono::seconds(3) && (clock_type::now() < end || !sent.empty())) {
+    if (clock_type::now() >= next && clock_type::now() < end) {
       // Arm and disarm in turn: both accepted on the ground, each a new command.
       msg::Command c;
       c.target_id(static_cast<std::uint16_t>(1 + seq % static_cast<std::uint32_t>(vehicles)));

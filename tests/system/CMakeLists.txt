@@ -16,5 +16,5 @@ swarm_test(radio_flight_test system radio_flight_test.cpp LIBS nlohmann_json::nl
 add_dependencies(radio_flight_test swarm-agent swarm-gs swarm-bridge)
 swarm_test(radio_security_test system radio_security_test.cpp LIBS swarm_serial swarm_firmware swarm_config)
 add_dependencies(radio_security_test swarm-agent swarm-bridge)
-swarm_test(radio_plan_test system radio_plan_test.cpp LIBS swarm_gs_lib)
+swarm_test(radio_plan_test system radio_plan_test.cpp LIBS swarm_gs_lib swarm_serial swarm_firmware swarm_config)
 add_dependencies(radio_plan_test swarm-agent swarm-bridge)

@@ -2,11 +2,15 @@
 // bridge, an agent speaking XBee frames): a vehicle that restarted between the load of a plan and
 // its start answers the start "plan unknown", and the bridge sends the plan again with the start in
 // its chunks, so the start is accepted and flown as if nothing had happened. The vehicle's answers
-// carry its own time, so the ground station knows when it answered, one way.
+// carry its own time, so the ground station knows when it answered, one way. A vehicle that says it
+// no longer has its answer to a plan gets the plan again (this test plays that vehicle).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -14,6 +18,8 @@
 
 #include "swarm/groundstation/commander.hpp"
 #include "swarm/groundstation/swarm_view.hpp"
+#include "radio_endpoint.hpp"
+#include "swarm/idl/radios_config.hpp"
 #include "system_test_support.hpp"
 
 namespace {
@@ -29,7 +35,9 @@ std::string read(const fs::path& p) {
 
 class RadioPlan : public ::testing::Test {
  protected:
-  void SetUp() override {
+  // The emulator with one vehicle's module and the bridge, on the test's own domain.
+  void start_radio(int slot) {
+    domain_ = test::test_domain(slot);
     dir_ = fs::temp_directory_path() / ("radio_plan_test_" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
@@ -43,13 +51,12 @@ class RadioPlan : public ::testing::Test {
     bridge_ = test::spawn_logged({bin_ + "/swarm-bridge", "--port", (dir_ / "radio" / "coordinator").string(), "--domain",
                                   std::to_string(domain_), "--epoch-ns", std::to_string(epoch_ns_)},
                                  dir_ / "bridge.log");
-    start_agent("agent-1.log");
   }
 
   void TearDown() override {
-    test::stop_process(agent_);
-    test::stop_process(bridge_);
-    test::stop_process(sim_);
+    for (pid_t p : {agent_, bridge_, sim_}) {
+      if (p > 0) test::stop_process(p);
+    }
     if (HasFailure()) {
       for (const char* f : {"bridge.log", "agent-1.log", "agent-2.log"}) std::printf("---- %s\n%s\n", f, read(dir_ / f).c_str());
     }
@@ -88,12 +95,14 @@ class RadioPlan : public ::testing::Test {
 
   std::string bin_ = SWARM_BIN_DIR;
   fs::path dir_;
-  int domain_ = test::test_domain(63);
+  int domain_ = 0;
   std::uint64_t epoch_ns_ = idl::wall_clock_ns();
   pid_t sim_ = -1, bridge_ = -1, agent_ = -1;
 };
 
 TEST_F(RadioPlan, AVehicleThatRestartedGetsThePlanAgainWithItsStart) {
+  ASSERT_NO_FATAL_FAILURE(start_radio(63));
+  start_agent("agent-1.log");
   idl::load_qos_profiles();
   idl::Participant participant(domain_, "radio plan test");
   gs::SwarmView view(participant);
@@ -103,7 +112,7 @@ TEST_F(RadioPlan, AVehicleThatRestartedGetsThePlanAgainWithItsStart) {
   auto* acks = participant.reader(participant.topic<msg::CommandAckPubSubType>(idl::kCommandAckTopic),
                                   "command_reader");
   ASSERT_TRUE(until(view, 20, [&] { return view.with_status() == 1; })) << "the radio vehicle was not heard";
-  take_off(commander, view);
+  ASSERT_NO_FATAL_FAILURE(take_off(commander, view));
   const msg::Vec3 here = view.vehicles().at(1).telemetry->position_m();
 
   // A short plan of 12 points (three chunks) from where the vehicle holds, 30 cm along x.
@@ -152,7 +161,7 @@ TEST_F(RadioPlan, AVehicleThatRestartedGetsThePlanAgainWithItsStart) {
     const auto it = view.vehicles().find(1);
     return it != view.vehicles().end() && it->second.status && it->second.status->mode() == msg::MODE_DISARMED;
   }));
-  take_off(commander, view);
+  ASSERT_NO_FATAL_FAILURE(take_off(commander, view));
 
   // The start: the bridge sends it as a start, the vehicle says it does not hold the plan, and the
   // bridge sends the plan again with the start in its chunks.
@@ -171,6 +180,81 @@ TEST_F(RadioPlan, AVehicleThatRestartedGetsThePlanAgainWithItsStart) {
   }));
   const auto& s = *view.vehicles().at(1).status;
   EXPECT_NEAR(static_cast<double>(s.trajectory_started_ns()), static_cast<double>(start_ns), 0.02e9);
+}
+
+TEST_F(RadioPlan, APlanWhoseAnswerTheVehicleLostIsSentAgain) {
+  ASSERT_NO_FATAL_FAILURE(start_radio(64));
+  const idl::RadiosConfig radios = idl::load_radios(std::string(SWARM_SOURCE_DIR) + "/configs/radios.yaml");
+  const idl::RadioEntry& me = *radios.find(1);
+  fw::MacKey key;
+  std::memcpy(key.bytes, me.key.data(), sizeof key.bytes);
+  test::RadioEndpoint vehicle((dir_ / "radio" / "vehicle-1").string());
+  idl::load_qos_profiles();
+  idl::Participant participant(domain_, "radio plan test");
+  auto* plans = participant.writer(participant.topic<msg::TrajectoryPubSubType>(idl::kTrajectoryTopic),
+                                   "trajectory_writer");
+  auto* acks = participant.reader(participant.topic<msg::CommandAckPubSubType>(idl::kCommandAckTopic),
+                                  "command_reader");
+  msg::Trajectory t;
+  t.vehicle_id(1);
+  t.issuer(0xB0B);
+  t.sequence_number(3);
+  std::vector<msg::TrajectoryPoint> points(7);
+  for (std::size_t i = 0; i < points.size(); ++i) points[i].t_s(static_cast<float>(i));
+  t.points(points);
+  plans->write(&t);  // two chunks: 5 points and 2
+
+  // The vehicle's side: the first time round, chunk 0 is stored and the answer to the completing
+  // chunk is "lost"; the plan must come again, whole, under new sequences, and is then loaded.
+  std::vector<std::uint32_t> sequences;
+  std::vector<int> indices;
+  for (int round = 0; round < 2; ++round) {
+    for (int part = 0; part < 2; ++part) {
+      fw::ReliableFrame f;
+      fw::TrajectoryChunkBody chunk;
+      const auto rx = vehicle.receive(8000, [&](const fw::XbeeReceivePacket& r) {
+        return fw::decode_reliable(r.rf_data, r.rf_length, f) == fw::PacketError::kOk &&
+               f.type == fw::RadioPacketType::kTrajectoryChunk &&
+               std::find(sequences.begin(), sequences.end(), f.link.sequence) == sequences.end() &&
+               fw::verify_tag(key, fw::MacDomain::kCommand, 1, f.link.session, f.link.sequence, f.mac.data,
+                              f.mac.length, f.link.tag) &&
+               fw::decode_body(f.body, f.body_length, chunk) == fw::PacketError::kOk;
+      });
+      ASSERT_TRUE(rx) << "round " << round << ": chunk " << part << " did not come";
+      sequences.push_back(f.link.sequence);
+      indices.push_back(chunk.chunk_index);
+      EXPECT_EQ(chunk.chunk_count, 2);
+      fw::AckBody body;
+      const bool completes = part == 1;
+      body.accepted = !completes || round == 1;
+      body.reason = !completes ? fw::AckReason::kChunkStored
+                               : (round == 0 ? fw::AckReason::kAnswerLost : fw::AckReason::kPlanLoaded);
+      std::snprintf(body.text, sizeof body.text, "%s", completes && round == 1 ? "loaded" : "");
+      std::uint8_t b[fw::kMaxReliableBodyBytes];
+      const std::size_t n = fw::encode_body(body, b, sizeof b);
+      vehicle.send(0, test::signed_packet(fw::RadioPacketType::kCommandAck, {1, f.link.session, f.link.sequence, {}}, b,
+                                          n, key, fw::MacDomain::kAck));
+    }
+  }
+  EXPECT_EQ(indices, (std::vector<int>{0, 1, 0, 1}));
+
+  // On DDS: the load answered once, as loaded (not as lost, nor refused).
+  std::vector<msg::CommandAck> answers;
+  const auto end = clock_type::now() + std::chrono::seconds(5);
+  while (clock_type::now() < end && answers.empty()) {
+    msg::CommandAck a;
+    while (idl::take_next(acks, a)) {
+      if (a.issuer() == t.issuer() && a.sequence_number() == t.sequence_number()) answers.push_back(a);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  for (msg::CommandAck a; idl::take_next(acks, a);) {
+    if (a.issuer() == t.issuer() && a.sequence_number() == t.sequence_number()) answers.push_back(a);
+  }
+  ASSERT_EQ(answers.size(), 1u);
+  EXPECT_TRUE(answers[0].accepted()) << answers[0].reason();
+  EXPECT_EQ(answers[0].reason(), "loaded");
 }
 
 }  // namespace

@@ -21,15 +21,13 @@
 #include "swarm/firmware/radio_packets.hpp"
 #include "swarm/firmware/xbee_frame.hpp"
 #include "swarm/idl/radios_config.hpp"
-#include "swarm/idl/serial_port.hpp"
+#include "radio_endpoint.hpp"
 #include "system_test_support.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 using namespace swarm;
-using clock_type = std::chrono::steady_clock;
-
 
 std::string read(const fs::path& p) {
   std::ifstream f(p);
@@ -38,7 +36,7 @@ std::string read(const fs::path& p) {
 
 class Ground {
  public:
-  Ground(const std::string& device, const idl::RadioEntry& radio) : port_(device, 115200), radio_(radio) {
+  Ground(const std::string& device, const idl::RadioEntry& radio) : radio_(device), entry_(radio) {
     std::memcpy(key_.bytes, radio.key.data(), sizeof key_.bytes);
   }
 
@@ -49,60 +47,33 @@ class Ground {
     body.kind = kind;
     std::uint8_t b[fw::kMaxReliableBodyBytes];
     const std::size_t bn = fw::encode_body(body, b, sizeof b);
-    std::vector<std::uint8_t> p(fw::kMaxRfPayloadBytes);
-    const std::size_t n = fw::encode_reliable(fw::RadioPacketType::kCommand, {radio_.vehicle_id, session, sequence, {}},
-                                              b, bn, p.data(), p.size());
-    p.resize(n);
-    const fw::MacSpan span = fw::mac_span(p.data(), n);
-    fw::write_tag(p.data(), n,
-                  fw::compute_tag(key, fw::MacDomain::kCommand, radio_.vehicle_id, session, sequence, span.data,
-                                  span.length));
-    return p;
+    return swarm::test::signed_packet(fw::RadioPacketType::kCommand, {entry_.vehicle_id, session, sequence, {}}, b, bn,
+                                      key, fw::MacDomain::kCommand);
   }
 
-  void send(const std::vector<std::uint8_t>& rf) {
-    fw::XbeeTransmitRequest tx;
-    tx.frame_id = 1;
-    tx.destination64 = radio_.address;
-    tx.destination16 = fw::kXbeeUnknown16;
-    std::memcpy(tx.rf_data, rf.data(), rf.size());
-    tx.rf_length = rf.size();
-    std::uint8_t data[fw::kXbeeMaxFrameData], wire[fw::kXbeeMaxEncodedFrame];
-    const std::size_t n = fw::xbee_build(tx, data, sizeof data);
-    const std::size_t w = fw::xbee_encode(fw::XbeeApiMode::kEscaped, data, n, wire, sizeof wire);
-    port_.write(wire, w);
-  }
+  void send(const std::vector<std::uint8_t>& rf) { radio_.send(entry_.address, rf); }
 
   // The vehicle's next ack for (session, sequence) within timeout_ms, its tag checked.
   std::optional<fw::CommandAckPacket> ack(std::uint32_t session, std::uint32_t sequence, int timeout_ms = 3000) {
-    const auto end = clock_type::now() + std::chrono::milliseconds(timeout_ms);
-    std::uint8_t buf[256];
-    while (clock_type::now() < end) {
-      port_.wait_readable(10);
-      const std::size_t n = port_.read(buf, sizeof buf);
-      for (std::size_t i = 0; i < n; ++i) {
-        if (decoder_.push(buf[i]) != fw::XbeePush::kFrame) continue;
-        fw::XbeeReceivePacket rx;
-        if (fw::xbee_parse(decoder_.frame_data(), decoder_.frame_length(), rx) != fw::XbeeParseError::kOk) continue;
-        fw::CommandAckPacket p;
-        if (fw::decode(rx.rf_data, rx.rf_length, p) != fw::PacketError::kOk) continue;  // telemetry, status
-        if (p.link.session != session || p.link.sequence != sequence) continue;
-        EXPECT_TRUE(fw::verify_tag(key_, fw::MacDomain::kAck, radio_.vehicle_id, session, sequence, p.mac.bytes,
-                                   p.mac.length, p.link.tag))
-            << "an ack whose tag does not verify";
-        return p;
-      }
-    }
-    return std::nullopt;
+    fw::CommandAckPacket p;
+    const auto rx = radio_.receive(timeout_ms, [&](const fw::XbeeReceivePacket& r) {
+      // Telemetry and status are not acks.
+      return fw::decode(r.rf_data, r.rf_length, p) == fw::PacketError::kOk && p.link.session == session &&
+             p.link.sequence == sequence;
+    });
+    if (!rx) return std::nullopt;
+    EXPECT_TRUE(fw::verify_tag(key_, fw::MacDomain::kAck, entry_.vehicle_id, session, sequence, p.mac.bytes,
+                               p.mac.length, p.link.tag))
+        << "an ack whose tag does not verify";
+    return p;
   }
 
   const fw::MacKey& key() const { return key_; }
 
  private:
-  idl::SerialPort port_;
-  idl::RadioEntry radio_;
+  swarm::test::RadioEndpoint radio_;
+  idl::RadioEntry entry_;
   fw::MacKey key_;
-  fw::XbeeDecoder decoder_{fw::XbeeApiMode::kEscaped};
 };
 
 TEST(RadioSecurity, ForgedAndReplayedCommandsAreRefusedAndAResendIsNotExecutedAgain) {
