@@ -134,6 +134,7 @@ class Launch {
   AgentProcesses radio_;     // link: xbee: the radio emulator and the bridge
   std::string radio_links_;  // their devices' stable names
   std::string record_file_;
+  std::string record_ready_;  // the recorder's ready file ("": not recording)
   std::unique_ptr<idl::Participant> participant_;
   std::unique_ptr<SwarmView> view_;
   std::unique_ptr<Commander> commander_;
@@ -267,8 +268,10 @@ void Launch::draw(bool force) {
   // Off a terminal the table is a periodic snapshot in the log, not an animation.
   next_draw_ = now + std::chrono::duration_cast<clock_type::duration>(
                          std::chrono::duration<double>(tty_ ? o_.refresh_s : 10.0));
-  const std::string progress = !discovered_ ? fmt::format("discovering: {}/{} vehicles seen",
-                                                          view_->with_status(), s_.vehicles.size())
+  std::error_code ec;
+  const bool recorder_waits = !record_ready_.empty() && !std::filesystem::exists(record_ready_, ec);
+  const std::string progress = !discovered_ ? fmt::format("discovering: {}/{} vehicles seen{}", view_->with_status(),
+                                                          s_.vehicles.size(), recorder_waits ? ", recorder starting" : "")
                                : !s_.mission.empty() ? mission_->progress()
                                : duration_s_ > 0     ? "no mission: flying until the duration ends"
                                                      : "no mission: flying until Ctrl-C or SIGTERM";
@@ -315,8 +318,12 @@ int Launch::run() {
     if (!record_file_.empty()) {
       std::error_code self_ec;
       const auto self = std::filesystem::read_symlink("/proc/self/exe", self_ec);
+      std::string ids;
+      for (std::uint16_t id : s_.ids()) ids += (ids.empty() ? "" : ",") + std::to_string(id);
+      record_ready_ = log_dir_ + "/recorder.ready";
+      std::filesystem::remove(record_ready_, ec);
       recorder_.spawn({self_ec ? "swarm-gs" : self.string(), "--domain", std::to_string(domain_), "record",
-                       record_file_},
+                       record_file_, "--ready-file", record_ready_, "--ready-vehicles", ids},
                       log_dir_ + "/recorder.log", {});
       events_.info(fmt::format("recording into {}", record_file_));
     }
@@ -376,7 +383,9 @@ int Launch::run() {
         all = all && it != view_->vehicles().end() && it->second.status &&
               it->second.state() == VehicleState::kOk;
       }
-      if (all) {
+      // A recorded mission waits for the recording to hold every vehicle too.
+      const bool recording = record_ready_.empty() || std::filesystem::exists(record_ready_, ec);
+      if (all && recording) {
         discovered_ = true;
         events_.info(fmt::format("all {} vehicles discovered after {:.2f} s", ids.size(), wall_s));
         flight_started_s_ = sim_now();
@@ -394,8 +403,10 @@ int Launch::run() {
                                        : to_string(it->second.state()));
           }
         }
-        fail(fmt::format("not every vehicle was discovered within {} s: {}", s_.discovery_timeout_s,
-                         missing));
+        fail(missing.empty() ? fmt::format("the recorder had not heard every vehicle within {} s (see {}/recorder.log)",
+                                           s_.discovery_timeout_s, log_dir_)
+                             : fmt::format("not every vehicle was discovered within {} s: {}", s_.discovery_timeout_s,
+                                           missing));
         end_reason = "discovery failed";
         break;
       }

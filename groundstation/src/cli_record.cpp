@@ -9,6 +9,7 @@
 
 #include <atomic>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <thread>
@@ -29,6 +30,10 @@ struct RecordOptions {
   std::vector<std::string> topics;
   double flush_s = 0.5;
   bool force = false;
+  // Written (empty) once the file holds a status of each of ready_vehicles: a launch starts its
+  // mission only then, so that the recording has the swarm from before its first command.
+  std::string ready_file;
+  std::vector<int> ready_vehicles;
 };
 
 std::string summary(const std::map<std::string, TopicCounts>& counts) {
@@ -75,10 +80,19 @@ int record(const Common& common, const RecordOptions& o) {
     const auto start = clock_type::now();
     auto next_flush = start, next_report = start + std::chrono::seconds(1);
     const auto flush_every = std::chrono::duration_cast<clock_type::duration>(std::chrono::duration<double>(o.flush_s));
+    bool ready = o.ready_file.empty();
     while (!g_stop) {
       const auto now = clock_type::now();
       if (o.duration_s > 0 && now - start >= std::chrono::duration<double>(o.duration_s)) break;
       recorder.poll();
+      if (!ready) {
+        ready = true;
+        for (int id : o.ready_vehicles) ready = ready && recorder.vehicles_recorded().count(static_cast<std::uint16_t>(id));
+        if (ready && !std::ofstream(o.ready_file)) {
+          spdlog::error("{}: cannot write the ready file", o.ready_file);
+          return 1;
+        }
+      }
       if (now >= next_flush) {
         file->flush();
         next_flush = now + flush_every;
@@ -117,6 +131,11 @@ Command add_record(CLI::App& app, const Common& common) {
   sub->add_option("--flush", o->flush_s, "Write out the open chunk at least this often [s]: a crash loses at most that")
       ->check(CLI::Range(0.05, 10.0));
   sub->add_flag("--force", o->force, "Replace the file if it exists");
+  sub->add_option("--ready-file", o->ready_file,
+                  "Create this file once a status of each --ready-vehicles is recorded (what swarm-gs launch waits for)");
+  sub->add_option("--ready-vehicles", o->ready_vehicles, "Vehicle ids for --ready-file")
+      ->delimiter(',')
+      ->check(CLI::Range(1, 65535));
   return {sub, [o, &common] { return record(common, *o); }};
 }
 

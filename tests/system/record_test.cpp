@@ -267,6 +267,36 @@ TEST(Record, AfterKillMinusNineEverythingOlderThanOneSecondIsReadable) {
 }
 
 // The vehicle's own log: one record per control step, every field decoded with the stored IDL.
+// What a launch waits for before its mission: the ready file appears once every named vehicle has
+// a status in the recording, and not while one of them is missing.
+TEST(Record, TheReadyFileWaitsForEveryNamedVehicle) {
+  const int domain = test_domain(55);
+  const auto dir = temp_dir();
+  const std::string file = (dir / "ready.mcap").string(), ready = (dir / "ready").string();
+  const std::string other = (dir / "not-ready.mcap").string(), not_ready = (dir / "not-ready").string();
+  for (const std::string& f : {file, ready, other, not_ready}) std::filesystem::remove(f);
+  const pid_t agent = spawn({std::string(SWARM_BIN_DIR) + "/swarm-agent", "run", "--ids", "1-2", "--domain",
+                             std::to_string(domain), "--log-level", "warn"});
+  const pid_t rec = spawn({kGs, "--domain", std::to_string(domain), "record", file, "--ready-file", ready,
+                           "--ready-vehicles", "1,2"});
+  const pid_t waits = spawn({kGs, "--domain", std::to_string(domain), "record", other, "--ready-file", not_ready,
+                             "--ready-vehicles", "1,3"});
+  for (int i = 0; i < 500 && !std::filesystem::exists(ready); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  EXPECT_TRUE(std::filesystem::exists(ready));
+  std::this_thread::sleep_for(std::chrono::seconds(1));
+  EXPECT_FALSE(std::filesystem::exists(not_ready)) << "vehicle 3 never flew";
+  for (pid_t p : {rec, waits, agent}) {
+    ::kill(p, SIGTERM);
+    ::waitpid(p, nullptr, 0);
+  }
+  // The file behind the ready file does hold both vehicles' status.
+  const nlohmann::json j = read_back(file);
+  ASSERT_TRUE(j.is_object());
+  EXPECT_GT(messages_per_topic(j)["swarm/status"], 1);
+}
+
 TEST(Record, AVehicleLogsEveryControlStep) {
   const auto dir = temp_dir();
   const std::string file = (dir / "vehicle.mcap").string();

@@ -357,8 +357,8 @@ struct CommandPacket {
 // chunk; the bridge maps that back to the DDS issuer and sequence it sent it for.
 //
 // A repeat (CommandGate's kDuplicate) must get the same answer as the first time, so the vehicle
-// keeps the bodies of its last few acks (kRetryCapacity covers what the bridge has in flight);
-// when it no longer has one it answers kAnswerLost.
+// keeps its acks in an AnswerCache (radio_reliability.hpp), one per sequence of the replay window;
+// were one missing it would answer kAnswerLost, and the bridge sends a plan again on that.
 
 enum class AckReason : std::uint8_t {
   kOk = 0,            // accepted

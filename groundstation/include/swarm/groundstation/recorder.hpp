@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,8 @@ class Recorder {
   std::size_t poll();
   // Per topic, with losses as DDS reports them now.
   std::map<std::string, TopicCounts> counts() const;
+  // The vehicles with a status in the file (read from the CDR bytes: the key comes first).
+  const std::set<std::uint16_t>& vehicles_recorded() const { return vehicles_; }
 
  private:
   struct Channel {
@@ -54,6 +57,7 @@ class Recorder {
   };
   idl::McapWriter& file_;
   std::vector<Channel> channels_;
+  std::set<std::uint16_t> vehicles_;
 };
 
 }  // namespace swarm::gs
