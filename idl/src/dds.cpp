@@ -3,6 +3,11 @@
 #include "swarm/idl/raw_type.hpp"
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
 
 #include <chrono>
 #include <cstdlib>
@@ -64,12 +69,43 @@ int default_domain() {
   return static_cast<int>(d);
 }
 
+namespace {
+
+// The domain's discovery port (multicast, shared by every participant of the host) taken by a
+// socket that does not share it: Fast DDS then creates the participant but it never hears the
+// others, and discovery fails without a word. Typically another program's outgoing socket, when a
+// domain above 101 puts the port in Linux's ephemeral range (32768-60999).
+void check_discovery_port(int domain, const dds::DomainParticipantQos& qos) {
+  const auto& p = qos.wire_protocol().port;
+  const long port = static_cast<long>(p.portBase) + static_cast<long>(p.domainIDGain) * domain + p.offsetd0;
+  if (port <= 0 || port > 65535) throw DdsError("domain " + std::to_string(domain) + " has no UDP port (" + std::to_string(port) + ")");
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  if (fd < 0) return;
+  const int one = 1;
+  ::setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(static_cast<std::uint16_t>(port));
+  a.sin_addr.s_addr = htonl(INADDR_ANY);
+  const bool taken = ::bind(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0 && errno == EADDRINUSE;
+  ::close(fd);
+  if (taken) {
+    throw DdsError("domain " + std::to_string(domain) + ": its discovery port " + std::to_string(port) +
+                   "/udp is held by another program that does not share it, so no participant on this host "
+                   "would discover the others; choose another domain" +
+                   (port >= 32768 ? " (at most 101: above, the ports are in the range the system gives out to any program)" : ""));
+  }
+}
+
+}  // namespace
+
 Participant::Participant(int domain, const std::string& name,
                          dds::DomainParticipantListener* listener) {
   dds::DomainParticipantQos qos;
   auto* factory = dds::DomainParticipantFactory::get_instance();
   factory->get_participant_qos_from_profile("swarm_participant", qos);
   qos.name(name);
+  check_discovery_port(domain, qos);
   // Participant discovery reaches the listener whatever the mask; none keeps every entity status
   // with the entity, where the code polls it.
   participant_ = factory->create_participant(domain, qos, listener, dds::StatusMask::none());
