@@ -49,7 +49,7 @@ int main(int argc, char** argv) {
     if (a == "--vehicles") vehicles = std::stoi(argv[i + 1]);
     if (a == "--seconds") seconds = std::stod(argv[i + 1]);
   }
-  const int domain = 50 + (::getpid() % 20);  // ports below the ephemeral range (idl/src/dds.cpp)
+  const int domain = 1 + (::getpid() % 10);  // 1-30 for benches: below the ephemeral range, apart from the tests
   const std::string dir = "/tmp/bench_radio_" + std::to_string(::getpid());
   const std::string scenario = dir + ".yaml";
   std::ofstream(scenario) << "name: bench-radio\nlink: xbee\ngrid: {count: " << vehicles

@@ -157,7 +157,7 @@ int main(int argc, char** argv) {
   swarm::idl::load_qos_profiles();
   const std::string dir = "/tmp/bench_record_" + std::to_string(::getpid());
   std::filesystem::create_directories(dir);
-  const int domain = 70 + static_cast<int>(::getpid() % 10);  // ports below the ephemeral range
+  const int domain = 11 + static_cast<int>(::getpid() % 10);  // 1-30 for benches, apart from the tests
   const Result s = swarm_load(domain, seconds, dir);
   std::printf("50 vehicles (one swarm-agent process) at default rates, recorded by swarm-gs record for %.0f s:\n"
               "  %.0f messages/s, %llu messages, %llu lost, recorder CPU %.1f%% of one core\n",

@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
     }
   }
   idl::load_qos_profiles();
-  const int domain = 80 + static_cast<int>(::getpid() % 20);  // ports below the ephemeral range
+  const int domain = 21 + static_cast<int>(::getpid() % 10);  // 1-30 for benches, apart from the tests
   for (const int n : launches) {
     // The real launcher starts the swarm, one process per vehicle; this process watches.
     gs::AgentProcesses launcher;

@@ -140,7 +140,12 @@ void XbeeLink::receive(const std::uint8_t* rf, std::size_t length) {
   } else if (frame.type == fw::RadioPacketType::kTrajectoryChunk) {
     on_chunk(frame);
   } else {
+    // Authentic, of a kind this vehicle does not know (a newer bridge): said so, or its resends
+    // would wait for an answer that never comes.
     ++counters_.packets_bad;
+    fw::AckBody bad;
+    bad.reason = fw::AckReason::kMalformed;
+    answer({frame.link.session, frame.link.sequence}, bad);
   }
 }
 
@@ -185,7 +190,7 @@ void XbeeLink::on_chunk(const fw::ReliableFrame& frame) {
     t.sequence_number(chunk.plan_handle);
     t.start_stamp_ns(stamp_of(chunk.start_step));
     t.points(loaded->second);
-    trajectory_refs_[{chunk.plan_handle, t.start_stamp_ns()}] = ref;
+    trajectory_refs_[{chunk.plan_handle, t.start_stamp_ns()}].push_back(ref);
     trajectories_.push_back(std::move(t));
     return;
   }
@@ -251,7 +256,7 @@ void XbeeLink::on_chunk(const fw::ReliableFrame& frame) {
   t.sequence_number(handle);
   t.start_stamp_ns(start_ns);
   t.points(std::move(points));
-  trajectory_refs_[{handle, start_ns}] = ref;
+  trajectory_refs_[{handle, start_ns}].push_back(ref);
   trajectories_.push_back(std::move(t));
 }
 
@@ -273,16 +278,21 @@ void XbeeLink::send_ack(const msg::CommandAck& a) {
   fw::AckBody body;
   body.accepted = a.accepted();
   body.mode_after = to_fw(a.mode_after());
+  body.has_answer_step = a.answer_stamp_ns() != 0;
   body.answer_step = static_cast<std::uint16_t>(step_of(a.answer_stamp_ns()) & 0xFFFFu);
   copy_text(body.text, sizeof body.text, a.reason().to_string());
-  const auto traj = trajectory_refs_.find({static_cast<std::uint16_t>(a.issuer()), a.trajectory_start_ns()});
-  if (a.issuer() <= 0xFFFF && traj != trajectory_refs_.end() && a.sequence_number() == a.issuer()) {
+  // A trajectory's answer (its issuer and sequence are its plan handle; a command's issuer is the
+  // bridge's session, far above 16 bits) goes to the packet that completed or started it.
+  if (a.issuer() <= 0xFFFF && a.sequence_number() == a.issuer()) {
+    const auto traj = trajectory_refs_.find({static_cast<std::uint16_t>(a.issuer()), a.trajectory_start_ns()});
+    if (traj == trajectory_refs_.end() || traj->second.empty()) return;  // no packet waits for it
     const bool start = a.trajectory_start_ns() != 0;
     body.reason = !a.accepted() ? fw::AckReason::kPlanRefused
                                 : (start ? fw::AckReason::kPlanScheduled : fw::AckReason::kPlanLoaded);
     body.start_step = start ? step_of(a.trajectory_start_ns()) : 0;
-    const RadioRef ref = traj->second;
-    trajectory_refs_.erase(traj);
+    const RadioRef ref = traj->second.front();
+    traj->second.pop_front();
+    if (traj->second.empty()) trajectory_refs_.erase(traj);
     answer(ref, body);
     return;
   }

@@ -167,8 +167,10 @@ void RadioBridge::trajectory(Vehicle& v, const msg::Trajectory& t) {
     // A start names a plan loaded before; the vehicle answers kPlanUnknown if it does not hold it.
     fw::TrajectoryChunkBody start;
     start.plan_handle = handle;
-    const auto held = v.plans.find(handle);
-    const std::size_t held_points = held == v.plans.end() ? points : held->second.points.size();
+    const auto found = v.plans.find(handle);
+    const bool held = found != v.plans.end() && found->second.issuer == t.issuer() &&
+                      found->second.sequence == t.sequence_number();
+    const std::size_t held_points = held ? found->second.points.size() : points;
     start.chunk_count = static_cast<std::uint16_t>(
         std::max<std::size_t>(1, (held_points + fw::kTrajectoryPointsPerChunk - 1) / fw::kTrajectoryPointsPerChunk));
     start.start_step = step_of(v, t.start_stamp_ns());
@@ -181,7 +183,11 @@ void RadioBridge::trajectory(Vehicle& v, const msg::Trajectory& t) {
       return;
     }
     // Not loaded through this bridge (it restarted): the sample carries the plan.
-    if (held == v.plans.end() && points > 0) hold_plan(v, handle, {t.issuer(), t.sequence_number(), t.points()});
+    if (!held && points > 0) {
+      hold_plan(v, handle, {t.issuer(), t.sequence_number(), t.points()});
+    } else if (held) {
+      touch_plan(v, handle);
+    }
     v.backlog.push_back({payload_of(fw::RadioPacketType::kTrajectoryChunk, buf, n), a});
     return;
   }
@@ -194,11 +200,17 @@ void RadioBridge::trajectory(Vehicle& v, const msg::Trajectory& t) {
   queue_chunks(v, hold_plan(v, handle, {t.issuer(), t.sequence_number(), t.points()}), a, 0);
 }
 
+void RadioBridge::touch_plan(Vehicle& v, std::uint16_t handle) {
+  // The most recently loaded or started last, so that the plan being flown is the last forgotten.
+  v.plan_order.erase(std::remove(v.plan_order.begin(), v.plan_order.end(), handle), v.plan_order.end());
+  v.plan_order.push_back(handle);
+}
+
 const RadioBridge::Plan& RadioBridge::hold_plan(Vehicle& v, std::uint16_t handle, Plan plan) {
   // Kept to send again on a start, and to name in status the plan a vehicle flies; a vehicle's
   // last kPlansHeld are more than it keeps itself.
   constexpr std::size_t kPlansHeld = 16;
-  if (!v.plans.count(handle)) v.plan_order.push_back(handle);
+  touch_plan(v, handle);
   while (v.plan_order.size() > kPlansHeld) {
     v.plans.erase(v.plan_order.front());
     v.plan_order.pop_front();
@@ -455,45 +467,48 @@ void RadioBridge::on_ack(Vehicle& v, const fw::CommandAckPacket& p, Clock::time_
   v.latency_s = v.latency_s == 0 ? rtt / 2 : 0.8 * v.latency_s + 0.2 * rtt / 2;
   const std::string text = p.body.text[0] ? std::string(p.body.text) : fw::to_string(p.body.reason);
   const auto mode = static_cast<msg::FlightMode>(p.body.mode_after);
-  // The vehicle's own time of answering: its 16 low step bits, next to the last status' count.
-  const std::uint64_t answered_ns = v.epoch_ns ? stamp_of(v, fw::extend_step(p.body.answer_step, 16, v.steps)) : 0;
-  const bool carries_points = a.kind == Answer::kChunk || a.kind == Answer::kLoad || (a.kind == Answer::kStart && a.resent);
-  if (p.body.reason == fw::AckReason::kChunkStored && carries_points) return;
-  const auto plan = v.plans.find(a.handle);
-  if (carries_points && p.body.reason == fw::AckReason::kAnswerLost) {
-    // The vehicle completed the plan long ago and no longer holds the answer: the plan goes again,
-    // once, and the vehicle answers it as it did (the flight core answers a repeat the same).
-    if (plan == v.plans.end() || a.resent) {
-      publish_ack(v, a.kind == Answer::kStart ? a : Answer{Answer::kLoad, a.issuer, a.sequence, 0, a.handle, true, {}},
-                  false, mode, "the vehicle's answer to this plan was lost: send it again");
+  // The vehicle's own time of answering: its 16 low step bits, next to the last status' count
+  // (0 when it gave none, or when they do not fit: it restarted and no status has come since).
+  std::uint64_t answered_ns = 0;
+  if (p.body.has_answer_step && v.epoch_ns) {
+    answered_ns = stamp_of(v, fw::extend_step(p.body.answer_step, 16, v.steps));
+    if (answered_ns > idl::wall_clock_ns() + static_cast<std::uint64_t>(options_.clock_rate * 1e9)) answered_ns = 0;
+  }
+  // What the DDS answer is for: a plan's chunks answer its load (or, sent with a start, the start).
+  const bool plan_part = a.kind == Answer::kChunk || a.kind == Answer::kLoad;
+  const Answer dds = plan_part ? Answer{Answer::kLoad, a.issuer, a.sequence, 0, a.handle, a.resent, {}} : a;
+  const auto key = std::make_tuple(dds.issuer, dds.sequence, dds.kind == Answer::kStart ? dds.start_ns : std::uint64_t{0});
+  if (v.answered.count(key)) return;  // answered already, by another chunk or a failure
+  if (p.body.reason == fw::AckReason::kChunkStored && (plan_part || a.resent)) return;
+  // The plan this answer is about, if the bridge still holds it (the handle is a 16-bit hash: the
+  // DDS identity must match too).
+  const auto held = v.plans.find(a.handle);
+  const Plan* plan = held != v.plans.end() && held->second.issuer == a.issuer && held->second.sequence == a.sequence
+                         ? &held->second
+                         : nullptr;
+  const bool lost = p.body.reason == fw::AckReason::kAnswerLost;
+  if ((plan_part || a.kind == Answer::kStart) &&
+      (lost || (a.kind == Answer::kStart && p.body.reason == fw::AckReason::kPlanUnknown))) {
+    // The vehicle does not hold the plan (it restarted, or loaded others since), or no longer holds
+    // its answer to it: the plan goes again, once, with its start if it has one; the vehicle loads
+    // it, or answers as it did before (the flight core answers a repeat the same).
+    if (plan == nullptr || a.resent || !v.resent.insert(key).second) {
+      publish_ack(v, dds, false, mode,
+                  plan == nullptr ? "the vehicle does not hold this plan (or its answer) and the bridge no longer has it"
+                                  : "the vehicle lost this plan (or its answer) again");
       return;
     }
-    Answer again = a;
+    Answer again = dds;
     again.resent = true;
-    if (again.kind == Answer::kChunk) again.kind = Answer::kLoad;
-    queue_chunks(v, plan->second, again, again.kind == Answer::kStart ? step_of(v, a.start_ns) : 0);
+    queue_chunks(v, *plan, again, again.kind == Answer::kStart ? step_of(v, a.start_ns) : 0);
     return;
   }
-  if (a.kind == Answer::kStart && !a.resent && p.body.reason == fw::AckReason::kPlanUnknown) {
-    // The vehicle does not hold the plan (it restarted, or loaded others since): it goes again
-    // with the start in its chunks, loaded and started at once.
-    if (plan == v.plans.end()) {
-      publish_ack(v, a, false, mode, "the vehicle does not hold this plan and the bridge no longer has it");
-      return;
-    }
-    Answer again = a;
-    again.resent = true;
-    queue_chunks(v, plan->second, again, step_of(v, a.start_ns));
+  if (lost) {
+    // A command executed long ago whose answer the vehicle no longer has: its outcome is unknown.
+    publish_ack(v, dds, false, mode, "executed once, but the vehicle no longer holds its answer", answered_ns);
     return;
   }
-  if (a.kind == Answer::kChunk || a.kind == Answer::kLoad) {
-    // The plan is complete when its last missing chunk arrives, whichever that is: the plan's
-    // answer (loaded or refused) comes on that chunk's sequence.
-    publish_ack(v, {Answer::kLoad, a.issuer, a.sequence, 0, a.handle, a.resent, {}}, p.body.accepted, mode, text,
-                answered_ns);
-    return;
-  }
-  publish_ack(v, a, p.body.accepted, mode, text, answered_ns);
+  publish_ack(v, dds, p.body.accepted, mode, text, answered_ns);
 }
 
 void RadioBridge::housekeeping(Clock::time_point now) {

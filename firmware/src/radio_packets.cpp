@@ -23,7 +23,8 @@ static_assert(kMaxStatusBytes <= kMaxMacInputBytes + kMacBytes, "scratch buffers
 constexpr std::uint8_t kStatusReservedFlags =
     static_cast<std::uint8_t>(~(kStatusFlagFailsafe | kStatusFlagTrajectoryCompleted));
 constexpr std::uint8_t kAckFlagAccepted = 1u << 0;
-constexpr std::uint8_t kAckReservedFlags = static_cast<std::uint8_t>(~kAckFlagAccepted);
+constexpr std::uint8_t kAckFlagAnswerStep = 1u << 1;
+constexpr std::uint8_t kAckReservedFlags = static_cast<std::uint8_t>(~(kAckFlagAccepted | kAckFlagAnswerStep));
 constexpr std::uint8_t kReplacementChar = '?';
 
 // Little-endian writer over a buffer the caller has sized for the whole packet.
@@ -504,11 +505,11 @@ std::size_t encode_body(const AckBody& b, std::uint8_t* out, std::size_t capacit
   if (!valid_mode(b.mode_after) || static_cast<int>(b.reason) >= kAckReasonCount) return 0;
   std::uint8_t scratch[kAckBodyFixedBytes + kMaxAckTextChars];
   Writer w{scratch};
-  w.u8(b.accepted ? kAckFlagAccepted : 0u);
+  w.u8(static_cast<std::uint8_t>((b.accepted ? kAckFlagAccepted : 0u) | (b.has_answer_step ? kAckFlagAnswerStep : 0u)));
   w.u8(static_cast<std::uint8_t>(b.mode_after));
   w.u8(static_cast<std::uint8_t>(b.reason));
   w.u32(b.start_step);
-  w.u16(b.answer_step);
+  w.u16(b.has_answer_step ? b.answer_step : std::uint16_t{0});
   std::uint8_t text[kMaxAckTextChars];
   const std::size_t n = copy_text(b.text, kMaxAckTextChars, text, r);
   w.u8(static_cast<std::uint8_t>(n));
@@ -535,7 +536,9 @@ PacketError decode_body(const std::uint8_t* bytes, std::size_t length, AckBody& 
   b.mode_after = static_cast<FlightMode>(mode);
   b.reason = static_cast<AckReason>(reason);
   b.start_step = r.u32();
+  b.has_answer_step = (flags & kAckFlagAnswerStep) != 0;
   b.answer_step = r.u16();
+  if (!b.has_answer_step && b.answer_step != 0) return PacketError::kOutOfRange;  // one encoding each
   r.u8();  // the text length, read above
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint8_t c = r.u8();

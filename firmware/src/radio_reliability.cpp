@@ -95,6 +95,8 @@ void AnswerCache::expect(std::uint32_t session, std::uint32_t sequence) {
 bool AnswerCache::keep(std::uint32_t session, std::uint32_t sequence, const std::uint8_t* bytes,
                        std::size_t length) {
   Slot& s = slot(sequence);
+  // A late answer must not take the slot of a newer sequence (sessions and sequences only grow).
+  if (s.used && (s.session > session || (s.session == session && s.sequence > sequence))) return false;
   if (length > kMaxAnswerBytes) {
     s.used = false;
     return false;

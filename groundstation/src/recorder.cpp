@@ -74,9 +74,9 @@ std::size_t Recorder::poll() {
       const auto& ts = info.source_timestamp;
       const std::uint64_t publish_ns = static_cast<std::uint64_t>(ts.seconds()) * 1000000000ULL + ts.nanosec();
       file_.write(c.channel_id, c.sequence++, log_ns, publish_ns, raw.bytes.data(), raw.bytes.size());
-      // Status' first member is its key, the vehicle id (u16 after the 4-byte encapsulation
-      // header, whose second byte says the byte order).
-      if (c.topic == idl::kStatusTopic && raw.bytes.size() >= 6) {
+      // Status' first member is its key, the vehicle id: a u16 after the 4-byte encapsulation
+      // header of plain CDR (0x0000 big endian, 0x0001 little; XCDR2's would add a header).
+      if (c.topic == idl::kStatusTopic && raw.bytes.size() >= 6 && raw.bytes[0] == 0 && raw.bytes[1] <= 1) {
         const bool little = raw.bytes[1] & 1;
         vehicles_.insert(static_cast<std::uint16_t>(little ? raw.bytes[4] | raw.bytes[5] << 8
                                                            : raw.bytes[4] << 8 | raw.bytes[5]));

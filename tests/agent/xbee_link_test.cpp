@@ -132,5 +132,60 @@ TEST_F(XbeeLinkTest, APlanCanBeLoadedAndStartedAtOnce) {
   EXPECT_EQ(t.start_stamp_ns(), static_cast<std::uint64_t>(std::llround(900 * kPeriod * 1e9)));
 }
 
+TEST_F(XbeeLinkTest, EachCompletionIsAnsweredOnItsOwnPacketWithTheVehiclesTime) {
+  // The same plan completed twice before the fleet answers (the bridge sent it again): both packets
+  // get an answer, each on its own sequence.
+  chunk(500, 0, 1, 1.0f);
+  const std::uint32_t first = sequence_;
+  chunk(500, 0, 1, 1.0f);
+  const std::uint32_t second = sequence_;
+  msg::Trajectory t;
+  ASSERT_TRUE(link_.take_trajectory(t));
+  msg::CommandAck a;
+  a.vehicle_id(1);
+  a.issuer(t.issuer());
+  a.sequence_number(t.sequence_number());
+  a.accepted(true);
+  a.mode_after(msg::MODE_HOLD);
+  a.reason("loaded");
+  a.answer_stamp_ns(static_cast<std::uint64_t>(std::llround(70000 * kPeriod * 1e9)));  // step 70000
+  last_ack();
+  link_.send_ack(a);
+  auto ack = last_ack();
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->link.sequence, first);
+  EXPECT_EQ(ack->body.reason, fw::AckReason::kPlanLoaded);
+  EXPECT_TRUE(ack->body.has_answer_step);
+  EXPECT_EQ(ack->body.answer_step, 70000u & 0xFFFFu);
+  link_.send_ack(a);
+  ack = last_ack();
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->link.sequence, second);
+  // A third answer has no packet waiting for it: nothing is sent (nor kept in another's place).
+  link_.send_ack(a);
+  EXPECT_FALSE(last_ack());
+  // What the radio layer answers itself carries no step.
+  chunk(600, 0, 1, 0.0f, 500, 0);
+  ack = last_ack();
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->body.reason, fw::AckReason::kPlanUnknown);
+  EXPECT_FALSE(ack->body.has_answer_step);
+}
+
+TEST_F(XbeeLinkTest, AnAuthenticPacketOfAnotherKindIsAnsweredMalformed) {
+  const std::uint8_t body[fw::kAckBodyFixedBytes] = {};
+  send(fw::RadioPacketType::kCommandAck, body, sizeof body);
+  const auto ack = last_ack();
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->link.sequence, sequence_);
+  EXPECT_EQ(ack->body.reason, fw::AckReason::kMalformed);
+  // Its resend gets the same answer, not silence.
+  --sequence_;
+  send(fw::RadioPacketType::kCommandAck, body, sizeof body);
+  const auto again = last_ack();
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->body.reason, fw::AckReason::kMalformed);
+}
+
 }  // namespace
 }  // namespace swarm::agent

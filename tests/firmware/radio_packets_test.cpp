@@ -45,7 +45,7 @@ const Bytes kGoldenStatus = {
 const Bytes kGoldenCommand = {0x01, 0x03, 0x07, 0x00, 0x00, 0xF1, 0x53, 0x65, 0x2A, 0x00, 0x00, 0x00,
                               0x02, 0xDC, 0x05, 0xA0, 0xA1, 0xA2, 0xA3, 0xA4, 0xA5, 0xA6, 0xA7};
 const Bytes kGoldenAck = {0x01, 0x04, 0x07, 0x00, 0x00, 0xF1, 0x53, 0x65, 0x2A, 0x00, 0x00, 0x00,
-                          0x01, 0x02, 0x00, 0x00, 0x00, 0x00, 0x00, 0x34, 0x12, 0x02, 0x6F, 0x6B,
+                          0x03, 0x02, 0x00, 0x00, 0x00, 0x00, 0x00, 0x34, 0x12, 0x02, 0x6F, 0x6B,
                           0xB0, 0xB1, 0xB2, 0xB3, 0xB4, 0xB5, 0xB6, 0xB7};
 const Bytes kGoldenChunk = {
     0x01, 0x05, 0x07, 0x00, 0x00, 0xF1, 0x53, 0x65, 0x2B, 0x00, 0x00, 0x00, 0x34, 0x12, 0x00, 0x00,
@@ -139,6 +139,7 @@ CommandAckPacket typical_ack() {
   p.body.mode_after = FlightMode::kTakeoff;
   p.body.reason = AckReason::kOk;
   p.body.start_step = 0;
+  p.body.has_answer_step = true;
   p.body.answer_step = 0x1234;
   set_text(p.body.text, "ok");
   return p;
@@ -302,6 +303,7 @@ TEST(RadioPackets, GoldenAck) {
   EXPECT_EQ(p.body.mode_after, FlightMode::kTakeoff);
   EXPECT_EQ(p.body.reason, AckReason::kOk);
   EXPECT_EQ(p.body.start_step, 0u);
+  EXPECT_TRUE(p.body.has_answer_step);
   EXPECT_EQ(p.body.answer_step, 0x1234u);
   EXPECT_STREQ(p.body.text, "ok");
   EXPECT_TRUE(tags_equal(p.link.tag, tag_from(0xB0)));
@@ -628,6 +630,20 @@ TEST(RadioPackets, ExtendTelemetryStep) {
   }
 }
 
+TEST(RadioPackets, AnAckWithoutAnAnswerStepHasItZero) {
+  CommandAckPacket p = typical_ack();
+  p.body.has_answer_step = false;  // what the radio layer answers itself
+  CommandAckPacket out;
+  Bytes b = enc(p);
+  ASSERT_EQ(dec(b, out), PacketError::kOk);
+  EXPECT_FALSE(out.body.has_answer_step);
+  EXPECT_EQ(out.body.answer_step, 0u);
+  EXPECT_EQ(b[12], 0x01);
+  EXPECT_EQ(b[19], 0x00);
+  b[19] = 0x01;  // a step without its flag has two encodings: refused
+  EXPECT_EQ(dec(b, out), PacketError::kOutOfRange);
+}
+
 TEST(RadioPackets, ExtendAnAcksSixteenBitStep) {
   EXPECT_EQ(extend_step(0x1234, 16, 0x00051230u), 0x00051234u);
   EXPECT_EQ(extend_step(0xFFF0, 16, 0x00060010u), 0x0005FFF0u);  // a little behind, across a wrap
@@ -638,6 +654,8 @@ TEST(RadioPackets, ExtendAnAcksSixteenBitStep) {
     const std::int32_t offset = static_cast<std::int32_t>(rng() % (1u << 15)) - (1 << 14);
     ASSERT_EQ(extend_step(truth & 0xFFFFu, 16, truth + static_cast<std::uint32_t>(offset)), truth);
   }
+  // Near step 0 a step a little behind wraps below 0: the caller sees a step far in the future.
+  EXPECT_EQ(extend_step(0xFFF0, 16, 5), 0xFFFFFFF0u);
 }
 
 TEST(RadioPackets, StatusEveryFieldAtAndBeyondItsRange) {
@@ -1022,7 +1040,7 @@ TEST(RadioPackets, UnknownEnumsAndReservedBitsAreOutOfRange) {
   for (int bit = 2; bit < 8; ++bit) {
     expect_out_of_range(kGoldenStatus, 9, static_cast<std::uint8_t>(1u << bit), "status flags");
   }
-  for (int bit = 1; bit < 8; ++bit) {
+  for (int bit = 2; bit < 8; ++bit) {
     expect_out_of_range(kGoldenAck, 12, static_cast<std::uint8_t>(1u << bit), "ack flags");
   }
   for (int kind = kRadioCommandKindCount; kind < 256; kind += 5) {

@@ -258,6 +258,22 @@ TEST(AnswerCache, HoldsAWholeWindowOfAnswersAndForgetsWhatFellOutOfIt) {
   EXPECT_EQ(cache.find(kSession, 2, &bytes, &length), AnswerLookup::kFound);
 }
 
+TEST(AnswerCache, ALateAnswerDoesNotTakeTheSlotOfANewerSequence) {
+  AnswerCache cache;
+  const std::uint8_t old_answer = 1, new_answer = 2;
+  cache.expect(kSession, 3);
+  cache.expect(kSession, 3 + kReplayWindow);  // same slot, a window later
+  EXPECT_FALSE(cache.keep(kSession, 3, &old_answer, 1));
+  ASSERT_TRUE(cache.keep(kSession, 3 + kReplayWindow, &new_answer, 1));
+  const std::uint8_t* bytes = nullptr;
+  std::size_t length = 0;
+  ASSERT_EQ(cache.find(kSession, 3 + kReplayWindow, &bytes, &length), AnswerLookup::kFound);
+  EXPECT_EQ(bytes[0], new_answer);
+  // Nor does an answer of an older session.
+  EXPECT_FALSE(cache.keep(kSession - 1, 3 + kReplayWindow, &old_answer, 1));
+  EXPECT_EQ(cache.find(kSession, 3 + kReplayWindow, &bytes, &length), AnswerLookup::kFound);
+}
+
 TEST(AnswerCache, AnAnswerLongerThanAFrameIsNotKept) {
   AnswerCache cache;
   std::uint8_t big[kMaxAnswerBytes + 1] = {};

@@ -10,29 +10,37 @@
 namespace swarm::idl {
 namespace {
 
-// Domains 1-30 are used by no other test (test_domain() hands out 31-100).
-constexpr int kDomain = 7;
-constexpr int kDiscoveryPort = 7400 + 250 * kDomain;
-
+// A domain of 1-30 (test_domain() hands out 31-100, the benches start at 1) whose discovery port
+// this test can hold: nobody else is on it.
 TEST(Participant, ADiscoveryPortHeldByAnotherProgramIsNamed) {
   load_qos_profiles();
-  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
-  ASSERT_GE(fd, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(kDiscoveryPort);
-  a.sin_addr.s_addr = htonl(INADDR_ANY);
-  ASSERT_EQ(::bind(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a), 0) << "port " << kDiscoveryPort << " busy";
+  int fd = -1, domain = 0, port = 0;
+  for (domain = 30; domain >= 1 && fd < 0; --domain) {
+    port = 7400 + 250 * domain;
+    fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+    ASSERT_GE(fd, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<std::uint16_t>(port));
+    a.sin_addr.s_addr = htonl(INADDR_ANY);
+    if (::bind(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0) {
+      ::close(fd);
+      fd = -1;
+    }
+  }
+  ++domain;  // the loop stepped past it
+  ASSERT_GE(fd, 0) << "every discovery port of domains 1-30 is in use";
   try {
-    Participant p(kDomain, "participant test");
+    Participant p(domain, "participant test");
     ADD_FAILURE() << "a participant was created on a domain it cannot discover on";
   } catch (const DdsError& e) {
-    EXPECT_NE(std::string(e.what()).find("discovery port 9150/udp is held"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("discovery port " + std::to_string(port) + "/udp is held"), std::string::npos)
+        << e.what();
   }
   ::close(fd);
   // Once the port is free, and with two participants sharing it, all is well.
-  Participant first(kDomain, "participant test 1");
-  Participant second(kDomain, "participant test 2");
+  Participant first(domain, "participant test 1");
+  Participant second(domain, "participant test 2");
 }
 
 }  // namespace

@@ -150,8 +150,9 @@ TEST_F(RadioPlan, AVehicleThatRestartedGetsThePlanAgainWithItsStart) {
   const auto loaded = answer(0, 15);
   ASSERT_TRUE(loaded) << "the load was not answered";
   ASSERT_TRUE(loaded->accepted()) << loaded->reason();
-  // Answered on the vehicle after it was sent, and before its answer came back here.
-  EXPECT_GT(loaded->answer_stamp_ns(), load_sent_ns);
+  // Stamped with the vehicle's own time, between the send and the answer's return here (less a
+  // vehicle a little behind the clock on a loaded machine: its stamp is its last control step's).
+  EXPECT_GT(loaded->answer_stamp_ns(), load_sent_ns - 100'000'000ull);
   EXPECT_LT(loaded->answer_stamp_ns(), idl::wall_clock_ns());
 
   // The vehicle restarts: it forgets the plan (and is on the ground again).

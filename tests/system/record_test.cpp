@@ -266,7 +266,6 @@ TEST(Record, AfterKillMinusNineEverythingOlderThanOneSecondIsReadable) {
   EXPECT_GT(messages_per_topic(j)["swarm/telemetry"], 80);  // ~3 s of two vehicles at 20 Hz
 }
 
-// The vehicle's own log: one record per control step, every field decoded with the stored IDL.
 // What a launch waits for before its mission: the ready file appears once every named vehicle has
 // a status in the recording, and not while one of them is missing.
 TEST(Record, TheReadyFileWaitsForEveryNamedVehicle) {
@@ -294,9 +293,16 @@ TEST(Record, TheReadyFileWaitsForEveryNamedVehicle) {
   // The file behind the ready file does hold both vehicles' status.
   const nlohmann::json j = read_back(file);
   ASSERT_TRUE(j.is_object());
-  EXPECT_GT(messages_per_topic(j)["swarm/status"], 1);
+  std::map<int, std::string> topic_of;
+  for (const auto& c : j["channels"]) topic_of[c["id"].get<int>()] = c["topic"].get<std::string>();
+  std::set<int> with_status;
+  for (const auto& m : j["messages"]) {
+    if (topic_of[m["channel_id"].get<int>()] == "swarm/status") with_status.insert(m["decoded"]["vehicle_id"].get<int>());
+  }
+  EXPECT_EQ(with_status, (std::set<int>{1, 2}));
 }
 
+// The vehicle's own log: one record per control step, every field decoded with the stored IDL.
 TEST(Record, AVehicleLogsEveryControlStep) {
   const auto dir = temp_dir();
   const std::string file = (dir / "vehicle.mcap").string();

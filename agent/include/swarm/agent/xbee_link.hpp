@@ -113,7 +113,7 @@ class XbeeLink : public FleetLink {
   std::deque<std::uint16_t> loaded_order_;
   // The fleet's answer to a trajectory goes to the radio packet that completed or started it:
   // by (plan handle, start stamp).
-  std::map<std::pair<std::uint16_t, std::uint64_t>, RadioRef> trajectory_refs_;
+  std::map<std::pair<std::uint16_t, std::uint64_t>, std::deque<RadioRef>> trajectory_refs_;
 
   // Acks first, then status, telemetry with what is left (firmware/link_budget.hpp).
   fw::LinkBudgetConfig budget_config_;

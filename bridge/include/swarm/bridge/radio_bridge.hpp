@@ -110,6 +110,7 @@ class RadioBridge {
     std::map<std::uint32_t, Answer> in_flight;
     std::map<std::tuple<std::uint64_t, std::uint32_t, std::uint64_t>, msg::CommandAck> answered;
     std::set<std::tuple<std::uint64_t, std::uint32_t, std::uint64_t>> pending;
+    std::set<std::tuple<std::uint64_t, std::uint32_t, std::uint64_t>> resent;  // plans sent again
     std::map<std::uint16_t, Plan> plans;  // by handle: the last kPlansHeld
     std::deque<std::uint16_t> plan_order;
     idl::dds::DataWriter* status_writer = nullptr;
@@ -126,6 +127,7 @@ class RadioBridge {
   void command(Vehicle& v, const msg::Command& c);
   void trajectory(Vehicle& v, const msg::Trajectory& t);
   const Plan& hold_plan(Vehicle& v, std::uint16_t handle, Plan plan);
+  void touch_plan(Vehicle& v, std::uint16_t handle);
   // Queues the plan's chunks (with the start step: load and start at once); false, with the load
   // or start refused, if a point cannot be sent.
   bool queue_chunks(Vehicle& v, const Plan& plan, Answer a, std::uint32_t start_step);

@@ -345,13 +345,15 @@ struct CommandPacket {
 // ---- Command ack (vehicle -> bridge) -----------------------------------------------------------
 //
 // 30 bytes + reason text (<= 54), so 30..84: reliable prefix, body
-//   [12] flags: bit 0 accepted, bits 1..7 zero   [13] mode after (0..8)   [14] reason (AckReason)
+//   [12] flags: bit 0 accepted, bit 1 answer step given, bits 2..7 zero
+//   [13] mode after (0..8)   [14] reason (AckReason)
 //   [15..18] start step (u32): for a chunk that started a plan, the step it will begin at;
 //            0 for commands and loads (the DDS trajectory_start_ns 0 / non-0 distinction)
-//   [19..20] answer step: the low 16 bits of the control step the vehicle answered on (the bridge
-//            restores the rest with extend_step() against the last status: 65536 steps of 11.4 ms
-//            are 12 minutes), so that the time from the ground station to the vehicle is known
-//            one way, not only as half a round trip
+//   [19..20] answer step: the low 16 bits of the control step the flight modes answered on (0
+//            when not given: an answer of the radio layer itself, e.g. a chunk stored). The bridge
+//            restores the rest with extend_step() against the last status, exact within +-32768
+//            steps (6 minutes at 11.4 ms), so that the time from the ground station to the vehicle
+//            is known one way, not only as half a round trip
 //   [21] text length (0..54), then printable ASCII
 // then the tag (MacDomain::kAck over mac_span). Answers the (session, sequence) of the command or
 // chunk; the bridge maps that back to the DDS issuer and sequence it sent it for.
@@ -390,6 +392,7 @@ struct AckBody {
   FlightMode mode_after = FlightMode::kDisarmed;
   AckReason reason = AckReason::kOk;
   std::uint32_t start_step = 0;
+  bool has_answer_step = false;
   std::uint16_t answer_step = 0;  // low 16 bits of the vehicle's control step when it answered
   // NUL-terminated; encode truncates to kMaxAckTextChars and replaces non-printables with '?'
   // (both counted as saturated).

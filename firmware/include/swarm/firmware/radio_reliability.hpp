@@ -145,7 +145,8 @@ class AnswerCache {
  public:
   // (session, sequence) was passed to execution (CommandVerdict::kExecute).
   void expect(std::uint32_t session, std::uint32_t sequence);
-  // Keeps the answer sent for (session, sequence); false (nothing kept) if it is too long.
+  // Keeps the answer sent for (session, sequence); false (nothing kept) if it is too long, or if
+  // its slot already belongs to a newer sequence (this one has left the window).
   bool keep(std::uint32_t session, std::uint32_t sequence, const std::uint8_t* bytes, std::size_t length);
   AnswerLookup find(std::uint32_t session, std::uint32_t sequence, const std::uint8_t** bytes,
                     std::size_t* length) const;
