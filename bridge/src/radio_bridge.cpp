@@ -44,6 +44,11 @@ std::uint16_t plan_handle(std::uint64_t issuer, std::uint32_t sequence) {
   return v == 0 ? 1 : v;
 }
 
+// Chunks of at most kTrajectoryPointsPerChunk points a plan of `points` points travels in.
+std::size_t chunks_for(std::size_t points) {
+  return (points + fw::kTrajectoryPointsPerChunk - 1) / fw::kTrajectoryPointsPerChunk;
+}
+
 std::vector<std::uint8_t> payload_of(fw::RadioPacketType type, const std::uint8_t* body, std::size_t n) {
   std::vector<std::uint8_t> p(n + 1);
   p[0] = static_cast<std::uint8_t>(type);
@@ -172,7 +177,7 @@ void RadioBridge::trajectory(Vehicle& v, const msg::Trajectory& t) {
                       found->second.sequence == t.sequence_number();
     const std::size_t held_points = held ? found->second.points.size() : points;
     start.chunk_count = static_cast<std::uint16_t>(
-        std::max<std::size_t>(1, (held_points + fw::kTrajectoryPointsPerChunk - 1) / fw::kTrajectoryPointsPerChunk));
+        std::max<std::size_t>(1, chunks_for(held_points)));
     start.start_step = step_of(v, t.start_stamp_ns());
     start.point_count = 0;
     std::uint8_t buf[fw::kMaxReliableBodyBytes];
@@ -192,8 +197,7 @@ void RadioBridge::trajectory(Vehicle& v, const msg::Trajectory& t) {
     return;
   }
   a.kind = Answer::kLoad;
-  if (points == 0 || (points + fw::kTrajectoryPointsPerChunk - 1) / fw::kTrajectoryPointsPerChunk >
-                         static_cast<std::size_t>(fw::kMaxTrajectoryChunks)) {
+  if (points == 0 || chunks_for(points) > static_cast<std::size_t>(fw::kMaxTrajectoryChunks)) {
     publish_ack(v, a, false, msg::MODE_DISARMED, "the plan has no points, or too many for the radio");
     return;
   }
@@ -220,7 +224,7 @@ const RadioBridge::Plan& RadioBridge::hold_plan(Vehicle& v, std::uint16_t handle
 
 bool RadioBridge::queue_chunks(Vehicle& v, const Plan& plan, Answer a, std::uint32_t start_step) {
   const std::size_t points = plan.points.size();
-  const auto chunks = static_cast<std::uint16_t>((points + fw::kTrajectoryPointsPerChunk - 1) / fw::kTrajectoryPointsPerChunk);
+  const auto chunks = static_cast<std::uint16_t>(chunks_for(points));
   std::vector<Queued> parts;
   std::uint8_t buf[fw::kMaxReliableBodyBytes];
   for (std::uint16_t c = 0; c < chunks; ++c) {
@@ -269,7 +273,7 @@ void RadioBridge::publish_ack(Vehicle& v, const Answer& a, bool accepted, msg::F
   ack.trajectory_start_ns(a.kind == Answer::kStart ? a.start_ns : 0);
   ack.answer_stamp_ns(answer_stamp_ns);
   ack_->write(&ack);
-  const auto key = std::make_tuple(a.issuer, a.sequence, a.kind == Answer::kStart ? a.start_ns : std::uint64_t{0});
+  const AnswerKey key = a.key();
   v.pending.erase(key);
   v.answered[key] = ack;
 }
@@ -306,7 +310,7 @@ std::vector<RadioOut> RadioBridge::due(Clock::time_point now, std::size_t room) 
           // find it answered).
           Answer a = f->second;
           if (a.kind == Answer::kChunk) a.kind = Answer::kLoad;
-          const auto key = std::make_tuple(a.issuer, a.sequence, a.kind == Answer::kStart ? a.start_ns : std::uint64_t{0});
+          const AnswerKey key = a.key();
           if (!v.answered.count(key)) {
             publish_ack(v, a, false, msg::MODE_DISARMED,
                         "no answer over the radio after " + std::to_string(options_.retry.max_attempts) + " sends");
@@ -477,7 +481,7 @@ void RadioBridge::on_ack(Vehicle& v, const fw::CommandAckPacket& p, Clock::time_
   // What the DDS answer is for: a plan's chunks answer its load (or, sent with a start, the start).
   const bool plan_part = a.kind == Answer::kChunk || a.kind == Answer::kLoad;
   const Answer dds = plan_part ? Answer{Answer::kLoad, a.issuer, a.sequence, 0, a.handle, a.resent, {}} : a;
-  const auto key = std::make_tuple(dds.issuer, dds.sequence, dds.kind == Answer::kStart ? dds.start_ns : std::uint64_t{0});
+  const AnswerKey key = dds.key();
   if (v.answered.count(key)) return;  // answered already, by another chunk or a failure
   if (p.body.reason == fw::AckReason::kChunkStored && (plan_part || a.resent)) return;
   // The plan this answer is about, if the bridge still holds it (the handle is a 16-bit hash: the

@@ -82,6 +82,8 @@ class RadioBridge {
   const VehicleCounters* counters(std::uint16_t id) const;
 
  private:
+  // A DDS command or trajectory sample as answered: issuer, sequence, and for a start its stamp.
+  using AnswerKey = std::tuple<std::uint64_t, std::uint32_t, std::uint64_t>;
   // What a radio sequence answers on DDS.
   struct Answer {
     enum Kind { kCommand, kChunk, kLoad, kStart } kind = kCommand;
@@ -91,6 +93,7 @@ class RadioBridge {
     std::uint16_t handle = 0;         // trajectories: the plan's radio handle
     bool resent = false;              // a plan sent again (the vehicle lost it or its answer)
     Clock::time_point first_sent{};
+    AnswerKey key() const { return {issuer, sequence, kind == kStart ? start_ns : 0}; }
   };
   // A plan sent to a vehicle, kept to send again to a vehicle that lost it.
   struct Plan {
@@ -108,9 +111,9 @@ class RadioBridge {
     fw::RetryQueue queue;
     std::deque<Queued> backlog;  // waiting for room in the queue
     std::map<std::uint32_t, Answer> in_flight;
-    std::map<std::tuple<std::uint64_t, std::uint32_t, std::uint64_t>, msg::CommandAck> answered;
-    std::set<std::tuple<std::uint64_t, std::uint32_t, std::uint64_t>> pending;
-    std::set<std::tuple<std::uint64_t, std::uint32_t, std::uint64_t>> resent;  // plans sent again
+    std::map<AnswerKey, msg::CommandAck> answered;
+    std::set<AnswerKey> pending;
+    std::set<AnswerKey> resent;  // plans sent again
     std::map<std::uint16_t, Plan> plans;  // by handle: the last kPlansHeld
     std::deque<std::uint16_t> plan_order;
     idl::dds::DataWriter* status_writer = nullptr;
