@@ -112,7 +112,7 @@ bool AnswerCache::keep(std::uint32_t session, std::uint32_t sequence, const std:
 
 AnswerLookup AnswerCache::find(std::uint32_t session, std::uint32_t sequence, const std::uint8_t** bytes,
                                std::size_t* length) const {
-  const Slot& s = slots_[sequence % kReplayWindow];
+  const Slot& s = slot(sequence);
   if (!s.used || s.session != session || s.sequence != sequence) return AnswerLookup::kLost;
   if (!s.answered) return AnswerLookup::kPending;
   *bytes = s.bytes;

@@ -135,6 +135,12 @@ class Launch {
   std::string radio_links_;  // their devices' stable names
   std::string record_file_;
   std::string record_ready_;  // the recorder's ready file ("": not recording)
+  bool recorder_ready_ = true;  // it exists (once it does, it is not looked for again)
+  bool recorder_ready() {
+    std::error_code ec;
+    if (!recorder_ready_) recorder_ready_ = std::filesystem::exists(record_ready_, ec);
+    return recorder_ready_;
+  }
   std::unique_ptr<idl::Participant> participant_;
   std::unique_ptr<SwarmView> view_;
   std::unique_ptr<Commander> commander_;
@@ -268,8 +274,7 @@ void Launch::draw(bool force) {
   // Off a terminal the table is a periodic snapshot in the log, not an animation.
   next_draw_ = now + std::chrono::duration_cast<clock_type::duration>(
                          std::chrono::duration<double>(tty_ ? o_.refresh_s : 10.0));
-  std::error_code ec;
-  const bool recorder_waits = !record_ready_.empty() && !std::filesystem::exists(record_ready_, ec);
+  const bool recorder_waits = !recorder_ready();
   const std::string progress = !discovered_ ? fmt::format("discovering: {}/{} vehicles seen{}", view_->with_status(),
                                                           s_.vehicles.size(), recorder_waits ? ", recorder starting" : "")
                                : !s_.mission.empty() ? mission_->progress()
@@ -321,6 +326,7 @@ int Launch::run() {
       std::string ids;
       for (std::uint16_t id : s_.ids()) ids += (ids.empty() ? "" : ",") + std::to_string(id);
       record_ready_ = log_dir_ + "/recorder.ready";
+      recorder_ready_ = false;
       std::filesystem::remove(record_ready_, ec);
       recorder_.spawn({self_ec ? "swarm-gs" : self.string(), "--domain", std::to_string(domain_), "record",
                        record_file_, "--ready-file", record_ready_, "--ready-vehicles", ids},
@@ -384,8 +390,7 @@ int Launch::run() {
               it->second.state() == VehicleState::kOk;
       }
       // A recorded mission waits for the recording to hold every vehicle too.
-      const bool recording = record_ready_.empty() || std::filesystem::exists(record_ready_, ec);
-      if (all && recording) {
+      if (all && recorder_ready()) {
         discovered_ = true;
         events_.info(fmt::format("all {} vehicles discovered after {:.2f} s", ids.size(), wall_s));
         flight_started_s_ = sim_now();

@@ -136,7 +136,7 @@ class CommandGate {
 inline constexpr std::size_t kMaxAnswerBytes = static_cast<std::size_t>(kMaxRfPayloadBytes);
 
 enum class AnswerLookup : std::uint8_t {
-  kFound,    // send bytes() again
+  kFound,    // send the bytes find() points at again
   kPending,  // executed, answer not given yet: nothing to send
   kLost,     // nothing kept for it (an answer longer than kMaxAnswerBytes, or a session moved on)
 };
@@ -161,6 +161,7 @@ class AnswerCache {
     std::uint8_t bytes[kMaxAnswerBytes] = {};
   };
   Slot& slot(std::uint32_t sequence) { return slots_[sequence % kReplayWindow]; }
+  const Slot& slot(std::uint32_t sequence) const { return slots_[sequence % kReplayWindow]; }
   Slot slots_[kReplayWindow];
 };
 
