@@ -3,6 +3,7 @@ find_package(benchmark REQUIRED)
 add_executable(bench_flight_core flight_core_bench.cpp)
 target_link_libraries(bench_flight_core PRIVATE swarm_agent_lib benchmark::benchmark swarm_warnings)
 target_compile_definitions(bench_flight_core PRIVATE SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(bench_flight_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 add_executable(bench_swarm_dds swarm_dds_bench.cpp)
 target_link_libraries(bench_swarm_dds PRIVATE swarm_gs_lib swarm_warnings)
@@ -18,3 +19,8 @@ add_executable(bench_radio radio_bench.cpp)
 target_link_libraries(bench_radio PRIVATE swarm_gs_lib nlohmann_json::nlohmann_json swarm_warnings)
 target_compile_definitions(bench_radio PRIVATE SWARM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(bench_radio swarm-agent swarm-gs swarm-bridge)
+
+# Writes tests/firmware/data/qp_corpus.txt (see qp_corpus.hpp).
+add_executable(qp_corpus_dump qp_corpus_dump.cpp)
+target_link_libraries(qp_corpus_dump PRIVATE swarm_agent_lib swarm_warnings)
+target_compile_definitions(qp_corpus_dump PRIVATE SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

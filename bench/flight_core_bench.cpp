@@ -1,10 +1,21 @@
 // Speed targets of the flight core and the lock-step simulation:
 //   one control step (filter + governor + MPC for x, y, z): median <= 2 us on the host;
 //   the 92 s circle experiment simulated in <= 0.1 s wall.
+//   the box QP, warm-started as in flight, on the corpus of the shipped experiments' QPs: timings of
+//   the common case (no bound active) and of the constrained instances, median / p99 / worst.
 // Run: build/bin/bench_flight_core --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+//      build/bin/bench_flight_core --qp            (QP timings per instance, and the iteration sweep)
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <random>
 #include <vector>
+
+#include "qp_corpus.hpp"
 
 #include "swarm/agent/experiment.hpp"
 #include "swarm/agent/sim_vehicle.hpp"
@@ -74,6 +85,102 @@ void BM_CircleExperiment(benchmark::State& state) {
 }
 BENCHMARK(BM_CircleExperiment)->Unit(benchmark::kMillisecond)->Iterations(5);
 
+// Per-instance solve times on the corpus, each instance solved from its recorded warm start, best
+// of 200 repetitions (the instance's own cost, without the machine's noise).
+void qp_timings() {
+  const qp_corpus::Corpus data =
+      qp_corpus::read(std::string(kSource) + "/tests/firmware/data/qp_corpus.txt");
+  std::map<std::string, fw::BoxQpSolver<qp_corpus::kN>> solvers;
+  for (const auto& [kind, h] : data.hessian) solvers[kind].init(h, fw::MpcConfig{}.qp_tolerance);
+  std::vector<double> common, constrained;
+  std::vector<int> constrained_iterations;
+  for (const qp_corpus::Instance& q : data.instances) {
+    const auto& s = solvers.at(q.kind);
+    const qp_corpus::Vec& lo = data.lower.at(q.kind);
+    const qp_corpus::Vec& hi = data.upper.at(q.kind);
+    double best = 1e9;
+    fw::QpStats stats;
+    for (int r = 0; r < 200; ++r) {
+      qp_corpus::Vec x = q.warm;
+      const auto t0 = std::chrono::steady_clock::now();
+      stats = s.solve(q.c, lo, hi, x, fw::kDefaultQpIterationCap);
+      benchmark::DoNotOptimize(x);
+      const auto t1 = std::chrono::steady_clock::now();
+      best = std::min(best, std::chrono::duration<double, std::micro>(t1 - t0).count());
+    }
+    if (stats.active_lower + stats.active_upper == 0 && stats.iterations == 1) {
+      common.push_back(best);
+    } else {
+      constrained.push_back(best);
+      constrained_iterations.push_back(stats.iterations);
+    }
+  }
+  auto report = [](const char* what, std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const auto at = [&](double p) { return v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1))]; };
+    std::printf("%-44s %5zu instances: median %6.2f us, p99 %6.2f us, worst %6.2f us\n", what, v.size(),
+                at(0.5), at(0.99), v.back());
+  };
+  report("QP, common case (no bound, one iteration)", common);
+  report("QP, constrained (a bound active or >1 it.)", constrained);
+  std::sort(constrained_iterations.begin(), constrained_iterations.end());
+  std::printf("constrained instances' iterations: median %d, max %d\n",
+              constrained_iterations[constrained_iterations.size() / 2], constrained_iterations.back());
+}
+
+// The distribution the iteration cap is chosen from: 200,000 random saturating problems on the
+// flight Hessians (optimum 1x to 100x the box's half-width beyond its centre), half from a cold
+// start, half from a random feasible warm start.
+void qp_sweep() {
+  const qp_corpus::Corpus data =
+      qp_corpus::read(std::string(kSource) + "/tests/firmware/data/qp_corpus.txt");
+  std::mt19937 rng(1);
+  std::map<int, long> histogram;
+  long not_optimal = 0, total = 0;
+  for (const auto& [kind, h] : data.hessian) {
+    fw::BoxQpSolver<qp_corpus::kN> s;
+    s.init(h, fw::MpcConfig{}.qp_tolerance);
+    const qp_corpus::Vec& lo = data.lower.at(kind);
+    const qp_corpus::Vec& hi = data.upper.at(kind);
+    const qp_corpus::Vec mid = 0.5f * (lo + hi), half = 0.5f * (hi - lo);
+    std::uniform_real_distribution<float> unit(-1, 1);
+    const float reaches[] = {1, 2, 3, 5, 10, 100};
+    for (int k = 0; k < 100000; ++k) {
+      qp_corpus::Vec x0, warm;
+      for (int i = 0; i < qp_corpus::kN; ++i) x0[i] = mid[i] + reaches[k % 6] * half[i] * unit(rng);
+      const qp_corpus::Vec c = -(s.hessian() * x0);
+      for (int i = 0; i < qp_corpus::kN; ++i) warm[i] = fw::clamp(mid[i] + 1.2f * half[i] * unit(rng), lo[i], hi[i]);
+      qp_corpus::Vec x = k % 2 ? warm : qp_corpus::Vec(qp_corpus::Vec::Zero());
+      const fw::QpStats stats = s.solve(c, lo, hi, x, 1000);
+      ++histogram[stats.iterations];
+      ++total;
+      not_optimal += !stats.converged();
+    }
+  }
+  long seen = 0;
+  int p99 = 0;
+  for (const auto& [it, n] : histogram) {
+    seen += n;
+    if (p99 == 0 && seen >= total * 99 / 100) p99 = it;
+  }
+  std::printf("iteration sweep: %ld random saturating problems, p99 %d, max %d iterations (cap %d); "
+              "%ld not certified optimal\n", total, p99, histogram.rbegin()->first,
+              fw::kDefaultQpIterationCap, not_optimal);
+}
+
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--qp") == 0) {
+      qp_timings();
+      qp_sweep();
+      return 0;
+    }
+  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 2;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -3,6 +3,7 @@ add_library(swarm_firmware STATIC
   src/axis_model.cpp
   src/kalman_filter.cpp
   src/governor.cpp
+  src/box_qp.cpp
   src/mpc.cpp
   src/pid.cpp
   src/flight_modes.cpp

@@ -253,6 +253,8 @@ ExperimentResult run_experiment(const ExperimentSpec& spec, fw::ControllerKind c
         qp_sum += out.axis[a].qp.iterations;
         ++qp_n;
         r.qp_iterations_max = std::max<int>(r.qp_iterations_max, out.axis[a].qp.iterations);
+        r.qp_residual_max = std::max<double>(r.qp_residual_max, out.axis[a].qp.residual);
+        if (!out.axis[a].qp.converged()) ++r.qp_not_optimal;
       }
     }
     if (spec.wind.fan && t >= spec.wind.fan_start_s - 2 && t < spec.wind.fan_stop_s) {

@@ -52,7 +52,9 @@ nlohmann::json to_json(const ExperimentResult& r) {
                              : nlohmann::json(nullptr);
   j["disturbance"] = d;
   j["qp"] = {{"iterations_mean", round_to(r.qp_iterations_mean, 3)},
-             {"iterations_max", r.qp_iterations_max}};
+             {"iterations_max", r.qp_iterations_max},
+             {"residual_max", round_to(r.qp_residual_max, 4)},
+             {"not_optimal", r.qp_not_optimal}};
   return j;
 }
 

@@ -222,9 +222,8 @@ void Fleet::publish_status() {
     }
     std::uint32_t health = link_.duplicate(m.id) ? msg::kHealthDuplicateId : 0;
     if (m.last) {
-      for (const fw::AxisReport& a : m.last->axis) {
-        if (a.qp.iterations > 0 && !a.qp.converged) health |= msg::kHealthQpNotConverged;
-      }
+      if (m.last->qp_not_certified) health |= msg::kHealthQpNotConverged;
+      if (m.last->qp_refused) health |= msg::kHealthQpRefused;
     }
     s.health(health);
     s.failsafe(core.mode() == fw::FlightMode::kEmergencyLand);

@@ -119,8 +119,8 @@ VehicleConfig read_vehicle(const idl::ConfigNode& root) {
                       "block lengths add up to " + std::to_string(total) +
                           " steps, horizon_steps is " + std::to_string(shape.horizon_steps));
   }
-  // Fewer than 2 per variable can leave a warm-started bound that should be released stuck.
-  shape.max_iterations = mpc.integer("max_iterations", 2 * fw::kBlocks + 2, 2 * fw::kBlocks, 1000);
+  // A backstop: the QP terminates on its own, and an answer the cap cuts short is flagged.
+  shape.max_iterations = mpc.integer("max_iterations", fw::MpcConfig{}.max_iterations, 1, 1000);
   c.mpc_horizontal = shape;
   c.mpc_horizontal.input_min = -300;
   c.mpc_horizontal.input_max = 300;

@@ -48,7 +48,7 @@ void VehicleLogWriter::append(std::uint16_t id, std::uint64_t stamp_ns, const fw
     l.qp_residual(r.qp.residual);
     l.qp_active_lower(r.qp.active_lower);
     l.qp_active_upper(r.qp.active_upper);
-    l.qp_converged(r.qp.converged);
+    l.qp_converged(r.qp.converged());
   }
   log.yaw_rad(out.yaw_rad);
   log.yaw_rate_command_rad_s(out.yaw_rate_rad_s);

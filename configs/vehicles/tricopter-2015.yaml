@@ -44,7 +44,8 @@ governor:                   # input governor (thesis ch. 7.2.1)
 mpc:                        # thesis ch. 5, 7.2.3
   horizon_steps: 200        # [steps] 2.28 s
   blocks: [1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 10, 10, 10, 10, 10, 10, 10, 10, 10, 100]  # steps per variable
-  max_iterations: 42        # active-set iterations per solve (bound on the solve time; >= 40)
+  max_iterations: 60        # cap on the QP's dual active-set iterations per solve (1..1000; a backstop
+                            # above the 48 measured at worst, see the README; a capped answer is flagged)
   horizontal:
     position_weight: 10.0   # Q [1/m^2 per step]
     terminal_weight: 100.0  # S [1/m^2] on the last step

@@ -126,6 +126,7 @@ void FlightCore::ground_state() {
     kf_[a].set_state(x);
     out_.axis[a].reference_m = x[kPos];
     out_.axis[a].qp = QpStats{};
+    out_.axis[a].fallback = MpcFallback::kNone;
     out_.input[a] = 0;
   }
   out_.input[2] = config_->mpc_altitude.input_min;  // motors at idle
@@ -171,6 +172,7 @@ void FlightCore::control(const ReferenceWindow& raw) {
     if (config_->controller == ControllerKind::kMpc) {
       const MpcSolution s = mpc_[a].solve(tables_->mpc(a), x, governed_.pos[a]);
       r.qp = s.qp;
+      r.fallback = s.fallback;
       out_.input[a] = s.input;
     } else {
       const HorizonVec& g = governed_.pos[a];
@@ -184,6 +186,7 @@ void FlightCore::control(const ReferenceWindow& raw) {
       out_.input[a] = pid_[a].step(a == 2 ? config_->pid_altitude : config_->pid_horizontal,
                                    config_->period_s, in);
       r.qp = QpStats{};
+      r.fallback = MpcFallback::kNone;
     }
   }
 }
@@ -211,9 +214,15 @@ const CoreOutput& FlightCore::step(const SensorSample& sample, const ReferenceWi
       request(ModeRequest::kLandingComplete);
     }
   }
+  out_.qp_not_certified = out_.qp_refused = false;
   for (int a = 0; a < kAxes; ++a) {
     out_.axis[a].estimate = kf_[a].state();
     out_.axis[a].input = out_.input[a];
+    const QpStats& qp = out_.axis[a].qp;
+    if (out_.axis[a].fallback != MpcFallback::kNone) out_.qp_refused = true;
+    if (qp.status == QpStatus::kIterationLimit || qp.status == QpStatus::kImprecise) {
+      out_.qp_not_certified = true;
+    }
   }
   out_.mode = modes_.mode();
   return out_;

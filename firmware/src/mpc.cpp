@@ -9,8 +9,18 @@ const char* to_string(MpcBuildError e) {
     case MpcBuildError::kBadBlocks: return "move blocks must be 1..20 positive lengths adding up to the horizon";
     case MpcBuildError::kBadWeights: return "weights must be finite, Q and S >= 0, P > 0";
     case MpcBuildError::kBadBounds: return "input_min must be below input_max";
+    case MpcBuildError::kBadTolerance: return "the QP's tolerance must be positive";
     case MpcBuildError::kNotPositiveDefinite:
       return "QP Hessian is not positive definite in float32: raise input_weight or check the model";
+  }
+  return "unknown";
+}
+
+const char* to_string(MpcFallback f) {
+  switch (f) {
+    case MpcFallback::kNone: return "none";
+    case MpcFallback::kShiftedPlan: return "shifted plan";
+    case MpcFallback::kSteadyInput: return "steady input";
   }
   return "unknown";
 }
@@ -70,13 +80,14 @@ MpcBuildError MpcTables::build(const AxisModel& model, const MpcConfig& config) 
       !(config.input_min < config.input_max)) {
     return MpcBuildError::kBadBounds;
   }
+  if (!finite(config.qp_tolerance) || !(config.qp_tolerance > 0)) return MpcBuildError::kBadTolerance;
   horizon_steps = config.horizon_steps;
   block_count = config.block_count;
   max_iterations = config.max_iterations;
 
   Real cumulative[kHorizon];
   impulse_sums(model, cumulative);
-  int block_start[kBlocks + 1] = {};
+  for (int j = 0; j <= kBlocks; ++j) block_start[j] = 0;
   for (int j = 0; j < block_count; ++j) block_start[j + 1] = block_start[j] + config.block_lengths[j];
 
   // Augmented free response: x_aug = (x, 1), A_aug = [A d; 0 1].
@@ -108,6 +119,7 @@ MpcBuildError MpcTables::build(const AxisModel& model, const MpcConfig& config) 
   const Real per_accel = (Real(1) - model.params.lag_pole) / model.params.input_gain;
   k_ss[kAccDisturbance] = -per_accel;
   k_ss[kStates] = -model.params.accel_offset_m_s2 * per_accel;
+  steady_input = k_ss;
   for (int j = 0; j < kBlocks; ++j) {
     if (j < block_count) {
       h(j, j) += config.input_weight * Real(config.block_lengths[j]);
@@ -121,19 +133,69 @@ MpcBuildError MpcTables::build(const AxisModel& model, const MpcConfig& config) 
       upper[j] = 0;
     }
   }
-  if (!qp.init(h)) return MpcBuildError::kNotPositiveDefinite;
+  if (!qp.init(h, config.qp_tolerance)) return MpcBuildError::kNotPositiveDefinite;
   return MpcBuildError::kNone;
 }
 
-MpcSolution AxisMpc::solve(const MpcTables& tables, const StateVec& x, const HorizonVec& reference) {
+BlockVec AxisMpc::linear_term(const MpcTables& tables, const StateVec& x,
+                              const HorizonVec& reference) {
   Eigen::Matrix<Real, kAugStates, 1> xa;
   xa.head<kStates>() = x;
   xa[kStates] = 1;
   BlockVec c = tables.f * xa;
   c.noalias() -= tables.gw * reference;
+  return c;
+}
+
+MpcSolution AxisMpc::solve(const MpcTables& tables, const StateVec& x, const HorizonVec& reference) {
+  const BlockVec c = linear_term(tables, x, reference);
+  const QpStats qp = tables.qp.solve(c, tables.lower, tables.upper, plan_, tables.max_iterations);
+  if (qp.refused()) return fall_back(tables, x, qp);
+  stale_steps_ = 0;
   MpcSolution out;
-  out.qp = tables.qp.solve(c, tables.lower, tables.upper, plan_, tables.max_iterations);
+  out.qp = qp;
   out.input = plan_[0];
+  return out;
+}
+
+MpcSolution AxisMpc::fall_back(const MpcTables& tables, const StateVec& x, QpStats qp) {
+  MpcSolution out;
+  out.qp = qp;
+  const Real lo = tables.lower[0], hi = tables.upper[0];
+  const bool box_usable = lo == lo && hi == hi && lo <= hi;
+  bool plan_usable = box_usable && stale_steps_ < tables.horizon_steps && plan_.allFinite();
+  for (int j = 0; plan_usable && j < tables.block_count; ++j) {
+    plan_usable = plan_[j] >= tables.lower[j] && plan_[j] <= tables.upper[j];
+  }
+  if (plan_usable) {
+    // One control step later, block j starts where step block_start[j] + 1 of the old plan was.
+    BlockVec shifted = plan_;
+    int from = 0;
+    for (int j = 0; j < tables.block_count; ++j) {
+      const int step = tables.block_start[j] + 1;
+      while (from + 1 < tables.block_count && tables.block_start[from + 1] <= step) ++from;
+      shifted[j] = plan_[from];
+    }
+    plan_ = shifted;
+    ++stale_steps_;
+    out.input = plan_[0];
+    out.fallback = MpcFallback::kShiftedPlan;
+    return out;
+  }
+  // The disturbance-cancelling input; without a finite disturbance estimate, the constant part
+  // (gravity) alone.
+  Real u = tables.steady_input[kAccDisturbance] * x[kAccDisturbance] + tables.steady_input[kStates];
+  if (!(u - u == 0)) u = tables.steady_input[kStates];
+  if (!(u - u == 0)) u = 0;
+  if (box_usable) {
+    u = clamp(u, lo, hi);
+  } else {
+    u = 0;
+  }
+  out.input = u;
+  out.fallback = MpcFallback::kSteadyInput;
+  plan_.setConstant(u);
+  stale_steps_ = tables.horizon_steps;  // a constant is no plan: the next fallback recomputes u
   return out;
 }
 

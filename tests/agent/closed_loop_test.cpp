@@ -3,7 +3,9 @@
 // and a vehicle takes off and lands through its flight modes.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "swarm/agent/experiment.hpp"
@@ -187,6 +189,9 @@ TEST(ClosedLoop, EveryShippedExperimentFliesWithBothControllers) {
       EXPECT_TRUE(std::isfinite(sigma(r))) << name;
       EXPECT_LT(r.true_tracking[0].max_cm, 150) << name << " " << r.controller;
       EXPECT_LT(r.true_tracking[1].max_cm, 150) << name << " " << r.controller;
+      // Every QP answer flown was certified optimal (within the MPC's 1-unit tolerance).
+      EXPECT_EQ(r.qp_not_optimal, 0u) << name << " " << r.controller;
+      EXPECT_LE(r.qp_residual_max, 1.0) << name << " " << r.controller;
     }
   }
 }
@@ -209,4 +214,47 @@ TEST(ClosedLoop, HeadingHoldTurnsToTheCommandedHeading) {
   EXPECT_NEAR(sim.core().output().yaw_rad, 0.8, 0.01);
   EXPECT_LE(peak_rate, spec.vehicle.core.yaw.max_rate_rad_s + 1e-6);
   EXPECT_NEAR(sim.truth().position_m[2], 1.0, 0.05);
+}
+
+// Through the whole core: a vehicle placed at a NaN position (a bad --start) holds NaN estimates,
+// so every QP refuses its problem; the core still commands finite inputs inside the box and says
+// why, instead of a NaN "converged". And a core whose tables were never built refuses as well.
+TEST(ClosedLoop, ARefusedQpNeverReachesTheActuators) {
+  const agent::ExperimentSpec spec = experiment("hover");
+  fw::CoreTables tables;
+  agent::build_tables(spec.vehicle, tables);
+  const fw::CoreConfig& config = spec.vehicle.core;
+  fw::ReferenceWindow window;
+  window.fill_constant(std::array<fw::Real, 3>{0, 0, 1}.data());
+  fw::SensorSample nothing;
+  const fw::Real nan = std::numeric_limits<fw::Real>::quiet_NaN();
+  const fw::Real start[3] = {nan, 0, 1};
+  fw::FlightCore core;
+  core.init(&config, &tables, start, fw::FlightMode::kTracking);
+  for (int k = 0; k < 400; ++k) {
+    const fw::CoreOutput& out = core.step(nothing, window);
+    ASSERT_TRUE(out.qp_refused) << k;
+    EXPECT_EQ(out.axis[0].qp.status, fw::QpStatus::kBadInput);
+    EXPECT_NE(out.axis[0].fallback, fw::MpcFallback::kNone);
+    for (int a = 0; a < 3; ++a) {
+      const fw::MpcConfig& m = a == 2 ? config.mpc_altitude : config.mpc_horizontal;
+      ASSERT_TRUE(std::isfinite(out.input[a])) << "axis " << a << " step " << k;
+      ASSERT_GE(out.input[a], m.input_min);
+      ASSERT_LE(out.input[a], m.input_max);
+    }
+  }
+  // Past the plan's horizon, x flies the steady input: no disturbance estimate, so zero.
+  EXPECT_EQ(core.output().axis[0].fallback, fw::MpcFallback::kSteadyInput);
+  EXPECT_EQ(core.output().input[0], 0);
+
+  fw::CoreTables unbuilt = tables;
+  unbuilt.mpc_horizontal = fw::MpcTables{};
+  const fw::Real here[3] = {0, 0, 1};
+  fw::FlightCore other;
+  other.init(&config, &unbuilt, here, fw::FlightMode::kTracking);
+  const fw::CoreOutput& out = other.step(nothing, window);
+  EXPECT_EQ(out.axis[0].qp.status, fw::QpStatus::kNotReady);
+  EXPECT_TRUE(out.qp_refused);
+  EXPECT_TRUE(std::isfinite(out.input[0]) && std::isfinite(out.input[1]));
+  EXPECT_TRUE(out.axis[2].qp.converged());  // altitude's tables are fine
 }

@@ -14,3 +14,6 @@ swarm_test(link_budget_test unit link_budget_test.cpp LIBS swarm_firmware)
 if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
   swarm_test(no_heap_test unit no_heap_test.cpp LIBS swarm_agent_lib)
 endif()
+# The solver against the double-precision oracle on the QPs of the shipped experiments.
+swarm_test(box_qp_corpus_test unit box_qp_corpus_test.cpp LIBS swarm_firmware)
+target_include_directories(box_qp_corpus_test PRIVATE ${PROJECT_SOURCE_DIR}/bench)

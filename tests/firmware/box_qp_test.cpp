@@ -1,12 +1,11 @@
-// BoxQpSolver<N> (float, primal active set) checked against an independent double-precision
-// reference: Bertsekas' projected Newton method, which changes many bounds at once along the
-// projection arc instead of walking a working set. Only fixed-size Eigen types are used, since
-// EIGEN_NO_MALLOC is defined for everything that links the core.
+// BoxQpSolver<N> (float, dual active set) checked against the tests' independent double-precision
+// oracle (qp_oracle.hpp, a primal active set with a KKT certificate) on random problems, and its
+// edge cases: refused inputs, pinned variables, NaN warm starts, the iteration cap. Only fixed-size
+// Eigen types are used, since EIGEN_NO_MALLOC is defined for everything that links the core.
 #include "swarm/firmware/box_qp.hpp"
 
 #include <gtest/gtest.h>
 
-#include <Eigen/Cholesky>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -14,6 +13,8 @@
 #include <iomanip>
 #include <limits>
 #include <random>
+
+#include "qp_oracle.hpp"
 
 namespace swarm::fw {
 namespace {
@@ -35,65 +36,12 @@ struct FloatQp {
   double lambda_min = 1;  // lower bound on the smallest eigenvalue of h
 };
 
-// The same problem widened exactly to double, and its reference solution.
-template <int n>
-struct Reference {
-  MatD<n> h;
-  VecD<n> c, lo, hi;
-
-  explicit Reference(const FloatQp<n>& q)
-      : h(q.h.template cast<double>()), c(q.c.template cast<double>()),
-        lo(q.lo.template cast<double>()), hi(q.hi.template cast<double>()) {}
-
-  double objective(const VecD<n>& x) const { return 0.5 * x.dot(h * x) + c.dot(x); }
-  // Scale of the gradient at x, max_i |c_i| + sum_j |H_ij x_j|: KKT tolerances are relative to it.
-  double gradient_scale(const VecD<n>& x) const {
-    return (c.cwiseAbs() + h.cwiseAbs() * x.cwiseAbs()).maxCoeff();
-  }
-  // Largest violation of the KKT sign conditions; a bound counts as active only when hit exactly.
-  double kkt_violation(const VecD<n>& x) const {
-    const VecD<n> g = h * x + c;
-    double v = 0;
-    for (int i = 0; i < n; ++i) {
-      if (lo[i] == hi[i]) continue;
-      v = std::max(v, x[i] == lo[i] ? -g[i] : (x[i] == hi[i] ? g[i] : std::fabs(g[i])));
-    }
-    return v;
-  }
-
-  // Projected Newton (Bertsekas 1982): Newton step on the variables not held by an epsilon-active
-  // bound, diagonally scaled gradient on the rest, projection onto the box, Armijo backtracking.
-  VecD<n> solve() const {
-    VecD<n> x = VecD<n>::Zero().cwiseMax(lo).cwiseMin(hi);
-    for (int it = 0; it < 200 && kkt_violation(x) > 1e-13 * gradient_scale(x); ++it) {
-      const VecD<n> g = h * x + c;
-      const double w = (x - (x - g).cwiseMax(lo).cwiseMin(hi)).cwiseAbs().maxCoeff();
-      MatD<n> k = h;  // block-diagonal: H_FF on the free set, diag(H_ii) on the held set
-      std::array<bool, n> free{};
-      for (int i = 0; i < n; ++i) {
-        const double eps = std::min(w, 0.25 * (hi[i] - lo[i]));
-        free[i] = lo[i] < hi[i] && !(x[i] <= lo[i] + eps && g[i] > 0) &&
-                  !(x[i] >= hi[i] - eps && g[i] < 0);
-        if (!free[i]) {
-          k.row(i).setZero();
-          k.col(i).setZero();
-          k(i, i) = h(i, i);
-        }
-      }
-      const VecD<n> d = Eigen::LLT<MatD<n>>(k).solve(g);
-      const double f0 = objective(x);
-      VecD<n> xa;
-      for (double alpha = 1; alpha > 1e-20; alpha *= 0.5) {
-        xa = (x - alpha * d).cwiseMax(lo).cwiseMin(hi);
-        double decrease = 0;  // Bertsekas' sufficient-decrease term
-        for (int i = 0; i < n; ++i) decrease += g[i] * (free[i] ? alpha * d[i] : x[i] - xa[i]);
-        if (objective(xa) <= f0 - 1e-4 * decrease) break;
-      }
-      x = xa;
-    }
-    return x;
-  }
-};
+// The certificate's tolerance in these tests: in the units of x (unit-scale problems, and MPC
+// problems in input units).
+constexpr Real kTolerance = 1;
+// Unit-scale problems with condition numbers up to 1e4: float32 rounding of the gradient alone
+// leaves the bound at up to ~1e-2 there, though the distance reached is ~1e-4.
+constexpr Real kUnitScaleTolerance = Real(0.05);
 
 // ---- problem generators ----------------------------------------------------------------------
 
@@ -172,45 +120,34 @@ FloatQp<kN> random_qp(std::mt19937& rng, int index) {
   return q;
 }
 
-// Relative KKT tolerance: above the float rounding of g = Hx + c (N eps |H||x| ~ 2e-6) and the
-// solver's own multiplier tolerance (64 eps ~ 8e-6).
-constexpr double kKkt = 2e-5;
-
-// Checks a solver result against the reference: feasibility, KKT, objective, distance, stats.
-// Returns the relative objective gap; *kkt gets the relative KKT violation.
+// Checks a solver result against the oracle: feasibility, the distance the certificate bounds and
+// the distance actually reached, the objective, the stats. Returns the largest |x_i - x*_i|.
 template <int n>
 double expect_optimal(const BoxQpSolver<n>& solver, const FloatQp<n>& q, const VecF<n>& xs,
-                      const QpStats& stats, double* kkt = nullptr) {
-  const Reference<n> p(q);
-  const VecD<n> x = xs.template cast<double>(), ref = p.solve();
-  const double gscale = p.gradient_scale(ref);
-  EXPECT_LE(p.kkt_violation(ref), 1e-12 * gscale) << "reference did not converge";
-
+                      const QpStats& stats) {
+  const test::BoxQpOracle<n> oracle(solver.hessian(), q.c, q.lo, q.hi);
+  const test::OracleAnswer<n> ref = oracle.solve();
+  EXPECT_TRUE(ref.certified) << "oracle did not converge: " << ref.kkt;
+  const VecD<n> x = xs.template cast<double>();
   int lower = 0, upper = 0;
   for (int i = 0; i < n; ++i) {
-    EXPECT_GE(x[i], p.lo[i]) << "i=" << i;  // exactly inside the box
-    EXPECT_LE(x[i], p.hi[i]) << "i=" << i;
-    lower += x[i] <= p.lo[i];
-    upper += x[i] > p.lo[i] && x[i] >= p.hi[i];
+    EXPECT_GE(xs[i], q.lo[i]) << "i=" << i;  // exactly inside the box
+    EXPECT_LE(xs[i], q.hi[i]) << "i=" << i;
+    lower += xs[i] <= q.lo[i];
+    upper += xs[i] > q.lo[i] && xs[i] >= q.hi[i];
   }
-  const double violation = p.kkt_violation(x) / gscale;
-  EXPECT_LE(violation, kKkt);
-  const VecD<n> a = ref.cwiseAbs();
-  const double fscale = 0.5 * a.dot(p.h.cwiseAbs() * a) + p.c.cwiseAbs().dot(a);
-  const double gap = (p.objective(x) - p.objective(ref)) / std::max(fscale, 1e-300);
-  EXPECT_LE(gap, 1e-6);
-  EXPECT_GE(gap, -1e-12) << "reference is not optimal";
-  // Strong convexity: KKT violation v (absolute) bounds |x - x*| by about sqrt(n) v / lambda_min.
-  const double xtol = std::sqrt(double{n}) * kKkt * gscale / q.lambda_min;
-  for (int i = 0; i < n; ++i) EXPECT_NEAR(x[i], ref[i], xtol) << "i=" << i;
-
-  EXPECT_TRUE(stats.converged);
+  const double distance = (x - ref.x).cwiseAbs().maxCoeff();
+  EXPECT_EQ(stats.status, QpStatus::kOptimal) << to_string(stats.status);
   EXPECT_EQ(stats.residual, solver.kkt_residual(q.c, q.lo, q.hi, xs));
-  EXPECT_LE(stats.residual, kKkt * gscale);
+  EXPECT_LE(stats.residual, solver.tolerance());
+  // The certificate bounds the distance, up to the rounding of the gradient it is computed from.
+  EXPECT_LE(distance, double(stats.residual) + 0.1 * double(solver.tolerance()));
+  const VecD<n> a = ref.x.cwiseAbs();
+  const double fscale = 0.5 * a.dot(oracle.h().cwiseAbs() * a) + oracle.c().cwiseAbs().dot(a);
+  EXPECT_LE((oracle.objective(x) - oracle.objective(ref.x)) / std::max(fscale, 1e-300), 1e-6);
   EXPECT_EQ(stats.active_lower, lower);
   EXPECT_EQ(stats.active_upper, upper);
-  if (kkt != nullptr) *kkt = violation;
-  return gap;
+  return distance;
 }
 
 bool in_box(const Solver::Vec& x, const Solver::Vec& lo, const Solver::Vec& hi) {
@@ -218,20 +155,18 @@ bool in_box(const Solver::Vec& x, const Solver::Vec& lo, const Solver::Vec& hi) 
 }
 
 // 1. Random problems: unit-scale SPD with condition numbers 1..1e4, and the MPC Hessian.
-TEST(BoxQp, RandomProblemsMatchReference) {
+TEST(BoxQp, RandomProblemsMatchTheOracle) {
   std::mt19937 rng(20240611);
-  double max_kkt = 0, max_gap = 0;
+  double max_distance[2] = {0, 0};
   int with_none = 0, with_several = 0, max_iterations = 0;
   for (int k = 0; k < 500; ++k) {
     SCOPED_TRACE(::testing::Message() << "problem " << k << (k % 2 ? " (MPC Hessian)" : ""));
     const FloatQp<kN> q = random_qp(rng, k);
     Solver solver;
-    ASSERT_TRUE(solver.init(q.h));
+    ASSERT_TRUE(solver.init(q.h, k % 2 ? kTolerance : kUnitScaleTolerance));
     Solver::Vec x = Solver::Vec::Zero();
     const QpStats stats = solver.solve(q.c, q.lo, q.hi, x, 200);
-    double kkt = 0;
-    max_gap = std::max(max_gap, expect_optimal(solver, q, x, stats, &kkt));
-    max_kkt = std::max(max_kkt, kkt);
+    max_distance[k % 2] = std::max(max_distance[k % 2], expect_optimal(solver, q, x, stats));
     const int active = stats.active_lower + stats.active_upper;
     with_none += active == 0;
     with_several += active >= 3;
@@ -241,9 +176,12 @@ TEST(BoxQp, RandomProblemsMatchReference) {
   }
   EXPECT_GE(with_none, 50);
   EXPECT_GE(with_several, 200);
-  std::printf("max relative KKT violation %.3g, max relative objective gap %.3g, %d problems "
+  // Unit-scale problems: float32 reaches ~1e-4 of the box; MPC problems: well inside 0.1 units.
+  EXPECT_LE(max_distance[0], 1e-3);
+  EXPECT_LE(max_distance[1], 0.1);
+  std::printf("max distance from the oracle %.3g (unit scale), %.3g units (MPC), %d problems "
               "with no active bound, %d with >= 3, max iterations %d\n",
-              max_kkt, max_gap, with_none, with_several, max_iterations);
+              max_distance[0], max_distance[1], with_none, with_several, max_iterations);
 }
 
 // 2-D problem s * (H = [1 .8; .8 1], c = (-1, -1)): unconstrained optimum (5/9, 5/9).
@@ -265,7 +203,7 @@ TEST(BoxQp, TwoDimensionalNotClamping) {
   for (const auto& [hi2, x2] : {std::array<float, 2>{1, 0.84f}, std::array<float, 2>{0.7f, 0.7f}}) {
     const FloatQp<2> q = two_d(hi2);
     BoxQpSolver<2> solver;
-    ASSERT_TRUE(solver.init(q.h));
+    ASSERT_TRUE(solver.init(q.h, Real(1e-5)));
     for (const Eigen::Vector2f& start : {Eigen::Vector2f(0, 0), Eigen::Vector2f(5.f / 9, 5.f / 9),
                                          Eigen::Vector2f(-1, -1), Eigen::Vector2f(0.2f, -1)}) {
       Eigen::Vector2f x = start;
@@ -283,7 +221,7 @@ TEST(BoxQp, WarmStartReducesIterations) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> unit(-1, 1);
   Solver solver;
-  ASSERT_TRUE(solver.init(mpc_hessian()));
+  ASSERT_TRUE(solver.init(mpc_hessian(), kTolerance));
   const Solver::Vec lo = Solver::Vec::Constant(-300), hi = Solver::Vec::Constant(300);
   Solver::Vec target, warm = Solver::Vec::Zero();  // target: the drifting unconstrained optimum
   for (int i = 0; i < kN; ++i) target[i] = 500 * unit(rng);
@@ -295,7 +233,7 @@ TEST(BoxQp, WarmStartReducesIterations) {
     Solver::Vec cold = Solver::Vec::Zero();
     const QpStats cs = solver.solve(c, lo, hi, cold, 200);
     const QpStats ws = solver.solve(c, lo, hi, warm, 200);
-    ASSERT_TRUE(cs.converged && ws.converged);
+    ASSERT_TRUE(cs.converged() && ws.converged());
     EXPECT_TRUE(in_box(warm, lo, hi));
     cold_total += cs.iterations;
     warm_total += ws.iterations;
@@ -305,68 +243,110 @@ TEST(BoxQp, WarmStartReducesIterations) {
 
     Solver::Vec again = warm;
     const QpStats rs = solver.solve(c, lo, hi, again, 200);
-    EXPECT_TRUE(rs.converged);
+    EXPECT_TRUE(rs.converged());
     EXPECT_EQ(rs.iterations, 1);
-    EXPECT_EQ(again, warm);
+    EXPECT_LE((again - warm).cwiseAbs().maxCoeff(), 2 * rs.residual);
   }
   EXPECT_LT(warm_total, cold_total);
   EXPECT_GT(active_changes, 5);  // the active set did move during the run
   std::printf("iterations over 200 steps: warm %d, cold %d\n", warm_total, cold_total);
 }
 
-// 4. Iteration limit: the result is flagged unconverged and is still feasible.
-TEST(BoxQp, BoundedIterationsStayFeasible) {
+// 4. The cap: the answer is flagged, feasible, and no worse than the warm start it came from.
+TEST(BoxQp, ACappedAnswerIsTheBestFeasiblePointFound) {
   std::mt19937 rng(99);
   int limited = 0;
   for (int k = 0; k < 100; ++k) {
     const FloatQp<kN> q = random_qp(rng, k);
     Solver solver;
-    ASSERT_TRUE(solver.init(q.h));
+    ASSERT_TRUE(solver.init(q.h, k % 2 ? kTolerance : kUnitScaleTolerance));
     Solver::Vec full = Solver::Vec::Zero();
-    if (solver.solve(q.c, q.lo, q.hi, full, 200).iterations < 2) continue;
+    const int needed = solver.solve(q.c, q.lo, q.hi, full, 200).iterations;
+    if (needed < 2) continue;
     ++limited;
-    for (const int max_iterations : {0, 1}) {
+    const test::BoxQpOracle<kN> oracle(solver.hessian(), q.c, q.lo, q.hi);
+    for (const int max_iterations : {0, 1, needed - 1}) {
       Solver::Vec x = Solver::Vec::Zero();
+      const Solver::Vec start = x.cwiseMax(q.lo).cwiseMin(q.hi);
       const QpStats stats = solver.solve(q.c, q.lo, q.hi, x, max_iterations);
-      EXPECT_FALSE(stats.converged);
+      EXPECT_EQ(stats.status, QpStatus::kIterationLimit);
+      EXPECT_FALSE(stats.converged());
       EXPECT_EQ(stats.iterations, max_iterations);
       EXPECT_TRUE(in_box(x, q.lo, q.hi));
       EXPECT_EQ(stats.residual, solver.kkt_residual(q.c, q.lo, q.hi, x));
-      EXPECT_GT(stats.residual, 0);
+      EXPECT_LE(oracle.objective(x.cast<double>()), oracle.objective(start.cast<double>()) + 1e-9);
     }
   }
   EXPECT_GE(limited, 50);
 }
 
-// 5. Edge cases: a Hessian that is not positive definite, pinned variables, NaN warm starts.
-TEST(BoxQp, RejectsNonPositiveDefiniteHessian) {
+// 5. What the solver refuses: it says so, and leaves x as it came.
+TEST(BoxQp, RefusesWhatItCannotSolve) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  const std::array<Eigen::Matrix2f, 4> bad = {
+  const float inf = std::numeric_limits<float>::infinity();
+  const FloatQp<2> q = two_d(1);
+  BoxQpSolver<2> solver;
+  ASSERT_TRUE(solver.init(q.h, Real(1e-5)));
+  struct Case {
+    const char* what;
+    Eigen::Vector2f c, lo, hi;
+    QpStatus status;
+  };
+  const std::array<Case, 7> cases = {{
+      {"NaN in c", {nan, -1}, q.lo, q.hi, QpStatus::kBadInput},
+      {"+inf in c", {-1, inf}, q.lo, q.hi, QpStatus::kBadInput},
+      {"-inf in c", {-inf, -1}, q.lo, q.hi, QpStatus::kBadInput},
+      {"NaN lower bound", q.c, {nan, -1}, q.hi, QpStatus::kBadInput},
+      {"infinite upper bound", q.c, q.lo, {inf, 1}, QpStatus::kBadInput},
+      {"lower above upper", q.c, {-1, 0.5f}, {0.2f, 0.4f}, QpStatus::kBadBounds},
+      {"both swapped", q.c, q.hi, q.lo, QpStatus::kBadBounds},
+  }};
+  for (const Case& k : cases) {
+    SCOPED_TRACE(k.what);
+    Eigen::Vector2f x(0.1f, 0.1f);
+    const QpStats stats = solver.solve(k.c, k.lo, k.hi, x, 10);
+    EXPECT_EQ(stats.status, k.status) << to_string(stats.status);
+    EXPECT_TRUE(stats.refused());
+    EXPECT_FALSE(stats.converged());
+    EXPECT_EQ(stats.iterations, 0);
+    EXPECT_EQ(x, Eigen::Vector2f(0.1f, 0.1f));
+  }
+}
+
+TEST(BoxQp, RejectsABadHessian) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  const std::array<Eigen::Matrix2f, 6> bad = {
       (Eigen::Matrix2f() << 1, 0, 0, -1).finished(),  // indefinite
       (Eigen::Matrix2f() << 1, 2, 2, 4).finished(),   // singular (rank 1, exact in float)
-      Eigen::Matrix2f::Zero(), (Eigen::Matrix2f() << 1, nan, nan, 1).finished()};
+      Eigen::Matrix2f::Zero(),
+      (Eigen::Matrix2f() << 1, nan, nan, 1).finished(),
+      (Eigen::Matrix2f() << inf, 0, 0, 1).finished(),
+      (Eigen::Matrix2f() << 1, 0, inf, 1).finished()};
   for (const Eigen::Matrix2f& h : bad) {
     BoxQpSolver<2> solver;
-    EXPECT_FALSE(solver.init(h));
+    EXPECT_FALSE(solver.init(h, 1));
     EXPECT_FALSE(solver.ready());
     Eigen::Vector2f x(0, 0);
     const QpStats stats = solver.solve(Eigen::Vector2f(1, 1), Eigen::Vector2f(-1, -1),
                                        Eigen::Vector2f(1, 1), x, 10);
-    EXPECT_FALSE(stats.converged);
+    EXPECT_EQ(stats.status, QpStatus::kNotReady);
     EXPECT_EQ(stats.iterations, 0);
   }
+  BoxQpSolver<2> solver;
+  EXPECT_FALSE(solver.init(Eigen::Matrix2f::Identity(), 0));  // a tolerance must be positive
+  EXPECT_FALSE(solver.init(Eigen::Matrix2f::Identity(), nan));
 }
 
-// Unit-scale problems only in these two (even indices): the MPC scale trips defect (a) below.
 TEST(BoxQp, EqualBoundsPinTheVariable) {
   std::mt19937 rng(5);
   for (int k = 0; k < 40; ++k) {
     SCOPED_TRACE(k);
-    FloatQp<kN> q = random_qp(rng, 2 * k);
+    FloatQp<kN> q = random_qp(rng, k);
     for (const int i : {0, 3, 7, 19}) q.hi[i] = q.lo[i];  // pinned at the old lower bound
     q.lo[11] = q.hi[11] = 0.5f * (q.lo[11] + q.hi[11]);  // pinned inside the old box
     Solver solver;
-    ASSERT_TRUE(solver.init(q.h));
+    ASSERT_TRUE(solver.init(q.h, k % 2 ? kTolerance : kUnitScaleTolerance));
     Solver::Vec x = Solver::Vec::Constant(0.5f);  // warm start off the pins
     const QpStats stats = solver.solve(q.c, q.lo, q.hi, x, 200);
     for (const int i : {0, 3, 7, 11, 19}) EXPECT_EQ(x[i], q.lo[i]);
@@ -380,9 +360,9 @@ TEST(BoxQp, NanWarmStartDoesNotPropagate) {
   std::mt19937 rng(11);
   for (int k = 0; k < 40; ++k) {
     SCOPED_TRACE(k);
-    const FloatQp<kN> q = random_qp(rng, 2 * k);
+    const FloatQp<kN> q = random_qp(rng, k);
     Solver solver;
-    ASSERT_TRUE(solver.init(q.h));
+    ASSERT_TRUE(solver.init(q.h, k % 2 ? kTolerance : kUnitScaleTolerance));
     Solver::Vec x = Solver::Vec::Constant(nan);
     for (int i = 0; k % 2 == 1 && i < kN; i += 3) x[i] = i % 2 ? inf : -inf;  // and some infinities
     const QpStats stats = solver.solve(q.c, q.lo, q.hi, x, 200);
@@ -391,15 +371,13 @@ TEST(BoxQp, NanWarmStartDoesNotPropagate) {
   }
 }
 
-// Regression cases for the two defects found while writing this suite.
-// (a) The multiplier tolerance is absolute, 64 eps (1 + max|c|), so after scaling H and c by 1e-6
-// (the MPC Hessian's own entries are ~1e-4) the solver stops with a wrong-signed multiplier.
+// The problem's scale does not matter: H and c scaled together leave the optimum where it is.
 TEST(BoxQp, ScaleInvariant) {
   for (const float s : {1e-6f, 1e-3f, 1.f, 1e3f}) {
     SCOPED_TRACE(s);
     const FloatQp<2> q = two_d(1, s);
     BoxQpSolver<2> solver;
-    ASSERT_TRUE(solver.init(q.h));
+    ASSERT_TRUE(solver.init(q.h, Real(1e-5)));
     Eigen::Vector2f x(0.2f, -1);  // x2 starts on the wrong bound
     const QpStats stats = solver.solve(q.c, q.lo, q.hi, x, 10);
     EXPECT_NEAR(x[1], 0.84f, 1e-5);
@@ -407,14 +385,14 @@ TEST(BoxQp, ScaleInvariant) {
   }
 }
 
-// (b) When the blocking step length rounds to exactly 1, the full step is taken: x leaves the box.
+// When the optimum lies a rounding error outside the box, the answer is still inside it.
 TEST(BoxQp, FullStepStaysInBox) {
   BoxQpSolver<1> solver;
-  ASSERT_TRUE(solver.init(Eigen::Matrix<Real, 1, 1>(1.f)));
+  ASSERT_TRUE(solver.init(Eigen::Matrix<Real, 1, 1>(1.f), Real(1e-5)));
   const VecF<1> c(std::nextafter(1.f, 2.f)), lo(-1.f), hi(100.f);  // optimum -c: 1 ulp below lo
   VecF<1> x(50.f);
   const QpStats stats = solver.solve(c, lo, hi, x, 10);
-  EXPECT_TRUE(stats.converged);
+  EXPECT_TRUE(stats.converged());
   EXPECT_GE(x[0], lo[0]) << std::setprecision(9) << "x = " << x[0];
 }
 

@@ -138,7 +138,7 @@ TEST(Mpc, SolutionIsTheConstrainedOptimumAndBeatsClamping) {
   HorizonVec r = HorizonVec::Constant(1);
   AxisMpc mpc;
   const MpcSolution sol = mpc.solve(t, x, r);
-  ASSERT_TRUE(sol.qp.converged);
+  ASSERT_TRUE(sol.qp.converged());
   EXPECT_GT(sol.qp.active_lower + sol.qp.active_upper, 0);
   EXPECT_LT(sol.qp.residual, 1e-4);
   const BlockVec plan = mpc.plan();
@@ -241,7 +241,67 @@ TEST(Mpc, ShorterHorizonAndFewerBlocksWork) {
   ASSERT_EQ(t.build(m, c), MpcBuildError::kNone);
   AxisMpc mpc;
   const MpcSolution s = mpc.solve(t, StateVec::Zero(), HorizonVec::Constant(Real(0.2)));
-  EXPECT_TRUE(s.qp.converged);
+  EXPECT_TRUE(s.qp.converged());
   EXPECT_GT(s.input, 0);
   for (int j = 5; j < kBlocks; ++j) EXPECT_EQ(mpc.plan()[j], 0);  // unused variables stay pinned
+}
+
+// A problem the QP refuses never reaches the actuator as a NaN or outside the box: the MPC flies the
+// last good plan shifted one step, then (no plan left) the input that cancels the disturbance.
+TEST(Mpc, ARefusedQpFliesTheShiftedPlanThenTheSteadyInput) {
+  const AxisModel m = altitude();
+  MpcConfig c = config();
+  c.input_min = 0;
+  c.input_max = 800;
+  MpcTables t;
+  ASSERT_EQ(t.build(m, c), MpcBuildError::kNone);
+  AxisMpc mpc;
+  mpc.reset(400);
+  StateVec x = StateVec::Zero();
+  x[kAccInput] = Real(9.8);
+  const MpcSolution good = mpc.solve(t, x, HorizonVec::Constant(Real(0.5)));
+  // (With this config's 1e-7 input weight float32 certifies the plan only to a few units:
+  // "imprecise", applied all the same.)
+  ASSERT_FALSE(good.qp.refused()) << to_string(good.qp.status);
+  ASSERT_EQ(good.fallback, MpcFallback::kNone);
+  const BlockVec plan = mpc.plan();
+
+  StateVec broken = x;
+  broken[kAccDisturbance] = std::numeric_limits<Real>::quiet_NaN();  // a NaN disturbance estimate
+  const MpcSolution s1 = mpc.solve(t, broken, HorizonVec::Constant(Real(0.5)));
+  EXPECT_EQ(s1.qp.status, QpStatus::kBadInput);
+  EXPECT_EQ(s1.fallback, MpcFallback::kShiftedPlan);
+  EXPECT_EQ(s1.input, plan[1]);  // one step later the plan's second block applies
+  EXPECT_EQ(mpc.plan()[9], plan[10]);
+  EXPECT_EQ(mpc.plan()[10], plan[10]);  // inside a 10-step block nothing moves yet
+  for (int k = 1; k < c.horizon_steps; ++k) {
+    const MpcSolution s = mpc.solve(t, broken, HorizonVec::Constant(Real(0.5)));
+    ASSERT_EQ(s.fallback, MpcFallback::kShiftedPlan) << k;
+    ASSERT_GE(s.input, c.input_min);
+    ASSERT_LE(s.input, c.input_max);
+  }
+  // The plan has run out: the disturbance-cancelling input (here gravity's, the estimate is NaN).
+  const MpcSolution steady = mpc.solve(t, broken, HorizonVec::Constant(Real(0.5)));
+  EXPECT_EQ(steady.fallback, MpcFallback::kSteadyInput);
+  EXPECT_NEAR(steady.input, m.steady_input(Real(9.8)), 1e-3);
+
+  // An infinite reference makes c infinite: refused as well, not "converged" on a saturated input.
+  AxisMpc fresh;
+  fresh.reset(400);
+  const MpcSolution inf = fresh.solve(t, x, HorizonVec::Constant(std::numeric_limits<Real>::infinity()));
+  EXPECT_EQ(inf.qp.status, QpStatus::kBadInput);
+  EXPECT_EQ(inf.fallback, MpcFallback::kShiftedPlan);
+  EXPECT_EQ(inf.input, 400);
+
+  // Bounds broken after the tables were built (lower above upper): refused, the input in no box
+  // it cannot be sure of is the steady input, kept finite.
+  MpcTables bad = t;
+  bad.lower[3] = 900;
+  AxisMpc other;
+  other.reset(400);
+  const MpcSolution b = other.solve(bad, x, HorizonVec::Constant(Real(0.5)));
+  EXPECT_EQ(b.qp.status, QpStatus::kBadBounds);
+  EXPECT_TRUE(std::isfinite(b.input));
+  EXPECT_GE(b.input, c.input_min);
+  EXPECT_LE(b.input, c.input_max);
 }

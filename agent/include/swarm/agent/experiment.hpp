@@ -82,6 +82,8 @@ struct ExperimentResult {
   std::optional<double> disturbance_steady_error_cm;
   double qp_iterations_mean = 0;
   int qp_iterations_max = 0;
+  double qp_residual_max = 0;        // largest certified distance bound of a QP answer [input units]
+  std::uint64_t qp_not_optimal = 0;  // QP solves not certified optimal (capped, imprecise, refused)
   std::uint64_t samples_rejected = 0;
   // RMS of the step-to-step change of the horizontal inputs [input units]: how hard the controller
   // works the actuators (a chattering controller tracks well in simulation and badly in the air).

@@ -73,6 +73,7 @@ struct AxisReport {
   Real reference_m = 0;   // governed reference at the time of this step
   Real input = 0;         // command sent to the actuator
   QpStats qp;             // MPC only
+  MpcFallback fallback = MpcFallback::kNone;  // MPC: what was flown if the QP refused its problem
   bool sampled = false;   // a measurement arrived this step
   Real measurement = 0;   // that measurement as it came (x, y: flow velocity [m/s]; z: sonar [m])
   SampleVerdict verdict = SampleVerdict::kAccepted;
@@ -84,6 +85,11 @@ struct CoreOutput {
   Real yaw_rad = 0;               // dead-reckoned heading
   AxisReport axis[kAxes];
   FlightMode mode = FlightMode::kDisarmed;
+  // Health of this step's MPC: an axis whose QP answer is not certified optimal (capped or
+  // imprecise; it was still applied, being feasible), and an axis whose QP refused its problem
+  // (a fallback was flown instead, see AxisReport::fallback).
+  bool qp_not_certified = false;
+  bool qp_refused = false;
 };
 
 class FlightCore {
@@ -102,6 +108,9 @@ class FlightCore {
   FlightMode mode() const { return modes_.mode(); }
   const CoreOutput& output() const { return out_; }
   const AxisKalmanFilter& filter(int axis) const { return kf_[axis]; }
+  const AxisMpc& mpc(int axis) const { return mpc_[axis]; }
+  // The reference the controllers were given at the last step (after the governor).
+  const ReferenceWindow& governed() const { return governed_; }
   Real hover_input() const { return hover_input_; }
   // Trajectory windows refused for holding a NaN or infinity (the vehicle held its reference).
   std::uint32_t references_rejected() const { return references_rejected_; }

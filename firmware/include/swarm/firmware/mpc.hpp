@@ -24,6 +24,11 @@ namespace swarm::fw {
 
 using BlockVec = Eigen::Matrix<Real, kBlocks, 1>;
 
+// Default cap on the QP's iterations. On the flight Hessians the most seen is 21 warm-started on the
+// shipped experiments' QPs and 48 in 200,000 random saturating problems (bench_flight_core
+// --qp-sweep); tests/firmware/box_qp_corpus_test.cpp pins the distribution below the cap.
+inline constexpr int kDefaultQpIterationCap = 60;
+
 struct MpcConfig {
   Real position_weight = 1;   // Q, per m^2 of position error per step
   Real terminal_weight = 10;  // S, on the last predicted step
@@ -35,7 +40,12 @@ struct MpcConfig {
   // Steps covered by each decision variable; they must add up to horizon_steps.
   std::uint16_t block_lengths[kBlocks] = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1,
                                           10, 10, 10, 10, 10, 10, 10, 10, 10, 100};
-  int max_iterations = 2 * kBlocks + 2;
+  // Cap on the QP's iterations per solve, a backstop: the dual active set terminates on its own
+  // (box_qp.hpp). Chosen from the measured distribution; see the README's QP section.
+  int max_iterations = kDefaultQpIterationCap;
+  // The QP's answer is certified optimal when it is provably within this many input units of the
+  // exact optimum in every block (box_qp.hpp); float32 leaves ~0.5 on the shipped vehicle.
+  Real qp_tolerance = 1;
 };
 
 enum class MpcBuildError : std::uint8_t {
@@ -44,6 +54,7 @@ enum class MpcBuildError : std::uint8_t {
   kBadBlocks,
   kBadWeights,
   kBadBounds,
+  kBadTolerance,
   kNotPositiveDefinite,
 };
 const char* to_string(MpcBuildError e);
@@ -59,27 +70,48 @@ struct MpcTables {
   int horizon_steps = 0;
   int block_count = 0;
   int max_iterations = 0;
+  int block_start[kBlocks + 1] = {};  // first control step of each block
+  // u_ss = k_ss' (x, 1): the input that cancels the estimated disturbance (and gravity).
+  Eigen::Matrix<Real, 1, kAugStates> steady_input = Eigen::Matrix<Real, 1, kAugStates>::Zero();
 
   MpcBuildError build(const AxisModel& model, const MpcConfig& config);
   // Position response of step i+1 (0-based i) to decision variable j: G(i, j). For tests.
   static Real block_response(const AxisModel& model, const MpcConfig& config, int i, int j);
 };
 
+// What the MPC flew when the QP refused its problem (a NaN or infinite linear term, broken bounds):
+// never a NaN or an input outside the box.
+enum class MpcFallback : std::uint8_t {
+  kNone,         // the QP's answer (optimal, or capped: the best feasible point found)
+  kShiftedPlan,  // the last good plan, shifted one control step
+  kSteadyInput,  // no good plan left: the input that cancels the estimated disturbance, in the box
+};
+const char* to_string(MpcFallback f);
+
 struct MpcSolution {
   Real input = 0;   // to apply now
   QpStats qp;
+  MpcFallback fallback = MpcFallback::kNone;
 };
 
 // Per-vehicle, per-axis solver state: the previous solution, kept to warm-start the next solve.
 class AxisMpc {
  public:
   MpcSolution solve(const MpcTables& tables, const StateVec& x, const HorizonVec& reference);
+  // The QP's linear term c = F (x, 1) - Gw r of a solve from state x toward reference r.
+  static BlockVec linear_term(const MpcTables& tables, const StateVec& x, const HorizonVec& reference);
   const BlockVec& plan() const { return plan_; }
   // A cold start inside the box: a plan on a bound would start with every bound in the working set.
-  void reset(Real input = 0) { plan_.setConstant(input); }
+  void reset(Real input = 0) {
+    plan_.setConstant(input);
+    stale_steps_ = 0;
+  }
 
  private:
+  MpcSolution fall_back(const MpcTables& tables, const StateVec& x, QpStats qp);
+
   BlockVec plan_ = BlockVec::Zero();
+  int stale_steps_ = 0;  // control steps the plan has been shifted since the last good solve
 };
 
 }  // namespace swarm::fw
