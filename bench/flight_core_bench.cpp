@@ -15,6 +15,7 @@
 #include <random>
 #include <vector>
 
+#include "baseline_box_qp.hpp"
 #include "qp_corpus.hpp"
 
 #include "swarm/agent/experiment.hpp"
@@ -86,43 +87,64 @@ void BM_CircleExperiment(benchmark::State& state) {
 BENCHMARK(BM_CircleExperiment)->Unit(benchmark::kMillisecond)->Iterations(5);
 
 // Per-instance solve times on the corpus, each instance solved from its recorded warm start, best
-// of 200 repetitions (the instance's own cost, without the machine's noise).
+// of 200 repetitions (the instance's own cost, without the machine's noise), by the flight core's
+// solver and, side by side in this process, by the solver it replaced (baseline_box_qp.hpp).
+// Instances are classed by the flight solver's answer: common (no bound active, one iteration)
+// or constrained.
+template <typename Solve>
+double best_time(const qp_corpus::Vec& warm, Solve solve) {
+  double best = 1e9;
+  for (int r = 0; r < 200; ++r) {
+    qp_corpus::Vec x = warm;
+    const auto t0 = std::chrono::steady_clock::now();
+    solve(x);
+    benchmark::DoNotOptimize(x);
+    const auto t1 = std::chrono::steady_clock::now();
+    best = std::min(best, std::chrono::duration<double, std::micro>(t1 - t0).count());
+  }
+  return best;
+}
+
 void qp_timings() {
   const qp_corpus::Corpus data =
       qp_corpus::read(std::string(kSource) + "/tests/firmware/data/qp_corpus.txt");
   std::map<std::string, fw::BoxQpSolver<qp_corpus::kN>> solvers;
-  for (const auto& [kind, h] : data.hessian) solvers[kind].init(h, fw::MpcConfig{}.qp_tolerance);
-  std::vector<double> common, constrained;
+  std::map<std::string, baseline::BoxQpSolver<qp_corpus::kN>> baselines;
+  for (const auto& [kind, h] : data.hessian) {
+    solvers[kind].init(h, fw::MpcConfig{}.qp_tolerance);
+    baselines[kind].init(h);
+  }
+  std::vector<double> common, constrained, common_before, constrained_before;
   std::vector<int> constrained_iterations;
   for (const qp_corpus::Instance& q : data.instances) {
     const auto& s = solvers.at(q.kind);
+    const auto& before = baselines.at(q.kind);
     const qp_corpus::Vec& lo = data.lower.at(q.kind);
     const qp_corpus::Vec& hi = data.upper.at(q.kind);
-    double best = 1e9;
     fw::QpStats stats;
-    for (int r = 0; r < 200; ++r) {
-      qp_corpus::Vec x = q.warm;
-      const auto t0 = std::chrono::steady_clock::now();
+    const double t = best_time(q.warm, [&](qp_corpus::Vec& x) {
       stats = s.solve(q.c, lo, hi, x, fw::kDefaultQpIterationCap);
-      benchmark::DoNotOptimize(x);
-      const auto t1 = std::chrono::steady_clock::now();
-      best = std::min(best, std::chrono::duration<double, std::micro>(t1 - t0).count());
-    }
+    });
+    const double t_before = best_time(q.warm, [&](qp_corpus::Vec& x) { before.solve(q.c, lo, hi, x, 42); });
     if (stats.active_lower + stats.active_upper == 0 && stats.iterations == 1) {
-      common.push_back(best);
+      common.push_back(t);
+      common_before.push_back(t_before);
     } else {
-      constrained.push_back(best);
+      constrained.push_back(t);
+      constrained_before.push_back(t_before);
       constrained_iterations.push_back(stats.iterations);
     }
   }
   auto report = [](const char* what, std::vector<double> v) {
     std::sort(v.begin(), v.end());
     const auto at = [&](double p) { return v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1))]; };
-    std::printf("%-44s %5zu instances: median %6.2f us, p99 %6.2f us, worst %6.2f us\n", what, v.size(),
+    std::printf("%-52s %5zu instances: median %6.2f us, p99 %6.2f us, worst %6.2f us\n", what, v.size(),
                 at(0.5), at(0.99), v.back());
   };
   report("QP, common case (no bound, one iteration)", common);
+  report("  the replaced primal active set, same instances", common_before);
   report("QP, constrained (a bound active or >1 it.)", constrained);
+  report("  the replaced primal active set, same instances", constrained_before);
   std::sort(constrained_iterations.begin(), constrained_iterations.end());
   std::printf("constrained instances' iterations: median %d, max %d\n",
               constrained_iterations[constrained_iterations.size() / 2], constrained_iterations.back());

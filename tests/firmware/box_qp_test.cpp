@@ -252,6 +252,30 @@ TEST(BoxQp, WarmStartReducesIterations) {
   std::printf("iterations over 200 steps: warm %d, cold %d\n", warm_total, cold_total);
 }
 
+// 3b. Warm starts at a vertex of the box (every bound active), towards optima with few or many
+// bounds active: the solver starts on the free side (H_FF, most bounds active), crosses to the
+// dual side (M_WW) as bounds leave, and back; every answer matches the oracle.
+TEST(BoxQp, WarmStartsAtAVertexCrossBothSides) {
+  std::mt19937 rng(4242);
+  std::uniform_int_distribution<int> coin(0, 1);
+  int interior = 0, saturated = 0;
+  for (int k = 0; k < 300; ++k) {
+    SCOPED_TRACE(::testing::Message() << "problem " << k);
+    const FloatQp<kN> q = random_qp(rng, k);
+    Solver solver;
+    ASSERT_TRUE(solver.init(q.h, k % 2 ? kTolerance : kUnitScaleTolerance));
+    Solver::Vec x;
+    for (int i = 0; i < kN; ++i) x[i] = coin(rng) ? q.lo[i] : q.hi[i];
+    const QpStats stats = solver.solve(q.c, q.lo, q.hi, x, 200);
+    expect_optimal(solver, q, x, stats);
+    const int active = stats.active_lower + stats.active_upper;
+    interior += active <= 4;
+    saturated += active >= 12;
+  }
+  EXPECT_GE(interior, 50);
+  EXPECT_GE(saturated, 20);
+}
+
 // 4. The cap: the answer is flagged, feasible, and no worse than the warm start it came from.
 TEST(BoxQp, ACappedAnswerIsTheBestFeasiblePointFound) {
   std::mt19937 rng(99);

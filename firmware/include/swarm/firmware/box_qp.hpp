@@ -2,21 +2,25 @@
 //
 // Dual active-set method (Goldfarb-Idnani; the scheme of DAQP: a primal active-set method applied
 // to the dual). H is fixed for the life of the solver (it depends only on the configuration), so
-// M = H^-1 is computed once. With W the bounds held active and mu their signed multipliers
-// (H x + c = E_W mu), the minimiser on W is
-//     x = x_u + M_{:,W} mu,   M_WW mu = b_W - x_u_W,   x_u = -M c (the unconstrained optimum),
-// so an iteration needs a solve with M_WW, whose size is the number of active bounds (a few in
-// flight), never with the free block of H. Its Cholesky factor is updated when one bound enters
-// (a new row, O(|W|^2)) or leaves (a row deleted and the factor restored by Givens rotations,
-// O(|W|^2)); nothing is refactorised from scratch.
+// M = H^-1 is computed once. With W the bounds held active and mu their signed
+// multipliers (H x + c = E_W mu), the minimiser on W can be had from either block:
+//     dual side:  x = x_u + M_{:,W} mu,   M_WW mu = b_W - x_u_W,   x_u = -M c;
+//     free side:  x_W = b_W,   H_FF x_F = -(c_F + H_FW b_W),   mu = (H x + c)_W.
+// The solver keeps the Cholesky factor of the smaller block (M_WW while at most about half the
+// bounds are active, H_FF when most are, as in saturated flight) and updates it when one bound
+// enters or leaves: a new row (O(n^2)) or a deleted row with the triangle restored by Givens
+// rotations (O(n^2)), n <= N/2 + 2. It is factorised afresh only when the working set crosses
+// to the other side.
 //
 // The iterates are dual feasible (every multiplier >= 0). Each iteration either adds the bound
 // the current x violates most, or, when the new subproblem would make a multiplier negative,
 // steps the multipliers as far as they stay >= 0 and drops the bound whose multiplier reaches 0.
 // Anti-cycling: a bound is added only when it is violated by more than rounding, and adding it
 // raises the dual objective strictly; between two additions only drops happen (at most |W|), so
-// no working set repeats and the method terminates (ties go to the lowest index). The cap passed
-// to solve() is a backstop chosen from the measured distribution (see the README).
+// no working set repeats and the method terminates (ties go to the lowest index). At a degenerate
+// vertex rounding can give the bound just added a negative target; it is then kept with a zero
+// multiplier rather than dropped and re-added. The cap passed to solve() is a backstop chosen
+// from the measured distribution (see the README).
 //
 // The answer carries a certificate computed afresh from H and c. With r the KKT violation at x
 // (the gradient g = Hx + c on the free components, a wrong-signed multiplier on a bound, 0 where
@@ -129,53 +133,58 @@ class BoxQpSolver {
   QpStats solve(const Vec& c, const Vec& lo, const Vec& hi, Vec& x, int max_iterations) const {
     QpStats stats;
     if (!ready_) return stats;
-    if (!c.allFinite() || !lo.allFinite() || !hi.allFinite()) {
-      stats.status = QpStatus::kBadInput;
+    bool finite = true, ordered = true;
+    for (int i = 0; i < N; ++i) {
+      finite = finite && std::isfinite(c[i]) && std::isfinite(lo[i]) && std::isfinite(hi[i]);
+      ordered = ordered && !(lo[i] > hi[i]);
+    }
+    if (!finite || !ordered) {
+      stats.status = finite ? QpStatus::kBadBounds : QpStatus::kBadInput;
       return stats;
     }
-    for (int i = 0; i < N; ++i) {
-      if (lo[i] > hi[i]) {
-        stats.status = QpStatus::kBadBounds;
-        return stats;
-      }
-    }
     Work w;
-    // The warm start, made feasible: the fallback if the cap is hit before anything better.
+    // The working set the warm start holds. The warm start, made feasible, is the fallback if the
+    // cap is hit before anything better.
     Vec start;
-    for (int i = 0; i < N; ++i) start[i] = x[i] == x[i] ? clamp(x[i], lo[i], hi[i]) : clamp(0, lo[i], hi[i]);
-    // Unconstrained optimum with one step of iterative refinement, which recovers the accuracy
-    // the explicit inverse loses on an ill-conditioned H.
-    w.xu.noalias() = -(m_ * c);
-    {
-      const Vec r = -c - h_ * w.xu;
-      w.xu.noalias() += m_ * r;
-    }
     for (int i = 0; i < N; ++i) {
-      if (lo[i] == hi[i]) {
-        add(w, i, 0, lo[i]);
-      } else if (x[i] <= lo[i]) {
-        add(w, i, 1, lo[i]);
-      } else if (x[i] >= hi[i]) {
-        add(w, i, -1, hi[i]);
-      }
+      start[i] = x[i] == x[i] ? clamp(x[i], lo[i], hi[i]) : clamp(0, lo[i], hi[i]);
+      if (lo[i] == hi[i]) enter(w, i, 0, lo[i]);
+      else if (x[i] <= lo[i]) enter(w, i, 1, lo[i]);
+      else if (x[i] >= hi[i]) enter(w, i, -1, hi[i]);
     }
     // No bound in the warm start (a cold start): begin with those the unconstrained optimum
     // violates; the first iteration drops, all at once, those it does not need.
-    if (w.na == 0) seed_from_unconstrained(w, lo, hi);
+    if (w.na == 0) {
+      unconstrained(w, c);
+      if (common_case(c, lo, hi, w.xu, x, stats)) return stats;
+      for (int i = 0; i < N; ++i) {
+        if (w.xu[i] < lo[i]) enter(w, i, 1, lo[i]);
+        else if (w.xu[i] > hi[i]) enter(w, i, -1, hi[i]);
+      }
+    }
+    if (!factorise(w, c, 2 * w.na > N)) {
+      // Rounding made the warm block indefinite: start afresh from no bound.
+      w.na = 0;
+      for (int i = 0; i < N; ++i) w.pos[i] = -1;
+      factorise(w, c, false);
+    }
     Vec mu;
     Outcome outcome = Outcome::kIterate;
     while (outcome == Outcome::kIterate) {
-      if (stats.iterations >= max_iterations) {
+      if (stats.iterations >= max_iterations || !keep_smaller_side(w, c)) {
         finish_capped(c, lo, hi, start, w, x, stats);
         return stats;
       }
       ++stats.iterations;
-      subproblem(w, mu);
+      subproblem(w, c, mu, x);
       // Dual step: as far as every multiplier stays >= 0.
       Real alpha = 1;
       int block = -1;
       for (int k = 0; k < w.na; ++k) {
-        if (w.sign[k] == 0) continue;
+        // In exact arithmetic the bound just added has a positive target (adding a violated bound
+        // raises the dual objective); a negative one is rounding at a degenerate vertex, and
+        // dropping it would re-add it next: it stays, its multiplier held at 0.
+        if (w.sign[k] == 0 || (w.idx[k] == w.newest && w.lambda[k] == 0)) continue;
         const Real target = Real(w.sign[k]) * mu[k];
         if (target < 0) {
           const Real a = w.lambda[k] / (w.lambda[k] - target);
@@ -186,34 +195,48 @@ class BoxQpSolver {
         }
       }
       if (block >= 0) {
+        bool removed = true;
         if (alpha == 0) {
           // The multipliers cannot move: every bound whose multiplier is 0 and would turn negative
           // is dropped at once (the point stays; only the working set at it changes). This is
           // how a warm start sheds the bounds it no longer needs, in one iteration.
-          for (int k = w.na - 1; k >= 0; --k) {
-            if (w.sign[k] != 0 && w.lambda[k] == 0 && Real(w.sign[k]) * mu[k] < 0) remove(w, k);
+          for (int k = w.na - 1; k >= 0 && removed; --k) {
+            if (w.sign[k] != 0 && w.lambda[k] == 0 && Real(w.sign[k]) * mu[k] < 0) removed = remove(w, k);
           }
-          continue;
+        } else {
+          for (int k = 0; k < w.na; ++k) {
+            if (w.sign[k] == 0) continue;
+            w.lambda[k] += alpha * (Real(w.sign[k]) * mu[k] - w.lambda[k]);
+            if (w.lambda[k] < 0) w.lambda[k] = 0;
+          }
+          removed = remove(w, block);
         }
-        for (int k = 0; k < w.na; ++k) {
-          if (w.sign[k] != 0) w.lambda[k] += alpha * (Real(w.sign[k]) * mu[k] - w.lambda[k]);
+        if (!removed) {
+          finish_capped(c, lo, hi, start, w, x, stats);
+          return stats;
         }
-        remove(w, block);
         continue;
       }
-      for (int k = 0; k < w.na; ++k) w.lambda[k] = w.sign[k] == 0 ? mu[k] : Real(w.sign[k]) * mu[k];
+      for (int k = 0; k < w.na; ++k) {
+        w.lambda[k] = w.sign[k] == 0 ? mu[k] : (Real(w.sign[k]) * mu[k] > 0 ? Real(w.sign[k]) * mu[k] : Real(0));
+      }
       primal(w, mu, x);
       const int j = most_violated(w, lo, hi, x);
       if (j >= 0) {
         const bool below = x[j] < lo[j];
+        w.newest = j;
         if (!add(w, j, below ? 1 : -1, below ? lo[j] : hi[j])) {
-          // M_WW would not be positive definite in float: nothing more can be resolved.
+          // The factor would not be positive definite in float: nothing more can be resolved.
           finish_capped(c, lo, hi, start, w, x, stats);
           return stats;
         }
         continue;
       }
       outcome = certify(c, lo, hi, w, x, stats);
+    }
+    if (outcome == Outcome::kStuck) {
+      finish_capped(c, lo, hi, start, w, x, stats);
+      return stats;
     }
     stats.status = outcome == Outcome::kCertified ? QpStatus::kOptimal : QpStatus::kImprecise;
     count_active(lo, hi, x, stats);
@@ -225,35 +248,132 @@ class BoxQpSolver {
   // (g = Hx + c). Infinite if x is outside the box or not finite.
   Real kkt_residual(const Vec& c, const Vec& lo, const Vec& hi, const Vec& x) const {
     Vec g;
-    return certificate(c, lo, hi, x, g, nullptr, nullptr);
+    return certificate(c, lo, hi, x, g, nullptr, nullptr, true);
   }
 
  private:
-  // The working set, in factor order, and the Cholesky factor of M_WW.
+  // The working set and the Cholesky factor of the smaller of its two blocks: M_WW (dual side,
+  // while at most about half the bounds are active) or H_FF (free side, when most are).
   struct Work {
     int na = 0;
     int idx[N];           // variable of each active bound
     std::int8_t sign[N];  // +1 at its lower bound, -1 at its upper, 0 pinned (lo = hi)
     Real bound[N];
     Real lambda[N];       // current multipliers (>= 0; signed for a pinned variable)
-    std::int8_t pos[N];   // factor position of each variable, -1 free
-    Mat l;                // lower triangle: L L' = M_WW
-    Real y[N];            // L y = b_W - x_u_W, kept up to date as bounds enter and leave
+    std::int8_t pos[N];   // working-set position of each variable, -1 free
+    bool free_side = false;
+    int newest = -1;      // variable of the bound the dual loop added last
+    // Dual side: factor order is working-set order, L L' = M_WW, and L y = b_W - x_u_W is kept up
+    // to date as bounds enter and leave.
+    Real y[N];
+    // Free side: the free variables in factor order, L L' = H_FF.
+    int nf = 0;
+    int fidx[N];
+    std::int8_t fpos[N];
+    Mat l;
+    Vec g;  // free side: H x + c at the last subproblem's x
+    // The unconstrained optimum -M c, needed on the dual side only (and so computed on entering it).
     Vec xu;
+    bool xu_ready = false;
     Work() {
       for (int i = 0; i < N; ++i) pos[i] = -1;
     }
   };
 
   static constexpr Real kEps = std::numeric_limits<Real>::epsilon();
-  enum class Outcome : std::uint8_t { kIterate, kCertified, kImprecise };
+  // kStuck: the factor lost positive definiteness to rounding; nothing more can be resolved.
+  enum class Outcome : std::uint8_t { kIterate, kCertified, kImprecise, kStuck };
   // Refinement steps before the certificate is given up as unreachable on this working set.
   static constexpr int kMaxRefinements = 4;
 
-  // Appends bound (i, sign, b) to the working set with a zero multiplier (w.xu must be current).
-  // False if M_WW would lose positive definiteness to rounding (the set is then left as it was).
-  bool add(Work& w, int i, int sign, Real b) const {
-    const int k = w.na;
+  // The common case, without the working-set machinery: no bound in the warm start and the
+  // unconstrained optimum inside the box, certified by the quick test. False (nothing changed)
+  // otherwise.
+  bool common_case(const Vec& c, const Vec& lo, const Vec& hi, const Vec& xu, Vec& x,
+                   QpStats& stats) const {
+    for (int i = 0; i < N; ++i) {
+      if (!(xu[i] > lo[i] && xu[i] < hi[i])) return false;
+    }
+    Vec g = c;
+    g.noalias() += h_ * xu;
+    const Real bound = quick_bound(g.squaredNorm());
+    if (!(bound <= tolerance_)) return false;
+    x = xu;
+    stats.status = QpStatus::kOptimal;
+    stats.iterations = 1;
+    stats.residual = bound;
+    return true;
+  }
+
+  // x_u = -M c with one step of iterative refinement, which recovers the accuracy the float
+  // product with M loses on an ill-conditioned H.
+  void unconstrained(Work& w, const Vec& c) const {
+    w.xu.noalias() = -(m_ * c);
+    const Vec r = -c - h_ * w.xu;
+    w.xu.noalias() += m_ * r;
+    w.xu_ready = true;
+  }
+
+  // Puts bound (i, sign, b) in the working set with a zero multiplier, without touching a factor.
+  static void enter(Work& w, int i, int sign, Real b) {
+    const int k = w.na++;
+    w.idx[k] = i;
+    w.sign[k] = static_cast<std::int8_t>(sign);
+    w.bound[k] = b;
+    w.lambda[k] = 0;
+    w.pos[i] = static_cast<std::int8_t>(k);
+  }
+
+  // Takes the bound at working-set position k out of the lists (the factor is the caller's).
+  static void leave(Work& w, int k) {
+    w.pos[w.idx[k]] = -1;
+    for (int r = k; r + 1 < w.na; ++r) {
+      w.idx[r] = w.idx[r + 1];
+      w.sign[r] = w.sign[r + 1];
+      w.bound[r] = w.bound[r + 1];
+      w.lambda[r] = w.lambda[r + 1];
+      w.pos[w.idx[r]] = static_cast<std::int8_t>(r);
+    }
+    --w.na;
+  }
+
+  // Builds the factor of the working set from scratch on the side asked for. False if rounding
+  // makes the block indefinite.
+  bool factorise(Work& w, const Vec& c, bool free_side) const {
+    w.free_side = free_side;
+    if (!free_side) {
+      if (!w.xu_ready) unconstrained(w, c);
+      for (int k = 0; k < w.na; ++k) {
+        if (!dual_row(w, k)) return false;
+      }
+      forward(w);
+      return true;
+    }
+    w.nf = 0;
+    for (int i = 0; i < N; ++i) {
+      w.fpos[i] = -1;
+      if (w.pos[i] < 0) {
+        w.fpos[i] = static_cast<std::int8_t>(w.nf);
+        w.fidx[w.nf++] = i;
+      }
+    }
+    for (int a = 0; a < w.nf; ++a) {
+      if (!free_row(w, a)) return false;
+    }
+    return true;
+  }
+
+  // Keeps the factor on the smaller side, switching (a fresh factorisation of about N/2 rows) only
+  // when the other side is smaller by more than two, so that a set near half full does not flip.
+  bool keep_smaller_side(Work& w, const Vec& c) const {
+    if (!w.free_side && 2 * w.na > N + 4) return factorise(w, c, true);
+    if (w.free_side && 2 * w.na < N - 4) return factorise(w, c, false);
+    return true;
+  }
+
+  // Row k of the factor of M_WW, from rows 0..k-1. False if the pivot is lost to rounding.
+  bool dual_row(Work& w, int k) const {
+    const int i = w.idx[k];
     Real d = m_(i, i);
     for (int a = 0; a < k; ++a) {
       Real s = m_(w.idx[a], i);
@@ -264,68 +384,122 @@ class BoxQpSolver {
     }
     if (!(d > Real(64) * kEps * m_(i, i))) return false;
     w.l(k, k) = std::sqrt(d);
-    Real yk = b - w.xu[i];
-    for (int q = 0; q < k; ++q) yk -= w.l(k, q) * w.y[q];
-    w.y[k] = yk / w.l(k, k);
-    w.idx[k] = i;
-    w.sign[k] = static_cast<std::int8_t>(sign);
-    w.bound[k] = b;
-    w.lambda[k] = 0;
-    w.pos[i] = static_cast<std::int8_t>(k);
-    ++w.na;
     return true;
   }
 
-  // Adds, with zero multipliers, the bounds the unconstrained optimum violates (free ones only).
-  void seed_from_unconstrained(Work& w, const Vec& lo, const Vec& hi) const {
-    for (int i = 0; i < N; ++i) {
-      if (w.pos[i] >= 0) continue;
-      if (w.xu[i] < lo[i]) add(w, i, 1, lo[i]);
-      else if (w.xu[i] > hi[i]) add(w, i, -1, hi[i]);
+  // Row a of the factor of H_FF, from rows 0..a-1. False if the pivot is lost to rounding.
+  bool free_row(Work& w, int a) const {
+    const int i = w.fidx[a];
+    Real d = h_(i, i);
+    for (int b = 0; b < a; ++b) {
+      Real s = h_(w.fidx[b], i);
+      for (int q = 0; q < b; ++q) s -= w.l(b, q) * w.l(a, q);
+      s /= w.l(b, b);
+      w.l(a, b) = s;
+      d -= s * s;
     }
+    if (!(d > Real(64) * kEps * h_(i, i))) return false;
+    w.l(a, a) = std::sqrt(d);
+    return true;
   }
 
-  // Drops the bound at factor position k: its row leaves L, and Givens rotations from the right
-  // restore the lower-triangular form of the rows below it.
-  static void remove(Work& w, int k) {
-    w.pos[w.idx[k]] = -1;
-    const int n = w.na - 1;
-    for (int r = k; r < n; ++r) {
-      for (int q = 0; q <= r + 1; ++q) w.l(r, q) = w.l(r + 1, q);
-      w.idx[r] = w.idx[r + 1];
-      w.sign[r] = w.sign[r + 1];
-      w.bound[r] = w.bound[r + 1];
-      w.lambda[r] = w.lambda[r + 1];
-      w.pos[w.idx[r]] = static_cast<std::int8_t>(r);
+  // Adds bound (i, sign, b) with a zero multiplier. On the dual side M_WW
+  // gains a row (O(|W|^2)); on the free side H_FF loses one (Givens, O(|F|^2)). False if the
+  // factor would lose positive definiteness to rounding (the set is then left as it was).
+  bool add(Work& w, int i, int sign, Real b) const {
+    enter(w, i, sign, b);
+    if (w.free_side) {
+      delete_row(w.l, w.nf, w.fpos[i], nullptr);
+      for (int a = w.fpos[i]; a + 1 < w.nf; ++a) {
+        w.fidx[a] = w.fidx[a + 1];
+        w.fpos[w.fidx[a]] = static_cast<std::int8_t>(a);
+      }
+      w.fpos[i] = -1;
+      --w.nf;
+      return true;
     }
-    for (int q = k; q < n; ++q) {
-      const Real a = w.l(q, q), b = w.l(q, q + 1);
+    const int k = w.na - 1;
+    if (!dual_row(w, k)) {
+      leave(w, k);
+      return false;
+    }
+    Real yk = b - w.xu[i];
+    for (int q = 0; q < k; ++q) yk -= w.l(k, q) * w.y[q];
+    w.y[k] = yk / w.l(k, k);
+    return true;
+  }
+
+  // Drops the bound at working-set position k: on the dual side its row leaves the factor of
+  // M_WW; on the free side H_FF gains its variable's row. False if that row's pivot is lost to
+  // rounding (the set is then left as it was).
+  bool remove(Work& w, int k) const {
+    const int i = w.idx[k];
+    if (w.free_side) {
+      w.fidx[w.nf] = i;
+      if (!free_row(w, w.nf)) return false;
+      w.fpos[i] = static_cast<std::int8_t>(w.nf++);
+      leave(w, k);
+      return true;
+    }
+    delete_row(w.l, w.na, k, w.y);
+    leave(w, k);
+    return true;
+  }
+
+  // Deletes row k of the n x n lower-triangular factor: the rows below move up and Givens
+  // rotations from the right restore the triangle. (L G)(G' y) = L y: y, if given, turns with the
+  // columns, and its last entry drops with the last one.
+  static void delete_row(Mat& l, int n, int k, Real* y) {
+    const int m = n - 1;
+    for (int r = k; r < m; ++r) {
+      for (int q = 0; q <= r + 1; ++q) l(r, q) = l(r + 1, q);
+    }
+    for (int q = k; q < m; ++q) {
+      const Real a = l(q, q), b = l(q, q + 1);
       const Real rho = std::sqrt(a * a + b * b);
       const Real cs = a / rho, sn = b / rho;
-      for (int r = q; r < n; ++r) {
-        const Real u = w.l(r, q), v = w.l(r, q + 1);
-        w.l(r, q) = cs * u + sn * v;
-        w.l(r, q + 1) = cs * v - sn * u;
+      for (int r = q; r < m; ++r) {
+        const Real u = l(r, q), v = l(r, q + 1);
+        l(r, q) = cs * u + sn * v;
+        l(r, q + 1) = cs * v - sn * u;
       }
-      w.l(q, q + 1) = 0;
-      // (L G)(G' y) = L y: y turns with the columns, and its last entry drops with the last one.
-      const Real u = w.y[q], v = w.y[q + 1];
-      w.y[q] = cs * u + sn * v;
-      w.y[q + 1] = cs * v - sn * u;
-    }
-    w.na = n;
-  }
-
-  // mu solving M_WW mu = b_W - x_u_W: L' mu = y.
-  static void subproblem(const Work& w, Vec& mu) {
-    for (int k = w.na - 1; k >= 0; --k) {
-      Real s = w.y[k];
-      for (int q = k + 1; q < w.na; ++q) s -= w.l(q, k) * mu[q];
-      mu[k] = s / w.l(k, k);
+      l(q, q + 1) = 0;
+      if (y != nullptr) {
+        const Real u = y[q], v = y[q + 1];
+        y[q] = cs * u + sn * v;
+        y[q + 1] = cs * v - sn * u;
+      }
     }
   }
 
-  // y afresh, after x_u changed.
+  // The minimiser on the working set: its multipliers mu (H x + c = E_W mu) and, on the free side,
+  // x itself. Dual side: M_WW mu = b_W - x_u_W, L' mu = y. Free side: x_W = b_W,
+  // H_FF x_F = -(c_F + H_FW b_W), mu = (H x + c)_W.
+  void subproblem(Work& w, const Vec& c, Vec& mu, Vec& x) const {
+    if (!w.free_side) {
+      for (int k = w.na - 1; k >= 0; --k) {
+        Real s = w.y[k];
+        for (int q = k + 1; q < w.na; ++q) s -= w.l(q, k) * mu[q];
+        mu[k] = s / w.l(k, k);
+      }
+      return;
+    }
+    for (int k = 0; k < w.na; ++k) x[w.idx[k]] = w.bound[k];
+    Real v[N];
+    for (int a = 0; a < w.nf; ++a) {
+      const int i = w.fidx[a];
+      Real s = -c[i];
+      for (int k = 0; k < w.na; ++k) s -= h_(i, w.idx[k]) * w.bound[k];
+      v[a] = s;
+    }
+    cholesky_solve(w.l, w.nf, v);
+    for (int a = 0; a < w.nf; ++a) x[w.fidx[a]] = v[a];
+    w.g.noalias() = h_ * x;
+    w.g += c;
+    for (int k = 0; k < w.na; ++k) mu[k] = w.g[w.idx[k]];
+  }
+
+  // y afresh (dual side), after x_u or the factor changed.
   static void forward(Work& w) {
     for (int k = 0; k < w.na; ++k) {
       Real s = w.bound[k] - w.xu[w.idx[k]];
@@ -347,21 +521,20 @@ class BoxQpSolver {
     }
   }
 
-  // x = x_u + M_{:,W} mu, the active components exactly on their bounds.
+  // x = x_u + M_{:,W} mu, the active components exactly on their bounds (dual side; the free side
+  // has x from subproblem()).
   void primal(const Work& w, const Vec& mu, Vec& x) const {
-    if (2 * w.na <= N) {
-      x = w.xu;
-      for (int k = 0; k < w.na; ++k) x.noalias() += mu[k] * m_.col(w.idx[k]);
-    } else {
-      // Most bounds active: only the few free components need computing.
-      for (int i = 0; i < N; ++i) {
-        if (w.pos[i] >= 0) continue;
-        Real v = w.xu[i];
-        for (int k = 0; k < w.na; ++k) v += mu[k] * m_(i, w.idx[k]);
-        x[i] = v;
-      }
-    }
+    if (w.free_side) return;
+    x = w.xu;
+    for (int k = 0; k < w.na; ++k) x.noalias() += mu[k] * m_.col(w.idx[k]);
     for (int k = 0; k < w.na; ++k) x[w.idx[k]] = w.bound[k];
+  }
+
+  // The rounding a free component of the minimiser carries: on the dual side it is summed from
+  // x_u, on the free side solved from the bounds' contributions.
+  Real rounding(const Work& w, int i, const Vec& x) const {
+    const Real scale = w.free_side ? std::fabs(x[i]) : std::fabs(w.xu[i]) + std::fabs(x[i]);
+    return Real(16) * kEps * scale;
   }
 
   // The free component whose bound x violates by more than rounding, most by the dual objective's
@@ -374,7 +547,7 @@ class BoxQpSolver {
       Real v = 0;
       if (x[i] < lo[i]) v = lo[i] - x[i];
       else if (x[i] > hi[i]) v = x[i] - hi[i];
-      if (!(v > Real(16) * kEps * (std::fabs(w.xu[i]) + std::fabs(x[i])))) continue;
+      if (!(v > rounding(w, i, x))) continue;
       const Real measure = v * v / m_(i, i);
       if (measure > worst) {
         worst = measure;
@@ -392,32 +565,30 @@ class BoxQpSolver {
   // refined x, and kIterate is returned.
   Outcome certify(const Vec& c, const Vec& lo, const Vec& hi, Work& w, Vec& x, QpStats& stats) const {
     Real previous = std::numeric_limits<Real>::infinity();
-    for (;;) {
-      int enter = -1;
-      Real worst_out = 0;
-      for (int i = 0; i < N; ++i) {
-        if (w.pos[i] >= 0) continue;
-        const Real v = x[i] < lo[i] ? lo[i] - x[i] : (x[i] > hi[i] ? x[i] - hi[i] : Real(0));
-        if (v > Real(16) * kEps * (std::fabs(w.xu[i]) + std::fabs(x[i])) && v * v / m_(i, i) > worst_out) {
-          worst_out = v * v / m_(i, i);
-          enter = i;
-        }
-      }
+    // On the first pass x is the loop's minimiser, which it has just checked for violated bounds.
+    for (bool first = true;; first = false) {
+      const int enter = first ? -1 : most_violated(w, lo, hi, x);
       if (enter >= 0) {
         const bool below = x[enter] < lo[enter];
         const Vec g = h_ * x + c;
-        if (add(w, enter, below ? 1 : -1, below ? lo[enter] : hi[enter])) restart_dual(w, x, g);
+        if (!add(w, enter, below ? 1 : -1, below ? lo[enter] : hi[enter])) return Outcome::kStuck;
+        restart_dual(w, x, g);
         return Outcome::kIterate;
       }
+      bool moved = !first || !w.free_side;
       for (int i = 0; i < N; ++i) {
-        if (w.pos[i] < 0) x[i] = clamp(x[i], lo[i], hi[i]);
+        if (w.pos[i] >= 0) continue;
+        const Real inside = clamp(x[i], lo[i], hi[i]);
+        moved = moved || inside != x[i];
+        x[i] = inside;
       }
       Vec g;
+      if (!moved) g = w.g;
       int leave = -1;
-      stats.residual = certificate(c, lo, hi, x, g, &w, &leave);
+      stats.residual = certificate(c, lo, hi, x, g, &w, &leave, moved);
       if (stats.residual <= tolerance_) return Outcome::kCertified;
       if (leave >= 0) {
-        remove(w, w.pos[leave]);
+        if (!remove(w, w.pos[leave])) return Outcome::kStuck;
         restart_dual(w, x, g);
         return Outcome::kIterate;
       }
@@ -430,19 +601,27 @@ class BoxQpSolver {
     }
   }
 
-  // x_F += d_F, the minimiser of 0.5 d'Hd + g'd with d_W = 0: H_FF d_F = -g_F. Solved on whichever
-  // side is smaller: the free block of H directly (few free components: the range-space formula
-  // would lose them to cancellation), or d = -M g + M_{:,W} t with M_WW t = (M g)_W.
+  // x_F += d_F, the minimiser of 0.5 d'Hd + g'd with d_W = 0: H_FF d_F = -g_F. Solved with the
+  // free side's factor, or on the dual side, while few are free, with the free block of H
+  // factorised afresh (the range-space formula would lose them to cancellation), and otherwise as
+  // d = -M g + M_{:,W} t with M_WW t = (M g)_W.
   void refine(const Work& w, const Vec& g, Vec& x) const {
     const int nf = N - w.na;
     if (nf == 0) return;
+    if (w.free_side) {
+      Real v[N];
+      for (int a = 0; a < w.nf; ++a) v[a] = -g[w.fidx[a]];
+      cholesky_solve(w.l, w.nf, v);
+      for (int a = 0; a < w.nf; ++a) x[w.fidx[a]] += v[a];
+      return;
+    }
     if (nf <= w.na) {
       int free_idx[N];
       int n = 0;
       for (int i = 0; i < N; ++i) {
         if (w.pos[i] < 0) free_idx[n++] = i;
       }
-      Mat sub;
+      Mat sub = Mat::Zero();  // only its lower triangle is read; zeroed for the compiler
       Real b[N];
       for (int a = 0; a < n; ++a) {
         b[a] = -g[free_idx[a]];
@@ -467,9 +646,13 @@ class BoxQpSolver {
   // Brings the dual iterate to x: x_u = x - M g (exact for any x, as H x + c = g), multipliers
   // from g clipped to stay dual feasible.
   void restart_dual(Work& w, const Vec& x, const Vec& g) const {
-    w.xu = x;
-    w.xu.noalias() -= m_ * g;
-    forward(w);
+    if (!w.free_side) {
+      w.xu = x;
+      w.xu.noalias() -= m_ * g;
+      forward(w);
+    } else {
+      w.xu_ready = false;
+    }
     for (int k = 0; k < w.na; ++k) {
       const Real gi = g[w.idx[k]];
       const Real lambda = w.sign[k] == 0 ? gi : Real(w.sign[k]) * gi;
@@ -478,10 +661,10 @@ class BoxQpSolver {
   }
 
   // The cap was hit: the better of the warm start and the current iterate projected on the box.
-  void finish_capped(const Vec& c, const Vec& lo, const Vec& hi, const Vec& start, const Work& w,
+  void finish_capped(const Vec& c, const Vec& lo, const Vec& hi, const Vec& start, Work& w,
                      Vec& x, QpStats& stats) const {
     Vec mu;
-    subproblem(w, mu);
+    subproblem(w, c, mu, x);
     primal(w, mu, x);
     for (int i = 0; i < N; ++i) x[i] = x[i] == x[i] ? clamp(x[i], lo[i], hi[i]) : start[i];
     if (objective(c, start) < objective(c, x)) x = start;
@@ -500,16 +683,19 @@ class BoxQpSolver {
     }
   }
 
-  // kkt_residual, also giving g = Hx + c and, with a working set, the variable of its bound with
-  // a wrong-signed multiplier that weighs most in the bound (-1 if none).
+  // kkt_residual, also giving g = Hx + c (or taking it, when the caller computed it at this very x:
+  // compute_g false) and, with a working set, the variable of its bound with a wrong-signed
+  // multiplier that weighs most in the bound (-1 if none).
   Real certificate(const Vec& c, const Vec& lo, const Vec& hi, const Vec& x, Vec& g,
-                   const Work* w, int* leave) const {
+                   const Work* w, int* leave, bool compute_g) const {
     if (leave != nullptr) *leave = -1;
     for (int i = 0; i < N; ++i) {
       if (!(x[i] >= lo[i] && x[i] <= hi[i])) return std::numeric_limits<Real>::infinity();
     }
-    g.noalias() = h_ * x;
-    g += c;
+    if (compute_g) {
+      g.noalias() = h_ * x;
+      g += c;
+    }
     Vec r;
     Real heaviest = 0;
     for (int i = 0; i < N; ++i) {
@@ -532,25 +718,30 @@ class BoxQpSolver {
         *leave = i;
       }
     }
-    // r'M r <= lambda_max(M) |r|^2: when that already certifies, the product with M is not needed.
     const Real rr = r.squaredNorm();
     if (rr == 0) return 0;
-    const Real quick = root_max_m_ii_ * root_gershgorin_ * std::sqrt(rr);
+    const Real quick = quick_bound(rr);
     if (quick <= tolerance_) return quick;
     const Real q = r.dot(m_ * r);
     return q > 0 ? root_max_m_ii_ * std::sqrt(q) : Real(0);
   }
 
+  // The certificate's bound with r'M r <= lambda_max(M) |r|^2 (Gershgorin's bound on lambda_max):
+  // when that already certifies, the product with M is not needed.
+  Real quick_bound(Real rr) const { return root_max_m_ii_ * root_gershgorin_ * std::sqrt(rr); }
+
   // In-place Cholesky of the leading n x n block (lower triangle holds L). False if not PD.
-  static bool cholesky_in_place(Mat& a, int n) {
+  template <typename M>
+  static bool cholesky_in_place(M& a, int n) {
+    using T = typename M::Scalar;
     for (int j = 0; j < n; ++j) {
-      Real d = a(j, j);
+      T d = a(j, j);
       for (int k = 0; k < j; ++k) d -= a(j, k) * a(j, k);
-      if (!(d > Real(0))) return false;
+      if (!(d > T(0))) return false;
       d = std::sqrt(d);
       a(j, j) = d;
       for (int i = j + 1; i < n; ++i) {
-        Real s = a(i, j);
+        T s = a(i, j);
         for (int k = 0; k < j; ++k) s -= a(i, k) * a(j, k);
         a(i, j) = s / d;
       }
@@ -559,14 +750,15 @@ class BoxQpSolver {
   }
 
   // Solves L L' z = b in place for the leading n x n block.
-  static void cholesky_solve(const Mat& l, int n, Real* b) {
+  template <typename M, typename T>
+  static void cholesky_solve(const M& l, int n, T* b) {
     for (int i = 0; i < n; ++i) {
-      Real s = b[i];
+      T s = b[i];
       for (int k = 0; k < i; ++k) s -= l(i, k) * b[k];
       b[i] = s / l(i, i);
     }
     for (int i = n - 1; i >= 0; --i) {
-      Real s = b[i];
+      T s = b[i];
       for (int k = i + 1; k < n; ++k) s -= l(k, i) * b[k];
       b[i] = s / l(i, i);
     }
