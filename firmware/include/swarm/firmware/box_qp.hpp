@@ -731,17 +731,15 @@ class BoxQpSolver {
   Real quick_bound(Real rr) const { return root_max_m_ii_ * root_gershgorin_ * std::sqrt(rr); }
 
   // In-place Cholesky of the leading n x n block (lower triangle holds L). False if not PD.
-  template <typename M>
-  static bool cholesky_in_place(M& a, int n) {
-    using T = typename M::Scalar;
+  static bool cholesky_in_place(Mat& a, int n) {
     for (int j = 0; j < n; ++j) {
-      T d = a(j, j);
+      Real d = a(j, j);
       for (int k = 0; k < j; ++k) d -= a(j, k) * a(j, k);
-      if (!(d > T(0))) return false;
+      if (!(d > Real(0))) return false;
       d = std::sqrt(d);
       a(j, j) = d;
       for (int i = j + 1; i < n; ++i) {
-        T s = a(i, j);
+        Real s = a(i, j);
         for (int k = 0; k < j; ++k) s -= a(i, k) * a(j, k);
         a(i, j) = s / d;
       }
@@ -750,15 +748,14 @@ class BoxQpSolver {
   }
 
   // Solves L L' z = b in place for the leading n x n block.
-  template <typename M, typename T>
-  static void cholesky_solve(const M& l, int n, T* b) {
+  static void cholesky_solve(const Mat& l, int n, Real* b) {
     for (int i = 0; i < n; ++i) {
-      T s = b[i];
+      Real s = b[i];
       for (int k = 0; k < i; ++k) s -= l(i, k) * b[k];
       b[i] = s / l(i, i);
     }
     for (int i = n - 1; i >= 0; --i) {
-      T s = b[i];
+      Real s = b[i];
       for (int k = i + 1; k < n; ++k) s -= l(k, i) * b[k];
       b[i] = s / l(i, i);
     }
