@@ -371,37 +371,24 @@ class BoxQpSolver {
     return true;
   }
 
-  // Row k of the factor of M_WW, from rows 0..k-1. False if the pivot is lost to rounding.
-  bool dual_row(Work& w, int k) const {
-    const int i = w.idx[k];
-    Real d = m_(i, i);
-    for (int a = 0; a < k; ++a) {
-      Real s = m_(w.idx[a], i);
-      for (int q = 0; q < a; ++q) s -= w.l(a, q) * w.l(k, q);
-      s /= w.l(a, a);
-      w.l(k, a) = s;
+  // Row k of the Cholesky factor of A_SS (S the variables of `set`, in factor order), from rows
+  // 0..k-1: M_WW on the dual side, H_FF on the free side. False if the pivot is lost to rounding.
+  static bool factor_row(Mat& l, const Mat& a, const int* set, int k) {
+    const int i = set[k];
+    Real d = a(i, i);
+    for (int b = 0; b < k; ++b) {
+      Real s = a(set[b], i);
+      for (int q = 0; q < b; ++q) s -= l(b, q) * l(k, q);
+      s /= l(b, b);
+      l(k, b) = s;
       d -= s * s;
     }
-    if (!(d > Real(64) * kEps * m_(i, i))) return false;
-    w.l(k, k) = std::sqrt(d);
+    if (!(d > Real(64) * kEps * a(i, i))) return false;
+    l(k, k) = std::sqrt(d);
     return true;
   }
-
-  // Row a of the factor of H_FF, from rows 0..a-1. False if the pivot is lost to rounding.
-  bool free_row(Work& w, int a) const {
-    const int i = w.fidx[a];
-    Real d = h_(i, i);
-    for (int b = 0; b < a; ++b) {
-      Real s = h_(w.fidx[b], i);
-      for (int q = 0; q < b; ++q) s -= w.l(b, q) * w.l(a, q);
-      s /= w.l(b, b);
-      w.l(a, b) = s;
-      d -= s * s;
-    }
-    if (!(d > Real(64) * kEps * h_(i, i))) return false;
-    w.l(a, a) = std::sqrt(d);
-    return true;
-  }
+  bool dual_row(Work& w, int k) const { return factor_row(w.l, m_, w.idx, k); }
+  bool free_row(Work& w, int k) const { return factor_row(w.l, h_, w.fidx, k); }
 
   // Adds bound (i, sign, b) with a zero multiplier. On the dual side M_WW
   // gains a row (O(|W|^2)); on the free side H_FF loses one (Givens, O(|F|^2)). False if the
