@@ -24,3 +24,7 @@ add_dependencies(bench_radio swarm-agent swarm-gs swarm-bridge)
 add_executable(qp_corpus_dump qp_corpus_dump.cpp)
 target_link_libraries(qp_corpus_dump PRIVATE swarm_agent_lib swarm_warnings)
 target_compile_definitions(qp_corpus_dump PRIVATE SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Packs the QP corpus for the MCU self-test (firmware/mcu/qp_selftest.cpp).
+add_executable(qp_corpus_pack qp_corpus_pack.cpp)
+target_link_libraries(qp_corpus_pack PRIVATE swarm_firmware swarm_warnings)

@@ -23,3 +23,7 @@ target_include_directories(swarm_firmware SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIR})
 target_compile_definitions(swarm_firmware PUBLIC EIGEN_NO_MALLOC EIGEN_MPL2_ONLY)
 target_compile_options(swarm_firmware PRIVATE -fno-exceptions -fno-rtti)
 target_link_libraries(swarm_firmware PRIVATE swarm_warnings)
+
+if(NOT SWARM_HOST)
+  add_subdirectory(mcu)
+endif()

@@ -9,6 +9,7 @@ packages=(
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
+  qemu-system-arm
 )
 
 # node runs the independent MCAP reader of the tests (tests/tools/mcap-reader); a node already on

@@ -26,4 +26,5 @@ set(SWARM_MCU_BUILD_DIR ${PROJECT_SOURCE_DIR}/build-mcu CACHE PATH
   "Build tree of the mcu preset, rebuilt and checked by the mcu_core_rules test")
 add_test(NAME mcu_core_rules
   COMMAND sh -c "cmake --build '${SWARM_MCU_BUILD_DIR}' && '${PROJECT_SOURCE_DIR}/scripts/check-mcu-core.sh' '${SWARM_MCU_BUILD_DIR}/lib/libswarm_firmware.a'")
-set_tests_properties(mcu_core_rules PROPERTIES LABELS mcu)
+set_tests_properties(mcu_core_rules PROPERTIES LABELS mcu RESOURCE_LOCK build_mcu)
+add_subdirectory(mcu)

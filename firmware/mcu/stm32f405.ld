@@ -1,0 +1,30 @@
+/* STM32F405RG (QEMU netduinoplus2) / STM32F415: 1 MB flash, 128 kB SRAM (the 64 kB CCM is unused). */
+ENTRY(reset_handler)
+
+MEMORY
+{
+  FLASH (rx)  : ORIGIN = 0x08000000, LENGTH = 1024K
+  RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 128K
+}
+
+/* The stack grows down from the top of SRAM; the startup code paints it to measure its depth. */
+_estack = ORIGIN(RAM) + LENGTH(RAM);
+_stack_size = 16K;
+
+SECTIONS
+{
+  .isr_vector : { KEEP(*(.isr_vector)) } > FLASH
+  .text : { *(.text*) *(.rodata*) . = ALIGN(4); } > FLASH
+  .ARM.exidx : { *(.ARM.exidx*) } > FLASH
+  .init_array : {
+    __init_array_start = .;
+    KEEP(*(SORT(.init_array.*))) KEEP(*(.init_array))
+    __init_array_end = .;
+  } > FLASH
+  _sidata = LOADADDR(.data);
+  .data : { _sdata = .; *(.data*) . = ALIGN(4); _edata = .; } > RAM AT > FLASH
+  .bss (NOLOAD) : { _sbss = .; *(.bss*) *(COMMON) . = ALIGN(4); _ebss = .; } > RAM
+  _stack_bottom = _estack - _stack_size;
+  ASSERT(_ebss <= _stack_bottom, "static RAM overlaps the stack")
+  /DISCARD/ : { *(.ARM.attributes) }
+}

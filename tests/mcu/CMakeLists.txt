@@ -1,0 +1,10 @@
+find_package(nlohmann_json REQUIRED)
+# Runs the mcu preset's self-test image under QEMU; the ctest entry rebuilds that tree first (under
+# the same lock as mcu_core_rules, so the two never build it at once).
+add_executable(mcu_qp_test mcu_qp_test.cpp)
+target_link_libraries(mcu_qp_test PRIVATE GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json swarm_warnings)
+target_compile_definitions(mcu_qp_test PRIVATE SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SWARM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}" SWARM_MCU_BUILD_DIR="${SWARM_MCU_BUILD_DIR}")
+add_dependencies(mcu_qp_test qp_corpus_pack)
+add_test(NAME mcu_qp COMMAND sh -c "cmake --build '${SWARM_MCU_BUILD_DIR}' && '$<TARGET_FILE:mcu_qp_test>'")
+set_tests_properties(mcu_qp PROPERTIES LABELS mcu RESOURCE_LOCK build_mcu TIMEOUT 900)
