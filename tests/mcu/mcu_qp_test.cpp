@@ -34,8 +34,8 @@ Outcome run(const std::string& cmd) {
 }
 
 // The figures of the README's MCU table (instructions, -Os); a run may be at most 20 % above.
-constexpr double kCommonMedian = 9631, kConstrainedMedian = 10994, kConstrainedP99 = 64887,
-                 kSweepMax = 194446;
+constexpr double kCommonMedian = 7958, kConstrainedMedian = 11000, kConstrainedP99 = 64923,
+                 kSweepMax = 194536;
 constexpr double kRegression = 1.2;
 
 TEST(McuQp, EveryCorpusQpIsCertifiedOptimalOnTheMcuWithinItsInstructionBudget) {

@@ -2,8 +2,9 @@
 //
 // Dual active-set method (Goldfarb-Idnani; the scheme of DAQP: a primal active-set method applied
 // to the dual). H is fixed for the life of the solver (it depends only on the configuration), so
-// M = H^-1 is computed once. With W the bounds held active and mu their signed
-// multipliers (H x + c = E_W mu), the minimiser on W can be had from either block:
+// M = H^-1 is computed once (and refined in twice the working precision, see refine_inverse).
+// With W the bounds held active and mu their signed multipliers (H x + c = E_W mu), the minimiser
+// on W can be had from either block:
 //     dual side:  x = x_u + M_{:,W} mu,   M_WW mu = b_W - x_u_W,   x_u = -M c;
 //     free side:  x_W = b_W,   H_FF x_F = -(c_F + H_FW b_W),   mu = (H x + c)_W.
 // The solver keeps the Cholesky factor of the smaller block (M_WW while at most about half the
@@ -101,6 +102,7 @@ class BoxQpSolver {
       cholesky_solve(l, N, col);
       for (int i = 0; i < N; ++i) m_(i, j) = col[i];
     }
+    refine_inverse(l);
     // Symmetric to the last bit, so every principal block of M is too.
     for (int i = 0; i < N; ++i) {
       for (int j = 0; j < i; ++j) m_(i, j) = m_(j, i) = Real(0.5) * (m_(i, j) + m_(j, i));
@@ -155,8 +157,9 @@ class BoxQpSolver {
     // No bound in the warm start (a cold start): begin with those the unconstrained optimum
     // violates; the first iteration drops, all at once, those it does not need.
     if (w.na == 0) {
-      unconstrained(w, c);
+      w.xu.noalias() = -(m_ * c);
       if (common_case(c, lo, hi, w.xu, x, stats)) return stats;
+      refine_unconstrained(w, c);
       for (int i = 0; i < N; ++i) {
         if (w.xu[i] < lo[i]) enter(w, i, 1, lo[i]);
         else if (w.xu[i] > hi[i]) enter(w, i, -1, hi[i]);
@@ -296,8 +299,12 @@ class BoxQpSolver {
     }
     Vec g = c;
     g.noalias() += h_ * xu;
-    const Real bound = quick_bound(g.squaredNorm());
-    if (!(bound <= tolerance_)) return false;
+    Real bound = quick_bound(g.squaredNorm());
+    if (!(bound <= tolerance_)) {
+      const Real q = g.dot(m_ * g);
+      bound = q > 0 ? root_max_m_ii_ * std::sqrt(q) : Real(0);
+      if (!(bound <= tolerance_)) return false;
+    }
     x = xu;
     stats.status = QpStatus::kOptimal;
     stats.iterations = 1;
@@ -309,6 +316,9 @@ class BoxQpSolver {
   // product with M loses on an ill-conditioned H.
   void unconstrained(Work& w, const Vec& c) const {
     w.xu.noalias() = -(m_ * c);
+    refine_unconstrained(w, c);
+  }
+  void refine_unconstrained(Work& w, const Vec& c) const {
     const Vec r = -c - h_ * w.xu;
     w.xu.noalias() += m_ * r;
     w.xu_ready = true;
@@ -716,6 +726,32 @@ class BoxQpSolver {
   // The certificate's bound with r'M r <= lambda_max(M) |r|^2 (Gershgorin's bound on lambda_max):
   // when that already certifies, the product with M is not needed.
   Real quick_bound(Real rr) const { return root_max_m_ii_ * root_gershgorin_ * std::sqrt(rr); }
+
+  // Iterative refinement of M = H^-1, column by column, with the residual e_j - H m_j summed in
+  // twice the working precision (Ogita, Rump and Oishi's Dot2: exact products by fma, exact sums by
+  // TwoSum): M's entries then carry float rounding, not cond(H) x float rounding, and so does the
+  // unconstrained optimum -M c the common case returns without a refinement step of its own.
+  void refine_inverse(const Mat& l) {
+    for (int pass = 0; pass < 2; ++pass) {
+      for (int j = 0; j < N; ++j) {
+        Real r[N];
+        for (int i = 0; i < N; ++i) {
+          Real sum = i == j ? Real(1) : Real(0), err = 0;
+          for (int k = 0; k < N; ++k) {
+            const Real p = -h_(i, k) * m_(k, j);
+            const Real p_err = std::fma(-h_(i, k), m_(k, j), -p);
+            const Real t = sum + p;
+            const Real z = t - sum;
+            err += ((sum - (t - z)) + (p - z)) + p_err;
+            sum = t;
+          }
+          r[i] = sum + err;
+        }
+        cholesky_solve(l, N, r);
+        for (int i = 0; i < N; ++i) m_(i, j) += r[i];
+      }
+    }
+  }
 
   // In-place Cholesky of the leading n x n block (lower triangle holds L). False if not PD.
   static bool cholesky_in_place(Mat& a, int n) {
