@@ -34,8 +34,8 @@ Outcome run(const std::string& cmd) {
 }
 
 // The figures of the README's MCU table (instructions, -Os); a run may be at most 20 % above.
-constexpr double kCommonMedian = 7958, kConstrainedMedian = 11000, kConstrainedP99 = 64923,
-                 kSweepMax = 194536;
+constexpr double kCommonMedian = 7750, kConstrainedMedian = 11238, kConstrainedP99 = 65149,
+                 kSweepMax = 194518;
 constexpr double kRegression = 1.2;
 
 TEST(McuQp, EveryCorpusQpIsCertifiedOptimalOnTheMcuWithinItsInstructionBudget) {

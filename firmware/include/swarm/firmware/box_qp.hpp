@@ -145,11 +145,8 @@ class BoxQpSolver {
       return stats;
     }
     Work w;
-    // The working set the warm start holds. The warm start, made feasible, is the fallback if the
-    // cap is hit before anything better.
-    Vec start;
+    // The working set the warm start holds.
     for (int i = 0; i < N; ++i) {
-      start[i] = x[i] == x[i] ? clamp(x[i], lo[i], hi[i]) : clamp(0, lo[i], hi[i]);
       if (lo[i] == hi[i]) enter(w, i, 0, lo[i]);
       else if (x[i] <= lo[i]) enter(w, i, 1, lo[i]);
       else if (x[i] >= hi[i]) enter(w, i, -1, hi[i]);
@@ -165,6 +162,9 @@ class BoxQpSolver {
         else if (w.xu[i] > hi[i]) enter(w, i, -1, hi[i]);
       }
     }
+    // The warm start, made feasible: the fallback if the cap is hit before anything better.
+    Vec start;
+    for (int i = 0; i < N; ++i) start[i] = x[i] == x[i] ? clamp(x[i], lo[i], hi[i]) : clamp(0, lo[i], hi[i]);
     if (!factorise(w, c, 2 * w.na > N)) {
       // Rounding made the warm block indefinite: start afresh from no bound.
       w.na = 0;
@@ -290,8 +290,8 @@ class BoxQpSolver {
   static constexpr int kMaxRefinements = 4;
 
   // The common case, without the working-set machinery: no bound in the warm start and the
-  // unconstrained optimum inside the box, certified by the quick test. False (nothing changed)
-  // otherwise.
+  // unconstrained optimum inside the box, certified (the same bound as kkt_residual). False
+  // (nothing changed) otherwise.
   bool common_case(const Vec& c, const Vec& lo, const Vec& hi, const Vec& xu, Vec& x,
                    QpStats& stats) const {
     for (int i = 0; i < N; ++i) {
