@@ -39,8 +39,12 @@ using Handler = void (*)();
 
 }  // namespace
 
-// Initial stack pointer, then the 15 system exceptions (reset .. SysTick). No peripheral interrupt
-// is enabled by the self-test images.
+// Peripheral interrupts a driver may claim by defining the handler (usart.cpp does).
+extern "C" void usart1_irq() __attribute__((weak, alias("unexpected_handler")));
+
+// Initial stack pointer and the 15 system exceptions (reset .. SysTick), then the part's 82
+// peripheral interrupts (the linker script keeps the two tables together, in this order); only
+// those a driver claims have a handler of their own.
 __attribute__((section(".isr_vector"), used)) const Handler kVectors[16] = {
     reinterpret_cast<Handler>(&_estack),
     reset_handler,
@@ -56,6 +60,26 @@ __attribute__((section(".isr_vector"), used)) const Handler kVectors[16] = {
     unexpected_handler,  // PendSV
     unexpected_handler,  // SysTick
 };
+
+namespace {
+
+constexpr int kIrqs = 82;
+constexpr int kUsart1Irq = 37;
+
+struct IrqTable {
+  Handler entries[kIrqs];
+};
+
+constexpr IrqTable make_irq_table() {
+  IrqTable t{};
+  for (int i = 0; i < kIrqs; ++i) t.entries[i] = unexpected_handler;
+  t.entries[kUsart1Irq] = usart1_irq;
+  return t;
+}
+
+}  // namespace
+
+__attribute__((section(".isr_vector.irq"), used)) const IrqTable kIrqVectors = make_irq_table();
 
 extern "C" void reset_handler() {
   // CP10 and CP11 full access (SCB->CPACR), before any floating-point instruction.

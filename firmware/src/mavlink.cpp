@@ -99,6 +99,11 @@ MavlinkDecoder::Verdict MavlinkDecoder::evaluate() {
   }
   if (size_ < total) return Verdict::kNeedMore;
   if (info == nullptr) {
+    // Nothing to check it by, so its framing is trusted only if the next frame starts right
+    // after it; otherwise the start byte was noise (or the start of a corrupted frame), and the
+    // bytes after it are searched like any others.
+    if (size_ < total + 1) return Verdict::kNeedMore;
+    if (buf_[total] != kMavlinkV1Start && buf_[total] != kMavlinkV2Start) return Verdict::kDropFront;
     ++counters_.unknown;
     return Verdict::kSkipFrame;
   }

@@ -208,10 +208,8 @@ TEST(Mavlink, EncoderFramesDecodeAndTruncateLikeASender) {
 }
 
 // Random line noise between frames: without start bytes in it every frame is recovered; with any
-// bytes, no false message is ever delivered and most frames still are (a false start byte that
-// names a message the codec does not know is skipped with the length it claims, which can swallow
-// the real frame behind it: the price of never searching inside real unknown messages; here,
-// with a noise burst before every frame, 85 % are recovered).
+// bytes, no false message is ever delivered and nearly every frame still is (98 % here, with a
+// noise burst before every frame).
 TEST(Mavlink, NoiseBetweenFramesNeverYieldsAFalseMessage) {
   std::mt19937 rng(5);
   std::uniform_int_distribution<int> byte(0, 255), gap(0, 40);
@@ -244,7 +242,8 @@ TEST(Mavlink, NoiseBetweenFramesNeverYieldsAFalseMessage) {
       EXPECT_EQ(got.size(), std::size_t{kFrames});
       EXPECT_EQ(d.counters().malformed(), 0u);
     } else {
-      EXPECT_GE(got.size(), std::size_t{kFrames * 8 / 10});
+      EXPECT_GE(got.size(), std::size_t{kFrames * 97 / 100});
+      std::printf("%zu of %d frames recovered from noise with start bytes\n", got.size(), kFrames);
     }
   }
 }

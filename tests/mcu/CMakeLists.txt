@@ -8,3 +8,11 @@ target_compile_definitions(mcu_qp_test PRIVATE SWARM_SOURCE_DIR="${PROJECT_SOURC
 add_dependencies(mcu_qp_test qp_corpus_pack)
 add_test(NAME mcu_qp COMMAND sh -c "cmake --build '${SWARM_MCU_BUILD_DIR}' && '$<TARGET_FILE:mcu_qp_test>'")
 set_tests_properties(mcu_qp PROPERTIES LABELS mcu RESOURCE_LOCK build_mcu TIMEOUT 900)
+
+add_executable(mcu_sensor_test mcu_sensor_test.cpp)
+find_package(Threads REQUIRED)
+target_link_libraries(mcu_sensor_test PRIVATE GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json
+  swarm_firmware Threads::Threads swarm_warnings)
+target_compile_definitions(mcu_sensor_test PRIVATE SWARM_MCU_BUILD_DIR="${SWARM_MCU_BUILD_DIR}")
+add_test(NAME mcu_sensor_port COMMAND sh -c "cmake --build '${SWARM_MCU_BUILD_DIR}' && '$<TARGET_FILE:mcu_sensor_test>'")
+set_tests_properties(mcu_sensor_port PROPERTIES LABELS mcu RESOURCE_LOCK build_mcu TIMEOUT 300)

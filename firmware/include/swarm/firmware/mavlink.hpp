@@ -74,8 +74,8 @@ class MavlinkDecoder {
   // After kMessage, message() holds it until the next push. A frame that fails its check gives
   // up only its start byte: the bytes after it are searched again, so a real frame that began
   // inside a corrupted one is not lost (it may be delivered one byte late). A frame of a message
-  // this codec does not know is skipped whole, as its length says, so that its payload is never
-  // mistaken for frames.
+  // this codec does not know is skipped whole, as its length says, when the next frame starts
+  // right after it (so that its payload is never mistaken for frames); otherwise it was noise.
   MavlinkPush push(std::uint8_t byte);
   void reset();  // drops a frame in progress; the counters are kept
 
@@ -87,7 +87,7 @@ class MavlinkDecoder {
   Verdict evaluate();
   void drop_front(std::size_t count);
 
-  std::uint8_t buf_[kMavlinkMaxFrame] = {};
+  std::uint8_t buf_[kMavlinkMaxFrame + 1] = {};  // a frame and the byte after it
   std::size_t size_ = 0;
   MavlinkMessage message_;
   MavlinkDecoderCounters counters_;

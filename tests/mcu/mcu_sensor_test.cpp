@@ -1,0 +1,163 @@
+// The sensor port on the MCU: a MAVLink stream as a px4flow sends it (OPTICAL_FLOW v1 and v2,
+// HEARTBEATs, a message the codec does not know) with line noise, corrupted and truncated frames,
+// written here with the host build of the codec's encoder, fed to the image's USART1 by QEMU
+// (netduinoplus2, a pipe chardev on FIFOs) and decoded on the MCU by interrupt, ring buffer and the
+// flight core's decoder. Asserts on the image's JSON line: every good frame decoded, every bad one
+// counted, no byte lost by the driver.
+#include <gtest/gtest.h>
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <atomic>
+#include <thread>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "swarm/firmware/mavlink.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace swarm;
+using Bytes = std::vector<std::uint8_t>;
+
+constexpr std::uint32_t kEndMarker = 0x454E4421;  // the image's end-of-run HEARTBEAT
+
+std::string run(const std::string& cmd, int& status) {
+  std::string out;
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (p == nullptr) return out;
+  std::array<char, 4096> buf{};
+  while (std::size_t n = std::fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
+  const int raw = ::pclose(p);
+  status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  return out;
+}
+
+void append(Bytes& stream, std::uint8_t version, std::uint8_t seq, std::uint32_t id, const std::uint8_t* payload) {
+  std::uint8_t out[fw::kMavlinkMaxFrame];
+  const std::size_t n = fw::mavlink_encode(version, seq, 1, 100, id, payload, out, sizeof out);
+  ASSERT_GT(n, 0u);
+  stream.insert(stream.end(), out, out + n);
+}
+
+TEST(McuSensorPort, AMavlinkStreamWithNoiseIsDecodedOnTheMcu) {
+  const fs::path image = fs::path(SWARM_MCU_BUILD_DIR) / "bin" / "swarm-sensor-selftest.elf";
+  ASSERT_TRUE(fs::exists(image)) << image << " not built: cmake --preset mcu && cmake --build --preset mcu";
+  std::mt19937 rng(11);
+  Bytes stream;
+  int flows = 0, corrupted = 0;
+  std::uint64_t quality_sum = 0, distance_sum_mm = 0;
+  for (int k = 0; k < 3000; ++k) {
+    fw::MavlinkOpticalFlow f;
+    f.time_usec = 1000u * static_cast<std::uint64_t>(k);
+    f.flow_comp_m_x = 0.01f * static_cast<float>(k % 50);
+    f.ground_distance = 0.3f + 0.001f * static_cast<float>(k % 1000);
+    f.quality = static_cast<std::uint8_t>(k % 256);
+    std::uint8_t payload[34];
+    fw::mavlink_payload(f, payload);
+    const auto seq = static_cast<std::uint8_t>(k);
+    if (k % 97 == 13) {  // a frame with a flipped payload bit
+      Bytes bad;
+      append(bad, 2, seq, fw::kMavlinkOpticalFlow, payload);
+      bad[12] ^= 0x10;
+      stream.insert(stream.end(), bad.begin(), bad.end());
+      ++corrupted;
+      continue;
+    }
+    if (k % 89 == 7) {  // line noise (no start bytes) before the frame
+      for (int i = 0; i < 17; ++i) stream.push_back(static_cast<std::uint8_t>(rng() % 0xF0));
+    }
+    append(stream, k % 2 ? 2 : 1, seq, fw::kMavlinkOpticalFlow, payload);
+    ++flows;
+    quality_sum += f.quality;
+    distance_sum_mm += static_cast<std::uint64_t>(f.ground_distance * 1000.0f + 0.5f);
+    if (k % 100 == 0) {  // a heartbeat a second or so, and an unknown message
+      std::uint8_t hb[9] = {0, 0, 0, 0, 18, 8, 0, 4, 3};
+      append(stream, 2, seq, fw::kMavlinkHeartbeat, hb);
+      const Bytes unknown = {0xFD, 3, 0, 0, seq, 1, 100, 250, 0, 0, 0xFE, 0xFD, 0x01, 0x12, 0x34};
+      stream.insert(stream.end(), unknown.begin(), unknown.end());
+    }
+  }
+  std::uint8_t end[9] = {0x21, 0x44, 0x4E, 0x45, 18, 8, 0, 4, 3};  // custom_mode = kEndMarker
+  static_assert(kEndMarker == 0x454E4421);
+  append(stream, 2, 0, fw::kMavlinkHeartbeat, end);
+
+  // The host build of the decoder on the same bytes: the MCU must agree with it.
+  fw::MavlinkDecoder host;
+  int host_flows = 0;
+  for (std::uint8_t b : stream) {
+    if (host.push(b) == fw::MavlinkPush::kMessage && host.message().id == fw::kMavlinkOpticalFlow) ++host_flows;
+  }
+  EXPECT_EQ(host_flows, flows);
+  EXPECT_EQ(host.counters().bad_crc, static_cast<std::uint32_t>(corrupted));
+
+  // QEMU's pipe backend on two FIFOs: the image's USART1 reads PATH.in and writes PATH.out. The
+  // stream starts when the image says it listens (one byte out), as it would be lost before.
+  const fs::path base = fs::temp_directory_path() / ("swarm-sensor-" + std::to_string(::getpid()));
+  const std::string in_fifo = base.string() + ".in", out_fifo = base.string() + ".out";
+  ASSERT_EQ(::mkfifo(in_fifo.c_str(), 0600), 0);
+  ASSERT_EQ(::mkfifo(out_fifo.c_str(), 0600), 0);
+  std::atomic<bool> sent{false};
+  std::thread feeder([&] {
+    const int out = ::open(out_fifo.c_str(), O_RDONLY);
+    char ready = 0;
+    if (out < 0 || ::read(out, &ready, 1) != 1 || ready != 'R') return;
+    const int in = ::open(in_fifo.c_str(), O_WRONLY);
+    if (in < 0) return;
+    std::size_t done = 0;
+    while (done < stream.size()) {
+      const ssize_t n = ::write(in, stream.data() + done, stream.size() - done);
+      if (n <= 0) break;
+      done += static_cast<std::size_t>(n);
+    }
+    sent = done == stream.size();
+    ::close(in);
+    ::close(out);
+  });
+  int status = -1;
+  const std::string out = run("timeout 120 qemu-system-arm -M netduinoplus2 -nographic -monitor none "
+                              "-semihosting-config enable=on,target=native -icount shift=0 "
+                              "-chardev pipe,id=flow,path='" + base.string() + "' -serial chardev:flow -kernel '" +
+                              image.string() + "' 2>&1", status);
+  if (!sent) {
+    // QEMU is gone: unblock the feeder if it still waits on a FIFO.
+    const int unblock_out = ::open(out_fifo.c_str(), O_WRONLY | O_NONBLOCK);
+    if (unblock_out >= 0) {
+      const char r = 'R';
+      (void)::write(unblock_out, &r, 1);
+      ::close(unblock_out);
+    }
+    const int unblock_in = ::open(in_fifo.c_str(), O_RDONLY | O_NONBLOCK);
+    if (unblock_in >= 0) ::close(unblock_in);
+  }
+  feeder.join();
+  fs::remove(in_fifo);
+  fs::remove(out_fifo);
+  EXPECT_TRUE(sent.load());
+  ASSERT_EQ(status, 0) << "the image failed or never saw the end of the stream: " << out;
+  const auto brace = out.find('{');
+  ASSERT_NE(brace, std::string::npos) << out;
+  const nlohmann::json r = nlohmann::json::parse(out.substr(brace), nullptr, false);
+  ASSERT_FALSE(r.is_discarded()) << out;
+  std::printf("%zu bytes: %s\n", stream.size(), r.dump().c_str());
+  EXPECT_EQ(r["optical_flow"], flows);
+  EXPECT_EQ(r["quality_sum"], quality_sum);
+  EXPECT_EQ(r["distance_sum_mm"], distance_sum_mm);
+  EXPECT_EQ(r["heartbeats"], 30 + 1);
+  EXPECT_EQ(r["bad_crc"], corrupted);
+  EXPECT_EQ(r["unknown"], 30);
+  EXPECT_EQ(r["bad_length"], 0);
+  EXPECT_EQ(r["unsupported"], 0);
+  EXPECT_EQ(r["hardware_overruns"], 0);
+}
+
+}  // namespace
