@@ -13,25 +13,12 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "run_command.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
-
-struct Outcome {
-  int status = -1;
-  std::string out;
-};
-
-Outcome run(const std::string& cmd) {
-  Outcome r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (p == nullptr) return r;
-  std::array<char, 4096> buf{};
-  while (std::size_t n = std::fread(buf.data(), 1, buf.size(), p)) r.out.append(buf.data(), n);
-  const int raw = ::pclose(p);
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  return r;
-}
+using namespace swarm;
 
 // The figures of the README's MCU table (instructions, -Os); a run may be at most 20 % above.
 constexpr double kCommonMedian = 7750, kConstrainedMedian = 11238, kConstrainedP99 = 65149,
@@ -42,10 +29,10 @@ TEST(McuQp, EveryCorpusQpIsCertifiedOptimalOnTheMcuWithinItsInstructionBudget) {
   const fs::path image = fs::path(SWARM_MCU_BUILD_DIR) / "bin" / "swarm-qp-selftest.elf";
   ASSERT_TRUE(fs::exists(image)) << image << " not built: cmake --preset mcu && cmake --build --preset mcu";
   const fs::path packed = fs::temp_directory_path() / ("swarm-qp-corpus-" + std::to_string(::getpid()) + ".bin");
-  const Outcome pack = run(std::string(SWARM_BIN_DIR) + "/qp_corpus_pack '" SWARM_SOURCE_DIR
+  const test::CommandResult pack = test::run_command(std::string(SWARM_BIN_DIR) + "/qp_corpus_pack '" SWARM_SOURCE_DIR
                        "/tests/firmware/data/qp_corpus.txt' '" + packed.string() + "' 2>&1");
   ASSERT_EQ(pack.status, 0) << pack.out;
-  const Outcome mcu = run("timeout 600 qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial none "
+  const test::CommandResult mcu = test::run_command("timeout 600 qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial none "
                       "-semihosting-config enable=on,target=native -icount shift=0 -kernel '" +
                       image.string() + "' -append '" + packed.string() + "' 2>&1");
   fs::remove(packed);

@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "run_command.hpp"
 #include "swarm/firmware/mavlink.hpp"
 
 namespace {
@@ -30,17 +31,6 @@ using namespace swarm;
 using Bytes = std::vector<std::uint8_t>;
 
 constexpr std::uint32_t kEndMarker = 0x454E4421;  // the image's end-of-run HEARTBEAT
-
-std::string run(const std::string& cmd, int& status) {
-  std::string out;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (p == nullptr) return out;
-  std::array<char, 4096> buf{};
-  while (std::size_t n = std::fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
-  const int raw = ::pclose(p);
-  status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  return out;
-}
 
 void append(Bytes& stream, std::uint8_t version, std::uint8_t seq, std::uint32_t id, const std::uint8_t* payload) {
   std::uint8_t out[fw::kMavlinkMaxFrame];
@@ -123,11 +113,12 @@ TEST(McuSensorPort, AMavlinkStreamWithNoiseIsDecodedOnTheMcu) {
     ::close(in);
     ::close(out);
   });
-  int status = -1;
-  const std::string out = run("timeout 120 qemu-system-arm -M netduinoplus2 -nographic -monitor none "
+  const test::CommandResult qemu = test::run_command("timeout 120 qemu-system-arm -M netduinoplus2 -nographic -monitor none "
                               "-semihosting-config enable=on,target=native -icount shift=0 "
                               "-chardev pipe,id=flow,path='" + base.string() + "' -serial chardev:flow -kernel '" +
-                              image.string() + "' 2>&1", status);
+                              image.string() + "' 2>&1");
+  const int status = qemu.status;
+  const std::string& out = qemu.out;
   if (!sent) {
     // QEMU is gone: unblock the feeder if it still waits on a FIFO.
     const int unblock_out = ::open(out_fifo.c_str(), O_WRONLY | O_NONBLOCK);
