@@ -9,6 +9,7 @@
 #include <cstring>
 
 #include "board.hpp"
+#include "json_line.hpp"
 #include "qp_corpus_image.hpp"
 #include "semihosting.hpp"
 #include "swarm/firmware/box_qp.hpp"
@@ -32,42 +33,6 @@ struct Kind {
 Kind g_kinds[mcu::qp_image::kMaxKinds];
 std::uint32_t g_common[kMaxInstances], g_constrained[kMaxInstances];
 
-// A small JSON writer onto a fixed buffer: integers only.
-class Line {
- public:
-  void text(const char* s) {
-    while (*s != '\0' && n_ + 1 < sizeof buf_) buf_[n_++] = *s++;
-    buf_[n_] = '\0';
-  }
-  void number(std::int64_t v) {
-    char digits[24];
-    int k = 0;
-    const bool negative = v < 0;
-    std::uint64_t u = negative ? static_cast<std::uint64_t>(-v) : static_cast<std::uint64_t>(v);
-    do {
-      digits[k++] = static_cast<char>('0' + u % 10);
-      u /= 10;
-    } while (u != 0);
-    if (negative) digits[k++] = '-';
-    char out[24];
-    for (int i = 0; i < k; ++i) out[i] = digits[k - 1 - i];
-    out[k] = '\0';
-    text(out);
-  }
-  void field(const char* key, std::int64_t v, bool last = false) {
-    text("\"");
-    text(key);
-    text("\":");
-    number(v);
-    if (!last) text(",");
-  }
-  const char* str() const { return buf_; }
-
- private:
-  char buf_[1024] = {};
-  std::size_t n_ = 0;
-};
-
 bool read_u32(int file, std::uint32_t& v) { return sh::read(file, &v, 4); }
 
 bool read_floats(int file, float* v, int n) { return sh::read(file, v, static_cast<std::size_t>(n) * 4); }
@@ -86,7 +51,7 @@ Distribution distribution(std::uint32_t* v, int n) {
   return d;
 }
 
-void fields(Line& line, const char* prefix, const Distribution& d) {
+void fields(mcu::JsonLine& line, const char* prefix, const Distribution& d) {
   char key[48];
   const char* names[3] = {"_median", "_p99", "_max"};
   const std::uint32_t values[3] = {d.median, d.p99, d.max};
@@ -129,13 +94,29 @@ int fail(const char* what) {
   return 1;
 }
 
-}  // namespace
+struct Timed {
+  fw::QpStats stats;
+  std::uint32_t instructions = 0;
+};
 
-extern "C" int app_main() {
-  mcu::SysTick::start_free_running();
+// One solve with the flight cap, timed by SysTick around the call alone.
+Timed timed_solve(const Kind& kind, const Solver::Vec& c, Solver::Vec& x) {
+  Timed t;
+  const std::uint32_t t0 = mcu::SysTick::now();
+  t.stats = kind.solver.solve(c, kind.lo, kind.hi, x, fw::kDefaultQpIterationCap);
+  const std::uint32_t t1 = mcu::SysTick::now();
+  t.instructions = mcu::instructions(mcu::SysTick::elapsed(t0, t1));
+  return t;
+}
+
+// The corpus file named last on QEMU's command line (the kernel's path, then what -append gave);
+// -1 after a message if there is none or it cannot be opened.
+int open_corpus() {
   char cmdline[256];
-  if (!sh::command_line(cmdline, sizeof cmdline)) return fail("no corpus path (pass it with -append)");
-  // QEMU's command line is the kernel's path, then what -append gave: the corpus is the last word.
+  if (!sh::command_line(cmdline, sizeof cmdline)) {
+    fail("no corpus path (pass it with -append)");
+    return -1;
+  }
   const char* path = cmdline;
   for (const char* p = cmdline; *p != '\0'; ++p) {
     if (*p == ' ' && p[1] != '\0' && p[1] != ' ') path = p + 1;
@@ -144,60 +125,72 @@ extern "C" int app_main() {
   if (file < 0) {
     sh::write(path);
     sh::write(": ");
-    return fail("cannot open the corpus");
+    fail("cannot open the corpus");
   }
-  std::uint32_t magic = 0, n = 0, kinds = 0, instances = 0;
+  return file;
+}
+
+// The header and the Hessians with their boxes, into g_kinds; nullptr or what is wrong.
+const char* load_kinds(int file, std::uint32_t& kinds, std::uint32_t& instances) {
+  std::uint32_t magic = 0, n = 0;
   if (!read_u32(file, magic) || !read_u32(file, n) || !read_u32(file, kinds) || !read_u32(file, instances) ||
       magic != mcu::qp_image::kMagic || n != kN || kinds == 0 || kinds > mcu::qp_image::kMaxKinds ||
       instances > kMaxInstances) {
-    return fail("not a QP corpus image of this size");
+    return "not a QP corpus image of this size";
   }
   for (std::uint32_t k = 0; k < kinds; ++k) {
     float h[kN * kN];
     Kind& kind = g_kinds[k];
     if (!read_floats(file, h, kN * kN) || !read_floats(file, kind.lo.data(), kN) ||
         !read_floats(file, kind.hi.data(), kN)) {
-      return fail("corpus ends inside a Hessian");
+      return "corpus ends inside a Hessian";
     }
     Solver::Mat m;
     for (int i = 0; i < kN; ++i)
       for (int j = 0; j < kN; ++j) m(i, j) = h[i * kN + j];
-    if (!kind.solver.init(m, fw::MpcConfig{}.qp_tolerance)) return fail("a corpus Hessian is not positive definite");
+    if (!kind.solver.init(m, fw::MpcConfig{}.qp_tolerance)) return "a corpus Hessian is not positive definite";
   }
+  return nullptr;
+}
 
+struct Figures {
   int common = 0, constrained = 0, optimal = 0, max_iterations = 0;
-  std::int64_t residual_max = 0;
-  std::uint32_t per_iteration_max = 0;
+  std::int64_t residual_max = 0;  // [1e-6 input units]
+  int sweep = 0, sweep_optimal = 0, sweep_max_iterations = 0, sweep_p99 = 0;
+  std::uint32_t sweep_max = 0, per_iteration_max = 0;
+};
+
+void note_iteration_cost(Figures& f, const Timed& t) {
+  if (t.stats.iterations > 1) f.per_iteration_max = std::max(f.per_iteration_max, t.instructions / t.stats.iterations);
+}
+
+// Every instance from its recorded warm start; nullptr or what is wrong with the file.
+const char* solve_corpus(int file, std::uint32_t kinds, std::uint32_t instances, Figures& f) {
   for (std::uint32_t q = 0; q < instances; ++q) {
     std::uint32_t kind_index = 0;
-    Solver::Vec c, warm;
+    Solver::Vec c, x;
     if (!read_u32(file, kind_index) || kind_index >= kinds || !read_floats(file, c.data(), kN) ||
-        !read_floats(file, warm.data(), kN)) {
-      return fail("corpus ends inside an instance, or names an unknown kind");
+        !read_floats(file, x.data(), kN)) {
+      return "corpus ends inside an instance, or names an unknown kind";
     }
-    const Kind& kind = g_kinds[kind_index];
-    Solver::Vec x = warm;
-    const std::uint32_t t0 = mcu::SysTick::now();
-    const fw::QpStats stats = kind.solver.solve(c, kind.lo, kind.hi, x, fw::kDefaultQpIterationCap);
-    const std::uint32_t t1 = mcu::SysTick::now();
-    const std::uint32_t cost = mcu::instructions(mcu::SysTick::elapsed(t0, t1));
-    optimal += stats.converged();
-    max_iterations = std::max(max_iterations, int{stats.iterations});
-    residual_max = std::max(residual_max, static_cast<std::int64_t>(stats.residual * 1e6f));
-    if (stats.iterations > 1) per_iteration_max = std::max(per_iteration_max, cost / stats.iterations);
-    if (stats.active_lower + stats.active_upper == 0 && stats.iterations == 1) {
-      g_common[common++] = cost;
+    const Timed t = timed_solve(g_kinds[kind_index], c, x);
+    f.optimal += t.stats.converged();
+    f.max_iterations = std::max(f.max_iterations, int{t.stats.iterations});
+    f.residual_max = std::max(f.residual_max, static_cast<std::int64_t>(t.stats.residual * 1e6f));
+    note_iteration_cost(f, t);
+    if (t.stats.active_lower + t.stats.active_upper == 0 && t.stats.iterations == 1) {
+      g_common[f.common++] = t.instructions;
     } else {
-      g_constrained[constrained++] = cost;
+      g_constrained[f.constrained++] = t.instructions;
     }
   }
-  sh::close(file);
+  return nullptr;
+}
 
-  // Random saturating problems: optimum 1x to 100x the box's half-width beyond its centre, half
-  // from a cold start, half from a random feasible warm start.
+// Random saturating problems: optimum 1x to 100x the box's half-width beyond its centre, half
+// from a cold start, half from a random feasible warm start.
+void solve_sweep(std::uint32_t kinds, Figures& f) {
   Random rng;
-  int sweep = 0, sweep_optimal = 0, sweep_max_iterations = 0;
-  std::uint32_t sweep_max = 0;
   int histogram[fw::kDefaultQpIterationCap + 1] = {};
   const float reaches[] = {1, 2, 3, 5, 10, 100};
   for (std::uint32_t k = 0; k < kinds; ++k) {
@@ -210,46 +203,59 @@ extern "C" int app_main() {
       for (int i = 0; i < kN; ++i) {
         x[i] = p % 2 ? fw::clamp(mid[i] + 1.2f * half[i] * rng.unit(), kind.lo[i], kind.hi[i]) : 0.0f;
       }
-      const std::uint32_t t0 = mcu::SysTick::now();
-      const fw::QpStats stats = kind.solver.solve(c, kind.lo, kind.hi, x, fw::kDefaultQpIterationCap);
-      const std::uint32_t t1 = mcu::SysTick::now();
-      const std::uint32_t cost = mcu::instructions(mcu::SysTick::elapsed(t0, t1));
-      ++sweep;
-      sweep_optimal += stats.converged();
-      sweep_max_iterations = std::max(sweep_max_iterations, int{stats.iterations});
-      sweep_max = std::max(sweep_max, cost);
-      if (stats.iterations > 1) per_iteration_max = std::max(per_iteration_max, cost / stats.iterations);
-      ++histogram[std::min(int{stats.iterations}, fw::kDefaultQpIterationCap)];
+      const Timed t = timed_solve(kind, c, x);
+      ++f.sweep;
+      f.sweep_optimal += t.stats.converged();
+      f.sweep_max_iterations = std::max(f.sweep_max_iterations, int{t.stats.iterations});
+      f.sweep_max = std::max(f.sweep_max, t.instructions);
+      note_iteration_cost(f, t);
+      ++histogram[std::min(int{t.stats.iterations}, fw::kDefaultQpIterationCap)];
     }
   }
-  int seen = 0, sweep_p99 = 0;
+  int seen = 0;
   for (int it = 0; it <= fw::kDefaultQpIterationCap; ++it) {
     seen += histogram[it];
-    if (sweep_p99 == 0 && seen * 100 >= sweep * 99) sweep_p99 = it;
+    if (f.sweep_p99 == 0 && seen * 100 >= f.sweep * 99) f.sweep_p99 = it;
   }
+}
 
-  Line line;
-  line.text("{");
+void report(std::uint32_t instances, Figures& f) {
+  mcu::JsonLine line;
   line.field("instances", instances);
-  line.field("optimal", optimal);
-  line.field("max_iterations", max_iterations);
-  line.field("residual_max_micro", residual_max);
-  line.field("common", common);
-  fields(line, "common_instructions", distribution(g_common, common));
-  line.field("constrained", constrained);
-  fields(line, "constrained_instructions", distribution(g_constrained, constrained));
-  line.field("sweep", sweep);
-  line.field("sweep_optimal", sweep_optimal);
-  line.field("sweep_iterations_p99", sweep_p99);
-  line.field("sweep_iterations_max", sweep_max_iterations);
-  line.field("sweep_instructions_max", sweep_max);
-  line.field("per_iteration_instructions_max", per_iteration_max);
+  line.field("optimal", f.optimal);
+  line.field("max_iterations", f.max_iterations);
+  line.field("residual_max_micro", f.residual_max);
+  line.field("common", f.common);
+  fields(line, "common_instructions", distribution(g_common, f.common));
+  line.field("constrained", f.constrained);
+  fields(line, "constrained_instructions", distribution(g_constrained, f.constrained));
+  line.field("sweep", f.sweep);
+  line.field("sweep_optimal", f.sweep_optimal);
+  line.field("sweep_iterations_p99", f.sweep_p99);
+  line.field("sweep_iterations_max", f.sweep_max_iterations);
+  line.field("sweep_instructions_max", f.sweep_max);
+  line.field("per_iteration_instructions_max", f.per_iteration_max);
   line.field("cap", fw::kDefaultQpIterationCap);
   line.field("calibration_expected", 2 * kCalibrationLoops);
   line.field("calibration_measured", calibration());
   line.field("stack_bytes", mcu::stack_size() - mcu::stack_untouched());
-  line.field("stack_size", mcu::stack_size(), true);
-  line.text("}\n");
-  sh::write(line.str());
+  line.field("stack_size", mcu::stack_size());
+  sh::write(line.finish());
+}
+
+}  // namespace
+
+extern "C" int app_main() {
+  mcu::SysTick::start_free_running();
+  const int file = open_corpus();
+  if (file < 0) return 1;
+  std::uint32_t kinds = 0, instances = 0;
+  Figures f;
+  const char* wrong = load_kinds(file, kinds, instances);
+  if (wrong == nullptr) wrong = solve_corpus(file, kinds, instances, f);
+  sh::close(file);
+  if (wrong != nullptr) return fail(wrong);
+  solve_sweep(kinds, f);
+  report(instances, f);
   return 0;
 }

@@ -6,6 +6,7 @@
 // writes the stream and judges the line.
 #include <cstdint>
 
+#include "json_line.hpp"
 #include "semihosting.hpp"
 #include "swarm/firmware/bytes.hpp"
 #include "swarm/firmware/mavlink.hpp"
@@ -15,34 +16,6 @@ namespace {
 
 using namespace swarm;
 constexpr std::uint32_t kEndMarker = 0x454E4421;  // "END!"
-
-// A small JSON writer onto a fixed buffer: unsigned integers only.
-class Line {
- public:
-  void field(const char* key, std::uint64_t v, bool last = false) {
-    text("\"");
-    text(key);
-    text("\":");
-    char digits[24];
-    int k = 0;
-    do {
-      digits[k++] = static_cast<char>('0' + v % 10);
-      v /= 10;
-    } while (v != 0);
-    while (k > 0 && n_ + 1 < sizeof buf_) buf_[n_++] = digits[--k];
-    buf_[n_] = '\0';
-    if (!last) text(",");
-  }
-  void text(const char* s) {
-    while (*s != '\0' && n_ + 1 < sizeof buf_) buf_[n_++] = *s++;
-    buf_[n_] = '\0';
-  }
-  const char* str() const { return buf_; }
-
- private:
-  char buf_[512] = {};
-  std::size_t n_ = 0;
-};
 
 }  // namespace
 
@@ -78,21 +51,19 @@ extern "C" int app_main() {
     }
   }
   const fw::MavlinkDecoderCounters& c = decoder.counters();
-  Line line;
-  line.text("{");
+  mcu::JsonLine line;
   line.field("messages", c.messages);
-  line.field("optical_flow", flows);
-  line.field("heartbeats", heartbeats);
-  line.field("quality_sum", quality_sum);
-  line.field("distance_sum_mm", distance_sum_mm);
+  line.field("optical_flow", static_cast<std::int64_t>(flows));
+  line.field("heartbeats", static_cast<std::int64_t>(heartbeats));
+  line.field("quality_sum", static_cast<std::int64_t>(quality_sum));
+  line.field("distance_sum_mm", static_cast<std::int64_t>(distance_sum_mm));
   line.field("bad_crc", c.bad_crc);
   line.field("bad_length", c.bad_length);
   line.field("unknown", c.unknown);
   line.field("unsupported", c.unsupported);
   line.field("skipped_bytes", c.skipped_bytes);
   line.field("ring_pauses", mcu::Usart::pauses());
-  line.field("hardware_overruns", mcu::Usart::hardware_overruns(), true);
-  line.text("}\n");
-  mcu::semihosting::write(line.str());
+  line.field("hardware_overruns", mcu::Usart::hardware_overruns());
+  mcu::semihosting::write(line.finish());
   return 0;
 }

@@ -115,15 +115,14 @@ MpcBuildError MpcTables::build(const AxisModel& model, const MpcConfig& config) 
   // The input is penalised as its deviation from the input that cancels the estimated disturbance
   // (and gravity): u_ss = k' x_aug. Penalising u itself would trade a steady position error for a
   // smaller input, so the disturbance state alone would not make tracking offset-free.
-  Eigen::Matrix<Real, 1, kAugStates> k_ss = Eigen::Matrix<Real, 1, kAugStates>::Zero();
   const Real per_accel = (Real(1) - model.params.lag_pole) / model.params.input_gain;
-  k_ss[kAccDisturbance] = -per_accel;
-  k_ss[kStates] = -model.params.accel_offset_m_s2 * per_accel;
-  steady_input = k_ss;
+  steady_input.setZero();
+  steady_input[kAccDisturbance] = -per_accel;
+  steady_input[kStates] = -model.params.accel_offset_m_s2 * per_accel;
   for (int j = 0; j < kBlocks; ++j) {
     if (j < block_count) {
       h(j, j) += config.input_weight * Real(config.block_lengths[j]);
-      f.row(j) -= config.input_weight * Real(config.block_lengths[j]) * k_ss;
+      f.row(j) -= config.input_weight * Real(config.block_lengths[j]) * steady_input;
       lower[j] = config.input_min;
       upper[j] = config.input_max;
     } else {
@@ -162,7 +161,7 @@ MpcSolution AxisMpc::fall_back(const MpcTables& tables, const StateVec& x, QpSta
   MpcSolution out;
   out.qp = qp;
   const Real lo = tables.lower[0], hi = tables.upper[0];
-  const bool box_usable = lo == lo && hi == hi && lo <= hi;
+  const bool box_usable = lo <= hi;  // false with a NaN bound too
   bool plan_usable = box_usable && stale_steps_ < tables.horizon_steps && plan_.allFinite();
   for (int j = 0; plan_usable && j < tables.block_count; ++j) {
     plan_usable = plan_[j] >= tables.lower[j] && plan_[j] <= tables.upper[j];
@@ -185,13 +184,9 @@ MpcSolution AxisMpc::fall_back(const MpcTables& tables, const StateVec& x, QpSta
   // The disturbance-cancelling input; without a finite disturbance estimate, the constant part
   // (gravity) alone.
   Real u = tables.steady_input[kAccDisturbance] * x[kAccDisturbance] + tables.steady_input[kStates];
-  if (!(u - u == 0)) u = tables.steady_input[kStates];
-  if (!(u - u == 0)) u = 0;
-  if (box_usable) {
-    u = clamp(u, lo, hi);
-  } else {
-    u = 0;
-  }
+  if (!finite(u)) u = tables.steady_input[kStates];
+  if (!finite(u) || !box_usable) u = 0;
+  if (box_usable) u = clamp(u, lo, hi);
   out.input = u;
   out.fallback = MpcFallback::kSteadyInput;
   plan_.setConstant(u);

@@ -32,14 +32,11 @@ TEST(McuQp, EveryCorpusQpIsCertifiedOptimalOnTheMcuWithinItsInstructionBudget) {
   const test::CommandResult pack = test::run_command(std::string(SWARM_BIN_DIR) + "/qp_corpus_pack '" SWARM_SOURCE_DIR
                        "/tests/firmware/data/qp_corpus.txt' '" + packed.string() + "' 2>&1");
   ASSERT_EQ(pack.status, 0) << pack.out;
-  const test::CommandResult mcu = test::run_command("timeout 600 qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial none "
-                      "-semihosting-config enable=on,target=native -icount shift=0 -kernel '" +
-                      image.string() + "' -append '" + packed.string() + "' 2>&1");
+  const test::CommandResult mcu =
+      test::run_image(image.string(), 600, "-serial none -append '" + packed.string() + "'");
   fs::remove(packed);
   ASSERT_EQ(mcu.status, 0) << "the image failed (is qemu-system-arm installed? scripts/setup.sh): " << mcu.out;
-  const auto brace = mcu.out.find('{');
-  ASSERT_NE(brace, std::string::npos) << mcu.out;
-  const nlohmann::json r = nlohmann::json::parse(mcu.out.substr(brace), nullptr, false);
+  const nlohmann::json r = test::json_report(mcu.out);
   ASSERT_FALSE(r.is_discarded()) << mcu.out;
   std::printf("%s\n", r.dump().c_str());
 

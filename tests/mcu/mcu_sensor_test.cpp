@@ -113,10 +113,8 @@ TEST(McuSensorPort, AMavlinkStreamWithNoiseIsDecodedOnTheMcu) {
     ::close(in);
     ::close(out);
   });
-  const test::CommandResult qemu = test::run_command("timeout 120 qemu-system-arm -M netduinoplus2 -nographic -monitor none "
-                              "-semihosting-config enable=on,target=native -icount shift=0 "
-                              "-chardev pipe,id=flow,path='" + base.string() + "' -serial chardev:flow -kernel '" +
-                              image.string() + "' 2>&1");
+  const test::CommandResult qemu = test::run_image(
+      image.string(), 120, "-chardev pipe,id=flow,path='" + base.string() + "' -serial chardev:flow");
   const int status = qemu.status;
   const std::string& out = qemu.out;
   if (!sent) {
@@ -135,9 +133,7 @@ TEST(McuSensorPort, AMavlinkStreamWithNoiseIsDecodedOnTheMcu) {
   fs::remove(out_fifo);
   EXPECT_TRUE(sent.load());
   ASSERT_EQ(status, 0) << "the image failed or never saw the end of the stream: " << out;
-  const auto brace = out.find('{');
-  ASSERT_NE(brace, std::string::npos) << out;
-  const nlohmann::json r = nlohmann::json::parse(out.substr(brace), nullptr, false);
+  const nlohmann::json r = test::json_report(out);
   ASSERT_FALSE(r.is_discarded()) << out;
   std::printf("%zu bytes: %s\n", stream.size(), r.dump().c_str());
   EXPECT_EQ(r["optical_flow"], flows);
