@@ -9,9 +9,9 @@ target_link_libraries(swarm_mcu_board PRIVATE swarm_warnings)
 set(SWARM_MCU_LINK_OPTIONS -T${CMAKE_CURRENT_SOURCE_DIR}/stm32f405.ld -nostartfiles
     --specs=nano.specs --specs=nosys.specs -Wl,--gc-sections -Wl,--print-memory-usage)
 
-# swarm_mcu_image(NAME SOURCE): an image linked with the startup code, its vectors and drivers.
-function(swarm_mcu_image name source)
-  add_executable(${name} ${source})
+# swarm_mcu_image(NAME SOURCE...): an image linked with the startup code, its vectors and drivers.
+function(swarm_mcu_image name)
+  add_executable(${name} ${ARGN})
   set_target_properties(${name} PROPERTIES SUFFIX ".elf"
     LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/stm32f405.ld)
   target_compile_options(${name} PRIVATE -fno-exceptions -fno-rtti)
@@ -23,3 +23,30 @@ endfunction()
 
 swarm_mcu_image(swarm-qp-selftest qp_selftest.cpp)
 swarm_mcu_image(swarm-sensor-selftest sensor_selftest.cpp)
+
+# The vehicle compiled in: swarm-agent (from the host build) reads the vehicle file with the reader
+# every simulated vehicle uses and writes the core's configuration, and for the self-test the
+# simulated airframe, as headers.
+set(SWARM_HOST_BIN_DIR "${PROJECT_SOURCE_DIR}/build/bin" CACHE PATH
+  "Programs of the host build; its swarm-agent generates the vehicle headers")
+set(SWARM_VEHICLE "${PROJECT_SOURCE_DIR}/configs/vehicles/tricopter-2015.yaml" CACHE FILEPATH
+  "Vehicle file compiled into the images")
+if(NOT EXISTS "${SWARM_HOST_BIN_DIR}/swarm-agent")
+  message(FATAL_ERROR "${SWARM_HOST_BIN_DIR}/swarm-agent not found: the images compile the vehicle "
+    "file in with the host's swarm-agent. Build the host first (bash scripts/build.sh), or set "
+    "SWARM_HOST_BIN_DIR.")
+endif()
+set(SWARM_VEHICLE_HEADERS ${CMAKE_CURRENT_BINARY_DIR}/generated)
+add_custom_command(OUTPUT ${SWARM_VEHICLE_HEADERS}/vehicle_config.hpp ${SWARM_VEHICLE_HEADERS}/vehicle_plant.hpp
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${SWARM_VEHICLE_HEADERS}
+  COMMAND "${SWARM_HOST_BIN_DIR}/swarm-agent" vehicle "${SWARM_VEHICLE}"
+    --header ${SWARM_VEHICLE_HEADERS}/vehicle_config.hpp
+    --plant-header ${SWARM_VEHICLE_HEADERS}/vehicle_plant.hpp
+  DEPENDS "${SWARM_HOST_BIN_DIR}/swarm-agent" "${SWARM_VEHICLE}"
+  COMMENT "Compiling in the vehicle ${SWARM_VEHICLE}")
+
+# swarm-core-selftest: the core flies against the agent's plant model (the simulated airframe, the
+# same code as every simulated vehicle's) compiled into the image.
+swarm_mcu_image(swarm-core-selftest core_selftest.cpp ${PROJECT_SOURCE_DIR}/agent/src/plant.cpp
+  ${SWARM_VEHICLE_HEADERS}/vehicle_config.hpp ${SWARM_VEHICLE_HEADERS}/vehicle_plant.hpp)
+target_include_directories(swarm-core-selftest PRIVATE ${SWARM_VEHICLE_HEADERS} ${PROJECT_SOURCE_DIR}/agent/include)

@@ -153,24 +153,25 @@ void FlightCore::descend() {
 void FlightCore::control(const ReferenceWindow& raw) {
   const FlightMode mode = modes_.mode();
   if (mode == FlightMode::kLanding || mode == FlightMode::kEmergencyLand) descend();
-  bool use_raw = mode == FlightMode::kTracking;
-  if (use_raw &&
-      !(raw.pos[0].allFinite() && raw.pos[1].allFinite() && raw.pos[2].allFinite())) {
+  const bool tracking = mode == FlightMode::kTracking;
+  for (int a = 0; a < kAxes; ++a) out_.axis[a].reference_m = governor_.position(a);
+  if (!governor_.apply(tracking ? raw : own_reference_, governed_)) {
     // A broken trajectory must not drag the governor away: hold where the reference is.
     ++references_rejected_;
     Real here[kAxes];
     for (int a = 0; a < kAxes; ++a) here[a] = governor_.position(a);
     own_reference_.fill_constant(here);
-    use_raw = false;
+    governor_.apply(own_reference_, governed_);
   }
-  const ReferenceWindow& wanted = use_raw ? raw : own_reference_;
-  for (int a = 0; a < kAxes; ++a) out_.axis[a].reference_m = governor_.position(a);
-  governor_.apply(wanted, governed_);
+  mark(StepPart::kGovernor);
   for (int a = 0; a < kAxes; ++a) {
     const StateVec& x = kf_[a].state();
     AxisReport& r = out_.axis[a];
     if (config_->controller == ControllerKind::kMpc) {
-      const MpcSolution s = mpc_[a].solve(tables_->mpc(a), x, governed_.pos[a]);
+      const BlockVec c = AxisMpc::linear_term(tables_->mpc(a), x, governed_.pos[a]);
+      mark(StepPart::kLinearTerm, a);
+      const MpcSolution s = mpc_[a].solve_qp(tables_->mpc(a), x, c);
+      mark(StepPart::kQp, a);
       r.qp = s.qp;
       r.fallback = s.fallback;
       out_.input[a] = s.input;
@@ -192,11 +193,13 @@ void FlightCore::control(const ReferenceWindow& raw) {
 }
 
 const CoreOutput& FlightCore::step(const SensorSample& sample, const ReferenceWindow& trajectory) {
+  mark(StepPart::kStart);
   const FlightMode mode = modes_.mode();
   if (mode == FlightMode::kDisarmed || mode == FlightMode::kArmed || mode == FlightMode::kLanded) {
     ground_state();
   } else {
     estimate(sample);
+    mark(StepPart::kFilter);
     if (mode == FlightMode::kManual) {
       for (int a = 0; a < kAxes; ++a) out_.input[a] = pilot_input_[a];
     } else {
@@ -225,6 +228,7 @@ const CoreOutput& FlightCore::step(const SensorSample& sample, const ReferenceWi
     }
   }
   out_.mode = modes_.mode();
+  mark(StepPart::kRest);
   return out_;
 }
 

@@ -1,5 +1,8 @@
 #include "swarm/firmware/governor.hpp"
 
+#include <cmath>
+#include <cstring>
+
 namespace swarm::fw {
 
 void Governor::init(const GovernorConfig* config, const Real position[kAxes]) {
@@ -11,53 +14,66 @@ void Governor::reset(const Real position[kAxes]) {
   for (int a = 0; a < kAxes; ++a) position_[a] = position[a];
 }
 
-void Governor::apply(const ReferenceWindow& raw, ReferenceWindow& out) {
-  if (!config_->enabled) {
-    out = raw;
-    for (int a = 0; a < kAxes; ++a) position_[a] = raw.pos[a][0];
-    return;
+namespace {
+
+// True when r starts within max_step of `from` and never moves more than max_step in one step: the
+// common case, a feasible trajectory, which the governor leaves as it is. A NaN or an infinity
+// fails the comparisons, so a true answer also proves the window finite (`from` being finite).
+bool within_limit(const Real* r, Real from, Real max_step) {
+  Real prev = from;
+#pragma GCC unroll 4
+  for (int i = 0; i < kHorizon; ++i) {
+    if (!(std::fabs(r[i] - prev) <= max_step)) return false;
+    prev = r[i];
   }
-  for (int a = 0; a < kAxes; ++a) {
-    const Real max_step = config_->speed_limit_m_s[a] * config_->period_s;
-    const HorizonVec& ra = raw.pos[a];
-    // Common case first: the raw window starts within reach and never moves faster than the
-    // limit. Checked with whole-vector operations, then copied.
-    const Real first = ra[0] - position_[a];
-    if (first <= max_step && first >= -max_step &&
-        (ra.tail<kHorizon - 1>() - ra.head<kHorizon - 1>()).cwiseAbs().maxCoeff() <= max_step) {
-      out.pos[a] = ra;
-      position_[a] = ra[0];
-      continue;
-    }
-    const Real* r = ra.data();
-    Real* g = out.pos[a].data();
-    Real prev = position_[a];
-    int i = 0;
-    while (i < kHorizon) {
-      // Rate-limited approach until the governed path meets the raw one...
-      for (; i < kHorizon; ++i) {
-        const Real delta = r[i] - prev;
-        if (delta <= max_step && delta >= -max_step) {
-          // Within reach: take the raw value itself (prev + delta can miss it by a rounding step).
-          prev = r[i];
-          g[i] = prev;
-          ++i;
-          break;
-        }
-        prev += delta > 0 ? max_step : -max_step;
-        g[i] = prev;
-      }
-      // ...then follow it while it is itself within the limit: the common case (a feasible
-      // trajectory), and free of the step-to-step dependency of the approach phase.
-      for (; i < kHorizon; ++i) {
-        const Real delta = r[i] - prev;
-        if (delta > max_step || delta < -max_step) break;
+  return true;
+}
+
+// The rate-limited approach until the governed path meets the raw one, then the raw path while it
+// is itself within the limit, as often as the raw path breaks away again.
+void limit(const Real* r, Real prev, Real max_step, Real* g) {
+  int i = 0;
+  while (i < kHorizon) {
+    for (; i < kHorizon; ++i) {
+      const Real delta = r[i] - prev;
+      if (delta <= max_step && delta >= -max_step) {
+        // Within reach: take the raw value itself (prev + delta can miss it by a rounding step).
         prev = r[i];
         g[i] = prev;
+        ++i;
+        break;
       }
+      prev += delta > 0 ? max_step : -max_step;
+      g[i] = prev;
     }
-    position_[a] = g[0];
+    for (; i < kHorizon; ++i) {
+      const Real delta = r[i] - prev;
+      if (delta > max_step || delta < -max_step) break;
+      prev = r[i];
+      g[i] = prev;
+    }
   }
+}
+
+}  // namespace
+
+bool Governor::apply(const ReferenceWindow& raw, ReferenceWindow& out) {
+  bool feasible[kAxes];
+  for (int a = 0; a < kAxes; ++a) {
+    const Real max_step = config_->speed_limit_m_s[a] * config_->period_s;
+    feasible[a] = config_->enabled && within_limit(raw.pos[a].data(), position_[a], max_step);
+    if (!feasible[a] && !raw.pos[a].allFinite()) return false;
+  }
+  for (int a = 0; a < kAxes; ++a) {
+    if (!config_->enabled || feasible[a]) {
+      std::memcpy(out.pos[a].data(), raw.pos[a].data(), sizeof(HorizonVec));  // a word copy, not per float
+    } else {
+      limit(raw.pos[a].data(), position_[a], config_->speed_limit_m_s[a] * config_->period_s,
+            out.pos[a].data());
+    }
+    position_[a] = out.pos[a][0];
+  }
+  return true;
 }
 
 }  // namespace swarm::fw

@@ -12,6 +12,9 @@ const char* to_string(MpcBuildError e) {
     case MpcBuildError::kBadTolerance: return "the QP's tolerance must be positive";
     case MpcBuildError::kNotPositiveDefinite:
       return "QP Hessian is not positive definite in float32: raise input_weight or check the model";
+    case MpcBuildError::kNotAChain:
+      return "the model is not AxisModel::make's chain (position and velocity unit integrators, "
+             "the acceleration the input lag's value), which the MPC's linear term relies on";
   }
   return "unknown";
 }
@@ -50,6 +53,24 @@ Real g_entry(const Real* cumulative, const int* block_start, int i, int j) {
 
 bool finite(Real v) { return v == v && v - v == 0; }
 
+// True when the input reaches the position only through AxisModel::make's chain: B on the input
+// lag alone, two unit integrators (position, velocity), the acceleration the input lag's value
+// (plus the disturbance, which is not on the input's path) and no other coupling among the four
+// chain states. reference_term's recursion covers exactly these paths.
+bool is_chain(const AxisModel& m) {
+  for (int i = 0; i < kStates; ++i) {
+    if (i != kAccInput && m.b[i] != 0) return false;
+    for (int j = 0; j < kStates; ++j) {
+      const bool link = (i == kPos && j == kVel) || (i == kVel && j == kAcc) ||
+                        (i == kAcc && j == kAccDisturbance) || (i == kAccInput && j == kAccInput) ||
+                        (i == kAccDisturbance && j == kAccDisturbance);
+      const bool unit = (i == kPos && j == kPos) || (i == kVel && j == kVel) || (i == kAcc && j == kAccInput);
+      if (unit ? m.a(i, j) != 1 : (!link && m.a(i, j) != 0)) return false;
+    }
+  }
+  return true;
+}
+
 }  // namespace
 
 Real MpcTables::block_response(const AxisModel& model, const MpcConfig& config, int i, int j) {
@@ -81,6 +102,11 @@ MpcBuildError MpcTables::build(const AxisModel& model, const MpcConfig& config) 
     return MpcBuildError::kBadBounds;
   }
   if (!finite(config.qp_tolerance) || !(config.qp_tolerance > 0)) return MpcBuildError::kBadTolerance;
+  if (!is_chain(model)) return MpcBuildError::kNotAChain;
+  input_pole = model.a(kAccInput, kAccInput);
+  reference_gain = model.b[kAccInput] * model.a(kVel, kAcc) * model.a(kPos, kVel);
+  position_weight = config.position_weight;
+  terminal_weight = config.terminal_weight;
   horizon_steps = config.horizon_steps;
   block_count = config.block_count;
   max_iterations = config.max_iterations;
@@ -98,7 +124,6 @@ MpcBuildError MpcTables::build(const AxisModel& model, const MpcConfig& config) 
   Eigen::Matrix<Real, 1, kAugStates> phi = Eigen::Matrix<Real, 1, kAugStates>::Zero();
   phi[kPos] = 1;
 
-  gw.setZero();
   f.setZero();
   Eigen::Matrix<Real, kBlocks, kBlocks> h = Eigen::Matrix<Real, kBlocks, kBlocks>::Zero();
   BlockVec g_row;
@@ -108,7 +133,6 @@ MpcBuildError MpcTables::build(const AxisModel& model, const MpcConfig& config) 
     const Real w = (i == horizon_steps - 1) ? config.terminal_weight : config.position_weight;
     g_row.setZero();
     for (int j = 0; j < block_count; ++j) g_row[j] = g_entry(cumulative, block_start, i, j);
-    gw.col(i) = w * g_row;
     f.noalias() += (w * g_row) * phi;
     h.noalias() += (w * g_row) * g_row.transpose();
   }
@@ -136,18 +160,65 @@ MpcBuildError MpcTables::build(const AxisModel& model, const MpcConfig& config) 
   return MpcBuildError::kNone;
 }
 
+namespace {
+
+// G'W r, block by block from the last: mu_k = e1 w_k r_k + A' mu_{k+1} (mu_H = 0) and
+// g_k = B' mu_k; (G'W r)_j is the sum of g_k over block j's steps. On the chain (is_chain), with
+// a = A(pos, vel), b = A(vel, acc), p the input pole, the adjoint's states are
+//   pos_k = pos_{k+1} + w_k r_k        vel_k = vel_{k+1} + a pos_{k+1}
+//   acc_k = b vel_{k+1}                input_k = acc_{k+1} + p input_{k+1}
+// Scaled by a (velocity) and a b (acceleration, input) they need no multiplier but p:
+//   V_k = V_{k+1} + pos_{k+1}   A_k = V_{k+1}   I_k = A_{k+1} + p I_{k+1}
+// and g_k = B a b I_k, the scale applied once per block (reference_gain).
+void subtract_reference_term(const MpcTables& t, const HorizonVec& reference, BlockVec& c) {
+  const Real* r = reference.data();
+  const Real q = t.position_weight, p = t.input_pole, p2 = p * p;
+  Real pos = 0, vel = 0, acc = 0, input = 0;
+  // The last step carries the terminal weight; the rest of each block is walked down to its start,
+  // two steps at a time.
+  const auto step = [&](Real y) {
+    input = acc + p * input;
+    acc = vel;
+    vel += pos;
+    pos += y;
+    return input;
+  };
+  Real sum = step(t.terminal_weight * r[t.horizon_steps - 1]);
+  int k = t.horizon_steps - 2;  // the next step, walking down
+  for (int j = t.block_count - 1; j >= 0; --j) {
+    const int start = t.block_start[j];
+    for (; k - 1 >= start; k -= 2) {
+      // Steps k and k - 1 at once, written so that each loop-carried value takes one operation
+      // per pair: a superscalar host overlaps the four chains; the in-order MCU pays about one
+      // operation more per pair than the plain recursion.
+      const Real input1 = acc + p * input;                 // step k
+      const Real pos1 = pos + q * r[k];
+      const Real input2 = (vel + p * acc) + p2 * input;    // step k - 1 = vel + p input1
+      acc = vel + pos;                                     // vel1
+      vel += pos + pos1;                                   // vel1 + pos1
+      pos += q * (r[k] + r[k - 1]);                        // pos1 + q r[k - 1]
+      sum += input1 + input2;
+      input = input2;
+    }
+    if (k == start) sum += step(q * r[k--]);
+    c[j] -= t.reference_gain * sum;
+    sum = 0;
+  }
+}
+
+}  // namespace
+
 BlockVec AxisMpc::linear_term(const MpcTables& tables, const StateVec& x,
                               const HorizonVec& reference) {
   Eigen::Matrix<Real, kAugStates, 1> xa;
   xa.head<kStates>() = x;
   xa[kStates] = 1;
   BlockVec c = tables.f * xa;
-  c.noalias() -= tables.gw * reference;
+  subtract_reference_term(tables, reference, c);
   return c;
 }
 
-MpcSolution AxisMpc::solve(const MpcTables& tables, const StateVec& x, const HorizonVec& reference) {
-  const BlockVec c = linear_term(tables, x, reference);
+MpcSolution AxisMpc::solve_qp(const MpcTables& tables, const StateVec& x, const BlockVec& c) {
   const QpStats qp = tables.qp.solve(c, tables.lower, tables.upper, plan_, tables.max_iterations);
   if (qp.refused()) return fall_back(tables, x, qp);
   stale_steps_ = 0;

@@ -5,3 +5,20 @@ swarm_test(closed_loop_test unit closed_loop_test.cpp LIBS swarm_agent_lib)
 swarm_test(cli_experiment_test unit cli_experiment_test.cpp LIBS swarm_agent_lib)
 add_dependencies(cli_experiment_test swarm-agent)
 swarm_test(xbee_link_test unit xbee_link_test.cpp LIBS swarm_agent_dds)
+
+# The vehicle file compiled in, as the mcu build does it: the header written by swarm-agent vehicle
+# from the shipped vehicle, included by the test and compared with the host's reading.
+set(SWARM_TEST_VEHICLE ${PROJECT_SOURCE_DIR}/configs/vehicles/tricopter-2015.yaml)
+add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/generated/vehicle_config.hpp
+  ${CMAKE_CURRENT_BINARY_DIR}/generated/vehicle_plant.hpp
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/generated
+  COMMAND swarm-agent vehicle ${SWARM_TEST_VEHICLE}
+    --header ${CMAKE_CURRENT_BINARY_DIR}/generated/vehicle_config.hpp
+    --plant-header ${CMAKE_CURRENT_BINARY_DIR}/generated/vehicle_plant.hpp
+  DEPENDS swarm-agent ${SWARM_TEST_VEHICLE}
+  COMMENT "Generating the vehicle headers of ${SWARM_TEST_VEHICLE}")
+swarm_test(vehicle_header_test unit vehicle_header_test.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/generated/vehicle_config.hpp LIBS swarm_agent_lib)
+target_include_directories(vehicle_header_test PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_compile_definitions(vehicle_header_test PRIVATE SWARM_TEST_VEHICLE="${SWARM_TEST_VEHICLE}")
+add_dependencies(vehicle_header_test swarm-agent)

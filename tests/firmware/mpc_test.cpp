@@ -62,9 +62,7 @@ double simulated_cost(const AxisModel& m, const MpcConfig& c, const StateVec& x0
 }
 
 BlockVec gradient_term(const MpcTables& t, const StateVec& x, const HorizonVec& r) {
-  Eigen::Matrix<Real, kAugStates, 1> xa;
-  xa << x, 1;
-  return t.f * xa - t.gw * r;
+  return AxisMpc::linear_term(t, x, r);
 }
 
 }  // namespace
@@ -83,6 +81,57 @@ TEST(Mpc, BlockResponseMatchesSimulation) {
           << "step " << i << " block " << j;
     }
   }
+}
+
+// The reference part of the linear term, G'W r, from the adjoint recursion against the dense
+// product in double of the block responses, for the flight blocking and for a shorter horizon with
+// other blocks.
+TEST(Mpc, ReferenceTermMatchesDenseProduct) {
+  MpcConfig short_horizon = config();
+  short_horizon.horizon_steps = 57;
+  short_horizon.block_count = 5;
+  const std::uint16_t lengths[5] = {1, 2, 4, 20, 30};
+  std::copy(lengths, lengths + 5, short_horizon.block_lengths);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> s(-1, 1);
+  for (const AxisModel& m : {horizontal(), altitude()}) {
+    for (const MpcConfig& c : {config(), short_horizon}) {
+      MpcTables t;
+      ASSERT_EQ(t.build(m, c), MpcBuildError::kNone);
+      for (int trial = 0; trial < 10; ++trial) {
+        HorizonVec r;
+        for (int i = 0; i < kHorizon; ++i) r[i] = Real(3) * s(rng) + Real(0.01) * Real(i);
+        const StateVec zero = StateVec::Zero();
+        const BlockVec with_r = AxisMpc::linear_term(t, zero, r);
+        const BlockVec without_r = AxisMpc::linear_term(t, zero, HorizonVec::Zero());
+        for (int j = 0; j < c.block_count; ++j) {
+          double dense = 0, scale = 0;
+          for (int i = 0; i < c.horizon_steps; ++i) {
+            const double w = i == c.horizon_steps - 1 ? c.terminal_weight : c.position_weight;
+            const double term = w * MpcTables::block_response(m, c, i, j) * r[i];
+            dense += term;
+            scale += std::fabs(term);
+          }
+          EXPECT_NEAR(without_r[j] - with_r[j], dense, 1e-5 * scale + 1e-9)
+              << "block " << j << " of " << c.block_count << ", trial " << trial;
+        }
+      }
+    }
+  }
+}
+
+TEST(Mpc, RefusesAModelOffTheChain) {
+  AxisModel m = horizontal();
+  m.a(kPos, kAcc) = Real(0.5) * m.params.period_s * m.params.period_s;  // a second input path
+  MpcTables t;
+  EXPECT_EQ(t.build(m, config()), MpcBuildError::kNotAChain);
+  m = horizontal();
+  m.b[kVel] = Real(1e-3);
+  EXPECT_EQ(t.build(m, config()), MpcBuildError::kNotAChain);
+  m = horizontal();
+  m.a(kVel, kVel) = Real(0.99);  // a leaky integrator: not the chain the recursion assumes
+  EXPECT_EQ(t.build(m, config()), MpcBuildError::kNotAChain);
+  EXPECT_EQ(t.build(horizontal(), config()), MpcBuildError::kNone);
 }
 
 TEST(Mpc, BlocksCoverTheHorizonAsConfigured) {

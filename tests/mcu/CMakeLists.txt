@@ -16,3 +16,13 @@ target_link_libraries(mcu_sensor_test PRIVATE GTest::gtest GTest::gtest_main nlo
 target_compile_definitions(mcu_sensor_test PRIVATE SWARM_MCU_BUILD_DIR="${SWARM_MCU_BUILD_DIR}")
 add_test(NAME mcu_sensor_port COMMAND sh -c "cmake --build '${SWARM_MCU_BUILD_DIR}' && '$<TARGET_FILE:mcu_sensor_test>'")
 set_tests_properties(mcu_sensor_port PROPERTIES LABELS mcu RESOURCE_LOCK build_mcu TIMEOUT 300)
+
+# The flight core's self-test image: configuration, same inputs as the host core, flights, figures.
+add_executable(mcu_core_test mcu_core_test.cpp)
+target_link_libraries(mcu_core_test PRIVATE GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json
+  swarm_agent_lib swarm_warnings)
+target_compile_definitions(mcu_core_test PRIVATE SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SWARM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}" SWARM_MCU_BUILD_DIR="${SWARM_MCU_BUILD_DIR}")
+add_dependencies(mcu_core_test swarm-agent)
+add_test(NAME mcu_core COMMAND sh -c "cmake --build '${SWARM_MCU_BUILD_DIR}' && '$<TARGET_FILE:mcu_core_test>'")
+set_tests_properties(mcu_core PROPERTIES LABELS mcu RESOURCE_LOCK build_mcu TIMEOUT 600)

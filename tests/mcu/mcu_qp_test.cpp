@@ -20,9 +20,9 @@ namespace {
 namespace fs = std::filesystem;
 using namespace swarm;
 
-// The figures of the README's MCU table (instructions, -Os); a run may be at most 20 % above.
-constexpr double kCommonMedian = 7750, kConstrainedMedian = 11238, kConstrainedP99 = 65149,
-                 kSweepMax = 194518;
+// The figures of the README's MCU table (instructions, -O2); a run may be at most 20 % above.
+constexpr double kCommonMedian = 5935, kConstrainedMedian = 9131, kConstrainedP99 = 44571,
+                 kSweepMax = 133762;
 constexpr double kRegression = 1.2;
 
 TEST(McuQp, EveryCorpusQpIsCertifiedOptimalOnTheMcuWithinItsInstructionBudget) {

@@ -92,6 +92,15 @@ struct CoreOutput {
   bool qp_refused = false;
 };
 
+// Where a control step spends its time, for the MCU's self-test: the core calls `mark` as each part
+// of a step ends, and the caller reads its clock there. kStart opens a step, kRest closes it (yaw,
+// mode checks, the report). Nothing is called while no probe is set.
+enum class StepPart : std::uint8_t { kStart, kFilter, kGovernor, kLinearTerm, kQp, kRest };
+struct StepProbe {
+  void (*mark)(void* context, StepPart part, int axis) = nullptr;
+  void* context = nullptr;
+};
+
 class FlightCore {
  public:
   // config and tables must outlive the core. With an airborne initial mode the vehicle is assumed
@@ -104,6 +113,7 @@ class FlightCore {
   void set_takeoff_altitude(Real altitude_m) { takeoff_altitude_m_ = altitude_m; }
   void set_pilot_input(const Real input[kAxes]);
   void set_heading(Real yaw_rad) { yaw_reference_rad_ = yaw_rad; }
+  void set_probe(const StepProbe& probe) { probe_ = probe; }
 
   FlightMode mode() const { return modes_.mode(); }
   const CoreOutput& output() const { return out_; }
@@ -122,6 +132,9 @@ class FlightCore {
   void control(const ReferenceWindow& raw);
   void control_yaw();
   void descend();
+  void mark(StepPart part, int axis = -1) const {
+    if (probe_.mark != nullptr) probe_.mark(probe_.context, part, axis);
+  }
 
   const CoreConfig* config_ = nullptr;
   const CoreTables* tables_ = nullptr;
@@ -139,6 +152,7 @@ class FlightCore {
   Real landing_target_m_ = 0;  // the descending altitude reference while landing
   std::uint32_t references_rejected_ = 0;
   Real hover_input_ = 0;
+  StepProbe probe_;
   CoreOutput out_;
 };
 

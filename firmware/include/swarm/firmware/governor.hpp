@@ -23,8 +23,9 @@ class Governor {
   void init(const GovernorConfig* config, const Real position[kAxes]);
   void reset(const Real position[kAxes]);
   // Writes the governed preview of `raw` into `out` and advances the governor by one step.
-  // With the governor disabled, out is raw.
-  void apply(const ReferenceWindow& raw, ReferenceWindow& out);
+  // With the governor disabled, out is raw. A window holding a NaN or an infinity is refused:
+  // false, and neither `out` nor the governor is changed.
+  bool apply(const ReferenceWindow& raw, ReferenceWindow& out);
   Real position(int axis) const { return position_[axis]; }
 
  private:

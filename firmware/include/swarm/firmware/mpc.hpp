@@ -9,9 +9,12 @@
 // position response to each block) and Phi (M x 6, free response of the augmented state). Everything
 // that does not depend on the state or the reference is computed once, by MpcTables::build:
 //   H  = G'WG + diag(len_j P)       (factorised inside the QP solver)
-//   Gw = G'W      (N x M)           F = G'W Phi - diag(len_j P) 1 k_ss'   (N x 6)
-// so one solve needs c = F x - Gw r (~4k multiply-adds) and the box QP. The 1000 x 20 prediction
-// matrix of all states is never formed.
+//   F  = G'W Phi - diag(len_j P) 1 k_ss'   (N x 6)
+// so one solve needs c = F x - G'W r and the box QP. G'W r is not a stored N x M table (4,000
+// multiply-adds, 16 kB a table): it runs backwards through the model's adjoint, mu_k = e1 w_k r_k +
+// A' mu_{k+1}, g_k = B' mu_k, summed over each block's steps. On the model's chain (position <-
+// velocity <- acceleration <- input lag <- input, two unit integrators) that is four flops a step
+// (mpc.cpp). The 1000 x 20 prediction matrix of all states is never formed.
 #pragma once
 
 #include <cstdint>
@@ -56,13 +59,18 @@ enum class MpcBuildError : std::uint8_t {
   kBadBounds,
   kBadTolerance,
   kNotPositiveDefinite,
+  kNotAChain,
 };
 const char* to_string(MpcBuildError e);
 
 // Configuration-derived data: build once, share between every vehicle with the same model.
 struct MpcTables {
-  // Row-major: c = F x - Gw r is then 20 contiguous dot products, which vectorise best.
-  Eigen::Matrix<Real, kBlocks, kHorizon, Eigen::RowMajor> gw;
+  // The model's coefficients on the input's path to the position (AxisModel::make's structure;
+  // build refuses any other): what the adjoint recursion of G'W r needs.
+  Real input_pole = 0;          // A(input lag, input lag)
+  Real reference_gain = 0;      // B(input lag) A(vel, acc) A(pos, vel): see mpc.cpp
+  Real position_weight = 0;  // W: Q on every predicted step but the last, S on the last
+  Real terminal_weight = 0;
   Eigen::Matrix<Real, kBlocks, kAugStates> f;
   BoxQpSolver<kBlocks> qp;
   BlockVec lower = BlockVec::Zero();
@@ -97,9 +105,13 @@ struct MpcSolution {
 // Per-vehicle, per-axis solver state: the previous solution, kept to warm-start the next solve.
 class AxisMpc {
  public:
-  MpcSolution solve(const MpcTables& tables, const StateVec& x, const HorizonVec& reference);
-  // The QP's linear term c = F (x, 1) - Gw r of a solve from state x toward reference r.
+  MpcSolution solve(const MpcTables& tables, const StateVec& x, const HorizonVec& reference) {
+    return solve_qp(tables, x, linear_term(tables, x, reference));
+  }
+  // The same in its two parts (the flight core times them apart): the QP's linear term
+  // c = F (x, 1) - G'W r of a solve from state x toward reference r, then the QP on it.
   static BlockVec linear_term(const MpcTables& tables, const StateVec& x, const HorizonVec& reference);
+  MpcSolution solve_qp(const MpcTables& tables, const StateVec& x, const BlockVec& c);
   const BlockVec& plan() const { return plan_; }
   // A cold start inside the box: a plan on a bound would start with every bound in the working set.
   void reset(Real input = 0) {
