@@ -14,6 +14,7 @@ add_library(swarm_firmware STATIC
   src/radio_packets.cpp
   src/link_budget.cpp
   src/mavlink.cpp
+  src/ppm.cpp
 )
 target_include_directories(swarm_firmware PUBLIC include)
 # Eigen's headers only; on the MCU there is no CMake package, so use the Debian header path directly.

@@ -1,5 +1,7 @@
 #include "swarm/agent/vehicle_config.hpp"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <numbers>
 
@@ -56,6 +58,43 @@ void read_pid(const idl::ConfigNode& n, fw::PidConfig& p) {
   p.input_max = real(n.number("input_max", p.input_max, -1e6, 1e6));
   if (!(p.input_min < p.input_max)) {
     throw idl::ConfigError(n.file(), n.line(), n.path(), "input_min must be below input_max");
+  }
+}
+
+// The pulses the board reads; the MPC's boxes (read before) must map inside the pulse range, or the
+// board would be sent less than the controller believes it commands.
+void read_ppm(const idl::ConfigNode& n, fw::CoreConfig& c) {
+  fw::PpmConfig& p = c.ppm;
+  p.frame_us = real(n.number("frame_us", p.frame_us, 2500.0, 60000.0));
+  p.us_per_unit = real(n.number("us_per_unit", p.us_per_unit, 0.01, 100.0));
+  p.min_us = real(n.number("min_us", p.min_us, 100.0, 5000.0));
+  p.max_us = real(n.number("max_us", p.max_us, 100.0, 5000.0));
+  if (!(p.min_us < p.max_us) || p.max_us > p.frame_us) {
+    throw idl::ConfigError(n.file(), n.line(), n.path() + ".max_us",
+                           "must be above min_us and within frame_us");
+  }
+  p.roll_center_us = real(n.number("roll_center_us", p.roll_center_us, p.min_us, p.max_us));
+  p.pitch_center_us = real(n.number("pitch_center_us", p.pitch_center_us, p.min_us, p.max_us));
+  p.thrust_idle_us = real(n.number("thrust_idle_us", p.thrust_idle_us, p.min_us, p.max_us));
+  p.yaw_center_us = real(n.number("yaw_center_us", p.yaw_center_us, p.min_us, p.max_us));
+  p.yaw_us_per_rad_s = real(n.number("yaw_us_per_rad_s", p.yaw_us_per_rad_s, 1.0, 2000.0));
+  const struct {
+    const char* key;
+    double neutral, lo, hi;
+  } boxes[] = {
+      {"mpc.horizontal (roll)", p.roll_center_us, c.mpc_horizontal.input_min, c.mpc_horizontal.input_max},
+      {"mpc.horizontal (pitch)", p.pitch_center_us, c.mpc_horizontal.input_min, c.mpc_horizontal.input_max},
+      {"mpc.altitude (thrust)", p.thrust_idle_us, c.mpc_altitude.input_min, c.mpc_altitude.input_max},
+      {"yaw.max_rate_rad_s", p.yaw_center_us, -c.yaw.max_rate_rad_s * p.yaw_us_per_rad_s / p.us_per_unit,
+       c.yaw.max_rate_rad_s * p.yaw_us_per_rad_s / p.us_per_unit},
+  };
+  for (const auto& b : boxes) {
+    const double lo = b.neutral + p.us_per_unit * b.lo, hi = b.neutral + p.us_per_unit * b.hi;
+    if (lo < p.min_us || hi > p.max_us) {
+      throw idl::ConfigError(n.file(), n.line(), n.path(),
+                             fmt::format("{} maps to pulses of {:.0f}-{:.0f} us, outside min_us-max_us "
+                                         "({:.0f}-{:.0f} us)", b.key, lo, hi, p.min_us, p.max_us));
+    }
   }
 }
 
@@ -171,6 +210,8 @@ VehicleConfig read_vehicle(const idl::ConfigNode& root) {
     v.envelope.volume_min_m[a] = vmin[a];
     v.envelope.volume_max_m[a] = vmax[a];
   }
+
+  read_ppm(root.child("ppm"), c);
 
   const idl::ConfigNode radio = root.child("radio");
   v.radio.budget_bps = radio.number("budget_bps", 1000, 100, 250000);

@@ -99,6 +99,19 @@ flight:
   volume_min_m: [-20, -20, 0]  # [m] flight volume, world frame (each -1e4 to 1e4)
   volume_max_m: [20, 20, 3.5]  # [m] above volume_min_m on every axis; 3.5 m keeps the sonar in range
 
+ppm:                        # the stabilisation board's receiver inputs, as the MCU image drives them
+  # (TIM3 channels 1-4: roll, pitch, thrust, yaw rate; a frame of four RC pulses). The model's inputs
+  # are pulse offsets in timer ticks of us_per_unit; the MPC's boxes must map inside min_us-max_us.
+  frame_us: 20000           # [us] one frame (50 Hz), 2500-60000
+  us_per_unit: 1.0          # [us per input unit]
+  roll_center_us: 1500      # [us] x input 0
+  pitch_center_us: 1500     # [us] y input 0
+  thrust_idle_us: 1100      # [us] thrust input 0, motors at idle (hover ~1493)
+  yaw_center_us: 1500       # [us] yaw rate 0
+  yaw_us_per_rad_s: 200     # [us per rad/s] commanded yaw rate
+  min_us: 1000              # [us] the range the board accepts
+  max_us: 2000
+
 radio:                      # over an XBee radio (swarm-agent run --link xbee:DEV): the link is shared
   # by the swarm (~20 kbit/s for ten vehicles in the reference design), so each vehicle keeps to a
   # budget of API-frame bytes written to its module. Acknowledgements go first, then status, and

@@ -1,8 +1,11 @@
 # Images for the STM32F405/415 (built by the mcu preset only), run under QEMU by tests/mcu/:
 # swarm-qp-selftest, the box QP's figures on the MCU; swarm-sensor-selftest, the MAVLink sensor
-# port (USART1 by interrupt into the flight core's decoder).
-add_library(swarm_mcu_board STATIC startup.cpp semihosting.cpp usart.cpp)
+# port (USART1 by interrupt into the flight core's decoder); swarm-core-selftest, the control step
+# in flight; swarm-board-selftest, the board support and the crash record across a reset.
+add_library(swarm_mcu_board STATIC startup.cpp semihosting.cpp usart.cpp clock.cpp crash_record.cpp
+  pulse_output.cpp)
 target_include_directories(swarm_mcu_board PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(swarm_mcu_board PUBLIC swarm_firmware)
 target_compile_options(swarm_mcu_board PRIVATE -fno-exceptions -fno-rtti)
 target_link_libraries(swarm_mcu_board PRIVATE swarm_warnings)
 
@@ -21,8 +24,9 @@ function(swarm_mcu_image name)
     -Wl,--whole-archive swarm_mcu_board -Wl,--no-whole-archive)
 endfunction()
 
-swarm_mcu_image(swarm-qp-selftest qp_selftest.cpp)
-swarm_mcu_image(swarm-sensor-selftest sensor_selftest.cpp)
+# Self-tests report a fault and exit (selftest_fault.cpp) instead of resetting.
+swarm_mcu_image(swarm-qp-selftest qp_selftest.cpp selftest_fault.cpp)
+swarm_mcu_image(swarm-sensor-selftest sensor_selftest.cpp selftest_fault.cpp)
 
 # The vehicle compiled in: swarm-agent (from the host build) reads the vehicle file with the reader
 # every simulated vehicle uses and writes the core's configuration, and for the self-test the
@@ -47,6 +51,11 @@ add_custom_command(OUTPUT ${SWARM_VEHICLE_HEADERS}/vehicle_config.hpp ${SWARM_VE
 
 # swarm-core-selftest: the core flies against the agent's plant model (the simulated airframe, the
 # same code as every simulated vehicle's) compiled into the image.
-swarm_mcu_image(swarm-core-selftest core_selftest.cpp ${PROJECT_SOURCE_DIR}/agent/src/plant.cpp
+swarm_mcu_image(swarm-core-selftest core_selftest.cpp selftest_fault.cpp ${PROJECT_SOURCE_DIR}/agent/src/plant.cpp
   ${SWARM_VEHICLE_HEADERS}/vehicle_config.hpp ${SWARM_VEHICLE_HEADERS}/vehicle_plant.hpp)
 target_include_directories(swarm-core-selftest PRIVATE ${SWARM_VEHICLE_HEADERS} ${PROJECT_SOURCE_DIR}/agent/include)
+
+# swarm-board-selftest: clocks, watchdog, pulse output, and a deliberate fault whose crash record
+# the next boot reports (the default after_fault: a reset).
+swarm_mcu_image(swarm-board-selftest board_selftest.cpp ${SWARM_VEHICLE_HEADERS}/vehicle_config.hpp)
+target_include_directories(swarm-board-selftest PRIVATE ${SWARM_VEHICLE_HEADERS})

@@ -1,10 +1,12 @@
-// Vector table and reset for the STM32F405/415: FPU on, .data copied, .bss zeroed, the stack
-// painted (for its high-water mark), static constructors run, then main(). A fault ends a self-test
-// image with its name on the semihosting console and a failing exit.
+// Vector table and reset for the STM32F405/415: the boot counted, FPU on, the configurable faults
+// enabled, .data copied, .bss zeroed, the stack painted (for its high-water mark), static
+// constructors run, then the image's app_main(). A fault leaves a crash record for the next boot
+// (crash_record.hpp) and calls after_fault: a reset, or a self-test's report.
 #include <cstdint>
 #include <cstring>
 
 #include "board.hpp"
+#include "crash_record.hpp"
 #include "semihosting.hpp"
 
 extern "C" {
@@ -13,34 +15,45 @@ extern void (*__init_array_start[])();
 extern void (*__init_array_end[])();
 int app_main();  // the image's program (main itself may not be called in ISO C++)
 void reset_handler();
+void fault_entry(const std::uint32_t* frame, std::uint32_t kind);
+}
+
+namespace swarm::mcu {
+void note_boot();
 }
 
 namespace {
 
 constexpr std::uint32_t kPaint = 0x5AFEC0DE;
 
-volatile std::uint32_t& reg(std::uint32_t address) {
-  return *reinterpret_cast<volatile std::uint32_t*>(address);
-}
+using swarm::mcu::reg;
 
-[[noreturn]] void fault(const char* what) {
-  swarm::mcu::semihosting::write(what);
-  swarm::mcu::semihosting::exit(false);
-}
+}  // namespace
 
-extern "C" void nmi_handler() { fault("fault: NMI\n"); }
-extern "C" void hard_fault_handler() { fault("fault: hard fault\n"); }
-extern "C" void mem_manage_handler() { fault("fault: memory management\n"); }
-extern "C" void bus_fault_handler() { fault("fault: bus fault\n"); }
-extern "C" void usage_fault_handler() { fault("fault: usage fault\n"); }
-extern "C" void unexpected_handler() { fault("fault: unexpected interrupt\n"); }
+// Each fault handler passes the frame the exception stacked (on the main or the process stack, as
+// EXC_RETURN says) and its kind to fault_entry, which records it.
+#define SWARM_FAULT_HANDLER(name, kind)                                   \
+  extern "C" __attribute__((naked)) void name() noexcept {                 \
+    asm volatile(                                                          \
+        "tst lr, #4\n ite eq\n mrseq r0, msp\n mrsne r0, psp\n"            \
+        "movs r1, %0\n b fault_entry\n" ::"i"(kind));                       \
+  }
+SWARM_FAULT_HANDLER(nmi_handler, 1)
+SWARM_FAULT_HANDLER(hard_fault_handler, 2)
+SWARM_FAULT_HANDLER(mem_manage_handler, 3)
+SWARM_FAULT_HANDLER(bus_fault_handler, 4)
+SWARM_FAULT_HANDLER(usage_fault_handler, 5)
+SWARM_FAULT_HANDLER(unexpected_handler, 6)
+#undef SWARM_FAULT_HANDLER
+
+namespace {
 
 using Handler = void (*)();
 
 }  // namespace
 
 // Peripheral interrupts a driver may claim by defining the handler (usart.cpp does).
-extern "C" void usart1_irq() __attribute__((weak, alias("unexpected_handler")));
+extern "C" void usart1_irq() noexcept __attribute__((weak, alias("unexpected_handler")));
 
 // Initial stack pointer and the 15 system exceptions (reset .. SysTick), then the part's 82
 // peripheral interrupts (the linker script keeps the two tables together, in this order); only
@@ -82,8 +95,13 @@ constexpr IrqTable make_irq_table() {
 __attribute__((section(".isr_vector.irq"), used)) const IrqTable kIrqVectors = make_irq_table();
 
 extern "C" void reset_handler() {
+  swarm::mcu::note_boot();
   // CP10 and CP11 full access (SCB->CPACR), before any floating-point instruction.
   reg(0xE000ED88) |= 0xFu << 20;
+  // Memory management, bus and usage faults to their own handlers (SCB->SHCSR) instead of all
+  // escalating to a hard fault, and an integer division by zero a fault (SCB->CCR DIV_0_TRP).
+  reg(0xE000ED24) |= 0b111u << 16;
+  reg(0xE000ED14) |= 1u << 4;
   asm volatile("dsb\n isb" ::: "memory");
   std::memcpy(&_sdata, &_sidata, static_cast<std::size_t>(&_edata - &_sdata) * 4);
   std::memset(&_sbss, 0, static_cast<std::size_t>(&_ebss - &_sbss) * 4);

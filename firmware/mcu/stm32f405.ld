@@ -24,7 +24,9 @@ SECTIONS
   _sidata = LOADADDR(.data);
   .data : { _sdata = .; *(.data*) . = ALIGN(4); _edata = .; } > RAM AT > FLASH
   .bss (NOLOAD) : { _sbss = .; *(.bss*) *(COMMON) . = ALIGN(4); _ebss = .; } > RAM
+  /* Kept across a reset (the crash record, the boot count): neither loaded nor cleared. */
+  .noinit (NOLOAD) : { *(.noinit*) . = ALIGN(4); _enoinit = .; } > RAM
   _stack_bottom = _estack - _stack_size;
-  ASSERT(_ebss <= _stack_bottom, "static RAM overlaps the stack")
+  ASSERT(_enoinit <= _stack_bottom, "static RAM overlaps the stack")
   /DISCARD/ : { *(.ARM.attributes) }
 }

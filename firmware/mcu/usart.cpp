@@ -1,5 +1,7 @@
 #include "usart.hpp"
 
+#include "board.hpp"
+
 namespace swarm::mcu {
 namespace {
 
@@ -10,11 +12,6 @@ constexpr std::uint32_t kCr1Ue = 1u << 13, kCr1Rxneie = 1u << 5, kCr1Te = 1u << 
 constexpr std::uint32_t kRccApb2enr = 0x40023844, kApb2Usart1 = 1u << 4;
 constexpr std::uint32_t kNvicIser1 = 0xE000E104;
 constexpr std::uint32_t kUsart1Irq = 37;
-constexpr std::uint32_t kApb2Hz = 84000000;
-
-volatile std::uint32_t& reg(std::uint32_t address) {
-  return *reinterpret_cast<volatile std::uint32_t*>(address);
-}
 
 }  // namespace
 
@@ -35,7 +32,8 @@ bool Usart::read(std::uint8_t& b) {
 
 void Usart::start_usart1(std::uint32_t baud) {
   reg(kRccApb2enr) |= kApb2Usart1;
-  reg(kUsart1 + kBrr) = (kApb2Hz + baud / 2) / baud;  // 16x oversampling: mantissa.fraction
+  // 16x oversampling: BRR is the APB clock over the baud rate (mantissa.fraction).
+  reg(kUsart1 + kBrr) = (clocks().apb2_hz + baud / 2) / baud;
   reg(kUsart1 + kCr1) = kCr1Ue | kCr1Te | kCr1Re | kCr1Rxneie;
   reg(kNvicIser1) = 1u << (kUsart1Irq - 32);
 }

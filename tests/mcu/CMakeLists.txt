@@ -26,3 +26,12 @@ target_compile_definitions(mcu_core_test PRIVATE SWARM_SOURCE_DIR="${PROJECT_SOU
 add_dependencies(mcu_core_test swarm-agent)
 add_test(NAME mcu_core COMMAND sh -c "cmake --build '${SWARM_MCU_BUILD_DIR}' && '$<TARGET_FILE:mcu_core_test>'")
 set_tests_properties(mcu_core PROPERTIES LABELS mcu RESOURCE_LOCK build_mcu TIMEOUT 600)
+
+# The board support: clocks, watchdog, pulse output, the crash record across a reset.
+add_executable(mcu_board_test mcu_board_test.cpp)
+target_link_libraries(mcu_board_test PRIVATE GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json
+  swarm_agent_lib swarm_warnings)
+target_compile_definitions(mcu_board_test PRIVATE SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SWARM_MCU_BUILD_DIR="${SWARM_MCU_BUILD_DIR}")
+add_test(NAME mcu_board COMMAND sh -c "cmake --build '${SWARM_MCU_BUILD_DIR}' && '$<TARGET_FILE:mcu_board_test>'")
+set_tests_properties(mcu_board PROPERTIES LABELS mcu RESOURCE_LOCK build_mcu TIMEOUT 120)

@@ -92,6 +92,15 @@ constexpr void visit_fields(Config& c, V&& v) {
   v("flight", "ground_altitude_m", -1, c.ground_altitude_m);
   v("flight", "flare_altitude_m", -1, c.flare_altitude_m);
   v("flight", "touchdown_speed_m_s", -1, c.touchdown_speed_m_s);
+  v("ppm", "frame_us", -1, c.ppm.frame_us);
+  v("ppm", "us_per_unit", -1, c.ppm.us_per_unit);
+  v("ppm", "roll_center_us", -1, c.ppm.roll_center_us);
+  v("ppm", "pitch_center_us", -1, c.ppm.pitch_center_us);
+  v("ppm", "thrust_idle_us", -1, c.ppm.thrust_idle_us);
+  v("ppm", "yaw_center_us", -1, c.ppm.yaw_center_us);
+  v("ppm", "yaw_us_per_rad_s", -1, c.ppm.yaw_us_per_rad_s);
+  v("ppm", "min_us", -1, c.ppm.min_us);
+  v("ppm", "max_us", -1, c.ppm.max_us);
 }
 
 // How many values visit_fields visits: the length of a generated table.

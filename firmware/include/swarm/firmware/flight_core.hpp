@@ -12,6 +12,7 @@
 #include "swarm/firmware/kalman_filter.hpp"
 #include "swarm/firmware/mpc.hpp"
 #include "swarm/firmware/pid.hpp"
+#include "swarm/firmware/ppm.hpp"
 
 namespace swarm::fw {
 
@@ -46,6 +47,8 @@ struct CoreConfig {
   // touchdown_speed_m_s, so the vehicle meets the ground gently (the sonar is blind below 0.3 m).
   Real flare_altitude_m = Real(0.45);
   Real touchdown_speed_m_s = Real(0.12);
+  // How the commands reach the stabilisation board on the real vehicle (the MCU image's timer).
+  PpmConfig ppm;
 };
 
 struct CoreTables {
