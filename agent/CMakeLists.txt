@@ -14,6 +14,7 @@ add_library(swarm_agent_lib STATIC
   src/pid_sweep.cpp
   src/trajectory_follower.cpp
   src/vehicle_header.cpp
+  src/hil_plant.cpp
 )
 target_include_directories(swarm_agent_lib PUBLIC include)
 target_link_libraries(swarm_agent_lib PUBLIC swarm_firmware swarm_config spdlog::spdlog nlohmann_json::nlohmann_json
@@ -25,5 +26,5 @@ add_library(swarm_agent_dds STATIC src/fleet.cpp src/fleet_link.cpp src/peer_wat
 target_link_libraries(swarm_agent_dds PUBLIC swarm_agent_lib swarm_dds swarm_mcap swarm_serial swarm_config PRIVATE swarm_warnings)
 
 add_executable(swarm-agent src/main.cpp src/cli_experiment.cpp src/cli_tune_pid.cpp src/cli_run.cpp
-  src/cli_vehicle.cpp)
+  src/cli_vehicle.cpp src/cli_hil.cpp)
 target_link_libraries(swarm-agent PRIVATE swarm_agent_dds CLI11::CLI11 swarm_warnings)

@@ -20,6 +20,7 @@ Command add_experiment(CLI::App& app);
 Command add_tune_pid(CLI::App& app);
 Command add_run(CLI::App& app);
 Command add_vehicle(CLI::App& app);
+Command add_hil(CLI::App& app);
 
 // The configs/ folder (see swarm::idl::config_dir).
 using idl::config_dir;

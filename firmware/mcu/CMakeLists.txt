@@ -59,3 +59,12 @@ target_include_directories(swarm-core-selftest PRIVATE ${SWARM_VEHICLE_HEADERS} 
 # the next boot reports (the default after_fault: a reset).
 swarm_mcu_image(swarm-board-selftest board_selftest.cpp ${SWARM_VEHICLE_HEADERS}/vehicle_config.hpp)
 target_include_directories(swarm-board-selftest PRIVATE ${SWARM_VEHICLE_HEADERS})
+
+# swarm-fw: the flight image, and its raw binary for a flash programmer.
+swarm_mcu_image(swarm-fw flight_main.cpp ${SWARM_VEHICLE_HEADERS}/vehicle_config.hpp)
+target_include_directories(swarm-fw PRIVATE ${SWARM_VEHICLE_HEADERS})
+add_custom_command(TARGET swarm-fw POST_BUILD
+  COMMAND ${CMAKE_OBJCOPY} -O binary $<TARGET_FILE:swarm-fw> ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/swarm-fw.bin
+  COMMAND arm-none-eabi-size $<TARGET_FILE:swarm-fw>
+  BYPRODUCTS ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/swarm-fw.bin
+  COMMENT "swarm-fw.bin, and the image's footprint")

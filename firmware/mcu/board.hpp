@@ -14,14 +14,16 @@ inline volatile std::uint32_t& reg(std::uint32_t address) {
 
 // The clock tree (clock.cpp): the board's crystal (HSE, kHseHz) through the PLL to 168 MHz, AHB at
 // 168, APB1 at 42 and APB2 at 84 MHz, the flash at 5 wait states with its caches on. Every ready
-// flag is waited for a bounded time; if the crystal or the PLL does not start (a broken board, or
-// QEMU, which does not model the RCC) the part stays on its internal 16 MHz oscillator and says so.
+// flag is waited for a bounded time; if the crystal or the PLL does not start (a broken board) the
+// part stays on its internal 16 MHz oscillator and says so. An RCC that does not answer at all
+// (QEMU does not model it) means an emulator running at the nominal rates.
 inline constexpr std::uint32_t kHseHz = 8000000;
 struct Clocks {
   std::uint32_t sysclk_hz = 16000000;
   std::uint32_t apb1_hz = 16000000;
   std::uint32_t apb2_hz = 16000000;
-  bool pll = false;  // false: still on the 16 MHz HSI
+  bool pll = false;       // the PLL was started here
+  bool emulated = false;  // no RCC answered: an emulator's fixed nominal clocks
   const char* why = "not configured";  // what happened ("pll", "no HSE", "PLL did not lock", ...)
   // Timers on an APB with a prescaler run at twice its clock.
   std::uint32_t apb1_timer_hz() const { return apb1_hz == sysclk_hz ? apb1_hz : 2 * apb1_hz; }
@@ -49,6 +51,8 @@ struct Watchdog {
 struct SysTick {
   static constexpr std::uint32_t kMask = 0xFFFFFF;
   static void start_free_running();
+  // An interrupt (systick_irq, which the image defines) every `ticks` processor cycles (<= 2^24).
+  static void start_periodic(std::uint32_t ticks);
   static std::uint32_t now();  // current count (counts down)
   // Ticks from `earlier` to `later`, two readings of now() less than 2^24 ticks apart.
   static std::uint32_t elapsed(std::uint32_t earlier, std::uint32_t later) {

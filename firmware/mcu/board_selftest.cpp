@@ -49,6 +49,7 @@ void bring_up() {
     line.field("apb1_hz", c.apb1_hz);
     line.field("apb2_hz", c.apb2_hz);
     line.field("pll", c.pll);
+    line.field("emulated", c.emulated);
     sh::write(line.finish());
   }
   std::uint32_t prescaler = 0, reload = 0;

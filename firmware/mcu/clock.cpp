@@ -24,12 +24,29 @@ bool wait_for(std::uint32_t address, std::uint32_t mask, std::uint32_t value) {
   return false;
 }
 
+// The rates the PLL gives: AHB 168, APB1 /4, APB2 /2.
+Clocks nominal(bool pll, bool emulated, const char* why) {
+  Clocks c;
+  c.sysclk_hz = 168000000;
+  c.apb1_hz = 42000000;
+  c.apb2_hz = 84000000;
+  c.pll = pll;
+  c.emulated = emulated;
+  c.why = why;
+  return c;
+}
+
 }  // namespace
 
 const Clocks& clocks() { return g_clocks; }
 
 Clocks start_clocks() {
   Clocks c;  // the HSI defaults
+  // A real part always reads its running HSI as on and ready; an RCC that reads all zeros is not
+  // there (an emulator such as QEMU's netduinoplus2, whose clocks are fixed at the nominal rates).
+  if ((reg(kCr) & 0b11u) == 0) {
+    return g_clocks = nominal(false, true, "no RCC answers (an emulator): nominal 168 MHz assumed");
+  }
   reg(kCr) |= kCrHseOn;
   if (!wait_for(kCr, kCrHseRdy, kCrHseRdy)) {
     reg(kCr) &= ~kCrHseOn;
@@ -57,12 +74,7 @@ Clocks start_clocks() {
     c.why = "the switch to the PLL did not take: on the 16 MHz HSI";
     return g_clocks = c;
   }
-  c.sysclk_hz = 168000000;
-  c.apb1_hz = 42000000;
-  c.apb2_hz = 84000000;
-  c.pll = true;
-  c.why = "PLL from HSE";
-  return g_clocks = c;
+  return g_clocks = nominal(true, false, "PLL from HSE");
 }
 
 void Watchdog::start(std::uint32_t timeout_ms) {

@@ -54,6 +54,8 @@ using Handler = void (*)();
 
 // Peripheral interrupts a driver may claim by defining the handler (usart.cpp does).
 extern "C" void usart1_irq() noexcept __attribute__((weak, alias("unexpected_handler")));
+// SysTick as a periodic tick (SysTick::start_periodic); the self-tests run it free, without one.
+extern "C" void systick_irq() noexcept __attribute__((weak, alias("unexpected_handler")));
 
 // Initial stack pointer and the 15 system exceptions (reset .. SysTick), then the part's 82
 // peripheral interrupts (the linker script keeps the two tables together, in this order); only
@@ -71,7 +73,7 @@ __attribute__((section(".isr_vector"), used)) const Handler kVectors[16] = {
     unexpected_handler,  // debug monitor
     nullptr,
     unexpected_handler,  // PendSV
-    unexpected_handler,  // SysTick
+    systick_irq,
 };
 
 namespace {
@@ -119,6 +121,13 @@ void SysTick::start_free_running() {
   reg(0xE000E014) = kMask;   // SYST_RVR
   reg(0xE000E018) = 0;       // SYST_CVR: any write clears it
   reg(0xE000E010) = 0b101;   // processor clock, no interrupt, enabled
+}
+
+void SysTick::start_periodic(std::uint32_t ticks) {
+  reg(0xE000E010) = 0;
+  reg(0xE000E014) = ticks - 1;
+  reg(0xE000E018) = 0;
+  reg(0xE000E010) = 0b111;   // processor clock, interrupt, enabled
 }
 
 std::uint32_t SysTick::now() { return reg(0xE000E018) & kMask; }

@@ -10,7 +10,7 @@ constexpr std::uint32_t kSr = 0x00, kDr = 0x04, kBrr = 0x08, kCr1 = 0x0C;
 constexpr std::uint32_t kSrRxne = 1u << 5, kSrTxe = 1u << 7, kSrOre = 1u << 3;
 constexpr std::uint32_t kCr1Ue = 1u << 13, kCr1Rxneie = 1u << 5, kCr1Te = 1u << 3, kCr1Re = 1u << 2;
 constexpr std::uint32_t kRccApb2enr = 0x40023844, kApb2Usart1 = 1u << 4;
-constexpr std::uint32_t kNvicIser1 = 0xE000E104;
+constexpr std::uint32_t kNvicIser1 = 0xE000E104, kNvicIcer1 = 0xE000E184;
 constexpr std::uint32_t kUsart1Irq = 37;
 
 }  // namespace
@@ -26,6 +26,7 @@ bool Usart::read(std::uint8_t& b) {
     // The interrupt is masked, so it cannot touch CR1 meanwhile.
     paused_ = false;
     reg(kUsart1 + kCr1) = reg(kUsart1 + kCr1) | kCr1Rxneie;
+    reg(kNvicIser1) = 1u << (kUsart1Irq - 32);
   }
   return true;
 }
@@ -51,10 +52,14 @@ void Usart::on_interrupt() {
   if ((sr & kSrOre) != 0) hardware_overruns_ = hardware_overruns_ + 1;
   if ((sr & (kSrRxne | kSrOre)) == 0) return;
   if (rx_.full()) {
-    // Leave the byte in DR and mask this interrupt until read() makes room.
+    // Leave the byte in DR and mask this interrupt until read() makes room: at the USART and at
+    // the NVIC too, because QEMU's model keeps its interrupt line raised when RXNEIE is cleared
+    // (the part lowers it), which would re-enter this handler for ever.
     paused_ = true;
     pauses_ = pauses_ + 1;
     reg(kUsart1 + kCr1) = reg(kUsart1 + kCr1) & ~kCr1Rxneie;
+    reg(kNvicIcer1) = 1u << (kUsart1Irq - 32);
+    asm volatile("dsb\n isb" ::: "memory");
     return;
   }
   // Reading DR after SR clears RXNE and ORE.

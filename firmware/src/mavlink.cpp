@@ -9,6 +9,7 @@ namespace {
 
 constexpr MavlinkMessageInfo kMessages[] = {
     {kMavlinkHeartbeat, 50, 9, 9},
+    {kMavlinkSysStatus, 124, 31, 43},
     {kMavlinkServoOutputRaw, 222, 21, 37},
     {kMavlinkOpticalFlow, 175, 26, 34},
 };
@@ -189,6 +190,57 @@ void mavlink_payload(const MavlinkOpticalFlow& in, std::uint8_t* p) {
   p[25] = in.quality;
   le::put_f32(p + 26, in.flow_rate_x);
   le::put_f32(p + 30, in.flow_rate_y);
+}
+
+bool mavlink_read(const MavlinkMessage& m, MavlinkHeartbeat& out) {
+  if (m.id != kMavlinkHeartbeat) return false;
+  const std::uint8_t* p = m.payload;
+  out.custom_mode = le::u32(p);
+  out.type = p[4];
+  out.autopilot = p[5];
+  out.base_mode = p[6];
+  out.system_status = p[7];
+  out.mavlink_version = p[8];
+  return true;
+}
+
+void mavlink_payload(const MavlinkHeartbeat& in, std::uint8_t* p) {
+  le::put_u32(p, in.custom_mode);
+  p[4] = in.type;
+  p[5] = in.autopilot;
+  p[6] = in.base_mode;
+  p[7] = in.system_status;
+  p[8] = in.mavlink_version;
+}
+
+bool mavlink_read(const MavlinkMessage& m, MavlinkSysStatus& out) {
+  if (m.id != kMavlinkSysStatus) return false;
+  const std::uint8_t* p = m.payload;
+  out.sensors_present = le::u32(p);
+  out.sensors_enabled = le::u32(p + 4);
+  out.sensors_health = le::u32(p + 8);
+  out.load = le::u16(p + 12);
+  out.voltage_battery = le::u16(p + 14);
+  out.current_battery = static_cast<std::int16_t>(le::u16(p + 16));
+  out.drop_rate_comm = le::u16(p + 18);
+  out.errors_comm = le::u16(p + 20);
+  for (int i = 0; i < 4; ++i) out.errors_count[i] = le::u16(p + 22 + 2 * i);
+  out.battery_remaining = static_cast<std::int8_t>(p[30]);
+  return true;
+}
+
+void mavlink_payload(const MavlinkSysStatus& in, std::uint8_t* p) {
+  std::memset(p, 0, 43);
+  le::put_u32(p, in.sensors_present);
+  le::put_u32(p + 4, in.sensors_enabled);
+  le::put_u32(p + 8, in.sensors_health);
+  le::put_u16(p + 12, in.load);
+  le::put_u16(p + 14, in.voltage_battery);
+  le::put_u16(p + 16, static_cast<std::uint16_t>(in.current_battery));
+  le::put_u16(p + 18, in.drop_rate_comm);
+  le::put_u16(p + 20, in.errors_comm);
+  for (int i = 0; i < 4; ++i) le::put_u16(p + 22 + 2 * i, in.errors_count[i]);
+  p[30] = static_cast<std::uint8_t>(in.battery_remaining);
 }
 
 bool mavlink_read(const MavlinkMessage& m, MavlinkServoOutputRaw& out) {

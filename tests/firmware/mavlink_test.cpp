@@ -248,5 +248,52 @@ TEST(Mavlink, NoiseBetweenFramesNeverYieldsAFalseMessage) {
   }
 }
 
+// The image's reports: HEARTBEAT and SYS_STATUS written from the spec's field order with their
+// CRC_EXTRA (50, 124) decode to the same fields, and the codec's own encoding of them too.
+TEST(Mavlink, HeartbeatAndSysStatusFromTheSpec) {
+  Bytes hb(9, 0);
+  const std::uint32_t mode = 5;
+  put(hb, 0, &mode, 4);
+  hb[4] = 15;  // MAV_TYPE_TRICOPTER
+  hb[6] = 128;
+  hb[7] = 4;
+  hb[8] = 3;
+  Bytes status(31, 0);
+  const std::uint16_t load = 231, errors = 17, overruns = 2;
+  put(status, 12, &load, 2);
+  put(status, 20, &errors, 2);
+  put(status, 22, &overruns, 2);
+  status[30] = 0xFF;  // -1
+  Bytes stream = frame(1, 0, 50, hb);
+  const Bytes s2 = frame(2, 1, 124, status);
+  stream.insert(stream.end(), s2.begin(), s2.end());
+  MavlinkDecoder d;
+  std::vector<MavlinkMessage> got;
+  for (std::uint8_t b : stream) {
+    if (d.push(b) == MavlinkPush::kMessage) got.push_back(d.message());
+  }
+  ASSERT_EQ(got.size(), 2u);
+  MavlinkHeartbeat h;
+  ASSERT_TRUE(mavlink_read(got[0], h));
+  EXPECT_EQ(h.custom_mode, 5u);
+  EXPECT_EQ(h.type, 15);
+  EXPECT_EQ(h.base_mode, 128);
+  EXPECT_EQ(h.system_status, 4);
+  MavlinkSysStatus s;
+  ASSERT_TRUE(mavlink_read(got[1], s));
+  EXPECT_EQ(s.load, 231);
+  EXPECT_EQ(s.errors_comm, 17);
+  EXPECT_EQ(s.errors_count[0], 2);
+  EXPECT_EQ(s.battery_remaining, -1);
+  EXPECT_FALSE(mavlink_read(got[0], s));
+
+  // And back: the codec's frame of the same fields is the spec's (v1: no truncation).
+  std::uint8_t payload[kMavlinkMaxPayload] = {};
+  mavlink_payload(s, payload);
+  std::uint8_t out[kMavlinkMaxFrame];
+  const std::size_t n = mavlink_encode(1, 7, 42, 100, kMavlinkSysStatus, payload, out, sizeof out);
+  EXPECT_EQ(Bytes(out, out + n), frame(1, 1, 124, status));
+}
+
 }  // namespace
 }  // namespace swarm::fw

@@ -35,3 +35,14 @@ target_compile_definitions(mcu_board_test PRIVATE SWARM_SOURCE_DIR="${PROJECT_SO
   SWARM_MCU_BUILD_DIR="${SWARM_MCU_BUILD_DIR}")
 add_test(NAME mcu_board COMMAND sh -c "cmake --build '${SWARM_MCU_BUILD_DIR}' && '$<TARGET_FILE:mcu_board_test>'")
 set_tests_properties(mcu_board PROPERTIES LABELS mcu RESOURCE_LOCK build_mcu TIMEOUT 120)
+
+# Hardware in the loop: swarm-fw under QEMU on a pty, swarm-agent hil on the other end, real time.
+add_executable(mcu_hil_test mcu_hil_test.cpp)
+target_link_libraries(mcu_hil_test PRIVATE GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json
+  swarm_agent_lib swarm_warnings)
+target_include_directories(mcu_hil_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/system)
+target_compile_definitions(mcu_hil_test PRIVATE SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SWARM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}" SWARM_MCU_BUILD_DIR="${SWARM_MCU_BUILD_DIR}")
+add_dependencies(mcu_hil_test swarm-agent)
+add_test(NAME mcu_hil COMMAND sh -c "cmake --build '${SWARM_MCU_BUILD_DIR}' && '$<TARGET_FILE:mcu_hil_test>'")
+set_tests_properties(mcu_hil PROPERTIES LABELS mcu RESOURCE_LOCK build_mcu TIMEOUT 120)

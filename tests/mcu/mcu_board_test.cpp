@@ -56,10 +56,11 @@ TEST(McuBoard, BringsUpTheBoardAndReportsTheCrashOfThePreviousBoot) {
   EXPECT_NE(crash["cfsr"].get<std::uint32_t>() & (1u << 16), 0u) << "UNDEFINSTR";
   EXPECT_EQ(crash["in_boot"], 1);
 
-  // The clock tree: the PLL at 168 MHz, or (QEMU models no RCC) the HSI, and it says which.
+  // The clock tree: the PLL at 168 MHz, or (QEMU models no RCC, and says it runs at the nominal
+  // rates) those rates, and the line says which.
   const json clock = line_with(lines, "clock");
   ASSERT_FALSE(clock.empty());
-  if (clock["pll"] == 1) {
+  if (clock["pll"] == 1 || clock["emulated"] == 1) {
     EXPECT_EQ(clock["sysclk_hz"], 168000000);
     EXPECT_EQ(clock["apb1_hz"], 42000000);
     EXPECT_EQ(clock["apb2_hz"], 84000000);

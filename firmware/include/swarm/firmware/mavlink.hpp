@@ -41,6 +41,7 @@ struct MavlinkMessageInfo {
 const MavlinkMessageInfo* mavlink_message_info(std::uint32_t id);
 
 inline constexpr std::uint32_t kMavlinkHeartbeat = 0;
+inline constexpr std::uint32_t kMavlinkSysStatus = 1;
 inline constexpr std::uint32_t kMavlinkServoOutputRaw = 36;
 inline constexpr std::uint32_t kMavlinkOpticalFlow = 100;
 
@@ -117,6 +118,32 @@ struct MavlinkOpticalFlow {  // #100
 // False if the message is not an OPTICAL_FLOW.
 bool mavlink_read(const MavlinkMessage& m, MavlinkOpticalFlow& out);
 void mavlink_payload(const MavlinkOpticalFlow& in, std::uint8_t* payload);  // 34 bytes
+
+struct MavlinkHeartbeat {  // #0
+  std::uint32_t custom_mode = 0;  // the sender's own mode (the flight core's FlightMode)
+  std::uint8_t type = 0;          // MAV_TYPE (15: tricopter; 18 optical-flow sensor uses 0)
+  std::uint8_t autopilot = 0;     // MAV_AUTOPILOT (0 generic)
+  std::uint8_t base_mode = 0;     // MAV_MODE_FLAG bits (128: armed)
+  std::uint8_t system_status = 0; // MAV_STATE (3 standby, 4 active, 5 critical, 6 emergency)
+  std::uint8_t mavlink_version = 3;
+};
+bool mavlink_read(const MavlinkMessage& m, MavlinkHeartbeat& out);
+void mavlink_payload(const MavlinkHeartbeat& in, std::uint8_t* payload);  // 9 bytes
+
+struct MavlinkSysStatus {  // #1 (the v1 fields; the v2 extensions are sent as zeros)
+  std::uint32_t sensors_present = 0;
+  std::uint32_t sensors_enabled = 0;
+  std::uint32_t sensors_health = 0;
+  std::uint16_t load = 0;              // [0.1 %] of the main loop's period used
+  std::uint16_t voltage_battery = 0xFFFF;  // [mV], 0xFFFF: not measured
+  std::int16_t current_battery = -1;   // [10 mA], -1: not measured
+  std::uint16_t drop_rate_comm = 0;    // [0.01 %]
+  std::uint16_t errors_comm = 0;       // malformed frames received
+  std::uint16_t errors_count[4] = {0, 0, 0, 0};  // the sender's own error counters
+  std::int8_t battery_remaining = -1;  // [%], -1: not estimated
+};
+bool mavlink_read(const MavlinkMessage& m, MavlinkSysStatus& out);
+void mavlink_payload(const MavlinkSysStatus& in, std::uint8_t* payload);  // 31 bytes (43 in v2)
 
 struct MavlinkServoOutputRaw {  // #36
   std::uint32_t time_usec = 0;

@@ -1,0 +1,185 @@
+// swarm-fw: the flight image. The vehicle compiled in from its YAML flies the flight core at the
+// control rate (SysTick, 87.7 Hz), on the px4flow's MAVLink stream on USART1 (OPTICAL_FLOW: flow
+// velocity, and the sonar's distance), and drives the stabilisation board with four pulses on TIM3.
+// Over the same USART it reports what a hardware-in-the-loop plant (swarm-agent hil) needs and a
+// bench would watch: SERVO_OUTPUT_RAW with the pulse widths every control step, HEARTBEAT (the
+// flight mode) and SYS_STATUS (load, malformed frames, missed control steps) every second. It
+// sleeps (WFI) between control steps; the independent watchdog resets it if a step never ends.
+//
+// Not yet here (issue 12): the XBee radio (commands, plans, telemetry), so the image boots
+// disarmed and stays on the ground with the motors at idle.
+#include <cstdint>
+
+#include "board.hpp"
+#include "crash_record.hpp"
+#include "pulse_output.hpp"
+#include "swarm/firmware/flight_core.hpp"
+#include "swarm/firmware/mavlink.hpp"
+#include "usart.hpp"
+#include "vehicle_config.hpp"
+
+namespace {
+
+using namespace swarm;
+
+constexpr std::uint32_t kSensorBaud = 115200;
+constexpr std::uint32_t kWatchdogMs = 100;  // nine control periods
+constexpr std::uint8_t kSystemId = 1, kComponentId = 1;  // MAV_COMP_ID_AUTOPILOT1
+constexpr std::uint8_t kMavTypeTricopter = 15;
+
+fw::CoreConfig g_config;
+fw::CoreTables g_tables;
+fw::FlightCore g_core;
+fw::ReferenceWindow g_hold;
+mcu::CrashRecord g_crash;  // the previous boot's, for the radio status to report (not yet sent)
+bool g_crashed = false;
+volatile std::uint32_t g_ticks = 0;
+
+// The px4flow's stream into the core's samples. The sonar's distance comes with every flow message
+// at the flow rate but changes only at the sonar's own; a repeated value is the same reading, not
+// a new sample.
+struct SensorPort {
+  fw::MavlinkDecoder decoder;
+  float last_distance = -1;
+  std::uint32_t flow_messages = 0;
+  std::uint32_t flow_rejected = 0;  // quality 0: the px4flow's "no flow"
+
+  fw::SensorSample drain() {
+    fw::SensorSample s;
+    std::uint8_t byte;
+    while (mcu::Usart::read(byte)) {
+      if (decoder.push(byte) != fw::MavlinkPush::kMessage) continue;
+      fw::MavlinkOpticalFlow flow;
+      if (!fw::mavlink_read(decoder.message(), flow)) continue;
+      ++flow_messages;
+      if (flow.quality == 0) {
+        ++flow_rejected;
+      } else {
+        s.flow_fresh = true;
+        s.flow_velocity_m_s[0] = flow.flow_comp_m_x;
+        s.flow_velocity_m_s[1] = flow.flow_comp_m_y;
+      }
+      if (flow.ground_distance >= 0 && flow.ground_distance != last_distance) {
+        s.sonar_fresh = true;
+        s.sonar_altitude_m = flow.ground_distance;
+        last_distance = flow.ground_distance;
+      }
+    }
+    return s;
+  }
+};
+
+struct Reporter {
+  std::uint8_t sequence = 0;
+
+  void send(std::uint32_t id, const std::uint8_t* payload) {
+    std::uint8_t frame[fw::kMavlinkMaxFrame];
+    const std::size_t n = fw::mavlink_encode(2, sequence++, kSystemId, kComponentId, id, payload, frame,
+                                             sizeof frame);
+    mcu::Usart::write(frame, n);
+  }
+  void servo(std::uint32_t time_us, const fw::PpmPulses& p) {
+    fw::MavlinkServoOutputRaw m;
+    m.time_usec = time_us;
+    for (int c = 0; c < fw::kPpmChannels; ++c) m.servo_raw[c] = p.width_us[c];
+    std::uint8_t payload[fw::kMavlinkMaxPayload] = {};
+    fw::mavlink_payload(m, payload);
+    send(fw::kMavlinkServoOutputRaw, payload);
+  }
+  void heartbeat(fw::FlightMode mode) {
+    fw::MavlinkHeartbeat m;
+    m.custom_mode = static_cast<std::uint32_t>(mode);
+    m.type = kMavTypeTricopter;
+    const bool armed = mode != fw::FlightMode::kDisarmed;
+    m.base_mode = armed ? 128 : 0;
+    m.system_status = mode == fw::FlightMode::kEmergencyLand ? 6 : (armed ? 4 : 3);
+    std::uint8_t payload[fw::kMavlinkMaxPayload] = {};
+    fw::mavlink_payload(m, payload);
+    send(fw::kMavlinkHeartbeat, payload);
+  }
+  void status(std::uint16_t load_permille, const SensorPort& port, std::uint32_t missed_steps) {
+    fw::MavlinkSysStatus m;
+    m.load = load_permille;
+    const std::uint32_t malformed = port.decoder.counters().malformed();
+    m.errors_comm = static_cast<std::uint16_t>(malformed > 0xFFFF ? 0xFFFF : malformed);
+    m.errors_count[0] = static_cast<std::uint16_t>(missed_steps > 0xFFFF ? 0xFFFF : missed_steps);
+    m.errors_count[1] = static_cast<std::uint16_t>(mcu::Usart::pauses() + mcu::Usart::hardware_overruns());
+    m.errors_count[2] = static_cast<std::uint16_t>(port.flow_rejected);
+    m.errors_count[3] = static_cast<std::uint16_t>(g_crashed ? static_cast<std::uint32_t>(g_crash.kind) : 0);
+    std::uint8_t payload[fw::kMavlinkMaxPayload] = {};
+    fw::mavlink_payload(m, payload);
+    send(fw::kMavlinkSysStatus, payload);
+  }
+};
+
+// Sleeps until the next control tick; interrupts masked between the check and the WFI so that a
+// tick arriving in between wakes it.
+std::uint32_t wait_for_tick(std::uint32_t seen) {
+  for (;;) {
+    asm volatile("cpsid i" ::: "memory");
+    const std::uint32_t now = g_ticks;
+    if (now != seen) {
+      asm volatile("cpsie i" ::: "memory");
+      return now;
+    }
+    asm volatile("wfi\n cpsie i" ::: "memory");
+  }
+}
+
+}  // namespace
+
+extern "C" void systick_irq() noexcept { g_ticks = g_ticks + 1; }
+
+// A flight image has nobody to report to on a semihosting console: it runs until power-off.
+extern "C" int app_main() {
+  g_crashed = mcu::take_crash_record(g_crash);
+  const mcu::Clocks clocks = mcu::start_clocks();
+  mcu::Watchdog::start(kWatchdogMs);
+  g_config = vehicle::kCore;
+  if (g_tables.build(g_config) != fw::MpcBuildError::kNone) {
+    // The generator builds the same tables on the host and refuses such a vehicle; this cannot
+    // happen with a generated configuration. Nothing can fly: stay idle and let the watchdog
+    // reset (the crash-free reset shows as reset cause "watchdog").
+    for (;;) asm volatile("wfi");
+  }
+  const fw::Real ground[fw::kAxes] = {0, 0, g_config.ground_altitude_m};
+  g_core.init(&g_config, &g_tables, ground, fw::FlightMode::kDisarmed);
+  g_hold.fill_constant(ground);
+  const fw::Real idle_input[fw::kAxes] = {0, 0, g_config.mpc_altitude.input_min};
+  mcu::PulseOutput::start(static_cast<std::uint32_t>(g_config.ppm.frame_us),
+                          fw::ppm_pulses(g_config.ppm, idle_input, 0));
+  mcu::Usart::start_usart1(kSensorBaud);
+  const std::uint32_t period_ticks = static_cast<std::uint32_t>(
+      static_cast<float>(clocks.sysclk_hz) * g_config.period_s + 0.5f);
+  mcu::SysTick::start_periodic(period_ticks);
+  asm volatile("cpsie i" ::: "memory");
+
+  SensorPort port;
+  Reporter report;
+  const std::uint32_t steps_per_second =
+      static_cast<std::uint32_t>(1.0f / g_config.period_s + 0.5f);
+  std::uint32_t seen = g_ticks, steps = 0, missed = 0, busiest = 0;
+  for (;;) {
+    const std::uint32_t tick = wait_for_tick(seen);
+    missed += tick - seen - 1;
+    seen = tick;
+    const fw::SensorSample sample = port.drain();
+    const fw::CoreOutput& out = g_core.step(sample, g_hold);
+    const fw::PpmPulses pulses = fw::ppm_pulses(g_config.ppm, out.input, out.yaw_rate_rad_s);
+    mcu::PulseOutput::set(pulses);
+    mcu::Watchdog::kick();
+    const std::uint32_t time_us = static_cast<std::uint32_t>(
+        static_cast<float>(tick) * g_config.period_s * 1e6f);
+    report.servo(time_us, pulses);
+    // The busiest step of the last second, in permille of the period (SysTick counts down).
+    const std::uint32_t used = period_ticks - 1 - mcu::SysTick::now();
+    const std::uint32_t permille = static_cast<std::uint32_t>(
+        static_cast<std::uint64_t>(used) * 1000 / period_ticks);
+    if (permille > busiest) busiest = permille;
+    if (++steps % steps_per_second == 0) {
+      report.heartbeat(out.mode);
+      report.status(static_cast<std::uint16_t>(busiest), port, missed);
+      busiest = 0;
+    }
+  }
+}
