@@ -24,7 +24,9 @@ std::string hex_literal(float v) { return fmt::format("{:a}f", v); }
 }  // namespace
 
 std::string field_name(const char* section, const char* key, int index) {
-  return index < 0 ? fmt::format("{}.{}", section, key) : fmt::format("{}.{}[{}]", section, key, index);
+  char name[128];
+  fw::field_name(name, sizeof name, section, key, index);
+  return name;
 }
 
 nlohmann::json core_config_json(const fw::CoreConfig& c) {

@@ -1,6 +1,7 @@
 # Images for the STM32F405/415 (built by the mcu preset only), run under QEMU by tests/mcu/:
 # swarm-qp-selftest, the box QP's figures on the MCU; swarm-sensor-selftest, the MAVLink sensor
-# port (USART1 by interrupt into the flight core's decoder); swarm-core-selftest, the control step
+# port (USART1 by interrupt into the flight core's decoder); swarm-radio-selftest, the XBee port
+# (USART2, decoded and answered with the core's codec); swarm-core-selftest, the control step
 # in flight; swarm-board-selftest, the board support and the crash record across a reset.
 add_library(swarm_mcu_board STATIC startup.cpp semihosting.cpp usart.cpp clock.cpp crash_record.cpp
   pulse_output.cpp)
@@ -27,6 +28,7 @@ endfunction()
 # Self-tests report a fault and exit (selftest_fault.cpp) instead of resetting.
 swarm_mcu_image(swarm-qp-selftest qp_selftest.cpp selftest_fault.cpp)
 swarm_mcu_image(swarm-sensor-selftest sensor_selftest.cpp selftest_fault.cpp)
+swarm_mcu_image(swarm-radio-selftest radio_selftest.cpp selftest_fault.cpp)
 
 # The vehicle compiled in: swarm-agent (from the host build) reads the vehicle file with the reader
 # every simulated vehicle uses and writes the core's configuration, and for the self-test the

@@ -143,29 +143,10 @@ fw::CoreConfig g_config;
 fw::FlightCore g_core;
 fw::ReferenceWindow g_window;
 
-// "section.key" or "section.key[i]", as swarm-agent vehicle names the fields.
-void field_name(char* out, const char* section, const char* key, int index) {
-  std::strcpy(out, section);
-  std::strcat(out, ".");
-  std::strcat(out, key);
-  if (index < 0) return;
-  char digits[8];
-  int n = 0;
-  do {
-    digits[n++] = static_cast<char>('0' + index % 10);
-    index /= 10;
-  } while (index > 0);
-  char* p = out + std::strlen(out);
-  *p++ = '[';
-  while (n > 0) *p++ = digits[--n];
-  *p++ = ']';
-  *p = '\0';
-}
-
 void print_config() {
   fw::visit_fields(vehicle::kCore, [](const char* section, const char* key, int index, const auto& value) {
     char name[96];
-    field_name(name, section, key, index);
+    fw::field_name(name, sizeof name, section, key, index);
     mcu::JsonLine line;
     line.string("config", name);
     line.hex_float("value", static_cast<float>(value));

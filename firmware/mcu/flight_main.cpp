@@ -35,6 +35,8 @@ mcu::CrashRecord g_crash;  // the previous boot's, for the radio status to repor
 bool g_crashed = false;
 volatile std::uint32_t g_ticks = 0;
 
+mcu::Usart& sensor_port() { return mcu::Usart::get(mcu::Usart::Port::k1); }
+
 // The px4flow's stream into the core's samples. The sonar's distance comes with every flow message
 // at the flow rate but changes only at the sonar's own; a repeated value is the same reading, not
 // a new sample.
@@ -47,7 +49,7 @@ struct SensorPort {
   fw::SensorSample drain() {
     fw::SensorSample s;
     std::uint8_t byte;
-    while (mcu::Usart::read(byte)) {
+    while (sensor_port().read(byte)) {
       if (decoder.push(byte) != fw::MavlinkPush::kMessage) continue;
       fw::MavlinkOpticalFlow flow;
       if (!fw::mavlink_read(decoder.message(), flow)) continue;
@@ -76,7 +78,7 @@ struct Reporter {
     std::uint8_t frame[fw::kMavlinkMaxFrame];
     const std::size_t n = fw::mavlink_encode(2, sequence++, kSystemId, kComponentId, id, payload, frame,
                                              sizeof frame);
-    mcu::Usart::write(frame, n);
+    sensor_port().write(frame, n);
   }
   void servo(std::uint32_t time_us, const fw::PpmPulses& p) {
     fw::MavlinkServoOutputRaw m;
@@ -103,7 +105,7 @@ struct Reporter {
     const std::uint32_t malformed = port.decoder.counters().malformed();
     m.errors_comm = static_cast<std::uint16_t>(malformed > 0xFFFF ? 0xFFFF : malformed);
     m.errors_count[0] = static_cast<std::uint16_t>(missed_steps > 0xFFFF ? 0xFFFF : missed_steps);
-    m.errors_count[1] = static_cast<std::uint16_t>(mcu::Usart::pauses() + mcu::Usart::hardware_overruns());
+    m.errors_count[1] = static_cast<std::uint16_t>(sensor_port().pauses() + sensor_port().hardware_overruns());
     m.errors_count[2] = static_cast<std::uint16_t>(port.flow_rejected);
     m.errors_count[3] = static_cast<std::uint16_t>(g_crashed ? static_cast<std::uint32_t>(g_crash.kind) : 0);
     std::uint8_t payload[fw::kMavlinkMaxPayload] = {};
@@ -148,7 +150,7 @@ extern "C" int app_main() {
   const fw::Real idle_input[fw::kAxes] = {0, 0, g_config.mpc_altitude.input_min};
   mcu::PulseOutput::start(static_cast<std::uint32_t>(g_config.ppm.frame_us),
                           fw::ppm_pulses(g_config.ppm, idle_input, 0));
-  mcu::Usart::start_usart1(kSensorBaud);
+  sensor_port().start(kSensorBaud);
   const std::uint32_t period_ticks = static_cast<std::uint32_t>(
       static_cast<float>(clocks.sysclk_hz) * g_config.period_s + 0.5f);
   mcu::SysTick::start_periodic(period_ticks);

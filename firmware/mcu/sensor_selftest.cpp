@@ -20,12 +20,13 @@ constexpr std::uint32_t kEndMarker = 0x454E4421;  // "END!"
 }  // namespace
 
 extern "C" int app_main() {
-  mcu::Usart::start_usart1(115200);
+  mcu::Usart& port = mcu::Usart::get(mcu::Usart::Port::k1);
+  port.start(115200);
   asm volatile("cpsie i" ::: "memory");
   // One byte out: the port is listening (bytes that arrive before the USART is enabled are lost,
   // on the part as in QEMU), so the host test starts its stream on it.
   const std::uint8_t ready = 'R';
-  mcu::Usart::write(&ready, 1);
+  port.write(&ready, 1);
   fw::MavlinkDecoder decoder;
   std::uint64_t flows = 0, quality_sum = 0, distance_sum_mm = 0, heartbeats = 0;
   for (;;) {
@@ -34,7 +35,7 @@ extern "C" int app_main() {
       // Interrupts masked between the check and the sleep, so a byte that arrives in between
       // wakes the WFI instead of waiting in the ring for the next one.
       asm volatile("cpsid i" ::: "memory");
-      if (mcu::Usart::read(byte)) break;
+      if (port.read(byte)) break;
       asm volatile("wfi\n cpsie i" ::: "memory");
     }
     asm volatile("cpsie i" ::: "memory");
@@ -62,8 +63,8 @@ extern "C" int app_main() {
   line.field("unknown", c.unknown);
   line.field("unsupported", c.unsupported);
   line.field("skipped_bytes", c.skipped_bytes);
-  line.field("ring_pauses", mcu::Usart::pauses());
-  line.field("hardware_overruns", mcu::Usart::hardware_overruns());
+  line.field("ring_pauses", port.pauses());
+  line.field("hardware_overruns", port.hardware_overruns());
   mcu::semihosting::write(line.finish());
   return 0;
 }

@@ -54,6 +54,9 @@ using Handler = void (*)();
 
 // Peripheral interrupts a driver may claim by defining the handler (usart.cpp does).
 extern "C" void usart1_irq() noexcept __attribute__((weak, alias("unexpected_handler")));
+extern "C" void usart2_irq() noexcept __attribute__((weak, alias("unexpected_handler")));
+extern "C" void usart3_irq() noexcept __attribute__((weak, alias("unexpected_handler")));
+extern "C" void usart6_irq() noexcept __attribute__((weak, alias("unexpected_handler")));
 // SysTick as a periodic tick (SysTick::start_periodic); the self-tests run it free, without one.
 extern "C" void systick_irq() noexcept __attribute__((weak, alias("unexpected_handler")));
 
@@ -79,7 +82,7 @@ __attribute__((section(".isr_vector"), used)) const Handler kVectors[16] = {
 namespace {
 
 constexpr int kIrqs = 82;
-constexpr int kUsart1Irq = 37;
+constexpr int kUsart1Irq = 37, kUsart2Irq = 38, kUsart3Irq = 39, kUsart6Irq = 71;
 
 struct IrqTable {
   Handler entries[kIrqs];
@@ -89,6 +92,9 @@ constexpr IrqTable make_irq_table() {
   IrqTable t{};
   for (int i = 0; i < kIrqs; ++i) t.entries[i] = unexpected_handler;
   t.entries[kUsart1Irq] = usart1_irq;
+  t.entries[kUsart2Irq] = usart2_irq;
+  t.entries[kUsart3Irq] = usart3_irq;
+  t.entries[kUsart6Irq] = usart6_irq;
   return t;
 }
 

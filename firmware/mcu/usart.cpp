@@ -5,50 +5,66 @@
 namespace swarm::mcu {
 namespace {
 
-constexpr std::uint32_t kUsart1 = 0x40011000;
 constexpr std::uint32_t kSr = 0x00, kDr = 0x04, kBrr = 0x08, kCr1 = 0x0C;
 constexpr std::uint32_t kSrRxne = 1u << 5, kSrTxe = 1u << 7, kSrOre = 1u << 3;
 constexpr std::uint32_t kCr1Ue = 1u << 13, kCr1Rxneie = 1u << 5, kCr1Te = 1u << 3, kCr1Re = 1u << 2;
-constexpr std::uint32_t kRccApb2enr = 0x40023844, kApb2Usart1 = 1u << 4;
-constexpr std::uint32_t kNvicIser1 = 0xE000E104, kNvicIcer1 = 0xE000E184;
-constexpr std::uint32_t kUsart1Irq = 37;
+constexpr std::uint32_t kRccApb1enr = 0x40023840, kRccApb2enr = 0x40023844;
+constexpr std::uint32_t kNvicIser = 0xE000E100, kNvicIcer = 0xE000E180;
+
+Usart g_usart1(0x40011000, 37, kRccApb2enr, 1u << 4, true);
+Usart g_usart2(0x40004400, 38, kRccApb1enr, 1u << 17, false);
+Usart g_usart3(0x40004800, 39, kRccApb1enr, 1u << 18, false);
+Usart g_usart6(0x40011400, 71, kRccApb2enr, 1u << 5, true);
 
 }  // namespace
 
-ByteRing<256> Usart::rx_;
-volatile std::uint32_t Usart::hardware_overruns_ = 0;
-volatile std::uint32_t Usart::pauses_ = 0;
-volatile bool Usart::paused_ = false;
+Usart& Usart::get(Port p) {
+  switch (p) {
+    case Port::k1: return g_usart1;
+    case Port::k2: return g_usart2;
+    case Port::k3: return g_usart3;
+    case Port::k6: break;
+  }
+  return g_usart6;
+}
+
+void Usart::enable_irq() const { reg(kNvicIser + 4 * (irq_ / 32)) = 1u << (irq_ % 32); }
+
+void Usart::disable_irq() const {
+  reg(kNvicIcer + 4 * (irq_ / 32)) = 1u << (irq_ % 32);
+  asm volatile("dsb\n isb" ::: "memory");
+}
 
 bool Usart::read(std::uint8_t& b) {
   if (!rx_.pop(b)) return false;
   if (paused_) {
     // The interrupt is masked, so it cannot touch CR1 meanwhile.
     paused_ = false;
-    reg(kUsart1 + kCr1) = reg(kUsart1 + kCr1) | kCr1Rxneie;
-    reg(kNvicIser1) = 1u << (kUsart1Irq - 32);
+    reg(base_ + kCr1) = reg(base_ + kCr1) | kCr1Rxneie;
+    enable_irq();
   }
   return true;
 }
 
-void Usart::start_usart1(std::uint32_t baud) {
-  reg(kRccApb2enr) |= kApb2Usart1;
+void Usart::start(std::uint32_t baud) {
+  reg(rcc_enable_) |= rcc_bit_;
   // 16x oversampling: BRR is the APB clock over the baud rate (mantissa.fraction).
-  reg(kUsart1 + kBrr) = (clocks().apb2_hz + baud / 2) / baud;
-  reg(kUsart1 + kCr1) = kCr1Ue | kCr1Te | kCr1Re | kCr1Rxneie;
-  reg(kNvicIser1) = 1u << (kUsart1Irq - 32);
+  const std::uint32_t apb = apb2_ ? clocks().apb2_hz : clocks().apb1_hz;
+  reg(base_ + kBrr) = (apb + baud / 2) / baud;
+  reg(base_ + kCr1) = kCr1Ue | kCr1Te | kCr1Re | kCr1Rxneie;
+  enable_irq();
 }
 
 void Usart::write(const std::uint8_t* data, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) {
-    while ((reg(kUsart1 + kSr) & kSrTxe) == 0) {
+    while ((reg(base_ + kSr) & kSrTxe) == 0) {
     }
-    reg(kUsart1 + kDr) = data[i];
+    reg(base_ + kDr) = data[i];
   }
 }
 
 void Usart::on_interrupt() {
-  const std::uint32_t sr = reg(kUsart1 + kSr);
+  const std::uint32_t sr = reg(base_ + kSr);
   if ((sr & kSrOre) != 0) hardware_overruns_ = hardware_overruns_ + 1;
   if ((sr & (kSrRxne | kSrOre)) == 0) return;
   if (rx_.full()) {
@@ -57,15 +73,17 @@ void Usart::on_interrupt() {
     // (the part lowers it), which would re-enter this handler for ever.
     paused_ = true;
     pauses_ = pauses_ + 1;
-    reg(kUsart1 + kCr1) = reg(kUsart1 + kCr1) & ~kCr1Rxneie;
-    reg(kNvicIcer1) = 1u << (kUsart1Irq - 32);
-    asm volatile("dsb\n isb" ::: "memory");
+    reg(base_ + kCr1) = reg(base_ + kCr1) & ~kCr1Rxneie;
+    disable_irq();
     return;
   }
   // Reading DR after SR clears RXNE and ORE.
-  rx_.push(static_cast<std::uint8_t>(reg(kUsart1 + kDr) & 0xFF));
+  rx_.push(static_cast<std::uint8_t>(reg(base_ + kDr) & 0xFF));
 }
 
 }  // namespace swarm::mcu
 
-extern "C" void usart1_irq() { swarm::mcu::Usart::on_interrupt(); }
+extern "C" void usart1_irq() { swarm::mcu::Usart::get(swarm::mcu::Usart::Port::k1).on_interrupt(); }
+extern "C" void usart2_irq() { swarm::mcu::Usart::get(swarm::mcu::Usart::Port::k2).on_interrupt(); }
+extern "C" void usart3_irq() { swarm::mcu::Usart::get(swarm::mcu::Usart::Port::k3).on_interrupt(); }
+extern "C" void usart6_irq() { swarm::mcu::Usart::get(swarm::mcu::Usart::Port::k6).on_interrupt(); }

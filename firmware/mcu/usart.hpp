@@ -1,4 +1,4 @@
-// USART driver for the STM32F405/415, register level: receive by interrupt into a ring buffer the
+// USART drivers for the STM32F405/415, register level: receive by interrupt into a ring buffer the
 // main loop drains, so no byte is lost while a control step runs (at 115200 baud a byte arrives
 // every 87 us; the buffer holds 256, 22 ms, two control periods). A full ring is never overwritten:
 // the interrupt masks itself and leaves the byte in the data register until the main loop makes
@@ -40,23 +40,37 @@ class ByteRing {
   volatile std::uint32_t tail_ = 0;
 };
 
+// One USART of the part: USART1 and USART6 on APB2, USART2 and USART3 on APB1. The sensor port
+// is USART1 (the px4flow), the radio USART2 (the XBee); QEMU's netduinoplus2 wires its first
+// -serial to USART1, its second to USART2.
 class Usart {
  public:
-  // USART1 on APB2 (84 MHz on the part). Enables its clock, 8N1 at `baud`, receive interrupt on.
-  static void start_usart1(std::uint32_t baud);
-  static void write(const std::uint8_t* data, std::size_t n);
-  static bool read(std::uint8_t& b);
-  static bool full() { return rx_.full(); }
+  enum class Port : std::uint8_t { k1, k2, k3, k6 };
+  static Usart& get(Port p);
+
+  // Enables its clock, 8N1 at `baud` (from the APB clock start_clocks() set), receive interrupt on.
+  void start(std::uint32_t baud);
+  void write(const std::uint8_t* data, std::size_t n);  // polled
+  bool read(std::uint8_t& b);
+  bool full() const { return rx_.full(); }
   // Times the ring was full and the receive interrupt paused.
-  static std::uint32_t pauses() { return pauses_; }
-  static std::uint32_t hardware_overruns() { return hardware_overruns_; }
-  static void on_interrupt();  // the USART1 vector
+  std::uint32_t pauses() const { return pauses_; }
+  std::uint32_t hardware_overruns() const { return hardware_overruns_; }
+  void on_interrupt();  // its vector
+
+  constexpr Usart(std::uint32_t base, std::uint32_t irq, std::uint32_t rcc_enable, std::uint32_t rcc_bit, bool apb2)
+      : base_(base), irq_(irq), rcc_enable_(rcc_enable), rcc_bit_(rcc_bit), apb2_(apb2) {}
 
  private:
-  static ByteRing<256> rx_;
-  static volatile std::uint32_t hardware_overruns_;
-  static volatile std::uint32_t pauses_;
-  static volatile bool paused_;
+  void enable_irq() const;
+  void disable_irq() const;
+
+  std::uint32_t base_, irq_, rcc_enable_, rcc_bit_;
+  bool apb2_;
+  ByteRing<256> rx_;
+  volatile std::uint32_t hardware_overruns_ = 0;
+  volatile std::uint32_t pauses_ = 0;
+  volatile bool paused_ = false;
 };
 
 }  // namespace swarm::mcu

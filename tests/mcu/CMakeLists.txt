@@ -46,3 +46,11 @@ target_compile_definitions(mcu_hil_test PRIVATE SWARM_SOURCE_DIR="${PROJECT_SOUR
 add_dependencies(mcu_hil_test swarm-agent)
 add_test(NAME mcu_hil COMMAND sh -c "cmake --build '${SWARM_MCU_BUILD_DIR}' && '$<TARGET_FILE:mcu_hil_test>'")
 set_tests_properties(mcu_hil PROPERTIES LABELS mcu RESOURCE_LOCK build_mcu TIMEOUT 120)
+
+# The radio port: XBee API frames on USART2, decoded and answered on the MCU.
+add_executable(mcu_radio_test mcu_radio_test.cpp)
+target_link_libraries(mcu_radio_test PRIVATE GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json
+  swarm_firmware Threads::Threads swarm_warnings)
+target_compile_definitions(mcu_radio_test PRIVATE SWARM_MCU_BUILD_DIR="${SWARM_MCU_BUILD_DIR}")
+add_test(NAME mcu_radio_port COMMAND sh -c "cmake --build '${SWARM_MCU_BUILD_DIR}' && '$<TARGET_FILE:mcu_radio_test>'")
+set_tests_properties(mcu_radio_port PROPERTIES LABELS mcu RESOURCE_LOCK build_mcu TIMEOUT 300)

@@ -5,22 +5,15 @@
 // flight core's decoder. Asserts on the image's JSON line: every good frame decoded, every bad one
 // counted, no byte lost by the driver.
 #include <gtest/gtest.h>
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
-#include <array>
-#include <atomic>
-#include <thread>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "pipe_port.hpp"
 #include "run_command.hpp"
 #include "swarm/firmware/mavlink.hpp"
 
@@ -90,48 +83,14 @@ TEST(McuSensorPort, AMavlinkStreamWithNoiseIsDecodedOnTheMcu) {
   EXPECT_EQ(host_flows, flows);
   EXPECT_EQ(host.counters().bad_crc, static_cast<std::uint32_t>(corrupted));
 
-  // QEMU's pipe backend on two FIFOs: the image's USART1 reads PATH.in and writes PATH.out. The
-  // stream starts when the image says it listens (one byte out), as it would be lost before.
-  const fs::path base = fs::temp_directory_path() / ("swarm-sensor-" + std::to_string(::getpid()));
-  const std::string in_fifo = base.string() + ".in", out_fifo = base.string() + ".out";
-  ASSERT_EQ(::mkfifo(in_fifo.c_str(), 0600), 0);
-  ASSERT_EQ(::mkfifo(out_fifo.c_str(), 0600), 0);
-  std::atomic<bool> sent{false};
-  std::thread feeder([&] {
-    const int out = ::open(out_fifo.c_str(), O_RDONLY);
-    char ready = 0;
-    if (out < 0 || ::read(out, &ready, 1) != 1 || ready != 'R') return;
-    const int in = ::open(in_fifo.c_str(), O_WRONLY);
-    if (in < 0) return;
-    std::size_t done = 0;
-    while (done < stream.size()) {
-      const ssize_t n = ::write(in, stream.data() + done, stream.size() - done);
-      if (n <= 0) break;
-      done += static_cast<std::size_t>(n);
-    }
-    sent = done == stream.size();
-    ::close(in);
-    ::close(out);
-  });
-  const test::CommandResult qemu = test::run_image(
-      image.string(), 120, "-chardev pipe,id=flow,path='" + base.string() + "' -serial chardev:flow");
+  // QEMU's pipe backend on two FIFOs, on USART1; the stream starts when the image says it listens.
+  test::PipePort port("swarm-sensor", stream);
+  ASSERT_TRUE(port.ok());
+  const test::CommandResult qemu = test::run_image(image.string(), 120, port.chardev("flow") + " -serial chardev:flow");
+  port.finish();
   const int status = qemu.status;
   const std::string& out = qemu.out;
-  if (!sent) {
-    // QEMU is gone: unblock the feeder if it still waits on a FIFO.
-    const int unblock_out = ::open(out_fifo.c_str(), O_WRONLY | O_NONBLOCK);
-    if (unblock_out >= 0) {
-      const char r = 'R';
-      (void)::write(unblock_out, &r, 1);
-      ::close(unblock_out);
-    }
-    const int unblock_in = ::open(in_fifo.c_str(), O_RDONLY | O_NONBLOCK);
-    if (unblock_in >= 0) ::close(unblock_in);
-  }
-  feeder.join();
-  fs::remove(in_fifo);
-  fs::remove(out_fifo);
-  EXPECT_TRUE(sent.load());
+  EXPECT_TRUE(port.sent());
   ASSERT_EQ(status, 0) << "the image failed or never saw the end of the stream: " << out;
   const nlohmann::json r = test::json_report(out);
   ASSERT_FALSE(r.is_discarded()) << out;

@@ -8,6 +8,7 @@
 // std::uint16_t or ControllerKind; index is -1 for a scalar, the element for an array's entries.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <type_traits>
 
@@ -101,6 +102,29 @@ constexpr void visit_fields(Config& c, V&& v) {
   v("ppm", "yaw_us_per_rad_s", -1, c.ppm.yaw_us_per_rad_s);
   v("ppm", "min_us", -1, c.ppm.min_us);
   v("ppm", "max_us", -1, c.ppm.max_us);
+}
+
+// A field's name: "section.key", or "section.key[i]" for an array's entry; cut to `capacity`.
+constexpr void field_name(char* out, std::size_t capacity, const char* section, const char* key, int index) {
+  std::size_t n = 0;
+  const auto put = [&](char c) {
+    if (n + 1 < capacity) out[n++] = c;
+  };
+  for (const char* p = section; *p != '\0'; ++p) put(*p);
+  put('.');
+  for (const char* p = key; *p != '\0'; ++p) put(*p);
+  if (index >= 0) {
+    char digits[8];
+    int d = 0;
+    do {
+      digits[d++] = static_cast<char>('0' + index % 10);
+      index /= 10;
+    } while (index > 0 && d < 8);
+    put('[');
+    while (d > 0) put(digits[--d]);
+    put(']');
+  }
+  if (capacity > 0) out[n] = '\0';
 }
 
 // How many values visit_fields visits: the length of a generated table.
