@@ -15,6 +15,7 @@ add_library(swarm_firmware STATIC
   src/link_budget.cpp
   src/mavlink.cpp
   src/ppm.cpp
+  src/radio_endpoint.cpp
 )
 target_include_directories(swarm_firmware PUBLIC include)
 # Eigen's headers only; on the MCU there is no CMake package, so use the Debian header path directly.

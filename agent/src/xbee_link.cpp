@@ -45,8 +45,9 @@ XbeeLink::XbeeLink(std::string device, int baud, fw::XbeeApiMode mode, const idl
       period_s_(period_s),
       epoch_ns_(epoch_ns),
       decoder_(mode) {
-  std::memcpy(key_.bytes, radio_.key.data(), sizeof key_.bytes);
-  gate_.init(key_, radio_.vehicle_id);
+  fw::MacKey key;
+  std::memcpy(key.bytes, radio_.key.data(), sizeof key.bytes);
+  endpoint_.init(key, radio_.vehicle_id);
   // Throws for a device that is not there at all: a typo should stop the vehicle from starting.
   port_ = std::make_unique<idl::SerialPort>(device_, baud_);
   budget_config_.budget_bps = static_cast<fw::Real>(budget.budget_bps);
@@ -93,88 +94,45 @@ void XbeeLink::poll() {
   }
   const fw::XbeeDecoderCounters& c = decoder_.counters();
   counters_.frames_bad = c.bad_checksum + c.oversize + c.truncated + c.bad_escape + c.empty;
+  const fw::RadioEndpointCounters& e = endpoint_.counters();
+  counters_.packets_bad = e.not_for_us + e.malformed;
+  counters_.forged = e.forged;
+  counters_.replayed = e.replayed;
+  counters_.duplicates = e.duplicates;
 }
 
 void XbeeLink::receive(const std::uint8_t* rf, std::size_t length) {
-  fw::ReliableFrame frame;
-  if (fw::decode_reliable(rf, length, frame) != fw::PacketError::kOk || frame.link.vehicle_id != radio_.vehicle_id) {
-    ++counters_.packets_bad;
-    return;
-  }
-  const fw::CommandVerdict v = gate_.check(frame.link.session, frame.link.sequence, frame.mac.data,
-                                           frame.mac.length, frame.link.tag);
-  switch (v) {
-    case fw::CommandVerdict::kForged:
-      ++counters_.forged;
-      spdlog::warn("vehicle {}: refused a forged packet (sequence {})", radio_.vehicle_id, frame.link.sequence);
-      return;
-    case fw::CommandVerdict::kTooOld:
-    case fw::CommandVerdict::kStaleSession:
-      ++counters_.replayed;
-      spdlog::warn("vehicle {}: refused a replayed packet (session {}, sequence {})", radio_.vehicle_id,
-                   frame.link.session, frame.link.sequence);
-      return;
-    case fw::CommandVerdict::kDuplicate: {
-      ++counters_.duplicates;
-      const std::uint8_t* kept = nullptr;
-      std::size_t kept_length = 0;
-      switch (answers_.find(frame.link.session, frame.link.sequence, &kept, &kept_length)) {
-        case fw::AnswerLookup::kFound: transmit(kept, kept_length); break;
-        case fw::AnswerLookup::kPending: break;  // the answer is on its way
-        case fw::AnswerLookup::kLost: {
-          fw::AckBody lost;
-          lost.accepted = false;
-          lost.reason = fw::AckReason::kAnswerLost;
-          answer({frame.link.session, frame.link.sequence}, lost);
-          break;
-        }
-      }
-      return;
-    }
-    case fw::CommandVerdict::kExecute:
-      answers_.expect(frame.link.session, frame.link.sequence);
+  const fw::RadioEvent e = endpoint_.receive(rf, length);
+  switch (e.refusal) {
+    case fw::RadioRefusal::kForged:
+      spdlog::warn("vehicle {}: refused a forged packet (sequence {})", radio_.vehicle_id, e.ref.sequence);
       break;
+    case fw::RadioRefusal::kReplayed:
+      spdlog::warn("vehicle {}: refused a replayed packet (session {}, sequence {})", radio_.vehicle_id,
+                   e.ref.session, e.ref.sequence);
+      break;
+    default: break;
   }
-  if (frame.type == fw::RadioPacketType::kCommand) {
-    on_command(frame);
-  } else if (frame.type == fw::RadioPacketType::kTrajectoryChunk) {
-    on_chunk(frame);
-  } else {
-    // Authentic, of a kind this vehicle does not know (a newer bridge): said so, or its resends
-    // would wait for an answer that never comes.
-    ++counters_.packets_bad;
-    fw::AckBody bad;
-    bad.reason = fw::AckReason::kMalformed;
-    answer({frame.link.session, frame.link.sequence}, bad);
+  if (e.reply_length > 0) send_answer(e.reply, e.reply_length);
+  if (e.kind == fw::RadioEventKind::kCommand) {
+    on_command(e.ref, e.command);
+  } else if (e.kind == fw::RadioEventKind::kChunk) {
+    on_chunk(e.ref, e.chunk);
   }
 }
 
-void XbeeLink::on_command(const fw::ReliableFrame& frame) {
-  fw::CommandBody body;
-  if (fw::decode_body(frame.body, frame.body_length, body) != fw::PacketError::kOk) {
-    fw::AckBody bad;
-    bad.reason = fw::AckReason::kMalformed;
-    answer({frame.link.session, frame.link.sequence}, bad);
-    return;
-  }
+void XbeeLink::on_command(const fw::RadioRef& ref, const fw::CommandBody& body) {
   msg::Command c;
   c.target_id(radio_.vehicle_id);
-  c.issuer(frame.link.session);
-  c.sequence_number(frame.link.sequence);
+  c.issuer(ref.session);
+  c.sequence_number(ref.sequence);
   c.kind(to_msg(body.kind));
   c.altitude_m(body.altitude_m);
   commands_.push_back(c);
 }
 
-void XbeeLink::on_chunk(const fw::ReliableFrame& frame) {
-  const RadioRef ref{frame.link.session, frame.link.sequence};
-  fw::TrajectoryChunkBody chunk;
+void XbeeLink::on_chunk(const fw::RadioRef& ref, const fw::TrajectoryChunkBody& chunk) {
   fw::AckBody ack;
-  if (fw::decode_body(frame.body, frame.body_length, chunk) != fw::PacketError::kOk) {
-    ack.reason = fw::AckReason::kMalformed;
-    answer(ref, ack);
-    return;
-  }
   if (chunk.point_count == 0) {
     // A start for a plan loaded here; any other plan must be loaded first (or sent again with its
     // start in its chunks).
@@ -300,22 +258,15 @@ void XbeeLink::send_ack(const msg::CommandAck& a) {
   answer({static_cast<std::uint32_t>(a.issuer()), a.sequence_number()}, body);
 }
 
-void XbeeLink::answer(const RadioRef& ref, const fw::AckBody& body) {
-  fw::CommandAckPacket p;
-  p.link.vehicle_id = radio_.vehicle_id;
-  p.link.session = ref.session;
-  p.link.sequence = ref.sequence;
-  p.body = body;
-  std::uint8_t out[fw::kMaxRfPayloadBytes];
-  const std::size_t n = fw::encode(p, out, sizeof out);
-  if (n == 0) return;
-  const fw::MacSpan span = fw::mac_span(out, n);
-  fw::write_tag(out, n,
-                fw::compute_tag(key_, fw::MacDomain::kAck, radio_.vehicle_id, ref.session, ref.sequence, span.data,
-                                span.length));
-  answers_.keep(ref.session, ref.sequence, out, n);
+void XbeeLink::answer(const fw::RadioRef& ref, const fw::AckBody& body) {
+  const std::uint8_t* bytes = nullptr;
+  const std::size_t n = endpoint_.answer(ref, body, &bytes);
+  if (n > 0) send_answer(bytes, n);
+}
+
+void XbeeLink::send_answer(const std::uint8_t* bytes, std::size_t n) {
   link_budget_.admit(fw::LinkTraffic::kAck, static_cast<std::uint32_t>(n), now_ms());  // always admitted
-  transmit(out, n);
+  transmit(bytes, n);
 }
 
 std::uint32_t XbeeLink::now_ms() const {

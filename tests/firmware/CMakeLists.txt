@@ -11,6 +11,7 @@ swarm_test(radio_packets_test unit radio_packets_test.cpp LIBS swarm_firmware)
 swarm_test(link_budget_test unit link_budget_test.cpp LIBS swarm_firmware)
 swarm_test(mavlink_test unit mavlink_test.cpp LIBS swarm_firmware)
 swarm_test(ppm_test unit ppm_test.cpp LIBS swarm_firmware)
+swarm_test(radio_endpoint_test unit radio_endpoint_test.cpp LIBS swarm_firmware)
 # Replaces malloc to count allocations, so it lives in its own binary; sanitizers replace malloc
 # themselves, so the asan preset leaves it out.
 if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")

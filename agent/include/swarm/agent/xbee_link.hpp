@@ -23,6 +23,7 @@
 #include "swarm/agent/fleet_link.hpp"
 #include "swarm/agent/vehicle_config.hpp"
 #include "swarm/firmware/link_budget.hpp"
+#include "swarm/firmware/radio_endpoint.hpp"
 #include "swarm/firmware/radio_packets.hpp"
 #include "swarm/firmware/radio_reliability.hpp"
 #include "swarm/firmware/xbee_frame.hpp"
@@ -34,7 +35,7 @@ namespace swarm::agent {
 struct XbeeLinkCounters {
   std::uint64_t frames_good = 0;
   std::uint64_t frames_bad = 0;        // checksum, length, escape errors of the decoder
-  std::uint64_t packets_bad = 0;       // RF data that is not a packet for this vehicle
+  std::uint64_t packets_bad = 0;       // RF data that is not a packet for this vehicle, or one it cannot read
   std::uint64_t forged = 0;            // commands whose tag did not verify
   std::uint64_t replayed = 0;          // too old or of an older session
   std::uint64_t duplicates = 0;        // resends answered again
@@ -64,18 +65,17 @@ class XbeeLink : public FleetLink {
   msg::LinkKind kind() const override { return msg::LINK_XBEE; }
 
   const XbeeLinkCounters& counters() const { return counters_; }
-  const fw::CommandGateCounters& gate_counters() const { return gate_.counters(); }
+  const fw::CommandGateCounters& gate_counters() const { return endpoint_.gate_counters(); }
 
  private:
   using clock = std::chrono::steady_clock;
-  struct RadioRef {
-    std::uint32_t session, sequence;
-  };
+  using RadioRef = fw::RadioRef;
   void receive(const std::uint8_t* rf, std::size_t length);
-  void on_command(const fw::ReliableFrame& frame);
-  void on_chunk(const fw::ReliableFrame& frame);
-  // Sends an ack for (session, sequence) and keeps it to answer a resend with.
-  void answer(const RadioRef& ref, const fw::AckBody& body);
+  void on_command(const fw::RadioRef& ref, const fw::CommandBody& body);
+  void on_chunk(const fw::RadioRef& ref, const fw::TrajectoryChunkBody& chunk);
+  // Sends the ack of (session, sequence), which the endpoint keeps to answer a resend with.
+  void answer(const fw::RadioRef& ref, const fw::AckBody& body);
+  void send_answer(const std::uint8_t* bytes, std::size_t n);
   std::uint32_t now_ms() const;
   void transmit(const std::uint8_t* rf, std::size_t length);
   bool open();
@@ -86,19 +86,17 @@ class XbeeLink : public FleetLink {
   int baud_;
   fw::XbeeApiMode mode_;
   idl::RadioEntry radio_;
-  fw::MacKey key_;
   double period_s_;
   std::uint64_t epoch_ns_;
   std::unique_ptr<idl::SerialPort> port_;
   clock::time_point next_open_{};
   fw::XbeeDecoder decoder_;
-  fw::CommandGate gate_;
+  // Decoding, authentication, replay window and the answers kept for resends (the MCU's too).
+  fw::RadioEndpoint endpoint_;
   XbeeLinkCounters counters_;
 
   std::deque<msg::Command> commands_;
   std::deque<msg::Trajectory> trajectories_;
-  // Answers given, to repeat on a resend (the flight core's, as the MCU keeps them).
-  fw::AnswerCache answers_;
   // Plans being assembled from their chunks, by handle, and the last few complete ones (a start
   // names one of them).
   struct Plan {

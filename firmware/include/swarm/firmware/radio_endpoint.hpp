@@ -1,0 +1,86 @@
+// The vehicle's end of the radio link, in the core (no heap), so that the XBee vehicle of
+// swarm-agent and the MCU image answer the bridge with the same code. Every packet is decoded,
+// checked to be for this vehicle, authenticated and checked against replay (CommandGate) before
+// anything acts on it. A resend of a packet already answered gets the kept answer again
+// (AnswerCache) without reaching the vehicle; a packet that is authentic but cannot be read gets a
+// refusing answer, so the bridge does not resend it until it gives up. Answers go out
+// authenticated (MacDomain::kAck) and are kept for resends.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "swarm/firmware/radio_auth.hpp"
+#include "swarm/firmware/radio_packets.hpp"
+#include "swarm/firmware/radio_reliability.hpp"
+
+namespace swarm::fw {
+
+struct RadioRef {
+  std::uint32_t session = 0;
+  std::uint32_t sequence = 0;
+};
+
+enum class RadioEventKind : std::uint8_t {
+  kNone,     // nothing for the vehicle to do (see RadioEvent::refusal and reply)
+  kCommand,  // execute `command`, then answer(ref, ...)
+  kChunk,    // store or start the trajectory chunk `chunk`, then answer(ref, ...)
+};
+
+// Why a packet reached nothing: what a vehicle logs or counts.
+enum class RadioRefusal : std::uint8_t {
+  kNone,
+  kNotForUs,    // not a reliable packet, or for another vehicle
+  kForged,      // the tag does not verify: no answer
+  kReplayed,    // too old, or of an earlier session: no answer
+  kDuplicate,   // already executed: answered again from the kept answer (or not yet answered)
+  kMalformed,   // authentic, but its body cannot be read, or of a kind this vehicle does not know
+};
+
+struct RadioEvent {
+  RadioEventKind kind = RadioEventKind::kNone;
+  RadioRefusal refusal = RadioRefusal::kNone;
+  RadioRef ref;
+  CommandBody command;
+  TrajectoryChunkBody chunk;
+  // Bytes to send back now, whatever the kind (a kept answer, a refusing answer); 0 if none. They
+  // stay valid until the next call.
+  const std::uint8_t* reply = nullptr;
+  std::size_t reply_length = 0;
+};
+
+struct RadioEndpointCounters {
+  std::uint32_t not_for_us = 0;
+  std::uint32_t forged = 0;
+  std::uint32_t replayed = 0;
+  std::uint32_t duplicates = 0;
+  std::uint32_t malformed = 0;
+};
+
+class RadioEndpoint {
+ public:
+  void init(const MacKey& key, std::uint16_t vehicle_id, std::uint32_t session_floor = 0);
+
+  // One packet's RF data.
+  RadioEvent receive(const std::uint8_t* rf, std::size_t length);
+  // The authenticated answer to `ref`, kept for its resends; its bytes (valid until the next
+  // call), or length 0 if it cannot be encoded.
+  std::size_t answer(const RadioRef& ref, const AckBody& body, const std::uint8_t** bytes);
+
+  const RadioEndpointCounters& counters() const { return counters_; }
+  const CommandGateCounters& gate_counters() const { return gate_.counters(); }
+  std::uint16_t vehicle_id() const { return vehicle_id_; }
+
+ private:
+  RadioEvent refuse(RadioEvent e, RadioRefusal why, std::uint32_t& counter);
+  RadioEvent answered(RadioEvent e, AckReason reason);
+
+  MacKey key_;
+  std::uint16_t vehicle_id_ = 0;
+  CommandGate gate_;
+  AnswerCache answers_;
+  RadioEndpointCounters counters_;
+  std::uint8_t out_[kMaxRfPayloadBytes] = {};
+};
+
+}  // namespace swarm::fw

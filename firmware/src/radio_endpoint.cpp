@@ -1,0 +1,81 @@
+#include "swarm/firmware/radio_endpoint.hpp"
+
+namespace swarm::fw {
+
+void RadioEndpoint::init(const MacKey& key, std::uint16_t vehicle_id, std::uint32_t session_floor) {
+  key_ = key;
+  vehicle_id_ = vehicle_id;
+  gate_.init(key, vehicle_id, session_floor);
+  answers_ = AnswerCache{};
+  counters_ = RadioEndpointCounters{};
+}
+
+RadioEvent RadioEndpoint::refuse(RadioEvent e, RadioRefusal why, std::uint32_t& counter) {
+  ++counter;
+  e.kind = RadioEventKind::kNone;
+  e.refusal = why;
+  return e;
+}
+
+RadioEvent RadioEndpoint::answered(RadioEvent e, AckReason reason) {
+  AckBody body;
+  body.accepted = false;
+  body.reason = reason;
+  e.reply_length = answer(e.ref, body, &e.reply);
+  return e;
+}
+
+RadioEvent RadioEndpoint::receive(const std::uint8_t* rf, std::size_t length) {
+  RadioEvent e;
+  ReliableFrame frame;
+  if (decode_reliable(rf, length, frame) != PacketError::kOk || frame.link.vehicle_id != vehicle_id_) {
+    return refuse(e, RadioRefusal::kNotForUs, counters_.not_for_us);
+  }
+  e.ref = {frame.link.session, frame.link.sequence};
+  switch (gate_.check(frame.link.session, frame.link.sequence, frame.mac.data, frame.mac.length, frame.link.tag)) {
+    case CommandVerdict::kForged: return refuse(e, RadioRefusal::kForged, counters_.forged);
+    case CommandVerdict::kTooOld:
+    case CommandVerdict::kStaleSession: return refuse(e, RadioRefusal::kReplayed, counters_.replayed);
+    case CommandVerdict::kDuplicate: {
+      e = refuse(e, RadioRefusal::kDuplicate, counters_.duplicates);
+      switch (answers_.find(e.ref.session, e.ref.sequence, &e.reply, &e.reply_length)) {
+        case AnswerLookup::kFound: return e;
+        case AnswerLookup::kPending: e.reply_length = 0; return e;  // the answer is on its way
+        case AnswerLookup::kLost: return answered(e, AckReason::kAnswerLost);
+      }
+      return e;
+    }
+    case CommandVerdict::kExecute: answers_.expect(e.ref.session, e.ref.sequence); break;
+  }
+  if (frame.type == RadioPacketType::kCommand &&
+      decode_body(frame.body, frame.body_length, e.command) == PacketError::kOk) {
+    e.kind = RadioEventKind::kCommand;
+    return e;
+  }
+  if (frame.type == RadioPacketType::kTrajectoryChunk &&
+      decode_body(frame.body, frame.body_length, e.chunk) == PacketError::kOk) {
+    e.kind = RadioEventKind::kChunk;
+    return e;
+  }
+  // Authentic, but unreadable or of a kind this vehicle does not know (a newer bridge): said so,
+  // or its resends would wait for an answer that never comes.
+  e = refuse(e, RadioRefusal::kMalformed, counters_.malformed);
+  return answered(e, AckReason::kMalformed);
+}
+
+std::size_t RadioEndpoint::answer(const RadioRef& ref, const AckBody& body, const std::uint8_t** bytes) {
+  CommandAckPacket p;
+  p.link.vehicle_id = vehicle_id_;
+  p.link.session = ref.session;
+  p.link.sequence = ref.sequence;
+  p.body = body;
+  const std::size_t n = encode(p, out_, sizeof out_);
+  *bytes = out_;
+  if (n == 0) return 0;
+  const MacSpan span = mac_span(out_, n);
+  write_tag(out_, n, compute_tag(key_, MacDomain::kAck, vehicle_id_, ref.session, ref.sequence, span.data, span.length));
+  answers_.keep(ref.session, ref.sequence, out_, n);
+  return n;
+}
+
+}  // namespace swarm::fw

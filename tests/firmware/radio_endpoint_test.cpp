@@ -1,0 +1,123 @@
+// The vehicle's end of the radio link: a command reaches the vehicle once; a resend gets the kept
+// answer byte for byte; forged, replayed and foreign packets reach nothing and get no answer; an
+// authentic packet that cannot be read gets a refusing answer; every answer verifies as an ack.
+#include "swarm/firmware/radio_endpoint.hpp"
+
+#include <gtest/gtest.h>
+
+#include <vector>
+
+namespace swarm::fw {
+namespace {
+
+constexpr std::uint16_t kVehicle = 3;
+constexpr std::uint32_t kSession = 0x12345678;
+
+MacKey key(std::uint8_t seed) {
+  MacKey k;
+  for (int i = 0; i < 16; ++i) k.bytes[i] = static_cast<std::uint8_t>(seed + 7 * i);
+  return k;
+}
+
+// A sealed packet of `type` with `body` from the bridge of `signer`.
+std::vector<std::uint8_t> packet(RadioPacketType type, const std::uint8_t* body, std::size_t n, std::uint32_t session,
+                                 std::uint32_t sequence, const MacKey& signer, std::uint16_t vehicle = kVehicle) {
+  std::uint8_t rf[kMaxRfPayloadBytes];
+  const std::size_t len = encode_reliable(type, {vehicle, session, sequence, {}}, body, n, rf, sizeof rf);
+  EXPECT_GT(len, 0u);
+  const MacSpan span = mac_span(rf, len);
+  write_tag(rf, len, compute_tag(signer, MacDomain::kCommand, vehicle, session, sequence, span.data, span.length));
+  return {rf, rf + len};
+}
+
+std::vector<std::uint8_t> command(RadioCommandKind kind, std::uint32_t sequence, const MacKey& signer = key(1),
+                                  std::uint32_t session = kSession, std::uint16_t vehicle = kVehicle) {
+  CommandBody b;
+  b.kind = kind;
+  b.altitude_m = 1.5f;
+  std::uint8_t body[kMaxReliableBodyBytes];
+  const std::size_t n = encode_body(b, body, sizeof body);
+  return packet(RadioPacketType::kCommand, body, n, session, sequence, signer, vehicle);
+}
+
+// The ack in `bytes`, checked to be authentic for (session, sequence).
+CommandAckPacket ack_of(const std::uint8_t* bytes, std::size_t n, std::uint32_t session, std::uint32_t sequence) {
+  CommandAckPacket a;
+  EXPECT_EQ(decode(bytes, n, a), PacketError::kOk);
+  EXPECT_EQ(a.link.session, session);
+  EXPECT_EQ(a.link.sequence, sequence);
+  EXPECT_TRUE(verify_tag(key(1), MacDomain::kAck, kVehicle, session, sequence, a.mac.bytes, a.mac.length, a.link.tag));
+  return a;
+}
+
+TEST(RadioEndpoint, ACommandReachesTheVehicleOnceAndAResendGetsTheSameAnswer) {
+  RadioEndpoint ep;
+  ep.init(key(1), kVehicle);
+  const auto cmd = command(RadioCommandKind::kTakeoff, 1);
+  RadioEvent e = ep.receive(cmd.data(), cmd.size());
+  ASSERT_EQ(e.kind, RadioEventKind::kCommand);
+  EXPECT_EQ(e.command.kind, RadioCommandKind::kTakeoff);
+  EXPECT_FLOAT_EQ(e.command.altitude_m, 1.5f);
+  EXPECT_EQ(e.reply_length, 0u);
+  // Resent before it is answered: nothing reaches the vehicle, nothing is sent.
+  e = ep.receive(cmd.data(), cmd.size());
+  EXPECT_EQ(e.kind, RadioEventKind::kNone);
+  EXPECT_EQ(e.refusal, RadioRefusal::kDuplicate);
+  EXPECT_EQ(e.reply_length, 0u);
+  AckBody ok;
+  ok.accepted = true;
+  ok.mode_after = FlightMode::kTakeoff;
+  const std::uint8_t* sent = nullptr;
+  const std::size_t n = ep.answer({kSession, 1}, ok, &sent);
+  ASSERT_GT(n, 0u);
+  const std::vector<std::uint8_t> first(sent, sent + n);
+  EXPECT_TRUE(ack_of(first.data(), first.size(), kSession, 1).body.accepted);
+  // Resent after: the kept answer, byte for byte.
+  e = ep.receive(cmd.data(), cmd.size());
+  EXPECT_EQ(e.kind, RadioEventKind::kNone);
+  ASSERT_EQ(e.reply_length, first.size());
+  EXPECT_EQ(std::vector<std::uint8_t>(e.reply, e.reply + e.reply_length), first);
+  EXPECT_EQ(ep.counters().duplicates, 2u);
+}
+
+TEST(RadioEndpoint, ForgedReplayedAndForeignPacketsReachNothingAndGetNoAnswer) {
+  RadioEndpoint ep;
+  ep.init(key(1), kVehicle);
+  const auto forged = command(RadioCommandKind::kEmergencyLand, 1, key(9));
+  RadioEvent e = ep.receive(forged.data(), forged.size());
+  EXPECT_EQ(e.refusal, RadioRefusal::kForged);
+  EXPECT_EQ(e.reply_length, 0u);
+  const auto other = command(RadioCommandKind::kArm, 1, key(1), kSession, kVehicle + 1);
+  e = ep.receive(other.data(), other.size());
+  EXPECT_EQ(e.refusal, RadioRefusal::kNotForUs);
+  // A newer session, then the old one replayed.
+  const auto newer = command(RadioCommandKind::kArm, 1, key(1), kSession + 1);
+  EXPECT_EQ(ep.receive(newer.data(), newer.size()).kind, RadioEventKind::kCommand);
+  const auto old = command(RadioCommandKind::kArm, 2, key(1), kSession);
+  e = ep.receive(old.data(), old.size());
+  EXPECT_EQ(e.refusal, RadioRefusal::kReplayed);
+  EXPECT_EQ(e.reply_length, 0u);
+  const std::uint8_t noise[5] = {1, 2, 3, 4, 5};
+  EXPECT_EQ(ep.receive(noise, sizeof noise).refusal, RadioRefusal::kNotForUs);
+  EXPECT_EQ(ep.counters().forged, 1u);
+  EXPECT_EQ(ep.counters().replayed, 1u);
+  EXPECT_EQ(ep.counters().not_for_us, 2u);
+}
+
+TEST(RadioEndpoint, AnAuthenticPacketThatCannotBeReadIsRefusedWithAnAnswer) {
+  RadioEndpoint ep;
+  ep.init(key(1), kVehicle);
+  const std::uint8_t junk[3] = {0xFF, 0xFF, 0xFF};  // not a command body
+  const auto bad = packet(RadioPacketType::kCommand, junk, sizeof junk, kSession, 1, key(1));
+  const RadioEvent e = ep.receive(bad.data(), bad.size());
+  EXPECT_EQ(e.kind, RadioEventKind::kNone);
+  EXPECT_EQ(e.refusal, RadioRefusal::kMalformed);
+  ASSERT_GT(e.reply_length, 0u);
+  const CommandAckPacket a = ack_of(e.reply, e.reply_length, kSession, 1);
+  EXPECT_FALSE(a.body.accepted);
+  EXPECT_EQ(a.body.reason, AckReason::kMalformed);
+  EXPECT_EQ(ep.counters().malformed, 1u);
+}
+
+}  // namespace
+}  // namespace swarm::fw
