@@ -156,6 +156,7 @@ extern "C" int app_main() {
   mcu::SysTick::start_periodic(period_ticks);
   asm volatile("cpsie i" ::: "memory");
 
+  const std::uint64_t period_us = static_cast<std::uint64_t>(g_config.period_s * 1e6f + 0.5f);
   SensorPort port;
   Reporter report;
   const std::uint32_t steps_per_second =
@@ -170,8 +171,8 @@ extern "C" int app_main() {
     const fw::PpmPulses pulses = fw::ppm_pulses(g_config.ppm, out.input, out.yaw_rate_rad_s);
     mcu::PulseOutput::set(pulses);
     mcu::Watchdog::kick();
-    const std::uint32_t time_us = static_cast<std::uint32_t>(
-        static_cast<float>(tick) * g_config.period_s * 1e6f);
+    // Microseconds since boot, as MAVLink's 32-bit field has them (it wraps after 71 minutes).
+    const std::uint32_t time_us = static_cast<std::uint32_t>(static_cast<std::uint64_t>(tick) * period_us);
     report.servo(time_us, pulses);
     // The busiest step of the last second, in permille of the period (SysTick counts down).
     const std::uint32_t used = period_ticks - 1 - mcu::SysTick::now();
