@@ -1,5 +1,6 @@
 swarm_test(plant_test unit plant_test.cpp LIBS swarm_agent_lib)
 swarm_test(hil_plant_test unit hil_plant_test.cpp LIBS swarm_agent_lib)
+add_dependencies(hil_plant_test swarm-agent)
 swarm_test(trajectory_follower_test unit trajectory_follower_test.cpp LIBS swarm_agent_lib)
 swarm_test(sensors_test unit sensors_test.cpp LIBS swarm_agent_lib)
 swarm_test(closed_loop_test unit closed_loop_test.cpp LIBS swarm_agent_lib)

@@ -5,7 +5,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <string>
 #include <vector>
+
+#include <sys/wait.h>
 
 namespace swarm::agent {
 namespace {
@@ -95,3 +99,21 @@ TEST(HilPlant, InjectedFaultsAreTheOnesItReports) {
 
 }  // namespace
 }  // namespace swarm::agent
+
+namespace {
+
+// Bad command lines of swarm-agent hil: a clear error, exit 2, before anything runs: no such
+// device, a device that is not a terminal, no such vehicle file, no --serial at all.
+TEST(HilCli, BadInputIsExitTwo) {
+  const std::string agent = std::string(SWARM_BIN_DIR) + "/swarm-agent hil ";
+  for (const std::string& args : {std::string("--serial /dev/nonexistent-serial --duration 1"),
+                                  std::string("--serial /dev/null --duration 1"),
+                                  std::string("--serial /dev/null --vehicle /nonexistent/v.yaml --duration 1"),
+                                  std::string("--duration 1")}) {
+    const int status = std::system((agent + args + " >/dev/null 2>&1").c_str());
+    EXPECT_TRUE(WIFEXITED(status)) << args;
+    EXPECT_EQ(WEXITSTATUS(status), 2) << args;
+  }
+}
+
+}  // namespace

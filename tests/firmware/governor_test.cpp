@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <string>
 
 namespace swarm::fw {
@@ -390,6 +391,42 @@ TEST(Governor, DisabledPassesRawThroughAndFollowsItsFirstSample) {
   expect_rate_limited(cfg, last, out, "re-enabled");
   for (int a = 0; a < kAxes; ++a) {
     EXPECT_NEAR(out.pos[a][0], static_cast<double>(last[a]) - max_step(cfg, a), 1e-5);
+  }
+}
+
+// A window with a NaN or an infinity anywhere, on any axis, feasible or not, governor on or off:
+// refused, and neither the output nor the governor moves.
+TEST(Governor, AWindowThatIsNotFiniteIsRefusedAndChangesNothing) {
+  const Real start[kAxes] = {Real(0.5), Real(-0.25), Real(1.0)};
+  const Real bad_values[] = {std::numeric_limits<Real>::quiet_NaN(), std::numeric_limits<Real>::infinity(),
+                             -std::numeric_limits<Real>::infinity()};
+  for (bool enabled : {true, false}) {
+    GovernorConfig cfg = default_config();
+    cfg.enabled = enabled;
+    for (Real bad : bad_values) {
+      for (int axis = 0; axis < kAxes; ++axis) {
+        for (int at : {0, 1, 117, kHorizon - 1}) {
+          Governor gov;
+          gov.init(&cfg, start);
+          ReferenceWindow raw, out;
+          raw.fill_constant(start);  // feasible everywhere else
+          raw.pos[axis][at] = bad;
+          const Real sentinel = Real(42);
+          for (int a = 0; a < kAxes; ++a) out.pos[a].setConstant(sentinel);
+          EXPECT_FALSE(gov.apply(raw, out)) << "axis " << axis << " index " << at << " enabled " << enabled;
+          for (int a = 0; a < kAxes; ++a) {
+            EXPECT_EQ(gov.position(a), start[a]);
+            EXPECT_TRUE((out.pos[a].array() == sentinel).all());
+          }
+        }
+      }
+    }
+    // And a finite one is taken.
+    Governor gov;
+    gov.init(&cfg, start);
+    ReferenceWindow raw, out;
+    raw.fill_constant(start);
+    EXPECT_TRUE(gov.apply(raw, out));
   }
 }
 
