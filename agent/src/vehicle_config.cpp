@@ -78,18 +78,21 @@ void read_ppm(const idl::ConfigNode& n, fw::CoreConfig& c) {
   p.thrust_idle_us = real(n.number("thrust_idle_us", p.thrust_idle_us, p.min_us, p.max_us));
   p.yaw_center_us = real(n.number("yaw_center_us", p.yaw_center_us, p.min_us, p.max_us));
   p.yaw_us_per_rad_s = real(n.number("yaw_us_per_rad_s", p.yaw_us_per_rad_s, 1.0, 2000.0));
+  // Each command's range as pulse offsets from its neutral pulse [us].
+  const double tilt_lo = p.us_per_unit * c.mpc_horizontal.input_min, tilt_hi = p.us_per_unit * c.mpc_horizontal.input_max;
+  const double yaw = p.yaw_us_per_rad_s * c.yaw.max_rate_rad_s;
   const struct {
     const char* key;
     double neutral, lo, hi;
   } boxes[] = {
-      {"mpc.horizontal (roll)", p.roll_center_us, c.mpc_horizontal.input_min, c.mpc_horizontal.input_max},
-      {"mpc.horizontal (pitch)", p.pitch_center_us, c.mpc_horizontal.input_min, c.mpc_horizontal.input_max},
-      {"mpc.altitude (thrust)", p.thrust_idle_us, c.mpc_altitude.input_min, c.mpc_altitude.input_max},
-      {"yaw.max_rate_rad_s", p.yaw_center_us, -c.yaw.max_rate_rad_s * p.yaw_us_per_rad_s / p.us_per_unit,
-       c.yaw.max_rate_rad_s * p.yaw_us_per_rad_s / p.us_per_unit},
+      {"mpc.horizontal (roll)", p.roll_center_us, tilt_lo, tilt_hi},
+      {"mpc.horizontal (pitch)", p.pitch_center_us, tilt_lo, tilt_hi},
+      {"mpc.altitude (thrust)", p.thrust_idle_us, p.us_per_unit * c.mpc_altitude.input_min,
+       p.us_per_unit * c.mpc_altitude.input_max},
+      {"yaw.max_rate_rad_s", p.yaw_center_us, -yaw, yaw},
   };
   for (const auto& b : boxes) {
-    const double lo = b.neutral + p.us_per_unit * b.lo, hi = b.neutral + p.us_per_unit * b.hi;
+    const double lo = b.neutral + b.lo, hi = b.neutral + b.hi;
     if (lo < p.min_us || hi > p.max_us) {
       throw idl::ConfigError(n.file(), n.line(), n.path(),
                              fmt::format("{} maps to pulses of {:.0f}-{:.0f} us, outside min_us-max_us "

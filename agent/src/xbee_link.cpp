@@ -80,7 +80,6 @@ void XbeeLink::poll() {
     for (std::size_t n; (n = port_->read(buf, sizeof buf)) > 0;) {
       for (std::size_t i = 0; i < n; ++i) {
         if (decoder_.push(buf[i]) != fw::XbeePush::kFrame) continue;
-        ++counters_.frames_good;
         fw::XbeeReceivePacket rx;
         if (fw::xbee_parse(decoder_.frame_data(), decoder_.frame_length(), rx) != fw::XbeeParseError::kOk) {
           continue;  // Transmit Status and AT responses: nothing to do for a vehicle
@@ -92,13 +91,20 @@ void XbeeLink::poll() {
     spdlog::warn("vehicle {}: {}; reopening it", radio_.vehicle_id, e.what());
     port_.reset();
   }
+}
+
+XbeeLinkCounters XbeeLink::counters() const {
+  XbeeLinkCounters k = counters_;
   const fw::XbeeDecoderCounters& c = decoder_.counters();
-  counters_.frames_bad = c.bad_checksum + c.oversize + c.truncated + c.bad_escape + c.empty;
+  k.frames_good = c.frames_good;
+  k.frames_bad = c.bad_checksum + c.oversize + c.truncated + c.bad_escape + c.empty;
   const fw::RadioEndpointCounters& e = endpoint_.counters();
-  counters_.packets_bad = e.not_for_us + e.malformed;
-  counters_.forged = e.forged;
-  counters_.replayed = e.replayed;
-  counters_.duplicates = e.duplicates;
+  k.packets_bad = e.not_for_us + e.malformed;
+  k.forged = e.forged;
+  k.replayed = e.replayed;
+  k.duplicates = e.duplicates;
+  k.telemetry_skipped = link_budget_.skipped_telemetry();
+  return k;
 }
 
 void XbeeLink::receive(const std::uint8_t* rf, std::size_t length) {
@@ -311,7 +317,6 @@ void XbeeLink::send_telemetry(const msg::Telemetry& t) {
   std::uint8_t buf[fw::kTelemetryBytes];
   const std::size_t n = fw::encode(p, buf, sizeof buf);
   if (n == 0 || !link_budget_.admit(fw::LinkTraffic::kTelemetry, static_cast<std::uint32_t>(n), now_ms())) {
-    counters_.telemetry_skipped = link_budget_.skipped_telemetry();
     return;
   }
   ++counters_.telemetry_sent;

@@ -77,17 +77,4 @@ Clocks start_clocks() {
   return g_clocks = nominal(true, false, "PLL from HSE");
 }
 
-void Watchdog::start(std::uint32_t timeout_ms) {
-  constexpr std::uint32_t kIwdg = 0x40003000;
-  std::uint32_t prescaler = 0, reload = 0;
-  settings(timeout_ms, prescaler, reload);
-  reg(kIwdg + 0x00) = 0xCCCC;  // start (the LSI comes on by itself)
-  reg(kIwdg + 0x00) = 0x5555;  // unlock PR and RLR
-  reg(kIwdg + 0x04) = prescaler;
-  reg(kIwdg + 0x08) = reload;
-  reg(kIwdg + 0x00) = 0xAAAA;  // reload now
-}
-
-void Watchdog::kick() { reg(0x40003000) = 0xAAAA; }
-
 }  // namespace swarm::mcu

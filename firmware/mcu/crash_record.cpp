@@ -44,7 +44,6 @@ const char* to_string(FaultKind k) {
   return "unknown";
 }
 
-// Called first thing by reset_handler: counts the boot and reads the reset cause.
 void note_boot() {
   const bool valid = g_boot.magic == kBootMagic && g_boot.check == checksum(g_boot);
   g_boot.boots = valid ? g_boot.boots + 1 : 1;

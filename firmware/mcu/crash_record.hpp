@@ -25,6 +25,8 @@ struct CrashRecord {
   std::uint32_t check;
 };
 
+// Counts this boot and reads the reset cause; called first thing by the startup code.
+void note_boot();
 // The record of a fault before this boot, if any; it is cleared, so it is reported once.
 bool take_crash_record(CrashRecord& out);
 // Boots since power-on (counted in .noinit: 1 on the first).

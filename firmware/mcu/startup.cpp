@@ -18,10 +18,6 @@ void reset_handler();
 void fault_entry(const std::uint32_t* frame, std::uint32_t kind);
 }
 
-namespace swarm::mcu {
-void note_boot();
-}
-
 namespace {
 
 constexpr std::uint32_t kPaint = 0x5AFEC0DE;

@@ -59,17 +59,17 @@ void limit(const Real* r, Real prev, Real max_step, Real* g) {
 
 bool Governor::apply(const ReferenceWindow& raw, ReferenceWindow& out) {
   bool feasible[kAxes];
+  Real max_step[kAxes];
   for (int a = 0; a < kAxes; ++a) {
-    const Real max_step = config_->speed_limit_m_s[a] * config_->period_s;
-    feasible[a] = config_->enabled && within_limit(raw.pos[a].data(), position_[a], max_step);
+    max_step[a] = config_->speed_limit_m_s[a] * config_->period_s;
+    feasible[a] = config_->enabled && within_limit(raw.pos[a].data(), position_[a], max_step[a]);
     if (!feasible[a] && !raw.pos[a].allFinite()) return false;
   }
   for (int a = 0; a < kAxes; ++a) {
     if (!config_->enabled || feasible[a]) {
       std::memcpy(out.pos[a].data(), raw.pos[a].data(), sizeof(HorizonVec));  // a word copy, not per float
     } else {
-      limit(raw.pos[a].data(), position_[a], config_->speed_limit_m_s[a] * config_->period_s,
-            out.pos[a].data());
+      limit(raw.pos[a].data(), position_[a], max_step[a], out.pos[a].data());
     }
     position_[a] = out.pos[a][0];
   }

@@ -57,7 +57,7 @@ TEST(McuHil, TheImageAnswersThePlantAtTheControlRateThroughCorruptFramesAndAStal
   const test::CommandResult hil = test::run_command(
       std::string(SWARM_BIN_DIR) + "/swarm-agent hil --serial " + pty + " --duration 8 --json --domain " +
           std::to_string(test::test_domain(68)) + " --corrupt-every 20 --corrupt-from 1 --corrupt-until 4" +
-          " --stall-at 5 --stall-for 1.5 2>/dev/null",
+          " --stall-at 5 --stall-for 1.5",
       60);
   test::stop_process(qemu);
   fs::remove(log);

@@ -30,7 +30,7 @@ TEST(McuQp, EveryCorpusQpIsCertifiedOptimalOnTheMcuWithinItsInstructionBudget) {
   ASSERT_TRUE(fs::exists(image)) << image << " not built: cmake --preset mcu && cmake --build --preset mcu";
   const fs::path packed = fs::temp_directory_path() / ("swarm-qp-corpus-" + std::to_string(::getpid()) + ".bin");
   const test::CommandResult pack = test::run_command(std::string(SWARM_BIN_DIR) + "/qp_corpus_pack '" SWARM_SOURCE_DIR
-                       "/tests/firmware/data/qp_corpus.txt' '" + packed.string() + "' 2>&1");
+                       "/tests/firmware/data/qp_corpus.txt' '" + packed.string() + "'");
   ASSERT_EQ(pack.status, 0) << pack.out;
   const test::CommandResult mcu =
       test::run_image(image.string(), 600, "-serial none -append '" + packed.string() + "'");

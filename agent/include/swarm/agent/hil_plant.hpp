@@ -48,12 +48,10 @@ class HilPlant {
 
   const PlantState& truth() const { return plant_.state(); }
   const fw::PpmPulses& pulses() const { return pulses_; }
-  bool pulses_received() const { return counters_.servo_messages > 0; }
   const fw::MavlinkHeartbeat& heartbeat() const { return heartbeat_; }
   const fw::MavlinkSysStatus& sys_status() const { return sys_status_; }
   const HilCounters& counters() const { return counters_; }
   const fw::MavlinkDecoderCounters& decoder_counters() const { return decoder_.counters(); }
-  const SensorCounters& sensor_counters() const { return sensors_.counters(); }
 
  private:
   bool stalled(double t) const;

@@ -64,7 +64,8 @@ class XbeeLink : public FleetLink {
   bool duplicate(std::uint16_t) const override { return false; }
   msg::LinkKind kind() const override { return msg::LINK_XBEE; }
 
-  const XbeeLinkCounters& counters() const { return counters_; }
+  // What the decoder, the endpoint and the budget counted, with this link's own counts.
+  XbeeLinkCounters counters() const;
   const fw::CommandGateCounters& gate_counters() const { return endpoint_.gate_counters(); }
 
  private:
@@ -93,7 +94,7 @@ class XbeeLink : public FleetLink {
   fw::XbeeDecoder decoder_;
   // Decoding, authentication, replay window and the answers kept for resends (the MCU's too).
   fw::RadioEndpoint endpoint_;
-  XbeeLinkCounters counters_;
+  XbeeLinkCounters counters_;  // reconnects, bytes and telemetry sent: the rest is derived
 
   std::deque<msg::Command> commands_;
   std::deque<msg::Trajectory> trajectories_;
