@@ -16,6 +16,12 @@ add_library(swarm_firmware STATIC
   src/mavlink.cpp
   src/ppm.cpp
   src/radio_endpoint.cpp
+  src/text.cpp
+  src/plan_store.cpp
+  src/plan_follower.cpp
+  src/vehicle_report.cpp
+  src/radio_vehicle.cpp
+  src/provisioning.cpp
 )
 target_include_directories(swarm_firmware PUBLIC include)
 # Eigen's headers only; on the MCU there is no CMake package, so use the Debian header path directly.

@@ -16,7 +16,7 @@ target_link_libraries(swarm_serial PRIVATE swarm_warnings)
 # MCAP files (recordings, vehicle logs): no DDS here either.
 add_library(swarm_mcap STATIC src/mcap_writer.cpp src/mcap_reader.cpp)
 target_include_directories(swarm_mcap PUBLIC include)
-target_link_libraries(swarm_mcap PRIVATE swarm_warnings)
+target_link_libraries(swarm_mcap PRIVATE swarm_firmware swarm_warnings)
 
 # DDS types: C++ generated from swarm_msgs.idl by fastddsgen at build time, never committed.
 find_package(fastcdr REQUIRED)

@@ -21,6 +21,12 @@ Command add_tune_pid(CLI::App& app);
 Command add_run(CLI::App& app);
 Command add_vehicle(CLI::App& app);
 Command add_hil(CLI::App& app);
+Command add_provision(CLI::App& app);
+
+// Writes `text` to `path` beside, then renames it, so a half-written file never exists; leaves the
+// file alone when it already holds the text (the build does not recompile for nothing). False, and
+// logged, when it cannot.
+bool write_if_changed(const std::string& path, const std::string& text);
 
 // The configs/ folder (see swarm::idl::config_dir).
 using idl::config_dir;

@@ -12,7 +12,7 @@
 
 #include "cli.hpp"
 #include "swarm/agent/fleet.hpp"
-#include "swarm/agent/xbee_link.hpp"
+#include "swarm/agent/radio_flight.hpp"
 
 namespace swarm::agent::cli {
 
@@ -100,7 +100,9 @@ int run(const Options& o) {
     std::unique_ptr<PeerWatch> peers;
     std::unique_ptr<idl::Participant> participant;
     std::unique_ptr<FleetLink> link;
-    XbeeLink* radio = nullptr;
+    std::unique_ptr<XbeePort> port;
+    std::unique_ptr<RadioFlight> radio;
+    std::unique_ptr<Fleet> node;
     if (o.link.rfind("xbee:", 0) == 0) {
       if (ids.size() != 1) {
         spdlog::error("--link xbee: one vehicle per radio: give --id, not --ids");
@@ -120,15 +122,15 @@ int run(const Options& o) {
         return 2;
       }
       try {
-        auto x = std::make_unique<XbeeLink>(o.link.substr(5), o.baud,
-                                            o.api_mode == 1 ? fw::XbeeApiMode::kUnescaped : fw::XbeeApiMode::kEscaped,
-                                            *entry, vehicle.radio, vehicle.core.period_s, swarm_clock.epoch_ns);
-        radio = x.get();
-        link = std::move(x);
+        port = std::make_unique<XbeePort>(o.link.substr(5), o.baud,
+                                          o.api_mode == 1 ? fw::XbeeApiMode::kUnescaped : fw::XbeeApiMode::kEscaped,
+                                          ids.front());
       } catch (const idl::SerialError& e) {
         spdlog::error("--link: {}", e.what());
         return 2;
       }
+      radio = std::make_unique<RadioFlight>(vehicle, tables, *entry, starts.front(), o.seed ? o.seed : ids.front(),
+                                            *port, swarm_clock.epoch_ns);
     } else if (!o.link.empty() && o.link != "dds") {
       spdlog::error("--link {}: give dds or xbee:DEVICE", o.link);
       return 2;
@@ -136,8 +138,8 @@ int run(const Options& o) {
       peers = std::make_unique<PeerWatch>(ids, idl::wall_clock_ns());
       participant = std::make_unique<idl::Participant>(domain, peers->participant_name(), peers.get());
       link = std::make_unique<DdsLink>(*participant, *peers);
+      node = std::make_unique<Fleet>(*link, vehicle, tables, ids, starts, o.seed ? o.seed : ids.front(), swarm_clock);
     }
-    Fleet node(*link, vehicle, tables, ids, starts, o.seed ? o.seed : ids.front(), swarm_clock);
     // The onboard log: flushed every half second, so a vehicle killed outright loses at most that.
     std::unique_ptr<idl::McapWriter> log_file;
     std::unique_ptr<VehicleLogWriter> log;
@@ -154,7 +156,7 @@ int run(const Options& o) {
         spdlog::error("--log: {}", e.what());
         return 1;
       }
-      node.set_log(log.get());
+      node ? node->set_log(log.get()) : radio->set_log(log.get());
     }
     if (radio) {
       spdlog::info("vehicle {} ({}) on radio {}, speed {}x", ids.front(), vehicle.name, o.link.substr(5), o.speed);
@@ -182,34 +184,41 @@ int run(const Options& o) {
       const auto now = clock::now();
       const double sim_t = sim_t0 + std::chrono::duration<double>(now - t0).count() * o.speed;
       if (o.duration_s > 0 && sim_t >= o.duration_s) break;
-      if (radio) radio->poll();
-      node.advance_to(sim_t);
-      if (now >= next_telemetry) {
-        node.publish_telemetry();
+      if (radio) {
+        radio->advance_to(sim_t);  // telemetry and status after each step, within the radio's budget
+      } else {
+        node->advance_to(sim_t);
+      }
+      if (node && now >= next_telemetry) {
+        node->publish_telemetry();
         next_telemetry += std::chrono::duration_cast<clock::duration>(telemetry_every);
       }
       if (log_file && now >= next_flush) {
         log_file->flush();
         next_flush = now + std::chrono::milliseconds(500);
       }
-      if (now >= next_status) {
-        node.publish_status();
+      if (node && now >= next_status) {
+        node->publish_status();
         next_status += std::chrono::duration_cast<clock::duration>(status_every);
       }
       std::this_thread::sleep_until(now + std::chrono::duration_cast<clock::duration>(wall_period));
     }
     spdlog::info("vehicles {} stopping", idl::format_ids(ids));
-    for (const std::string& c : node.counts()) spdlog::info("{}", c);
+    if (node) {
+      for (const std::string& c : node->counts()) spdlog::info("{}", c);
+    }
     if (radio) {
-      const XbeeLinkCounters& c = radio->counters();
-      const fw::CommandGateCounters& g = radio->gate_counters();
+      const fw::RadioVehicleCounters& c = radio->vehicle().counters();
+      const fw::RadioEndpointCounters& e = radio->vehicle().endpoint().counters();
+      const XbeePortCounters p = port->counters();
+      spdlog::info("vehicle {}: {} commands executed, {} refused", radio->id(), c.commands_executed, c.commands_refused);
       spdlog::info("radio: {} packets executed, {} resends answered again, {} forged and {} replayed refused; "
                    "telemetry {} sent, {} left out for the budget; {} bytes written, {} bad frames",
-                   g.executed, c.duplicates, c.forged, c.replayed, c.telemetry_sent, c.telemetry_skipped,
-                   c.bytes_sent, c.frames_bad);
+                   radio->vehicle().endpoint().gate_counters().executed, e.duplicates, e.forged, e.replayed,
+                   c.telemetry_sent, radio->vehicle().budget().skipped_telemetry(), p.bytes_sent, p.frames_bad);
     }
     if (log_file) {
-      node.set_log(nullptr);
+      node ? node->set_log(nullptr) : radio->set_log(nullptr);
       log_file->close();
       spdlog::info("log {}: {} control steps", o.log, log_file->message_count());
     }

@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include "swarm/firmware/vehicle_report.hpp"
+
 #include <cmath>
 #include <string>
 
@@ -19,20 +21,16 @@ msg::Vec3 vec(fw::Real x, fw::Real y, fw::Real z) {
 
 msg::FlightMode to_msg(fw::FlightMode m) { return static_cast<msg::FlightMode>(m); }
 
-// The flight-mode request a command stands for.
-bool request_for(msg::CommandKind k, fw::ModeRequest& out) {
-  switch (k) {
-    case msg::CMD_ARM: out = fw::ModeRequest::kArm; return true;
-    case msg::CMD_DISARM: out = fw::ModeRequest::kDisarm; return true;
-    case msg::CMD_TAKEOFF: out = fw::ModeRequest::kTakeoff; return true;
-    case msg::CMD_HOLD: out = fw::ModeRequest::kHold; return true;
-    case msg::CMD_LAND: out = fw::ModeRequest::kLand; return true;
-    case msg::CMD_EMERGENCY_LAND: out = fw::ModeRequest::kEmergencyLand; return true;
-  }
-  return false;
-}
+static_assert(fw::kHealthQpNotConverged == msg::kHealthQpNotConverged && fw::kHealthQpRefused == msg::kHealthQpRefused &&
+              fw::kHealthDuplicateId == msg::kHealthDuplicateId,
+              "the core's health bits are the IDL's");
 
 }  // namespace
+
+Fleet::Plans::Plans(const fw::CoreConfig& config) : blocks(new fw::PlanBlock[fw::kHostPlanBlocks]) {
+  store.init(blocks.get(), fw::kHostPlanBlocks);
+  follower.init(&config, &store);
+}
 
 Fleet::Fleet(FleetLink& link, const VehicleConfig& config, const fw::CoreTables& tables,
              const std::vector<std::uint16_t>& ids, const std::vector<Vec3>& starts, std::uint64_t seed,
@@ -49,7 +47,7 @@ Fleet::Fleet(FleetLink& link, const VehicleConfig& config, const fw::CoreTables&
                                          seed * 1000003ULL + ids[k]);
     const fw::Real here[3] = {fw::Real(starts[k][0]), fw::Real(starts[k][1]), fw::Real(starts[k][2])};
     m.hold.fill_constant(here);
-    m.follower = std::make_unique<TrajectoryFollower>(config);
+    m.plans = std::make_unique<Plans>(config.core);
     members_.push_back(std::move(m));
   }
 }
@@ -65,21 +63,22 @@ void Fleet::take_trajectory(Member& m, const msg::Trajectory& t) {
   ack.issuer(t.issuer());
   ack.sequence_number(t.sequence_number());
   ack.trajectory_start_ns(t.start_stamp_ns());
-  TrajectoryFollower& f = *m.follower;
+  fw::PlanFollower& f = m.plans->follower;
+  const fw::PlanKey plan{t.issuer(), t.sequence_number()};
   std::string why;
   if (link_.duplicate(m.id)) {
     why = "vehicle id " + std::to_string(m.id) + " is already in use by another vehicle";
-  } else if (f.pending_issuer() != t.issuer() || f.pending_sequence() != t.sequence_number()) {
+  } else if (!f.has_pending() || !(f.pending_key() == plan)) {
     // New plan (a start for a plan never loaded here, e.g. after a restart, loads it first).
-    std::vector<PlannedPoint> points;
-    for (const msg::TrajectoryPoint& p : t.points()) {
-      points.push_back({p.t_s(), {p.position_m().x(), p.position_m().y(), p.position_m().z()}, p.yaw_rad()});
-    }
-    why = f.load(t.issuer(), t.sequence_number(), std::move(points), m.sim->core());
+    why = load(m, t);
   }
   if (why.empty() && t.start_stamp_ns() != 0) {
+    // The first control step at or after the start, within half a period: the grid every vehicle
+    // of the launch shares.
     const double start_s = (static_cast<double>(t.start_stamp_ns()) - static_cast<double>(clock_.epoch_ns)) * 1e-9;
-    why = f.schedule(t.issuer(), t.sequence_number(), start_s, m.sim->time_s());
+    const auto start_step = static_cast<std::int64_t>(std::ceil(start_s / m.sim->period_s() - 0.5));
+    fw::Text reason;
+    if (!f.schedule(plan, start_step, step_of(m), reason)) why = reason.c_str();
   }
   ack.accepted(why.empty());
   ack.reason(why.empty() ? (t.start_stamp_ns() ? "scheduled" : "loaded") : why.substr(0, 96));
@@ -88,6 +87,35 @@ void Fleet::take_trajectory(Member& m, const msg::Trajectory& t) {
   ack.answer_stamp_ns(stamp_ns(m.sim->time_s()));
   link_.send_ack(ack);
   trajectory_answers_[key] = ack;
+}
+
+std::string Fleet::load(Member& m, const msg::Trajectory& t) {
+  const auto& points = t.points();
+  if (points.size() > static_cast<std::size_t>(fw::kMaxTrajectoryPoints)) {
+    return "more than " + std::to_string(fw::kMaxTrajectoryPoints) + " points";
+  }
+  if (points.size() < 2) return "a trajectory needs at least 2 points";
+  std::vector<fw::RadioTrajectoryPoint> plan(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const msg::TrajectoryPoint& p = points[i];
+    plan[i] = {p.t_s(), {p.position_m().x(), p.position_m().y(), p.position_m().z()}, p.yaw_rad()};
+  }
+  int slot = -1;
+  std::size_t bad = 0;
+  switch (m.plans->store.add_plan({t.issuer(), t.sequence_number()}, plan.data(), plan.size(), slot, &bad)) {
+    case fw::PlanAdd::kComplete: break;
+    case fw::PlanAdd::kNotFinite: {
+      const fw::RadioTrajectoryPoint& p = plan[bad];
+      const bool finite = std::isfinite(p.t_s) && std::isfinite(p.yaw_rad) && std::isfinite(p.position_m[0]) &&
+                          std::isfinite(p.position_m[1]) && std::isfinite(p.position_m[2]);
+      return "point " + std::to_string(bad) +
+             (finite ? " is beyond what a plan holds (65.5 m from the origin, 1 h from its start)" : " is not finite");
+    }
+    case fw::PlanAdd::kNoRoom: return "no room for the plan beside the one flown and the one pending";
+    default: return "the plan cannot be stored";
+  }
+  fw::Text why;
+  return m.plans->follower.load(slot, m.sim->core(), why) ? "" : why.c_str();
 }
 
 void Fleet::execute(Member& m, const msg::Command& c) {
@@ -102,23 +130,13 @@ void Fleet::execute(Member& m, const msg::Command& c) {
   ack.vehicle_id(m.id);
   ack.issuer(c.issuer());
   ack.sequence_number(c.sequence_number());
-  fw::ModeRequest request{};
   if (link_.duplicate(m.id) && c.kind() != msg::CMD_DISARM) {
     ack.accepted(false);
     ack.reason("vehicle id " + std::to_string(m.id) + " is already in use by another vehicle");
-  } else if (!request_for(c.kind(), request)) {
-    ack.accepted(false);
-    ack.reason("unknown command kind");
   } else {
-    if (c.kind() == msg::CMD_TAKEOFF) {
-      const float altitude = c.altitude_m() > 0 ? c.altitude_m() : config_.core.takeoff_altitude_m;
-      m.sim->core().set_takeoff_altitude(altitude);
-    }
-    // An operator's hold or landing also calls off a plan waiting for its start.
-    if (c.kind() == msg::CMD_HOLD || c.kind() == msg::CMD_LAND || c.kind() == msg::CMD_EMERGENCY_LAND) {
-      m.follower->cancel();
-    }
-    const fw::ModeTransition t = m.sim->core().request(request);
+    // The DDS kinds are numbered as the radio's; anything past them is refused by the core.
+    const fw::ModeTransition t = fw::execute_command(m.sim->core(), m.plans->follower, config_.core,
+                                                     static_cast<fw::RadioCommandKind>(c.kind()), c.altitude_m());
     ack.accepted(t.accepted);
     ack.reason(t.reason);
   }
@@ -149,7 +167,7 @@ void Fleet::advance_to(double t_s) {
     }
     while (m.sim->time_s() + 0.5 * m.sim->period_s() < t_s) {
       const double step_s = m.sim->time_s();
-      const fw::ReferenceWindow& w = m.follower->before_step(step_s, m.sim->core(), m.hold);
+      const fw::ReferenceWindow& w = m.plans->follower.before_step(step_of(m), m.sim->core(), m.hold);
       m.last = &m.sim->step(w, Environment{});
       if (log_) log_->append(m.id, stamp_ns(step_s), *m.last, *m.sim);
     }
@@ -214,39 +232,31 @@ void Fleet::publish_status() {
     s.instance(instance_);
     s.mode(to_msg(core.mode()));
     s.link(link_.kind());
-    std::uint32_t accepted = 0, rejected = 0;
-    for (int a = 0; a < fw::kAxes; ++a) {
-      const fw::KalmanCounters& k = core.filter(a).counters();
-      accepted += k.accepted;
-      rejected += k.not_finite + k.out_of_range;
-    }
+    const fw::SampleCounts samples = fw::sample_counts(core);
     std::uint32_t health = link_.duplicate(m.id) ? msg::kHealthDuplicateId : 0;
-    if (m.last) {
-      if (m.last->qp_not_certified) health |= msg::kHealthQpNotConverged;
-      if (m.last->qp_refused) health |= msg::kHealthQpRefused;
-    }
+    if (m.last) health |= fw::core_health(*m.last);
     s.health(health);
     s.failsafe(core.mode() == fw::FlightMode::kEmergencyLand);
     s.control_steps(static_cast<std::uint64_t>(m.sim->time_s() / m.sim->period_s() + 0.5));
-    s.samples_accepted(accepted);
-    s.samples_rejected(rejected);
+    s.samples_accepted(samples.accepted);
+    s.samples_rejected(samples.rejected);
     s.commands_executed(m.executed);
     s.commands_refused(m.refused);
     s.vehicle_type(config_.name.substr(0, 32));
     msg::VehicleLimits limits;
     limits.speed_m_s(config_.core.governor.speed_limit_m_s[0]);
     limits.vertical_speed_m_s(config_.core.governor.speed_limit_m_s[2]);
-    limits.acceleration_m_s2(static_cast<float>(config_.envelope.acceleration_m_s2));
-    const Vec3& lo = config_.envelope.volume_min_m;
-    const Vec3& hi = config_.envelope.volume_max_m;
-    limits.volume_min_m(vec(fw::Real(lo[0]), fw::Real(lo[1]), fw::Real(lo[2])));
-    limits.volume_max_m(vec(fw::Real(hi[0]), fw::Real(hi[1]), fw::Real(hi[2])));
+    limits.acceleration_m_s2(config_.core.max_acceleration_m_s2);
+    const fw::FlightVolume& volume = config_.core.volume;
+    limits.volume_min_m(vec(volume.min_m[0], volume.min_m[1], volume.min_m[2]));
+    limits.volume_max_m(vec(volume.max_m[0], volume.max_m[1], volume.max_m[2]));
     limits.period_s(config_.core.period_s);
     s.limits(limits);
-    s.trajectory_issuer(m.follower->issuer());
-    s.trajectory_sequence(m.follower->sequence());
-    s.trajectory_started_ns(m.follower->started_s() < 0 ? 0 : stamp_ns(m.follower->started_s()));
-    s.trajectory_completed(m.follower->completed());
+    const fw::PlanFollower& f = m.plans->follower;
+    s.trajectory_issuer(f.flown_key().issuer);
+    s.trajectory_sequence(f.flown_key().sequence);
+    s.trajectory_started_ns(f.started_step() < 0 ? 0 : stamp_ns(static_cast<double>(f.started_step()) * m.sim->period_s()));
+    s.trajectory_completed(f.completed());
     link_.send_status(s);
   }
 }

@@ -19,7 +19,8 @@ int main(int argc, char** argv) {
   app.parse_complete_callback([&] { spdlog::set_level(spdlog::level::from_str(level)); });
   namespace cli = swarm::agent::cli;
   const cli::Command commands[] = {cli::add_experiment(app), cli::add_tune_pid(app), cli::add_run(app),
-                                   cli::add_vehicle(app), cli::add_hil(app)};
+                                   cli::add_vehicle(app), cli::add_hil(app),
+                                   cli::add_provision(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

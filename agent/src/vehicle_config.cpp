@@ -202,24 +202,30 @@ VehicleConfig read_vehicle(const idl::ConfigNode& root) {
   c.landed_altitude_m = real(flight.number("landed_altitude_m", 0.08, 0.01, 0.3));
   c.flare_altitude_m = real(flight.number("flare_altitude_m", 0.45, 0.1, 2.0));
   c.touchdown_speed_m_s = real(flight.number("touchdown_speed_m_s", 0.12, 0.02, 0.5));
-  v.envelope.acceleration_m_s2 = flight.number("max_acceleration_m_s2", 0.5, 0.01, 10.0);
-  const std::vector<double> vmin = flight.numbers("volume_min_m", {-20, -20, 0}, 3, 3, -1e4, 1e4);
-  const std::vector<double> vmax = flight.numbers("volume_max_m", {20, 20, 3.5}, 3, 3, -1e4, 1e4);
+  c.max_acceleration_m_s2 = real(flight.number("max_acceleration_m_s2", 0.5, 0.01, 10.0));
+  // Within the radio's position range, so that every plan inside the volume can be held and sent.
+  const fw::FlightVolume volume;
+  const double range = 65.0;
+  const std::vector<double> vmin = flight.numbers("volume_min_m", {volume.min_m[0], volume.min_m[1], volume.min_m[2]},
+                                                  3, 3, -range, range);
+  const std::vector<double> vmax = flight.numbers("volume_max_m", {volume.max_m[0], volume.max_m[1], volume.max_m[2]},
+                                                  3, 3, -range, range);
   for (int a = 0; a < 3; ++a) {
     if (vmin[a] >= vmax[a]) {
       throw idl::ConfigError(flight.file(), flight.line(), flight.path() + ".volume_max_m",
                              "must be above volume_min_m on every axis");
     }
-    v.envelope.volume_min_m[a] = vmin[a];
-    v.envelope.volume_max_m[a] = vmax[a];
+    c.volume.min_m[a] = real(vmin[a]);
+    c.volume.max_m[a] = real(vmax[a]);
   }
 
   read_ppm(root.child("ppm"), c);
 
   const idl::ConfigNode radio = root.child("radio");
-  v.radio.budget_bps = radio.number("budget_bps", 1000, 100, 250000);
-  v.radio.telemetry_max_hz = radio.number("telemetry_max_hz", 5, 0.1, 100);
-  v.radio.status_interval_s = radio.number("status_interval_s", 5, 0.1, 60);
+  const fw::LinkBudgetConfig budget;
+  c.radio.budget_bps = real(radio.number("budget_bps", budget.budget_bps, 100, 250000));
+  c.radio.telemetry_max_hz = real(radio.number("telemetry_max_hz", budget.telemetry_max_hz, 0.1, 100));
+  c.radio.status_interval_s = real(radio.number("status_interval_s", budget.status_interval_s, 0.1, 60));
 
   // The simulated airframe: the identified model's numbers, with the offsets of a real vehicle.
   const idl::ConfigNode pl = root.child("plant");

@@ -96,7 +96,7 @@ flight:
   # What the vehicle accepts to fly (announced in its status; the ground station checks plans
   # against it, the vehicle refuses plans that leave the volume):
   max_acceleration_m_s2: 0.5   # [m/s^2] per axis: the 300-unit tilt bound gives ~0.75 at most
-  volume_min_m: [-20, -20, 0]  # [m] flight volume, world frame (each -1e4 to 1e4)
+  volume_min_m: [-20, -20, 0]  # [m] flight volume, world frame (each -65 to 65: the radio's position range)
   volume_max_m: [20, 20, 3.5]  # [m] above volume_min_m on every axis; 3.5 m keeps the sonar in range
 
 ppm:                        # the stabilisation board's receiver inputs, as the MCU image drives them

@@ -6,8 +6,10 @@
 // flight mode) and SYS_STATUS (load, malformed frames, missed control steps) every second. It
 // sleeps (WFI) between control steps; the independent watchdog resets it if a step never ends.
 //
-// Not yet here (issue 12): the XBee radio (commands, plans, telemetry), so the image boots
-// disarmed and stays on the ground with the motors at idle.
+// The XBee radio is on USART2: commands, plans and telemetry through fw::RadioVehicle, the code
+// swarm-agent run --link xbee runs too. Who the vehicle is on the radio (its id and key) is not in
+// the image but in the provisioning record in the last flash sector; without a valid one the radio
+// stays silent and the vehicle on the ground.
 #include <cstdint>
 
 #include "board.hpp"
@@ -15,14 +17,23 @@
 #include "pulse_output.hpp"
 #include "swarm/firmware/flight_core.hpp"
 #include "swarm/firmware/mavlink.hpp"
+#include "swarm/firmware/provisioning.hpp"
+#include "swarm/firmware/radio_vehicle.hpp"
+#include "swarm/firmware/vehicle_report.hpp"
+#include "swarm/firmware/xbee_frame.hpp"
 #include "usart.hpp"
 #include "vehicle_config.hpp"
+
+extern "C" const std::uint8_t _provisioning[];  // the linker script's
 
 namespace {
 
 using namespace swarm;
 
 constexpr std::uint32_t kSensorBaud = 115200;
+constexpr std::uint32_t kRadioBaud = 115200;
+// No flow message for this long: the sensor is stale (reported in the health bits).
+constexpr float kSensorStaleS = 0.3f;
 constexpr std::uint32_t kWatchdogMs = 100;  // nine control periods
 constexpr std::uint8_t kSystemId = 1, kComponentId = 1;  // MAV_COMP_ID_AUTOPILOT1
 constexpr std::uint8_t kMavTypeTricopter = 15;
@@ -35,7 +46,42 @@ mcu::CrashRecord g_crash;  // the previous boot's, for the radio status to repor
 bool g_crashed = false;
 volatile std::uint32_t g_ticks = 0;
 
+fw::PlanBlock g_plan_blocks[fw::kMcuPlanBlocks];
+fw::RadioVehicle g_radio;
+fw::Provisioning g_identity;
+fw::ProvisioningError g_provisioning = fw::ProvisioningError::kErased;
+
 mcu::Usart& sensor_port() { return mcu::Usart::get(mcu::Usart::Port::k1); }
+mcu::Usart& radio_port() { return mcu::Usart::get(mcu::Usart::Port::k2); }
+
+// The radio vehicle's packets framed for the module (a Transmit Request to the coordinator).
+void radio_send(void*, const std::uint8_t* rf, std::size_t length) {
+  fw::XbeeTransmitRequest tx;
+  tx.frame_id = 0;  // no Transmit Status: the ack layer knows what arrived
+  tx.destination64 = 0;
+  tx.destination16 = fw::kXbeeUnknown16;
+  if (length > sizeof tx.rf_data) return;
+  for (std::size_t i = 0; i < length; ++i) tx.rf_data[i] = rf[i];
+  tx.rf_length = length;
+  std::uint8_t wire[fw::kXbeeMaxEncodedFrame];
+  const std::size_t n = fw::xbee_encode(g_identity.api_mode, tx, wire, sizeof wire);
+  if (n > 0) radio_port().write(wire, n);
+}
+
+// What the module received since the last step, each packet to the radio vehicle.
+struct RadioPort {
+  fw::XbeeDecoder decoder{fw::XbeeApiMode::kEscaped};
+
+  void drain(std::uint32_t step, std::uint32_t now_ms) {
+    std::uint8_t byte;
+    while (radio_port().read(byte)) {
+      if (decoder.push(byte) != fw::XbeePush::kFrame) continue;
+      fw::XbeeReceivePacket rx;
+      if (fw::xbee_parse(decoder.frame_data(), decoder.frame_length(), rx) != fw::XbeeParseError::kOk) continue;
+      g_radio.receive(rx.rf_data, rx.rf_length, step, now_ms);
+    }
+  }
+};
 
 // The px4flow's stream into the core's samples. The sonar's distance comes with every flow message
 // at the flow rate but changes only at the sonar's own; a repeated value is the same reading, not
@@ -45,8 +91,9 @@ struct SensorPort {
   float last_distance = -1;
   std::uint32_t flow_messages = 0;
   std::uint32_t flow_rejected = 0;  // quality 0: the px4flow's "no flow"
+  std::uint32_t last_flow_step = 0;
 
-  fw::SensorSample drain() {
+  fw::SensorSample drain(std::uint32_t step) {
     fw::SensorSample s;
     std::uint8_t byte;
     while (sensor_port().read(byte)) {
@@ -54,6 +101,7 @@ struct SensorPort {
       fw::MavlinkOpticalFlow flow;
       if (!fw::mavlink_read(decoder.message(), flow)) continue;
       ++flow_messages;
+      last_flow_step = step;
       if (flow.quality == 0) {
         ++flow_rejected;
       } else {
@@ -151,6 +199,14 @@ extern "C" int app_main() {
   mcu::PulseOutput::start(static_cast<std::uint32_t>(g_config.ppm.frame_us),
                           fw::ppm_pulses(g_config.ppm, idle_input, 0));
   sensor_port().start(kSensorBaud);
+  g_provisioning = fw::decode_provisioning(_provisioning, fw::kProvisioningBytes, g_identity);
+  RadioPort radio;
+  if (g_provisioning == fw::ProvisioningError::kOk) {
+    radio.decoder = fw::XbeeDecoder(g_identity.api_mode);
+    g_radio.init(&g_config, &g_core, g_plan_blocks, fw::kMcuPlanBlocks, g_identity.key, g_identity.vehicle_id,
+                 vehicle::kName, {radio_send, nullptr}, 0);
+    radio_port().start(kRadioBaud);
+  }
   const std::uint32_t period_ticks = static_cast<std::uint32_t>(
       static_cast<float>(clocks.sysclk_hz) * g_config.period_s + 0.5f);
   mcu::SysTick::start_periodic(period_ticks);
@@ -162,18 +218,34 @@ extern "C" int app_main() {
   const std::uint32_t steps_per_second =
       static_cast<std::uint32_t>(1.0f / g_config.period_s + 0.5f);
   std::uint32_t seen = g_ticks, steps = 0, missed = 0, busiest = 0;
+  std::uint32_t malformed_at_status = 0;  // malformed sensor frames counted at the last second
   for (;;) {
     const std::uint32_t tick = wait_for_tick(seen);
     missed += tick - seen - 1;
     seen = tick;
-    const fw::SensorSample sample = port.drain();
-    const fw::CoreOutput& out = g_core.step(sample, g_hold);
+    // The step about to run, and the vehicle's clock in milliseconds (the link budget's).
+    const std::uint32_t step = steps;
+    const std::uint32_t now_ms = static_cast<std::uint32_t>(static_cast<std::uint64_t>(tick) * period_us / 1000);
+    const fw::SensorSample sample = port.drain(step);
+    const bool provisioned = g_provisioning == fw::ProvisioningError::kOk;
+    if (provisioned) radio.drain(step, now_ms);
+    const fw::CoreOutput& out = g_core.step(sample, provisioned ? g_radio.before_step(step, g_hold) : g_hold);
     const fw::PpmPulses pulses = fw::ppm_pulses(g_config.ppm, out.input, out.yaw_rate_rad_s);
     mcu::PulseOutput::set(pulses);
     mcu::Watchdog::kick();
     // Microseconds since boot, as MAVLink's 32-bit field has them (it wraps after 71 minutes).
     const std::uint32_t time_us = static_cast<std::uint32_t>(static_cast<std::uint64_t>(tick) * period_us);
     report.servo(time_us, pulses);
+    if (provisioned) {
+      std::uint32_t health = 0;
+      if (static_cast<float>(step - port.last_flow_step) * g_config.period_s > kSensorStaleS) {
+        health |= fw::kHealthSensorStale;
+      }
+      const std::uint32_t malformed = port.decoder.counters().malformed();
+      if (malformed != malformed_at_status) health |= fw::kHealthSensorMalformed;
+      if (g_crashed) health |= fw::kHealthRebootedAfterFault;
+      g_radio.after_step(step, now_ms, health);
+    }
     // The busiest step of the last second, in permille of the period (SysTick counts down).
     const std::uint32_t used = period_ticks - 1 - mcu::SysTick::now();
     const std::uint32_t permille = static_cast<std::uint32_t>(
@@ -182,6 +254,7 @@ extern "C" int app_main() {
     if (++steps % steps_per_second == 0) {
       report.heartbeat(out.mode);
       report.status(static_cast<std::uint16_t>(busiest), port, missed);
+      malformed_at_status = port.decoder.counters().malformed();
       busiest = 0;
     }
   }

@@ -3,13 +3,17 @@ ENTRY(reset_handler)
 
 MEMORY
 {
-  FLASH (rx)  : ORIGIN = 0x08000000, LENGTH = 1024K
+  FLASH (rx)  : ORIGIN = 0x08000000, LENGTH = 896K
+  /* Sector 11: the vehicle's provisioning record (firmware/provisioning.hpp), written apart from
+     the image by its programmer (swarm-agent provision). */
+  PROVISIONING (r) : ORIGIN = 0x080E0000, LENGTH = 128K
   RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 128K
 }
+_provisioning = ORIGIN(PROVISIONING);
 
 /* The stack grows down from the top of SRAM; the startup code paints it to measure its depth. */
 _estack = ORIGIN(RAM) + LENGTH(RAM);
-_stack_size = 16K;
+_stack_size = 12K;  /* the control step in flight uses 6.7 kB (core self-test) */
 
 SECTIONS
 {

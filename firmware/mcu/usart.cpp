@@ -7,7 +7,8 @@ namespace {
 
 constexpr std::uint32_t kSr = 0x00, kDr = 0x04, kBrr = 0x08, kCr1 = 0x0C;
 constexpr std::uint32_t kSrRxne = 1u << 5, kSrTxe = 1u << 7, kSrOre = 1u << 3;
-constexpr std::uint32_t kCr1Ue = 1u << 13, kCr1Rxneie = 1u << 5, kCr1Te = 1u << 3, kCr1Re = 1u << 2;
+constexpr std::uint32_t kCr1Ue = 1u << 13, kCr1Txeie = 1u << 7, kCr1Rxneie = 1u << 5, kCr1Te = 1u << 3,
+                        kCr1Re = 1u << 2;
 constexpr std::uint32_t kRccApb1enr = 0x40023840, kRccApb2enr = 0x40023844;
 constexpr std::uint32_t kNvicIser = 0xE000E100, kNvicIcer = 0xE000E180;
 
@@ -55,22 +56,48 @@ void Usart::start(std::uint32_t baud) {
   enable_irq();
 }
 
+void Usart::pump() {
+  std::uint8_t b;
+  while ((reg(base_ + kSr) & kSrTxe) != 0 && tx_.pop(b)) reg(base_ + kDr) = b;
+}
+
 void Usart::write(const std::uint8_t* data, std::size_t n) {
-  for (std::size_t i = 0; i < n; ++i) {
-    while ((reg(base_ + kSr) & kSrTxe) == 0) {
+  std::size_t i = 0;
+  while (i < n) {
+    // The interrupt drains the ring too: masked while this side does.
+    asm volatile("cpsid i" ::: "memory");
+    while (i < n && tx_.push(data[i])) ++i;
+    pump();
+    const bool left = !tx_.empty();
+    reg(base_ + kCr1) = left ? (reg(base_ + kCr1) | kCr1Txeie) : (reg(base_ + kCr1) & ~kCr1Txeie);
+    asm volatile("cpsie i" ::: "memory");
+    if (i < n) {
+      // Full: the line makes room. Polled here, since the receive side may have masked the
+      // port's interrupt (a full receive ring) until the main loop reads.
+      ++transmit_waits_;
+      while (tx_.full()) {
+        asm volatile("cpsid i" ::: "memory");
+        pump();
+        asm volatile("cpsie i" ::: "memory");
+      }
     }
-    reg(base_ + kDr) = data[i];
   }
 }
 
 void Usart::on_interrupt() {
   const std::uint32_t sr = reg(base_ + kSr);
+  const std::uint32_t cr1 = reg(base_ + kCr1);
+  if ((cr1 & kCr1Txeie) != 0 && (sr & kSrTxe) != 0) {
+    pump();
+    if (tx_.empty()) reg(base_ + kCr1) = reg(base_ + kCr1) & ~kCr1Txeie;
+  }
   if ((sr & kSrOre) != 0) hardware_overruns_ = hardware_overruns_ + 1;
   if ((sr & (kSrRxne | kSrOre)) == 0) return;
   if (rx_.full()) {
-    // Leave the byte in DR and mask this interrupt until read() makes room: at the USART and at
-    // the NVIC too, because QEMU's model keeps its interrupt line raised when RXNEIE is cleared
-    // (the part lowers it), which would re-enter this handler for ever.
+    // Leave the byte in DR and mask reception until read() makes room: at the USART and, unless
+    // bytes are still to be sent, at the NVIC too, because QEMU's model keeps its interrupt line
+    // raised when RXNEIE is cleared (the part lowers it), which would re-enter this handler for
+    // ever.
     paused_ = true;
     pauses_ = pauses_ + 1;
     reg(base_ + kCr1) = reg(base_ + kCr1) & ~kCr1Rxneie;

@@ -1,12 +1,12 @@
 swarm_test(plant_test unit plant_test.cpp LIBS swarm_agent_lib)
 swarm_test(hil_plant_test unit hil_plant_test.cpp LIBS swarm_agent_lib)
 add_dependencies(hil_plant_test swarm-agent)
-swarm_test(trajectory_follower_test unit trajectory_follower_test.cpp LIBS swarm_agent_lib)
+swarm_test(plan_follower_test unit plan_follower_test.cpp LIBS swarm_agent_lib)
 swarm_test(sensors_test unit sensors_test.cpp LIBS swarm_agent_lib)
 swarm_test(closed_loop_test unit closed_loop_test.cpp LIBS swarm_agent_lib)
 swarm_test(cli_experiment_test unit cli_experiment_test.cpp LIBS swarm_agent_lib)
 add_dependencies(cli_experiment_test swarm-agent)
-swarm_test(xbee_link_test unit xbee_link_test.cpp LIBS swarm_agent_dds)
+swarm_test(radio_vehicle_test unit radio_vehicle_test.cpp LIBS swarm_agent_lib swarm_config)
 
 # The vehicle file compiled in, as the mcu build does it: the header written by swarm-agent vehicle
 # from the shipped vehicle, included by the test and compared with the host's reading.

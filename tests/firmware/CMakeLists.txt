@@ -20,3 +20,5 @@ endif()
 # The solver against the double-precision oracle on the QPs of the shipped experiments.
 swarm_test(box_qp_corpus_test unit box_qp_corpus_test.cpp LIBS swarm_firmware)
 target_include_directories(box_qp_corpus_test PRIVATE ${PROJECT_SOURCE_DIR}/bench)
+swarm_test(plan_store_test unit plan_store_test.cpp LIBS swarm_firmware)
+swarm_test(provisioning_test unit provisioning_test.cpp LIBS swarm_firmware)

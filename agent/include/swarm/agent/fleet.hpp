@@ -16,7 +16,8 @@
 
 #include "swarm/agent/fleet_link.hpp"
 #include "swarm/agent/sim_vehicle.hpp"
-#include "swarm/agent/trajectory_follower.hpp"
+#include "swarm/firmware/plan_follower.hpp"
+#include "swarm/firmware/plan_store.hpp"
 #include "swarm/agent/vehicle_log.hpp"
 #include "swarm/idl/dds.hpp"
 
@@ -53,11 +54,19 @@ class Fleet {
   void set_log(VehicleLogWriter* log) { log_ = log; }
 
  private:
+  // A vehicle's plans, in the core's store and follower as on every vehicle; not moved once made
+  // (the follower points to the store, the store to the blocks).
+  struct Plans {
+    explicit Plans(const fw::CoreConfig& config);
+    std::unique_ptr<fw::PlanBlock[]> blocks;
+    fw::PlanStore store;
+    fw::PlanFollower follower;
+  };
   struct Member {
     std::uint16_t id;
     std::unique_ptr<SimVehicle> sim;
     fw::ReferenceWindow hold;  // outside a trajectory the core flies its own references
-    std::unique_ptr<TrajectoryFollower> follower;
+    std::unique_ptr<Plans> plans;
     const fw::CoreOutput* last = nullptr;
     std::uint32_t executed = 0;
     std::uint32_t refused = 0;
@@ -65,6 +74,11 @@ class Fleet {
   };
   void execute(Member& m, const msg::Command& c);
   void take_trajectory(Member& m, const msg::Trajectory& t);
+  // Stores and loads a plan the follower does not have pending: "" or why not.
+  std::string load(Member& m, const msg::Trajectory& t);
+  std::uint32_t step_of(const Member& m) const {
+    return static_cast<std::uint32_t>(std::llround(m.sim->time_s() / m.sim->period_s()));
+  }
 
   std::uint64_t stamp_ns(double t_s) const {
     return clock_.epoch_ns + static_cast<std::uint64_t>(std::llround(std::max(t_s, 0.0) * 1e9));

@@ -1,6 +1,6 @@
-// How a fleet's vehicles reach the swarm: a DDS participant of their own (DdsLink), or an XBee
-// radio through a bridge (XbeeLink). The fleet speaks the swarm's messages (idl/swarm_msgs.idl)
-// either way; a link only carries them.
+// How a fleet's vehicles reach the swarm: a DDS participant of their own (DdsLink). The fleet
+// speaks the swarm's messages (idl/swarm_msgs.idl); a link only carries them. (A vehicle on an
+// XBee radio runs the MCU's on-board code instead: radio_flight.hpp.)
 #pragma once
 
 #include <cstdint>

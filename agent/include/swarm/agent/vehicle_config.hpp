@@ -11,28 +11,11 @@
 
 namespace swarm::agent {
 
-// What the vehicle accepts to fly, beyond the governor's speed limits (which live in the core).
-struct FlightEnvelope {
-  double acceleration_m_s2 = 0.5;  // per axis
-  Vec3 volume_min_m{-20, -20, 0};  // world frame
-  Vec3 volume_max_m{20, 20, 3.5};
-};
-
-// What the vehicle sends over an XBee radio (swarm-agent run --link xbee): the link is shared by
-// the whole swarm, so each vehicle keeps to a budget; acknowledgements go first, then status, and
-// telemetry takes what is left, up to its own rate.
-struct RadioBudget {
-  double budget_bps = 1000;        // API frames written to the module, framing included
-  double telemetry_max_hz = 5;
-  double status_interval_s = 5;    // a change (mode, health, plan) goes out at once
-};
-
 struct VehicleConfig {
   std::string name;
   std::string source;  // file it came from
+  // The flight core's, the flight volume and the radio budget included: what the MCU compiles in.
   fw::CoreConfig core;
-  FlightEnvelope envelope;
-  RadioBudget radio;
   PlantConfig plant;
   SensorConfig sensors;
 };

@@ -102,6 +102,12 @@ constexpr void visit_fields(Config& c, V&& v) {
   v("ppm", "yaw_us_per_rad_s", -1, c.ppm.yaw_us_per_rad_s);
   v("ppm", "min_us", -1, c.ppm.min_us);
   v("ppm", "max_us", -1, c.ppm.max_us);
+  for (int a = 0; a < kAxes; ++a) v("flight", "volume_min_m", a, c.volume.min_m[a]);
+  for (int a = 0; a < kAxes; ++a) v("flight", "volume_max_m", a, c.volume.max_m[a]);
+  v("flight", "max_acceleration_m_s2", -1, c.max_acceleration_m_s2);
+  v("radio", "budget_bps", -1, c.radio.budget_bps);
+  v("radio", "telemetry_max_hz", -1, c.radio.telemetry_max_hz);
+  v("radio", "status_interval_s", -1, c.radio.status_interval_s);
 }
 
 // A field's name: "section.key", or "section.key[i]" for an array's entry; cut to `capacity`.

@@ -9,6 +9,7 @@
 
 #include "swarm/firmware/flight_modes.hpp"
 #include "swarm/firmware/governor.hpp"
+#include "swarm/firmware/link_budget.hpp"
 #include "swarm/firmware/kalman_filter.hpp"
 #include "swarm/firmware/mpc.hpp"
 #include "swarm/firmware/pid.hpp"
@@ -25,6 +26,13 @@ struct YawConfig {
   Real heading_gain = 1;       // 1/s: commanded rate per rad of heading error
   Real rate_damping = Real(0.2);  // commanded rate per rad/s of estimated rate
   Real max_rate_rad_s = 1;
+};
+
+// Where the vehicle accepts to fly, world frame: no plan may leave it. Within the radio's position
+// range (+-65.5 m), so that every plan inside it can be held and sent.
+struct FlightVolume {
+  Real min_m[kAxes] = {-20, -20, 0};
+  Real max_m[kAxes] = {20, 20, Real(3.5)};
 };
 
 struct CoreConfig {
@@ -49,6 +57,10 @@ struct CoreConfig {
   Real touchdown_speed_m_s = Real(0.12);
   // How the commands reach the stabilisation board on the real vehicle (the MCU image's timer).
   PpmConfig ppm;
+  FlightVolume volume;
+  Real max_acceleration_m_s2 = Real(0.5);  // per axis, what the vehicle follows without lagging
+  // What a radio vehicle may send (link_budget.hpp).
+  LinkBudgetConfig radio;
 };
 
 struct CoreTables {

@@ -1,0 +1,78 @@
+// swarm-agent provision --id N --out FILE: the provisioning record of one vehicle (its radio id,
+// key and API mode from the radios file), the 32 bytes a programmer writes into the MCU's last
+// flash sector beside the image (firmware/provisioning.hpp), e.g.
+//   st-flash write FILE 0x080E0000
+// and what swarm-gs launch loads into QEMU's flash for a vehicle with `firmware: qemu`.
+#include <spdlog/spdlog.h>
+
+#include <cstring>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "cli.hpp"
+#include "swarm/firmware/provisioning.hpp"
+#include "swarm/idl/config_reader.hpp"
+#include "swarm/idl/radios_config.hpp"
+
+namespace swarm::agent::cli {
+
+namespace {
+
+struct Options {
+  int id = 0;
+  std::string radios;
+  int api_mode = 2;
+  std::string out;
+  bool json = false;
+};
+
+int run(const Options& o) {
+  const std::string path = o.radios.empty() ? config_dir() + "/radios.yaml" : o.radios;
+  idl::RadiosConfig radios;
+  try {
+    radios = idl::load_radios(path);
+  } catch (const idl::ConfigError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  }
+  const idl::RadioEntry* entry = radios.find(static_cast<std::uint16_t>(o.id));
+  if (!entry) {
+    spdlog::error("--id {}: {} has no radio for that vehicle", o.id, path);
+    return 2;
+  }
+  fw::Provisioning p;
+  p.vehicle_id = entry->vehicle_id;
+  p.api_mode = o.api_mode == 1 ? fw::XbeeApiMode::kUnescaped : fw::XbeeApiMode::kEscaped;
+  std::memcpy(p.key.bytes, entry->key.data(), sizeof p.key.bytes);
+  std::uint8_t record[fw::kProvisioningBytes];
+  const std::size_t n = fw::encode(p, record, sizeof record);
+  if (n == 0) {
+    spdlog::error("--id {}: cannot be written", o.id);
+    return 2;
+  }
+  if (!write_if_changed(o.out, std::string(reinterpret_cast<const char*>(record), n))) return 1;
+  if (o.json) {
+    std::cout << nlohmann::json{{"vehicle_id", p.vehicle_id}, {"api_mode", o.api_mode}, {"file", o.out},
+                                {"bytes", n}, {"radios", path}}
+                     .dump()
+              << '\n';
+  }
+  return 0;
+}
+
+}  // namespace
+
+Command add_provision(CLI::App& app) {
+  auto o = std::make_shared<Options>();
+  CLI::App* sub = app.add_subcommand(
+      "provision", "Write a vehicle's provisioning record (radio id, key, API mode) for the MCU's flash");
+  sub->add_option("--id", o->id, "Vehicle id (1-65535), as in the radios file")->required()->check(CLI::Range(1, 65535));
+  sub->add_option("--radios", o->radios, "Radios file (default configs/radios.yaml)");
+  sub->add_option("--api-mode", o->api_mode, "The module's API mode (AP)")->check(CLI::IsMember({1, 2}));
+  sub->add_option("--out", o->out, "File to write the 32-byte record to")->required();
+  sub->add_flag("--json", o->json, "Print what was written as one JSON object");
+  return {sub, [o] { return run(*o); }};
+}
+
+}  // namespace swarm::agent::cli
