@@ -34,6 +34,7 @@ constexpr std::uint32_t kSensorBaud = 115200;
 constexpr std::uint32_t kRadioBaud = 115200;
 // No flow message for this long: the sensor is stale (reported in the health bits).
 constexpr float kSensorStaleS = 0.3f;
+constexpr float kSonarPeriodS = 0.05f;  // the px4flow's sonar rate, 20 Hz
 constexpr std::uint32_t kWatchdogMs = 100;  // nine control periods
 constexpr std::uint8_t kSystemId = 1, kComponentId = 1;  // MAV_COMP_ID_AUTOPILOT1
 constexpr std::uint8_t kMavTypeTricopter = 15;
@@ -84,14 +85,17 @@ struct RadioPort {
 };
 
 // The px4flow's stream into the core's samples. The sonar's distance comes with every flow message
-// at the flow rate but changes only at the sonar's own; a repeated value is the same reading, not
-// a new sample.
+// at the flow rate but changes only at the sonar's own (20 Hz): a repeated value is the same reading,
+// not a new sample, until a sonar period has passed. Then it is a new reading of the same distance:
+// a vehicle hovering steadily, or one standing below the sonar's range, whose readings are all the
+// same constant, must still be measured, or the estimate runs on the model alone.
 struct SensorPort {
   fw::MavlinkDecoder decoder;
   float last_distance = -1;
   std::uint32_t flow_messages = 0;
   std::uint32_t flow_rejected = 0;  // quality 0: the px4flow's "no flow"
   std::uint32_t last_flow_step = 0;
+  std::uint32_t last_sonar_step = 0;
 
   fw::SensorSample drain(std::uint32_t step) {
     fw::SensorSample s;
@@ -109,7 +113,9 @@ struct SensorPort {
         s.flow_velocity_m_s[0] = flow.flow_comp_m_x;
         s.flow_velocity_m_s[1] = flow.flow_comp_m_y;
       }
-      if (flow.ground_distance >= 0 && flow.ground_distance != last_distance) {
+      const bool sonar_due = static_cast<float>(step - last_sonar_step) * g_config.period_s >= kSonarPeriodS;
+      if (flow.ground_distance >= 0 && (flow.ground_distance != last_distance || sonar_due)) {
+        last_sonar_step = step;
         s.sonar_fresh = true;
         s.sonar_altitude_m = flow.ground_distance;
         last_distance = flow.ground_distance;
