@@ -8,7 +8,7 @@ add_library(swarm_gs_lib STATIC src/swarm_view.cpp src/commander.cpp src/scenari
   src/path_kinds.cpp src/plan_sender.cpp src/recorder.cpp src/csv_export.cpp src/flight_report.cpp src/flight_plots.cpp
   src/identify.cpp src/onboard_log.cpp)
 target_include_directories(swarm_gs_lib PUBLIC include)
-target_link_libraries(swarm_gs_lib PUBLIC swarm_dds swarm_config swarm_mcap PRIVATE fmt::fmt swarm_warnings)
+target_link_libraries(swarm_gs_lib PUBLIC swarm_dds swarm_config swarm_mcap swarm_firmware PRIVATE fmt::fmt swarm_warnings)
 
 add_executable(swarm-gs src/main.cpp src/cli_common.cpp src/cli_launch.cpp src/cli_plan.cpp src/cli_record.cpp src/cli_export.cpp src/cli_report.cpp src/cli_replay.cpp
   src/cli_identify.cpp)

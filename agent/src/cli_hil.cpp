@@ -115,36 +115,48 @@ int run(const Options& o) {
   std::vector<std::uint8_t> out;
   std::uint8_t in[512];
   double t = 0;
-  try {
-    for (std::uint64_t k = 0; !g_stop; ++k) {
-      t = static_cast<double>(k) * vehicle.core.period_s;
-      if (o.duration_s > 0 && t >= o.duration_s) break;
-      std::this_thread::sleep_until(started + std::chrono::duration_cast<clock::duration>(period * static_cast<double>(k)));
-      for (std::size_t n; (n = port->read(in, sizeof in)) > 0;) hil.receive(in, n);
-      out.clear();
-      hil.step(t, out);
-      if (!out.empty()) port->write(out.data(), out.size());
-      if (k % static_cast<std::uint64_t>(truth_every) == 0) {
-        msg::SimTruth truth;
-        truth.vehicle_id(static_cast<std::uint16_t>(o.id));
-        truth.sample_stamp_ns(idl::wall_clock_ns());
-        const PlantState& p = hil.truth();
-        truth.position_m(to_msg(p.position_m));
-        truth.velocity_m_s(to_msg(p.velocity_m_s));
-        truth_writer->write(&truth);
+  // The device going away (the image stopped, a USB adapter pulled) is logged and it is reopened
+  // every half second until it is back; the plant flies on meanwhile with the pulses it had.
+  auto next_open = started;
+  std::uint64_t port_lost = 0;
+  for (std::uint64_t k = 0; !g_stop; ++k) {
+    t = static_cast<double>(k) * vehicle.core.period_s;
+    if (o.duration_s > 0 && t >= o.duration_s) break;
+    std::this_thread::sleep_until(started + std::chrono::duration_cast<clock::duration>(period * static_cast<double>(k)));
+    if (!port && clock::now() >= next_open) {
+      next_open = clock::now() + std::chrono::milliseconds(500);
+      try {
+        port = std::make_unique<idl::SerialPort>(o.serial, o.baud);
+        spdlog::info("hil: {} is back", o.serial);
+      } catch (const idl::SerialError&) {
       }
     }
-  } catch (const idl::SerialError& e) {
-    spdlog::error("{}: {}", o.serial, e.what());
-    if (o.json) std::cout << report(hil, t).dump() << '\n';
-    return 1;
+    out.clear();
+    try {
+      if (port) {
+        for (std::size_t n; (n = port->read(in, sizeof in)) > 0;) hil.receive(in, n);
+      }
+      hil.step(t, out);
+      if (port && !out.empty()) port->write(out.data(), out.size());
+    } catch (const idl::SerialError& e) {
+      if (!g_stop) spdlog::warn("hil: {}: {}; reopening it", o.serial, e.what());
+      port.reset();
+      ++port_lost;
+    }
+    if (k % static_cast<std::uint64_t>(truth_every) == 0) {
+      msg::SimTruth truth;
+      truth.vehicle_id(static_cast<std::uint16_t>(o.id));
+      truth.sample_stamp_ns(idl::wall_clock_ns());
+      const PlantState& p = hil.truth();
+      truth.position_m(to_msg(p.position_m));
+      truth.velocity_m_s(to_msg(p.velocity_m_s));
+      truth_writer->write(&truth);
+    }
   }
   const double elapsed = std::chrono::duration<double>(clock::now() - started).count();
-  if (o.json) {
-    std::cout << report(hil, elapsed).dump() << '\n';
-  } else {
-    std::cout << report(hil, elapsed).dump(2) << '\n';
-  }
+  nlohmann::json r = report(hil, elapsed);
+  r["port_lost"] = port_lost;
+  std::cout << (o.json ? r.dump() : r.dump(2)) << '\n';
   return 0;
 }
 

@@ -1,5 +1,5 @@
 // swarm-agent provision --id N --out FILE: the provisioning record of one vehicle (its radio id,
-// key and API mode from the radios file), the 32 bytes a programmer writes into the MCU's last
+// key and API mode from the radios file, and where it stands), the 48 bytes a programmer writes into the MCU's last
 // flash sector beside the image (firmware/provisioning.hpp), e.g.
 //   st-flash write FILE 0x080E0000
 // and what swarm-gs launch loads into QEMU's flash for a vehicle with `firmware: qemu`.
@@ -24,6 +24,7 @@ struct Options {
   std::string radios;
   int api_mode = 2;
   std::string out;
+  std::vector<double> start{0, 0, 0};
   bool json = false;
 };
 
@@ -45,16 +46,18 @@ int run(const Options& o) {
   p.vehicle_id = entry->vehicle_id;
   p.api_mode = o.api_mode == 1 ? fw::XbeeApiMode::kUnescaped : fw::XbeeApiMode::kEscaped;
   std::memcpy(p.key.bytes, entry->key.data(), sizeof p.key.bytes);
+  for (int a = 0; a < 3; ++a) p.start_m[a] = static_cast<fw::Real>(o.start[a]);
   std::uint8_t record[fw::kProvisioningBytes];
   const std::size_t n = fw::encode(p, record, sizeof record);
   if (n == 0) {
-    spdlog::error("--id {}: cannot be written", o.id);
+    spdlog::error("--start: {},{},{} is not a start (finite, within 65 m of the origin)", o.start[0], o.start[1],
+                  o.start[2]);
     return 2;
   }
   if (!write_if_changed(o.out, std::string(reinterpret_cast<const char*>(record), n))) return 1;
   if (o.json) {
     std::cout << nlohmann::json{{"vehicle_id", p.vehicle_id}, {"api_mode", o.api_mode}, {"file", o.out},
-                                {"bytes", n}, {"radios", path}}
+                                {"bytes", n}, {"radios", path}, {"start_m", o.start}}
                      .dump()
               << '\n';
   }
@@ -70,6 +73,8 @@ Command add_provision(CLI::App& app) {
   sub->add_option("--id", o->id, "Vehicle id (1-65535), as in the radios file")->required()->check(CLI::Range(1, 65535));
   sub->add_option("--radios", o->radios, "Radios file (default configs/radios.yaml)");
   sub->add_option("--api-mode", o->api_mode, "The module's API mode (AP)")->check(CLI::IsMember({1, 2}));
+  sub->add_option("--start", o->start, "Where the vehicle stands when it boots, x,y,z [m] (default 0,0,0)")
+      ->delimiter(',')->expected(3);
   sub->add_option("--out", o->out, "File to write the 32-byte record to")->required();
   sub->add_flag("--json", o->json, "Print what was written as one JSON object");
   return {sub, [o] { return run(*o); }};

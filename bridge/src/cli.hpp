@@ -30,6 +30,8 @@ struct BridgeCliOptions {
   std::int64_t epoch_ns = -1;
   double speed = 1.0;
   std::string session_file = "~/.swarm-bridge-session";
+  std::string vehicles;   // ids of the radios file served ("": all)
+  std::string own_clock;  // ids whose control steps count from their own boot
 };
 void add_bridge_options(CLI::App& app, BridgeCliOptions& o);
 int run_bridge(const BridgeCliOptions& o);

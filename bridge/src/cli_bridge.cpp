@@ -2,6 +2,9 @@
 // coordinator module on a serial device, which may go away and come back.
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <set>
+
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
@@ -33,6 +36,27 @@ int run(const BridgeCliOptions& options_in) {
     spdlog::error("{}", e.what());
     return 2;
   }
+  std::set<std::uint16_t> own_clock;
+  try {
+    if (!o.vehicles.empty()) {
+      const std::vector<std::uint16_t> served = idl::parse_ids(o.vehicles);
+      for (std::uint16_t id : served) {
+        if (!radios.find(id)) {
+          spdlog::error("--vehicles: {} has no radio for vehicle {}", radios_path, id);
+          return 2;
+        }
+      }
+      std::erase_if(radios.vehicles, [&](const auto& e) {
+        return std::find(served.begin(), served.end(), e.first) == served.end();
+      });
+    }
+    if (!o.own_clock.empty()) {
+      for (std::uint16_t id : idl::parse_ids(o.own_clock)) own_clock.insert(id);
+    }
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("--vehicles/--own-clock: {}", e.what());
+    return 2;
+  }
   const auto mode = o.api_mode == 1 ? fw::XbeeApiMode::kUnescaped : fw::XbeeApiMode::kEscaped;
   std::unique_ptr<idl::SerialPort> port;
   try {
@@ -49,6 +73,7 @@ int run(const BridgeCliOptions& options_in) {
     if (o.epoch_ns >= 0) options.epoch_ns = static_cast<std::uint64_t>(o.epoch_ns);
     options.clock_rate = o.speed;
     options.session_file = o.session_file;
+    options.own_clock = own_clock;
     RadioBridge bridge(participant, radios, options);
     spdlog::info("bridge: {} radio vehicles through {} (AP={}) on domain {}", radios.vehicles.size(), o.port,
                  o.api_mode, domain);
@@ -132,6 +157,10 @@ void add_bridge_options(CLI::App& app, BridgeCliOptions& o) {
                  "Where the radio session is kept across restarts (default ~/.swarm-bridge-session; \"\": not kept)");
   app.add_option("--speed", o.speed, "Swarm-clock seconds per wall second (a launch's speed)")
       ->check(CLI::Range(0.01, 100.0));
+  app.add_option("--vehicles", o.vehicles, "Serve only these vehicles of the radios file, e.g. 1-4 (default: all)");
+  app.add_option("--own-clock", o.own_clock,
+                 "Vehicles whose control steps count from their own boot (hardware, QEMU), e.g. 1,2: "
+                 "their clock is estimated from their statuses even with --epoch-ns");
 }
 
 int run_bridge(const BridgeCliOptions& o) { return run(o); }

@@ -389,12 +389,16 @@ void RadioBridge::on_receive(std::uint64_t source, const std::uint8_t* rf, std::
       v.heard = now;
       ++v.counters.packets_in;
       if (p.limits.period_s > 0) v.period_s = p.limits.period_s;
-      if (options_.epoch_ns) {
+      if (options_.epoch_ns && !options_.own_clock.count(p.vehicle_id)) {
         v.epoch_ns = options_.epoch_ns;
-      } else if (!v.epoch_ns || p.control_steps < v.steps) {
-        // Step 0 was this many swarm seconds ago (less the link's delay, unknown here).
+      } else {
+        // Step 0 was this many swarm seconds before the status arrived, plus the link's delay.
         const double flown_ns = static_cast<double>(p.control_steps) * v.period_s * 1e9 / options_.clock_rate;
-        v.epoch_ns = wall - static_cast<std::uint64_t>(std::min(flown_ns, static_cast<double>(wall)));
+        const std::uint64_t raw = wall - static_cast<std::uint64_t>(std::min(flown_ns, static_cast<double>(wall)));
+        if (!v.earliest_ns || p.control_steps < v.steps) v.earliest_ns = raw;  // first, or it restarted
+        v.earliest_ns = std::min(*v.earliest_ns, raw);
+        const auto delay_ns = static_cast<std::uint64_t>(v.latency_s * 1e9 * options_.clock_rate);
+        v.epoch_ns = *v.earliest_ns - std::min(delay_ns, *v.earliest_ns);
       }
       v.steps = p.control_steps;
       if (!v.status_writer) {

@@ -198,14 +198,17 @@ extern "C" int app_main() {
     // reset (the crash-free reset shows as reset cause "watchdog").
     for (;;) asm volatile("wfi");
   }
-  const fw::Real ground[fw::kAxes] = {0, 0, g_config.ground_altitude_m};
+  // Where it stands: the origin of its dead reckoning, from the provisioning record (the pad it
+  // was set on in the swarm's frame); without one, the frame's origin.
+  g_provisioning = fw::decode_provisioning(_provisioning, fw::kProvisioningBytes, g_identity);
+  const fw::Real ground[fw::kAxes] = {g_identity.start_m[0], g_identity.start_m[1],
+                                      g_identity.start_m[2] + g_config.ground_altitude_m};
   g_core.init(&g_config, &g_tables, ground, fw::FlightMode::kDisarmed);
   g_hold.fill_constant(ground);
   const fw::Real idle_input[fw::kAxes] = {0, 0, g_config.mpc_altitude.input_min};
   mcu::PulseOutput::start(static_cast<std::uint32_t>(g_config.ppm.frame_us),
                           fw::ppm_pulses(g_config.ppm, idle_input, 0));
   sensor_port().start(kSensorBaud);
-  g_provisioning = fw::decode_provisioning(_provisioning, fw::kProvisioningBytes, g_identity);
   RadioPort radio;
   if (g_provisioning == fw::ProvisioningError::kOk) {
     radio.decoder = fw::XbeeDecoder(g_identity.api_mode);

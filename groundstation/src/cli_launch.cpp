@@ -7,7 +7,9 @@
 
 #include <atomic>
 #include <cctype>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <set>
@@ -19,7 +21,9 @@
 #include "swarm/groundstation/commander.hpp"
 #include "swarm/groundstation/mission.hpp"
 #include "swarm/groundstation/scenario.hpp"
+#include "swarm/firmware/provisioning.hpp"
 #include "swarm/idl/config_reader.hpp"
+#include "swarm/idl/radios_config.hpp"
 
 namespace swarm::gs::cli {
 
@@ -68,6 +72,59 @@ std::string sibling_bin(const char* name) {
 }
 std::string default_agent_bin() { return sibling_bin("swarm-agent"); }
 
+// A program on PATH, by its full path ("" if there is none).
+std::string on_path(const std::string& name) {
+  const char* path = std::getenv("PATH");
+  std::string dirs = path ? path : "/usr/bin:/bin";
+  for (std::size_t at = 0; at <= dirs.size();) {
+    const std::size_t end = std::min(dirs.find(':', at), dirs.size());
+    const std::filesystem::path candidate = std::filesystem::path(dirs.substr(at, end - at)) / name;
+    if (::access(candidate.c_str(), X_OK) == 0) return candidate.string();
+    at = end + 1;
+  }
+  return "";
+}
+
+// The MCU image of the mcu build beside this program's build (build/bin -> build-mcu/bin).
+std::string default_firmware_image() {
+  std::error_code ec;
+  const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) return "build-mcu/bin/swarm-fw.elf";
+  return (self.parent_path().parent_path().parent_path() / "build-mcu" / "bin" / "swarm-fw.elf").string();
+}
+
+// Writes the vehicle's provisioning record (radio id and key, API mode, its start) where QEMU loads it
+// into the image's flash. Throws std::runtime_error naming what is wrong.
+void write_provisioning(const std::string& path, const ScenarioVehicle& v, const RadioSpec& radio) {
+  const std::uint16_t id = v.id;
+  const std::string radios_path = radio.radios.empty() ? idl::config_dir() + "/radios.yaml" : radio.radios;
+  const idl::RadiosConfig radios = idl::load_radios(radios_path);
+  const idl::RadioEntry* entry = radios.find(id);
+  if (!entry) throw std::runtime_error(fmt::format("{} has no radio for vehicle {}", radios_path, id));
+  fw::Provisioning p;
+  p.vehicle_id = id;
+  p.api_mode = radio.api_mode == 1 ? fw::XbeeApiMode::kUnescaped : fw::XbeeApiMode::kEscaped;
+  std::memcpy(p.key.bytes, entry->key.data(), sizeof p.key.bytes);
+  for (int a = 0; a < 3; ++a) p.start_m[a] = static_cast<fw::Real>(v.start_m[a]);
+  std::uint8_t record[fw::kProvisioningBytes];
+  const std::size_t n = fw::encode(p, record, sizeof record);
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(reinterpret_cast<const char*>(record), static_cast<std::streamsize>(n));
+  if (n == 0 || !out.flush()) throw std::runtime_error("cannot write the provisioning record " + path);
+}
+
+// The pty QEMU made for its first serial port, from what it printed into its log: "char device
+// redirected to /dev/pts/N (label serial0)"; "" if it has not printed it (yet).
+std::string qemu_pty(const std::string& log) {
+  std::ifstream in(log);
+  const std::string text{std::istreambuf_iterator<char>(in), {}};
+  const std::size_t at = text.find("redirected to /dev/pts/");
+  if (at == std::string::npos) return "";
+  const std::size_t from = at + std::string("redirected to ").size();
+  const std::size_t end = text.find(' ', from);
+  return end == std::string::npos ? "" : text.substr(from, end - from);
+}
+
 // What the launch tells its user: as log lines when the output is not a terminal; on a terminal
 // the latest of them are drawn under the live table instead, so they do not tear it.
 class Events {
@@ -105,6 +162,8 @@ class Launch {
  private:
   std::vector<std::string> agent_argv(const std::vector<const ScenarioVehicle*>& vs) const;
   void spawn_all();
+  void spawn_radio();
+  void spawn_mcu(const ScenarioVehicle& v);
   // The shared clock: the wall clock is read once (at the epoch), then the steady clock runs it,
   // so a step of the system clock moves no deadline.
   double sim_now() const {
@@ -127,6 +186,8 @@ class Launch {
   double speed_ = 1;
   double duration_s_ = 0;
   std::string agent_bin_;
+  std::string qemu_bin_;        // firmware: qemu
+  std::string firmware_image_;
   std::string log_dir_;
   std::int64_t epoch_ns_ = 0;
   AgentProcesses procs_;
@@ -174,7 +235,7 @@ std::vector<std::string> Launch::agent_argv(const std::vector<const ScenarioVehi
     a.insert(a.end(), {"--ids", idl::format_ids(ids)});
   }
   a.insert(a.end(), {"--start", starts});
-  if (s_.xbee) {
+  if (vs[0]->xbee) {
     a.insert(a.end(), {"--link", fmt::format("xbee:{}/vehicle-{}", radio_links_, ids[0]), "--api-mode",
                        std::to_string(s_.radio.api_mode)});
     if (!s_.radio.radios.empty()) a.insert(a.end(), {"--radios", s_.radio.radios});
@@ -184,33 +245,68 @@ std::vector<std::string> Launch::agent_argv(const std::vector<const ScenarioVehi
   return a;
 }
 
-void Launch::spawn_all() {
-  if (s_.xbee) {
-    // The emulated radio network first, then the bridge on its coordinator, then the vehicles.
-    radio_links_ = log_dir_ + "/radio";
-    const auto ids = s_.ids();
-    std::vector<std::string> sim = {sibling_bin("swarm-bridge"), "radio-sim", "--vehicles", std::to_string(ids.back()),
-                                    "--latency-ms", fmt::format("{}", s_.radio.latency_ms), "--kbps",
-                                    fmt::format("{}", s_.radio.kbps), "--loss", fmt::format("{}", s_.radio.loss),
-                                    "--mac-retries", std::to_string(s_.radio.mac_retries),
-                                    "--api-mode", std::to_string(s_.radio.api_mode), "--links", radio_links_};
-    if (!s_.radio.radios.empty()) sim.insert(sim.end(), {"--radios", s_.radio.radios});
-    radio_.spawn(sim, log_dir_ + "/radio-sim.log", {});
-    const std::string coordinator = radio_links_ + "/coordinator";
-    const auto deadline = clock_type::now() + std::chrono::seconds(10);
-    while (!std::filesystem::exists(coordinator) && clock_type::now() < deadline && radio_.reap().empty()) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    if (!std::filesystem::exists(coordinator)) {
-      throw std::runtime_error("the radio emulator did not start; see " + log_dir_ + "/radio-sim.log:\n    | " +
-                               tail_of_file(log_dir_ + "/radio-sim.log", 3));
-    }
-    std::vector<std::string> bridge = {sibling_bin("swarm-bridge"), "--port", coordinator, "--domain",
-                                       std::to_string(domain_), "--epoch-ns", std::to_string(epoch_ns_), "--speed",
-                                       fmt::format("{}", speed_), "--api-mode", std::to_string(s_.radio.api_mode)};
-    if (!s_.radio.radios.empty()) bridge.insert(bridge.end(), {"--radios", s_.radio.radios});
-    radio_.spawn(bridge, log_dir_ + "/bridge.log", {});
+void Launch::spawn_radio() {
+  // The emulated radio network first, then the bridge on its coordinator, then the vehicles.
+  radio_links_ = log_dir_ + "/radio";
+  const auto ids = s_.xbee_ids();
+  std::vector<std::string> sim = {sibling_bin("swarm-bridge"), "radio-sim", "--vehicles", std::to_string(ids.back()),
+                                  "--latency-ms", fmt::format("{}", s_.radio.latency_ms), "--kbps",
+                                  fmt::format("{}", s_.radio.kbps), "--loss", fmt::format("{}", s_.radio.loss),
+                                  "--mac-retries", std::to_string(s_.radio.mac_retries),
+                                  "--api-mode", std::to_string(s_.radio.api_mode), "--links", radio_links_};
+  if (!s_.radio.radios.empty()) sim.insert(sim.end(), {"--radios", s_.radio.radios});
+  radio_.spawn(sim, log_dir_ + "/radio-sim.log", {});
+  const std::string coordinator = radio_links_ + "/coordinator";
+  const auto deadline = clock_type::now() + std::chrono::seconds(10);
+  while (!std::filesystem::exists(coordinator) && clock_type::now() < deadline && radio_.reap().empty()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+  if (!std::filesystem::exists(coordinator)) {
+    throw std::runtime_error("the radio emulator did not start; see " + log_dir_ + "/radio-sim.log:\n    | " +
+                             tail_of_file(log_dir_ + "/radio-sim.log", 3));
+  }
+  // The bridge serves the scenario's radio vehicles only (a vehicle on DDS may have a radio in the
+  // file too), and the MCU images keep their own clock (their steps count from their boot).
+  std::vector<std::string> bridge = {sibling_bin("swarm-bridge"), "--port", coordinator, "--domain",
+                                     std::to_string(domain_), "--epoch-ns", std::to_string(epoch_ns_), "--speed",
+                                     fmt::format("{}", speed_), "--api-mode", std::to_string(s_.radio.api_mode),
+                                     "--vehicles", idl::format_ids(ids)};
+  if (!s_.qemu_ids().empty()) bridge.insert(bridge.end(), {"--own-clock", idl::format_ids(s_.qemu_ids())});
+  if (!s_.radio.radios.empty()) bridge.insert(bridge.end(), {"--radios", s_.radio.radios});
+  radio_.spawn(bridge, log_dir_ + "/bridge.log", {});
+}
+
+void Launch::spawn_mcu(const ScenarioVehicle& v) {
+  // The image under QEMU, with this vehicle's provisioning record in its last flash sector, its
+  // sensor port (USART1) on a pty of QEMU's and its radio port (USART2) on the emulator's link.
+  const std::string provisioning = fmt::format("{}/provisioning-{}.bin", log_dir_, v.id);
+  write_provisioning(provisioning, v, s_.radio);
+  const std::string qemu_log = fmt::format("{}/qemu-{}.log", log_dir_, v.id);
+  procs_.spawn({qemu_bin_, "-M", "netduinoplus2", "-nographic", "-monitor", "none", "-serial", "pty", "-chardev",
+                fmt::format("serial,id=radio,path={}/vehicle-{}", radio_links_, v.id), "-serial", "chardev:radio",
+                "-device", fmt::format("loader,file={},addr=0x080E0000,force-raw=on", provisioning), "-kernel",
+                firmware_image_},
+               qemu_log, {v.id});
+  std::string pty;
+  const auto deadline = clock_type::now() + std::chrono::seconds(10);
+  while ((pty = qemu_pty(qemu_log)).empty() && clock_type::now() < deadline && procs_.children().back().running) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    procs_.reap();
+  }
+  if (pty.empty()) {
+    throw std::runtime_error(fmt::format("QEMU of vehicle {} did not start; see {}:\n    | {}", v.id, qemu_log,
+                                         tail_of_file(qemu_log, 3)));
+  }
+  // Its airframe and sensors: the hardware-in-the-loop plant on that pty, truth on DDS.
+  std::vector<std::string> hil = {agent_bin_, "hil", "--serial", pty, "--id", std::to_string(v.id), "--domain",
+                                  std::to_string(domain_), "--start",
+                                  fmt::format("{},{},{}", v.start_m[0], v.start_m[1], v.start_m[2])};
+  if (!v.vehicle_file.empty()) hil.insert(hil.end(), {"--vehicle", v.vehicle_file});
+  procs_.spawn(hil, fmt::format("{}/hil-{}.log", log_dir_, v.id), {v.id});
+}
+
+void Launch::spawn_all() {
+  if (s_.xbee) spawn_radio();
   if (s_.one_process) {
     std::vector<const ScenarioVehicle*> all;
     for (const ScenarioVehicle& v : s_.vehicles) all.push_back(&v);
@@ -218,7 +314,11 @@ void Launch::spawn_all() {
     return;
   }
   for (const ScenarioVehicle& v : s_.vehicles) {
-    procs_.spawn(agent_argv({&v}), fmt::format("{}/agent-{}.log", log_dir_, v.id), {v.id});
+    if (v.qemu) {
+      spawn_mcu(v);
+    } else {
+      procs_.spawn(agent_argv({&v}), fmt::format("{}/agent-{}.log", log_dir_, v.id), {v.id});
+    }
   }
 }
 
@@ -312,6 +412,20 @@ int Launch::run() {
     events_.warn(fmt::format("{} vehicle processes on {} cores: if they cannot keep up, use "
                              "processes: one", s_.vehicles.size(), std::thread::hardware_concurrency()));
   }
+  if (!s_.qemu_ids().empty()) {
+    qemu_bin_ = on_path("qemu-system-arm");
+    if (qemu_bin_.empty()) {
+      spdlog::error("{}: firmware: qemu needs qemu-system-arm on PATH (Debian's qemu-system-arm; scripts/setup.sh "
+                    "installs it)", s_.source);
+      return 2;
+    }
+    firmware_image_ = s_.firmware_image.empty() ? default_firmware_image() : s_.firmware_image;
+    if (!std::filesystem::is_regular_file(firmware_image_, ec)) {
+      spdlog::error("{}: firmware: qemu needs the MCU image {}: not found (build it: SWARM_WERROR=ON cmake "
+                    "--preset mcu && cmake --build build-mcu, or give firmware_image:)", s_.source, firmware_image_);
+      return 2;
+    }
+  }
   record_file_ = !o_.record.empty() ? o_.record : s_.record;
   if (!record_file_.empty() && std::filesystem::exists(record_file_, ec)) {
     spdlog::error("{}: exists; the launch does not replace a recording (choose another record: file)", record_file_);
@@ -340,8 +454,13 @@ int Launch::run() {
   }
   events_.info(fmt::format("started {} vehicles in {} process(es) on domain {}{}; logs in {}",
                            s_.vehicles.size(), procs_.children().size(), domain_,
-                           s_.xbee ? fmt::format(", over emulated XBee radios ({} kbit/s, {} ms, loss {})",
-                                                 s_.radio.kbps, s_.radio.latency_ms, s_.radio.loss)
+                           s_.xbee ? fmt::format(", {} over emulated XBee radios ({} kbit/s, {} ms, loss {}){}",
+                                                 idl::format_ids(s_.xbee_ids()), s_.radio.kbps, s_.radio.latency_ms,
+                                                 s_.radio.loss,
+                                                 s_.qemu_ids().empty()
+                                                     ? ""
+                                                     : fmt::format(", {} the MCU image under QEMU",
+                                                                   idl::format_ids(s_.qemu_ids())))
                                    : "",
                            log_dir_));
   participant_ = std::make_unique<idl::Participant>(domain_, "swarm-gs launch");

@@ -37,6 +37,17 @@ std::string vehicle_file(const ConfigNode& n, const std::string& scenario_path) 
 
 std::string controller(const ConfigNode& n) { return n.choice("controller", "", {"", "mpc", "pid"}); }
 
+// A vehicle's link and firmware, from its own keys or the scenario's (`defaults`).
+void link_and_firmware(const ConfigNode& n, ScenarioVehicle& v, const ScenarioVehicle& defaults) {
+  v.qemu = n.has("firmware") ? n.choice("firmware", "sim", {"sim", "qemu"}) == "qemu" : defaults.qemu;
+  if (n.has("link")) {
+    v.xbee = n.choice("link", "dds", {"dds", "xbee"}) == "xbee";
+    if (v.qemu && !v.xbee) throw error_at(n, "link", "firmware: qemu flies on the radio: link: xbee");
+  } else {
+    v.xbee = defaults.xbee || v.qemu;
+  }
+}
+
 std::array<double, 3> start(const ConfigNode& n, const std::string& key,
                             const std::array<double, 3>& def) {
   const std::vector<double> v = n.numbers(key, {def[0], def[1], def[2]}, 3, 3, -1000.0, 1000.0);
@@ -47,6 +58,8 @@ std::array<double, 3> start(const ConfigNode& n, const std::string& key,
 std::vector<ScenarioVehicle> read_vehicles(const ConfigNode& root, const std::string& path) {
   const std::string default_file = vehicle_file(root, path);
   const std::string default_controller = controller(root);
+  ScenarioVehicle defaults;
+  link_and_firmware(root, defaults, ScenarioVehicle{});
   std::vector<ScenarioVehicle> out;
   if (root.has("vehicles") && root.has("grid")) {
     throw error_at(root, "grid", "give either vehicles (a list) or grid, not both");
@@ -65,6 +78,8 @@ std::vector<ScenarioVehicle> read_vehicles(const ConfigNode& root, const std::st
       v.start_m = {origin[0] + spacing * (k % columns), origin[1] + spacing * (k / columns), origin[2]};
       v.vehicle_file = default_file;
       v.controller = default_controller;
+      v.xbee = defaults.xbee;
+      v.qemu = defaults.qemu;
       out.push_back(v);
     }
     return out;
@@ -83,6 +98,7 @@ std::vector<ScenarioVehicle> read_vehicles(const ConfigNode& root, const std::st
     v.start_m = start(n, "start_m", {0, 0, 0});
     v.vehicle_file = n.has("vehicle") ? vehicle_file(n, path) : default_file;
     v.controller = n.has("controller") ? controller(n) : default_controller;
+    link_and_firmware(n, v, defaults);
     out.push_back(v);
   }
   for (std::size_t i = 0; i < out.size(); ++i) {
@@ -286,6 +302,22 @@ std::vector<std::uint16_t> Scenario::ids() const {
   return out;
 }
 
+std::vector<std::uint16_t> Scenario::xbee_ids() const {
+  std::vector<std::uint16_t> out;
+  for (const ScenarioVehicle& v : vehicles) {
+    if (v.xbee) out.push_back(v.id);
+  }
+  return out;
+}
+
+std::vector<std::uint16_t> Scenario::qemu_ids() const {
+  std::vector<std::uint16_t> out;
+  for (const ScenarioVehicle& v : vehicles) {
+    if (v.qemu) out.push_back(v.id);
+  }
+  return out;
+}
+
 Scenario load_scenario(const std::string& path) {
   const ConfigNode root = ConfigNode::load_file(path);
   Scenario s;
@@ -296,10 +328,11 @@ Scenario load_scenario(const std::string& path) {
   s.duration_s = root.number("duration_s", 0.0, 0.0, 1e6);
   s.one_process = root.choice("processes", "per-vehicle", {"per-vehicle", "one"}) == "one";
   s.discovery_timeout_s = root.number("discovery_timeout_s", 30.0, 1.0, 600.0);
-  s.xbee = root.choice("link", "dds", {"dds", "xbee"}) == "xbee";
+  s.vehicles = read_vehicles(root, path);
+  s.xbee = !s.xbee_ids().empty();
   if (root.has("radio")) {
     const ConfigNode r = root.child("radio");
-    if (!s.xbee) throw error_at(root, "radio", "a radio: section needs link: xbee");
+    if (!s.xbee) throw error_at(root, "radio", "a radio: section needs a vehicle with link: xbee");
     s.radio.latency_ms = r.number("latency_ms", s.radio.latency_ms, 0.0, 10000.0);
     s.radio.kbps = r.number("kbps", s.radio.kbps, 0.1, 1000.0);
     s.radio.loss = r.number("loss", s.radio.loss, 0.0, 0.9);
@@ -311,7 +344,13 @@ Scenario load_scenario(const std::string& path) {
     }
   }
   if (s.xbee && s.one_process) throw error_at(root, "processes", "link: xbee flies one vehicle per process (one radio each)");
-  s.vehicles = read_vehicles(root, path);
+  if (!s.qemu_ids().empty() && s.speed != 1.0) {
+    throw error_at(root, "speed", "firmware: qemu runs in real time: speed must be 1");
+  }
+  s.firmware_image = root.string("firmware_image", "");
+  if (!s.firmware_image.empty() && std::filesystem::path(s.firmware_image).is_relative()) {
+    s.firmware_image = (std::filesystem::path(path).parent_path() / s.firmware_image).string();
+  }
   std::sort(s.vehicles.begin(), s.vehicles.end(),
             [](const ScenarioVehicle& a, const ScenarioVehicle& b) { return a.id < b.id; });
   if (s.one_process) {

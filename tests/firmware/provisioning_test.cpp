@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 
 namespace swarm::fw {
@@ -14,6 +15,8 @@ Provisioning sample() {
   p.vehicle_id = 513;
   p.api_mode = XbeeApiMode::kUnescaped;
   for (int i = 0; i < kMacKeyBytes; ++i) p.key.bytes[i] = static_cast<std::uint8_t>(0xA0 + i);
+  p.start_m[0] = 1.5f;
+  p.start_m[1] = -2.0f;
   return p;
 }
 
@@ -25,6 +28,9 @@ TEST(Provisioning, WhatIsWrittenIsReadBack) {
   EXPECT_EQ(out.vehicle_id, 513);
   EXPECT_EQ(out.api_mode, XbeeApiMode::kUnescaped);
   EXPECT_EQ(std::memcmp(out.key.bytes, sample().key.bytes, kMacKeyBytes), 0);
+  EXPECT_EQ(out.start_m[0], 1.5f);
+  EXPECT_EQ(out.start_m[1], -2.0f);
+  EXPECT_EQ(out.start_m[2], 0.0f);
 }
 
 TEST(Provisioning, ErasedDamagedAndImpossibleRecordsAreRefused) {
@@ -48,6 +54,11 @@ TEST(Provisioning, ErasedDamagedAndImpossibleRecordsAreRefused) {
   none.vehicle_id = 0;
   EXPECT_EQ(encode(none, b, sizeof b), 0u);
   EXPECT_EQ(encode(sample(), b, sizeof b - 1), 0u);
+  Provisioning far = sample();
+  far.start_m[2] = std::nanf("");
+  EXPECT_EQ(encode(far, b, sizeof b), 0u);
+  far.start_m[2] = 70;
+  EXPECT_EQ(encode(far, b, sizeof b), 0u);
   EXPECT_STREQ(to_string(ProvisioningError::kErased), "not provisioned (erased)");
 }
 

@@ -27,10 +27,14 @@
 namespace swarm::bridge {
 
 struct BridgeOptions {
-  // The swarm clock of the vehicles' control steps: step k is epoch_ns + k * period. With no epoch
-  // it is estimated per vehicle (each counts from its own boot) from its first status (arrival time
-  // less the steps flown), and again when its count goes back (it restarted).
+  // The swarm clock of the vehicles' control steps: step k is epoch_ns + k * period. With no epoch,
+  // and for the vehicles of own_clock (hardware, or the MCU image under QEMU, which count from their
+  // own boot), it is estimated per vehicle from its statuses: the earliest of arrival time less
+  // the steps flown (the status went out on its step, so that is step 0 plus the fastest crossing
+  // of the link), less the link's one-way delay as its acks measure it; again from scratch when its
+  // count goes back (it restarted).
   std::optional<std::uint64_t> epoch_ns;
+  std::set<std::uint16_t> own_clock;
   double clock_rate = 1.0;           // swarm-clock seconds per wall second (a launch's speed)
   // Per command and chunk. The first wait covers a round trip of the link (2 x 150 ms) and some
   // queueing behind other vehicles' traffic; the waits stay short (1 s at most) and the attempts
@@ -121,6 +125,7 @@ class RadioBridge {
     std::optional<Clock::time_point> heard;
     std::uint32_t steps = 0;  // the latest full control-step count (status)
     std::optional<std::uint64_t> epoch_ns;  // swarm clock at its step 0
+    std::optional<std::uint64_t> earliest_ns;  // own clock: the earliest arrival less the steps flown
     double period_s = 0.0114;
     VehicleCounters counters;
     VehicleCounters counted_at_last_stats;

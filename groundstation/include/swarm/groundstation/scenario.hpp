@@ -19,6 +19,10 @@ struct ScenarioVehicle {
   std::array<double, 3> start_m{};  // ENU, on the ground (z = 0) unless it starts in the air
   std::string vehicle_file;          // absolute or relative to the working directory; empty: default
   std::string controller;            // "mpc", "pid" or empty (the vehicle file's)
+  bool xbee = false;                 // its only link is an XBee radio (link: xbee)
+  // firmware: qemu: the flight core runs in the MCU image under QEMU, with a hardware-in-the-loop
+  // plant (swarm-agent hil) and the radio (so xbee too); else a simulated vehicle (swarm-agent run).
+  bool qemu = false;
 };
 
 struct MissionStep {
@@ -52,7 +56,7 @@ struct SeparationSpec {
 const char* to_string(MissionStep::Action a);
 msg::CommandKind command_kind(MissionStep::Action a);  // not for kWait
 
-// link: xbee: the vehicles reach DDS only through an emulated XBee network (swarm-bridge radio-sim)
+// link: xbee: vehicles that reach DDS only through an emulated XBee network (swarm-bridge radio-sim)
 // and a bridge, as radio vehicles would.
 struct RadioSpec {
   double latency_ms = 150;
@@ -70,8 +74,9 @@ struct Scenario {
   double speed = 1.0;
   double duration_s = 0;  // simulated; 0: end with the mission (or on a signal when there is none)
   bool one_process = false;
-  bool xbee = false;  // link: xbee
+  bool xbee = false;  // a vehicle is on the radio: the launch starts the radio emulator and the bridge
   RadioSpec radio;
+  std::string firmware_image;  // firmware: qemu: the MCU image ("": the mcu build's swarm-fw.elf)
   double discovery_timeout_s = 30;  // wall clock
   std::vector<ScenarioVehicle> vehicles;  // sorted by id
   std::vector<MissionStep> mission;
@@ -80,6 +85,9 @@ struct Scenario {
                        // working directory
 
   std::vector<std::uint16_t> ids() const;
+  // The vehicles on the radio, and those of them flown by the MCU image.
+  std::vector<std::uint16_t> xbee_ids() const;
+  std::vector<std::uint16_t> qemu_ids() const;
 };
 
 // Throws idl::ConfigError naming file, line and key for anything wrong, including a vehicle file
