@@ -4,6 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <iterator>
+#include <map>
+#include <optional>
 
 #include "swarm/groundstation/geometry.hpp"
 #include "swarm/groundstation/cdr_decode.hpp"
@@ -12,6 +15,20 @@
 namespace swarm::gs {
 
 namespace {
+
+// The simulated truth at a telemetry stamp: the sample of that stamp (a simulated vehicle stamps
+// both from one step), else between the two samples around it when they are less than 0.1 s apart
+// (a hardware-in-the-loop plant samples on its own clock).
+std::optional<Point3> truth_at(const std::map<std::uint64_t, Point3>& truth, std::uint64_t stamp) {
+  const auto hi = truth.lower_bound(stamp);
+  if (hi != truth.end() && hi->first == stamp) return hi->second;
+  if (hi == truth.end() || hi == truth.begin()) return std::nullopt;
+  const auto lo = std::prev(hi);
+  const std::uint64_t gap = hi->first - lo->first;
+  if (gap > 100'000'000) return std::nullopt;
+  const double w = static_cast<double>(stamp - lo->first) / static_cast<double>(gap);
+  return lerp(lo->second, hi->second, w);
+}
 
 bool controlled(msg::FlightMode m) { return m == msg::MODE_HOLD || m == msg::MODE_TRACKING; }
 
@@ -104,29 +121,30 @@ FlightReport flight_report(idl::McapReader& reader, const std::function<void(std
       if (i > 0 && airborne(ts[i - 1].mode)) v.flight_s += static_cast<double>(t.stamp - ts[i - 1].stamp) * 1e-9;
       estimate_paths[id].push_back({rel(t.stamp), t.est});
       FlightSample fs{rel(t.stamp), t.est, t.ref, t.dist, false, {}};
-      if (const auto it = tr.find(t.stamp); it != tr.end()) {
+      const std::optional<Point3> truth_here = truth_at(tr, t.stamp);
+      if (truth_here) {
         fs.has_truth = true;
-        fs.truth = it->second;
+        fs.truth = *truth_here;
       }
       v.samples.push_back(fs);
       if (!controlled(t.mode)) continue;
       dev[0].push_back(t.est.x - t.ref.x);
       dev[1].push_back(t.est.y - t.ref.y);
       dev[2].push_back(t.est.z - t.ref.z);
-      if (const auto it = tr.find(t.stamp); it != tr.end()) {
-        tdev[0].push_back(it->second.x - t.ref.x);
-        tdev[1].push_back(it->second.y - t.ref.y);
-        tdev[2].push_back(it->second.z - t.ref.z);
+      if (truth_here) {
+        tdev[0].push_back(truth_here->x - t.ref.x);
+        tdev[1].push_back(truth_here->y - t.ref.y);
+        tdev[2].push_back(truth_here->z - t.ref.z);
       }
     }
     for (int a = 0; a < 3; ++a) v.tracking[a] = stats(dev[a]);
-    if (!tr.empty()) {
+    if (!tdev[0].empty()) {
       std::array<DeviationStats, 3> s;
       for (int a = 0; a < 3; ++a) s[static_cast<std::size_t>(a)] = stats(tdev[a]);
       v.true_tracking = s;
-      for (const auto& [stamp, p] : tr) {
-        if (stamp >= t0) truth_paths[id].push_back({rel(stamp), p});
-      }
+    }
+    for (const auto& [stamp, p] : tr) {
+      if (stamp >= t0) truth_paths[id].push_back({rel(stamp), p});
     }
     if (const auto l = links.find(id); l != links.end()) {
       v.link = l->second;

@@ -31,3 +31,5 @@ swarm_mcu_test(mcu_board mcu_board_test mcu_board_test.cpp 120 LIBS swarm_agent_
 swarm_mcu_test(mcu_hil mcu_hil_test mcu_hil_test.cpp 120 LIBS swarm_agent_lib DEPENDS swarm-agent)
 # The radio port: XBee API frames on USART2, decoded and answered on the MCU.
 swarm_mcu_test(mcu_radio_port mcu_radio_test mcu_radio_test.cpp 300 LIBS swarm_firmware)
+# The MCU vehicles in the swarm: configs/scenarios/mcu.yaml launched, formations watched on DDS.
+swarm_mcu_test(mcu_swarm mcu_swarm_test mcu_swarm_test.cpp 300 LIBS swarm_gs_lib DEPENDS swarm-gs swarm-agent swarm-bridge)

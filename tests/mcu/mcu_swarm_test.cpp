@@ -1,0 +1,133 @@
+// The flight core on the microcontroller flies in the swarm: configs/scenarios/mcu.yaml launched as
+// shipped (two MCU images under QEMU with their HIL plants and radios, two simulated radio vehicles,
+// two vehicles on DDS), watched from outside on DDS. After each formation has settled every vehicle
+// is within 5 cm of a slot of its own (its estimate, as the ground station sees it), the MCU
+// vehicles' simulated truth is near its slot too, and the launch ends with no failures.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <thread>
+#include <vector>
+
+#include "swarm/groundstation/formation.hpp"
+#include "swarm/groundstation/swarm_view.hpp"
+#include "system_test_support.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace swarm;
+using clock_type = std::chrono::steady_clock;
+
+// The slot each vehicle is within tol of (a different one each), or empty if some vehicle is not.
+std::map<std::uint16_t, std::size_t> on_slots(const gs::SwarmView& view, const std::vector<gs::Point3>& slots,
+                                              double tol) {
+  std::map<std::uint16_t, std::size_t> at;
+  std::set<std::size_t> used;
+  for (const auto& [id, v] : view.vehicles()) {
+    if (!v.telemetry) return {};
+    const msg::Vec3& p = v.telemetry->position_m();
+    for (std::size_t k = 0; k < slots.size(); ++k) {
+      if (!used.count(k) && gs::distance({p.x(), p.y(), p.z()}, slots[k]) <= tol) {
+        used.insert(k);
+        at[id] = k;
+        break;
+      }
+    }
+    if (!at.count(id)) return {};
+  }
+  return at.size() == slots.size() ? at : std::map<std::uint16_t, std::size_t>{};
+}
+
+TEST(McuSwarm, TwoMcuVehiclesFlyLineAndCircleWithRadioAndDdsVehicles) {
+  const fs::path image = fs::path(SWARM_MCU_BUILD_DIR) / "bin" / "swarm-fw.elf";
+  ASSERT_TRUE(fs::exists(image)) << image << " not built: cmake --preset mcu && cmake --build --preset mcu";
+  const int domain = test::test_domain(70);
+  const auto dir = fs::temp_directory_path() / ("mcu_swarm_test_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  // The shipped scenario, with the image of this build and its vehicle file found from here.
+  std::ifstream in(std::string(SWARM_SOURCE_DIR) + "/configs/scenarios/mcu.yaml");
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string scenario = (dir / "mcu.yaml").string();
+  std::ofstream(scenario) << "firmware_image: " << image.string() << "\n" << text.str();
+  idl::load_qos_profiles();
+  idl::Participant participant(domain, "mcu swarm test");
+  gs::SwarmView view(participant);
+  auto* truth_reader = participant.reader(participant.topic<msg::SimTruthPubSubType>(idl::kSimTruthTopic),
+                                          "telemetry_reader");
+  FILE* launch = ::popen((std::string(SWARM_BIN_DIR) + "/swarm-gs --domain " + std::to_string(domain) + " launch " +
+                          scenario + " --log-dir " + (dir / "logs").string() + " 2>&1")
+                             .c_str(),
+                         "r");
+  ASSERT_NE(launch, nullptr);
+  std::string out;
+  std::thread reader([&] {
+    char buf[4096];
+    while (std::size_t n = std::fread(buf, 1, sizeof buf, launch)) out.append(buf, n);
+  });
+  const auto slots = [](gs::FormationSpec::Shape shape, double spacing, double radius, double z, double heading) {
+    gs::FormationSpec f;
+    f.shape = shape;
+    f.spacing_m = spacing;
+    f.radius_m = radius;
+    f.centre_m = {2.5, 1.5, z};
+    f.heading_rad = heading * std::acos(-1.0) / 180;
+    return gs::formation_slots(f, 6);
+  };
+  const std::vector<std::vector<gs::Point3>> targets = {slots(gs::FormationSpec::Shape::kLine, 1.0, 0, 1.0, 90),
+                                                        slots(gs::FormationSpec::Shape::kCircle, 1.0, 2.0, 1.2, 0)};
+  std::size_t reached = 0;
+  std::map<std::uint16_t, gs::Point3> truth;
+  std::vector<std::map<std::uint16_t, double>> truth_error(targets.size());  // MCU vehicles, at settling
+  const auto end = clock_type::now() + std::chrono::seconds(150);
+  while (clock_type::now() < end) {
+    view.poll();
+    msg::SimTruth s;
+    while (idl::take_next(truth_reader, s)) truth[s.vehicle_id()] = {s.position_m().x(), s.position_m().y(), s.position_m().z()};
+    if (reached < targets.size() && view.vehicles().size() == 6) {
+      const auto at = on_slots(view, targets[reached], 0.05);
+      if (!at.empty()) {
+        for (std::uint16_t id : {std::uint16_t{1}, std::uint16_t{2}}) {
+          if (truth.count(id)) truth_error[reached][id] = gs::distance(truth[id], targets[reached][at.at(id)]);
+        }
+        ++reached;
+      }
+    }
+    if (out.find("stopping:") != std::string::npos) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const int status = ::pclose(launch);
+  reader.join();
+  EXPECT_EQ(WEXITSTATUS(status), 0) << out;
+  EXPECT_NE(out.find("no failures"), std::string::npos) << out;
+  EXPECT_NE(out.find("1-2 the MCU image under QEMU"), std::string::npos) << out;
+  ASSERT_EQ(reached, targets.size()) << "settled on " << reached << " of 2 formations\n" << out;
+  // The simulated truth of the MCU vehicles: their estimates are dead-reckoned from optical flow,
+  // so they drift from the truth as the thesis' did; what the estimate says within 5 cm must not
+  // be far off in truth.
+  for (std::size_t k = 0; k < targets.size(); ++k) {
+    for (std::uint16_t id : {std::uint16_t{1}, std::uint16_t{2}}) {
+      ASSERT_TRUE(truth_error[k].count(id)) << "no truth of vehicle " << id;
+      std::printf("formation %zu: vehicle %u truth %.3f m from its slot\n", k, id, truth_error[k][id]);
+      EXPECT_LT(truth_error[k][id], 0.10) << "formation " << k << ", vehicle " << id;
+    }
+  }
+  // The images under QEMU stopped cleanly with the rest.
+  for (int id : {1, 2}) {
+    std::ifstream q(dir / "logs" / ("qemu-" + std::to_string(id) + ".log"));
+    std::stringstream t;
+    t << q.rdbuf();
+    EXPECT_NE(t.str().find("/dev/pts/"), std::string::npos) << t.str();
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
