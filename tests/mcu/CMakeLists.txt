@@ -28,7 +28,7 @@ swarm_mcu_test(mcu_core mcu_core_test mcu_core_test.cpp 600 LIBS swarm_agent_lib
 # The board support: clocks, watchdog, pulse output, the crash record across a reset.
 swarm_mcu_test(mcu_board mcu_board_test mcu_board_test.cpp 120 LIBS swarm_agent_lib)
 # Hardware in the loop: swarm-fw under QEMU on a pty, swarm-agent hil on the other end, real time.
-swarm_mcu_test(mcu_hil mcu_hil_test mcu_hil_test.cpp 120 LIBS swarm_agent_lib DEPENDS swarm-agent)
+swarm_mcu_test(mcu_hil mcu_hil_test mcu_hil_test.cpp 180 LIBS swarm_agent_lib swarm_dds DEPENDS swarm-agent swarm-bridge)
 # The radio port: XBee API frames on USART2, decoded and answered on the MCU.
 swarm_mcu_test(mcu_radio_port mcu_radio_test mcu_radio_test.cpp 300 LIBS swarm_firmware)
 # The MCU vehicles in the swarm: configs/scenarios/mcu.yaml launched, formations watched on DDS.

@@ -16,6 +16,8 @@
 
 #include "swarm/agent/vehicle_config.hpp"
 #include "swarm/firmware/ppm.hpp"
+#include "swarm/firmware/vehicle_report.hpp"
+#include "swarm/idl/dds.hpp"
 #include "system_test_support.hpp"
 
 namespace {
@@ -90,6 +92,93 @@ TEST(McuHil, TheImageAnswersThePlantAtTheControlRateThroughCorruptFramesAndAStal
   EXPECT_EQ(r["image_mode"], static_cast<int>(fw::FlightMode::kDisarmed));
   EXPECT_FALSE(r["image_armed"].get<bool>());
   EXPECT_EQ(r["truth_m"][2], 0.0);
+}
+
+// The same faults with the radio on: the image provisioned as vehicle 1 on an emulated XBee link
+// to the bridge, its status on DDS. Corrupted flow frames show as kHealthSensorMalformed while they
+// come, the stalled port as kHealthSensorStale while it lasts, and the status keeps coming through
+// both (its control steps go on), the bits clearing once the sensor is back.
+TEST(McuHil, TheRadioStatusReportsMalformedFramesAndAStalledSensorPortAndFliesOn) {
+  const fs::path image = fs::path(SWARM_MCU_BUILD_DIR) / "bin" / "swarm-fw.elf";
+  ASSERT_TRUE(fs::exists(image)) << image << " not built";
+  const fs::path dir = fs::temp_directory_path() / ("mcu_hil_radio_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string bin = SWARM_BIN_DIR;
+  const int domain = test::test_domain(69);
+  ASSERT_EQ(test::run_command(bin + "/swarm-agent provision --id 1 --out " + (dir / "prov.bin").string()).status, 0);
+  const pid_t sim = test::spawn_logged({bin + "/swarm-bridge", "radio-sim", "--vehicles", "1", "--links",
+                                        (dir / "radio").string()},
+                                       (dir / "radio-sim.log").string());
+  for (int i = 0; i < 250 && !fs::exists(dir / "radio" / "vehicle-1"); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  const pid_t bridge = test::spawn_logged({bin + "/swarm-bridge", "--port", (dir / "radio" / "coordinator").string(),
+                                           "--domain", std::to_string(domain), "--own-clock", "1"},
+                                          (dir / "bridge.log").string());
+  const std::string log = (dir / "qemu.log").string();
+  const pid_t qemu = test::spawn_logged(
+      {"/usr/bin/qemu-system-arm", "-M", "netduinoplus2", "-nographic", "-monitor", "none", "-serial", "pty",
+       "-chardev", "serial,id=radio,path=" + (dir / "radio" / "vehicle-1").string(), "-serial", "chardev:radio",
+       "-device", "loader,file=" + (dir / "prov.bin").string() + ",addr=0x080E0000,force-raw=on", "-kernel",
+       image.string()},
+      log);
+  const std::string pty = wait_for_pty(log, 10);
+  ASSERT_FALSE(pty.empty()) << "QEMU named no pty";
+
+  idl::load_qos_profiles();
+  idl::Participant participant(domain, "mcu hil radio test");
+  auto* status_reader = participant.reader(participant.topic<msg::StatusPubSubType>(idl::kStatusTopic), "status_reader");
+  // hil's clock: corruption from 3 s to 6 s (1 frame in 5), the port silent from 8 s to 10 s.
+  const auto started = std::chrono::steady_clock::now();
+  const pid_t hil = test::spawn_logged({bin + "/swarm-agent", "hil", "--serial", pty, "--duration", "13", "--json",
+                                        "--domain", std::to_string(domain), "--corrupt-every", "5", "--corrupt-from",
+                                        "3", "--corrupt-until", "6", "--stall-at", "8", "--stall-for", "2"},
+                                       (dir / "hil.log").string());
+  struct Seen {
+    double t_s;
+    std::uint32_t health;
+    std::uint64_t steps;
+  };
+  std::vector<Seen> seen;
+  while (std::chrono::steady_clock::now() - started < std::chrono::seconds(13)) {
+    msg::Status st;
+    while (idl::take_next(status_reader, st)) {
+      if (st.vehicle_id() != 1) continue;
+      seen.push_back({std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(), st.health(),
+                      st.control_steps()});
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  test::stop_process(hil);
+  test::stop_process(qemu);
+  test::stop_process(bridge);
+  test::stop_process(sim);
+  ASSERT_FALSE(seen.empty()) << "no status of vehicle 1 on DDS";
+  // The bridge publishes a heard status again every second; the image's own go out on news.
+  const auto any = [&](double from, double to, std::uint32_t bit) {
+    for (const Seen& s : seen) {
+      if (s.t_s >= from && s.t_s < to && (s.health & bit) != 0) return true;
+    }
+    return false;
+  };
+  // (Before hil sends its first frame the sensor is stale, rightly; from then on it is not.)
+  EXPECT_FALSE(any(1.5, 2.5, fw::kHealthSensorMalformed | fw::kHealthSensorStale));
+  EXPECT_TRUE(any(3, 7, fw::kHealthSensorMalformed));
+  EXPECT_FALSE(any(1.5, 7.5, fw::kHealthSensorStale));
+  EXPECT_TRUE(any(8, 11, fw::kHealthSensorStale));
+  EXPECT_FALSE(any(12, 13, fw::kHealthSensorMalformed | fw::kHealthSensorStale));
+  EXPECT_FALSE(any(0, 13, fw::kHealthRebootedAfterFault));
+  // It flew on throughout: the status that said the port was stale came from a later control step
+  // than every status before the stall, and its steps kept counting at the control rate.
+  std::uint64_t before_stall = 0, during_stall = 0;
+  for (const Seen& s : seen) {
+    if (s.t_s < 8) before_stall = std::max(before_stall, s.steps);
+    if (s.t_s >= 8 && s.t_s < 11 && (s.health & fw::kHealthSensorStale) != 0) during_stall = std::max(during_stall, s.steps);
+  }
+  EXPECT_GT(during_stall, before_stall);
+  EXPECT_GE(static_cast<double>(during_stall), 0.8 * kControlHz * 8);
+  fs::remove_all(dir);
 }
 
 }  // namespace
