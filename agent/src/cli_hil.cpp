@@ -72,6 +72,8 @@ nlohmann::json report(const HilPlant& hil, double elapsed_s) {
         {"driver_errors", s.errors_count[1]},
         {"flow_rejected", s.errors_count[2]},
         {"crash_kind", s.errors_count[3]}}},
+      // The image's painted stack never written (MEMINFO; null before the first).
+      {"stack_untouched_bytes", c.meminfo > 0 ? nlohmann::json(hil.meminfo().freemem32) : nlohmann::json()},
       {"from_image",
        {{"messages", d.messages}, {"bad_crc", d.bad_crc}, {"skipped_bytes", d.skipped_bytes}}},
       {"truth_m", {t.position_m[0], t.position_m[1], t.position_m[2]}},

@@ -41,6 +41,8 @@ void HilPlant::receive(const std::uint8_t* data, std::size_t n) {
       ++counters_.heartbeats;
     } else if (fw::mavlink_read(m, sys_status_)) {
       ++counters_.sys_status;
+    } else if (fw::mavlink_read(m, meminfo_)) {
+      ++counters_.meminfo;
     }
   }
 }

@@ -3,7 +3,8 @@
 // velocity, and the sonar's distance), and drives the stabilisation board with four pulses on TIM3.
 // Over the same USART it reports what a hardware-in-the-loop plant (swarm-agent hil) needs and a
 // bench would watch: SERVO_OUTPUT_RAW with the pulse widths every control step, HEARTBEAT (the
-// flight mode) and SYS_STATUS (load, malformed frames, missed control steps) every second. It
+// flight mode), SYS_STATUS (load, malformed frames, missed control steps) and MEMINFO (the stack
+// never used) every second. It
 // sleeps (WFI) between control steps; the independent watchdog resets it if a step never ends.
 //
 // The XBee radio is on USART2: commands, plans and telemetry through fw::RadioVehicle, the code
@@ -153,6 +154,16 @@ struct Reporter {
     fw::mavlink_payload(m, payload);
     send(fw::kMavlinkHeartbeat, payload);
   }
+  // The painted stack never written since boot: what the deepest path (a control step, a plan's
+  // check, an interrupt on top) has left of it.
+  void meminfo() {
+    fw::MavlinkMeminfo m;
+    m.freemem32 = mcu::stack_untouched();
+    m.freemem = static_cast<std::uint16_t>(m.freemem32 > 0xFFFF ? 0xFFFF : m.freemem32);
+    std::uint8_t payload[fw::kMavlinkMaxPayload] = {};
+    fw::mavlink_payload(m, payload);
+    send(fw::kMavlinkMeminfo, payload);
+  }
   void status(std::uint16_t load_permille, const SensorPort& port, std::uint32_t missed_steps) {
     fw::MavlinkSysStatus m;
     m.load = load_permille;
@@ -263,6 +274,7 @@ extern "C" int app_main() {
     if (++steps % steps_per_second == 0) {
       report.heartbeat(out.mode);
       report.status(static_cast<std::uint16_t>(busiest), port, missed);
+      report.meminfo();
       malformed_at_status = port.decoder.counters().malformed();
       busiest = 0;
     }

@@ -12,6 +12,7 @@ constexpr MavlinkMessageInfo kMessages[] = {
     {kMavlinkSysStatus, 124, 31, 43},
     {kMavlinkServoOutputRaw, 222, 21, 37},
     {kMavlinkOpticalFlow, 175, 26, 34},
+    {kMavlinkMeminfo, 208, 4, 8},
 };
 
 // Bytes of the frame that starts at buf[0] once its header is in; 0 while it is not.
@@ -241,6 +242,20 @@ void mavlink_payload(const MavlinkSysStatus& in, std::uint8_t* p) {
   le::put_u16(p + 20, in.errors_comm);
   for (int i = 0; i < 4; ++i) le::put_u16(p + 22 + 2 * i, in.errors_count[i]);
   p[30] = static_cast<std::uint8_t>(in.battery_remaining);
+}
+
+bool mavlink_read(const MavlinkMessage& m, MavlinkMeminfo& out) {
+  if (m.id != kMavlinkMeminfo) return false;
+  out.brkval = le::u16(m.payload);
+  out.freemem = le::u16(m.payload + 2);
+  out.freemem32 = le::u32(m.payload + 4);
+  return true;
+}
+
+void mavlink_payload(const MavlinkMeminfo& in, std::uint8_t* p) {
+  le::put_u16(p, in.brkval);
+  le::put_u16(p + 2, in.freemem);
+  le::put_u32(p + 4, in.freemem32);
 }
 
 bool mavlink_read(const MavlinkMessage& m, MavlinkServoOutputRaw& out) {

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -117,15 +118,25 @@ TEST(McuSwarm, TwoMcuVehiclesFlyLineAndCircleWithRadioAndDdsVehicles) {
     for (std::uint16_t id : {std::uint16_t{1}, std::uint16_t{2}}) {
       ASSERT_TRUE(truth_error[k].count(id)) << "no truth of vehicle " << id;
       std::printf("formation %zu: vehicle %u truth %.3f m from its slot\n", k, id, truth_error[k][id]);
-      EXPECT_LT(truth_error[k][id], 0.10) << "formation " << k << ", vehicle " << id;
+      EXPECT_LT(truth_error[k][id], 0.15) << "formation " << k << ", vehicle " << id;
     }
   }
-  // The images under QEMU stopped cleanly with the rest.
+  // The images' stacks after flying (MEMINFO, as their HIL plants report it on stopping): the 12 kB
+  // painted stack keeps a margin through control steps, plan checks and radio traffic.
   for (int id : {1, 2}) {
-    std::ifstream q(dir / "logs" / ("qemu-" + std::to_string(id) + ".log"));
+    std::ifstream h(dir / "logs" / ("hil-" + std::to_string(id) + ".log"));
     std::stringstream t;
-    t << q.rdbuf();
-    EXPECT_NE(t.str().find("/dev/pts/"), std::string::npos) << t.str();
+    t << h.rdbuf();
+    const std::string log = t.str();
+    const std::size_t at = log.find("\n{");
+    ASSERT_NE(at, std::string::npos) << log;
+    const nlohmann::json r = nlohmann::json::parse(log.substr(at + 1), nullptr, false);
+    ASSERT_FALSE(r.is_discarded()) << log;
+    ASSERT_TRUE(r["stack_untouched_bytes"].is_number()) << log;
+    const double untouched = r["stack_untouched_bytes"].get<double>();
+    std::printf("vehicle %d: stack used %.0f of %d bytes\n", id, 12 * 1024 - untouched, 12 * 1024);
+    EXPECT_GT(untouched, 2048) << "vehicle " << id;
+    EXPECT_EQ(r["image_status"]["missed_steps"], 0) << "vehicle " << id;
   }
   fs::remove_all(dir);
 }

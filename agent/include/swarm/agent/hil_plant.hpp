@@ -34,6 +34,7 @@ struct HilCounters {
   std::uint64_t servo_during_stall = 0;  // the image kept answering while its port was silent
   std::uint64_t heartbeats = 0;
   std::uint64_t sys_status = 0;
+  std::uint64_t meminfo = 0;
 };
 
 class HilPlant {
@@ -50,6 +51,7 @@ class HilPlant {
   const fw::PpmPulses& pulses() const { return pulses_; }
   const fw::MavlinkHeartbeat& heartbeat() const { return heartbeat_; }
   const fw::MavlinkSysStatus& sys_status() const { return sys_status_; }
+  const fw::MavlinkMeminfo& meminfo() const { return meminfo_; }
   const HilCounters& counters() const { return counters_; }
   const fw::MavlinkDecoderCounters& decoder_counters() const { return decoder_.counters(); }
 
@@ -64,6 +66,7 @@ class HilPlant {
   fw::PpmPulses pulses_;
   fw::MavlinkHeartbeat heartbeat_;
   fw::MavlinkSysStatus sys_status_;
+  fw::MavlinkMeminfo meminfo_;
   HilCounters counters_;
   float ground_distance_m_ = -1;  // the sonar's latest reading (-1: none yet)
   std::uint8_t sequence_ = 0;

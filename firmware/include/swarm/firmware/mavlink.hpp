@@ -44,6 +44,7 @@ inline constexpr std::uint32_t kMavlinkHeartbeat = 0;
 inline constexpr std::uint32_t kMavlinkSysStatus = 1;
 inline constexpr std::uint32_t kMavlinkServoOutputRaw = 36;
 inline constexpr std::uint32_t kMavlinkOpticalFlow = 100;
+inline constexpr std::uint32_t kMavlinkMeminfo = 152;  // ardupilotmega dialect
 
 // One checked message, its payload zero-filled to the message's full length.
 struct MavlinkMessage {
@@ -144,6 +145,14 @@ struct MavlinkSysStatus {  // #1 (the v1 fields; the v2 extensions are sent as z
 };
 bool mavlink_read(const MavlinkMessage& m, MavlinkSysStatus& out);
 void mavlink_payload(const MavlinkSysStatus& in, std::uint8_t* payload);  // 31 bytes (43 in v2)
+
+struct MavlinkMeminfo {  // #152 (ardupilotmega): the flight image's free memory
+  std::uint16_t brkval = 0;      // heap top (the image has no heap: 0)
+  std::uint16_t freemem = 0;     // [bytes] free memory, saturating (freemem32 holds it whole)
+  std::uint32_t freemem32 = 0;   // [bytes] (v2 extension; the image: its painted stack never written)
+};
+bool mavlink_read(const MavlinkMessage& m, MavlinkMeminfo& out);
+void mavlink_payload(const MavlinkMeminfo& in, std::uint8_t* payload);  // 4 bytes (8 in v2)
 
 struct MavlinkServoOutputRaw {  // #36
   std::uint32_t time_usec = 0;
