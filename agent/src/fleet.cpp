@@ -21,9 +21,14 @@ msg::Vec3 vec(fw::Real x, fw::Real y, fw::Real z) {
 
 msg::FlightMode to_msg(fw::FlightMode m) { return static_cast<msg::FlightMode>(m); }
 
-static_assert(fw::kHealthQpNotConverged == msg::kHealthQpNotConverged && fw::kHealthQpRefused == msg::kHealthQpRefused &&
-              fw::kHealthDuplicateId == msg::kHealthDuplicateId,
-              "the core's health bits are the IDL's");
+static_assert(fw::kHealthEstimatorDegraded == msg::kHealthEstimatorDegraded &&
+                  fw::kHealthQpNotConverged == msg::kHealthQpNotConverged &&
+                  fw::kHealthDuplicateId == msg::kHealthDuplicateId &&
+                  fw::kHealthLinkDegraded == msg::kHealthLinkDegraded && fw::kHealthQpRefused == msg::kHealthQpRefused &&
+                  fw::kHealthSensorStale == msg::kHealthSensorStale &&
+                  fw::kHealthSensorMalformed == msg::kHealthSensorMalformed &&
+                  fw::kHealthRebootedAfterFault == msg::kHealthRebootedAfterFault,
+              "the core's health bits are the IDL's (the bridge copies a radio vehicle's as they are)");
 
 }  // namespace
 

@@ -9,9 +9,7 @@ Text& Text::add(const char* s) {
   return *this;
 }
 
-Text& Text::add(std::int32_t v) {
-  std::uint32_t u = v < 0 ? 0u - static_cast<std::uint32_t>(v) : static_cast<std::uint32_t>(v);
-  if (v < 0) put('-');
+void Text::put_digits(std::uint32_t u) {
   char digits[10];
   int d = 0;
   do {
@@ -19,6 +17,11 @@ Text& Text::add(std::int32_t v) {
     u /= 10;
   } while (u > 0);
   while (d > 0) put(digits[--d]);
+}
+
+Text& Text::add(std::int32_t v) {
+  if (v < 0) put('-');
+  put_digits(v < 0 ? 0u - static_cast<std::uint32_t>(v) : static_cast<std::uint32_t>(v));
   return *this;
 }
 
@@ -37,14 +40,7 @@ Text& Text::add(Real v, int decimals) {
     frac -= scale;
   }
   if (v < 0 && (whole != 0 || frac != 0)) put('-');
-  std::uint32_t w = whole;
-  char digits[10];
-  int d = 0;
-  do {
-    digits[d++] = static_cast<char>('0' + w % 10);
-    w /= 10;
-  } while (w > 0);
-  while (d > 0) put(digits[--d]);
+  put_digits(whole);
   if (decimals > 0) {
     put('.');
     for (std::uint32_t s = scale / 10; s > 0; s /= 10) {

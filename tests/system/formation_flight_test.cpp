@@ -80,16 +80,9 @@ TEST(Formation, SixVehiclesLineCircleGridKeepSeparationAndStartTogether) {
   gs::SwarmView view(participant);
   auto* truth_reader = participant.reader(participant.topic<msg::SimTruthPubSubType>(idl::kSimTruthTopic),
                                           "telemetry_reader");
-  FILE* launch = ::popen((std::string(SWARM_BIN_DIR) + "/swarm-gs --domain " + std::to_string(domain) +
-                          " launch " + scenario + " --log-dir " + (dir / "logs").string() + " 2>&1")
-                             .c_str(),
-                         "r");
-  ASSERT_NE(launch, nullptr);
-  std::string out;
-  std::thread reader([&] {
-    char buf[4096];
-    while (std::size_t n = std::fread(buf, 1, sizeof buf, launch)) out.append(buf, n);
-  });
+  test::BackgroundCommand launch(std::string(SWARM_BIN_DIR) + "/swarm-gs --domain " + std::to_string(domain) +
+                                 " launch " + scenario + " --log-dir " + (dir / "logs").string());
+  ASSERT_TRUE(launch.started());
 
   std::map<std::uint16_t, Truth> truth;
   std::map<std::uint16_t, std::set<std::uint64_t>> starts;  // plan start stamps seen per vehicle
@@ -118,12 +111,12 @@ TEST(Formation, SixVehiclesLineCircleGridKeepSeparationAndStartTogether) {
       if (v.status && v.status->trajectory_started_ns()) starts[id].insert(v.status->trajectory_started_ns());
     }
     if (reached < targets.size() && view.vehicles().size() == 6 && on_slots(view, targets[reached], 0.05)) ++reached;
-    if (out.find("stopping:") != std::string::npos) break;
+    if (launch.out().find("stopping:") != std::string::npos) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  const int status = ::pclose(launch);
-  reader.join();
-  EXPECT_EQ(WEXITSTATUS(status), 0) << out;
+  const int status = launch.finish();
+  const std::string out = launch.out();
+  EXPECT_EQ(status, 0) << out;
   EXPECT_EQ(reached, targets.size()) << "settled on " << reached << " of 3 formations\n" << out;
 
   // Separation over the whole flight, from the simulated truth.

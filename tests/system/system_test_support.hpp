@@ -13,7 +13,9 @@
 #include <cstdio>
 #include <fstream>
 #include <iterator>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 extern "C" char** environ;
@@ -50,6 +52,46 @@ inline void stop_process(pid_t pid) {
 // outgoing socket may already hold one of them. Domains 1-30 are left to the benches and
 // tests/idl/participant_test.cpp.
 inline int test_domain(int slot) { return 100 - slot; }
+
+// A shell command line running in the background while a test watches the swarm, what it prints
+// collected as it comes; finish() waits for it and gives its exit status (-1 if it did not start
+// or did not exit normally).
+class BackgroundCommand {
+ public:
+  explicit BackgroundCommand(const std::string& command) : pipe_(::popen((command + " 2>&1").c_str(), "r")) {
+    if (pipe_ == nullptr) return;
+    reader_ = std::thread([this] {
+      char buf[4096];
+      while (std::size_t n = std::fread(buf, 1, sizeof buf, pipe_)) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        out_.append(buf, n);
+      }
+    });
+  }
+  BackgroundCommand(const BackgroundCommand&) = delete;
+  BackgroundCommand& operator=(const BackgroundCommand&) = delete;
+  ~BackgroundCommand() { finish(); }
+  bool started() const { return pipe_ != nullptr; }
+  std::string out() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return out_;
+  }
+  int finish() {
+    if (pipe_ == nullptr) return status_;
+    const int s = ::pclose(pipe_);
+    pipe_ = nullptr;
+    if (reader_.joinable()) reader_.join();
+    status_ = WIFEXITED(s) ? WEXITSTATUS(s) : -1;
+    return status_;
+  }
+
+ private:
+  FILE* pipe_;
+  std::thread reader_;
+  mutable std::mutex mutex_;
+  std::string out_;
+  int status_ = -1;
+};
 
 struct CommandResult {
   int status;  // exit status, -1 if it did not exit normally

@@ -40,6 +40,7 @@ class Text {
       buf_[n_] = '\0';
     }
   }
+  void put_digits(std::uint32_t u);
   char buf_[kCapacity + 1] = {};
   std::size_t n_ = 0;
 };
