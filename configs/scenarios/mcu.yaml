@@ -1,7 +1,7 @@
 # mcu: the flight core on the microcontroller flies in the swarm. Vehicles 1 and 2 are the MCU
 # image (build-mcu/bin/swarm-fw.elf) under QEMU, each with its hardware-in-the-loop plant and an
 # XBee radio; 3 and 4 are simulated radio vehicles; 5 and 6 simulated vehicles on DDS. Together they
-# take off, fly a line and a circle, and land.
+# take off, fly a line and a circle, move as a group (goto: a trajectory for each), and land.
 #   swarm-gs launch configs/scenarios/mcu.yaml
 # Keys as documented in three.yaml; every key not written here takes the default given there.
 # firmware: qemu (per vehicle, or for every vehicle at the top) runs the image in real time, so
@@ -29,5 +29,6 @@ mission:
   - {do: wait, seconds: 3}
   - {do: formation, shape: circle, radius_m: 2.0, centre_m: [2.5, 1.5, 1.2]}
   - {do: wait, seconds: 3}
+  - {do: goto, position_m: [2.5, 2.0, 1.2]}
   - {do: land}
   - {do: disarm}

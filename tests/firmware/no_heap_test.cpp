@@ -1,6 +1,6 @@
 // The flight core never allocates: malloc and operator new are replaced for this binary and count
 // every call made while counting is switched on, around building the tables, initialising a core
-// and every control step of a closed-loop flight.
+// and every control step of a closed-loop flight, and around the radio vehicle's work.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -11,7 +11,10 @@
 #include "swarm/agent/experiment.hpp"
 #include "swarm/agent/plant.hpp"
 #include "swarm/agent/sensors.hpp"
+#include "swarm/agent/sim_vehicle.hpp"
 #include "swarm/agent/trajectory.hpp"
+#include "swarm/agent/vehicle_config.hpp"
+#include "swarm/firmware/radio_vehicle.hpp"
 
 extern "C" void* __libc_malloc(std::size_t);
 extern "C" void* __libc_calloc(std::size_t, std::size_t);
@@ -124,4 +127,80 @@ TEST(NoHeap, FullControlStepAllocatesNothing) {
       EXPECT_GE(qp_iterations, 3 * 3000);
     }
   }
+}
+
+// The radio vehicle of the MCU image: packets received (a command, a plan in two chunks, its start),
+// the plan stored, checked and flown, telemetry and status sent, all without an allocation.
+TEST(NoHeap, TheRadioVehicleAllocatesNothing) {
+  agent::VehicleConfig vehicle =
+      agent::load_vehicle(std::string(SWARM_SOURCE_DIR) + "/configs/vehicles/tricopter-2015.yaml");
+  auto tables = std::make_unique<fw::CoreTables>();
+  ASSERT_EQ(tables->build(vehicle.core), fw::MpcBuildError::kNone);
+  agent::SimVehicle sim(vehicle, *tables, {0, 0, 1}, fw::FlightMode::kHold, 3);
+  std::vector<fw::PlanBlock> blocks(fw::kMcuPlanBlocks);
+  auto radio = std::make_unique<fw::RadioVehicle>();
+  fw::MacKey key;
+  key.bytes[0] = 7;
+  std::size_t sent = 0;
+  const fw::RadioSender sender{[](void* n, const std::uint8_t*, std::size_t len) { *static_cast<std::size_t*>(n) += len; },
+                               &sent};
+  radio->init(&vehicle.core, &sim.core(), blocks.data(), static_cast<std::uint16_t>(blocks.size()), key, 1,
+              "tricopter-2015", sender, 0);
+  // The packets, made before counting.
+  std::vector<std::vector<std::uint8_t>> packets;
+  std::uint32_t sequence = 0;
+  const auto seal = [&](fw::RadioPacketType type, const std::uint8_t* body, std::size_t n) {
+    std::vector<std::uint8_t> rf(fw::kMaxRfPayloadBytes);
+    const std::uint32_t seq = ++sequence;
+    const std::size_t rn = fw::encode_reliable(type, {1, 9, seq, {}}, body, n, rf.data(), rf.size());
+    const fw::MacSpan span = fw::mac_span(rf.data(), rn);
+    fw::write_tag(rf.data(), rn, fw::compute_tag(key, fw::MacDomain::kCommand, 1, 9, seq, span.data, span.length));
+    rf.resize(rn);
+    packets.push_back(rf);
+  };
+  std::uint8_t body[fw::kMaxReliableBodyBytes];
+  fw::CommandBody hold;
+  hold.kind = fw::RadioCommandKind::kHold;
+  seal(fw::RadioPacketType::kCommand, body, fw::encode_body(hold, body, sizeof body));
+  for (std::uint16_t c = 0; c < 3; ++c) {
+    fw::TrajectoryChunkBody chunk;
+    chunk.plan_handle = 42;
+    chunk.chunk_index = c == 2 ? 0 : c;  // the third: the start, no points
+    chunk.chunk_count = 2;
+    chunk.start_step = c == 2 ? 100 : 0;
+    chunk.point_count = c == 2 ? 0 : 5;
+    for (int i = 0; i < chunk.point_count; ++i) {
+      chunk.points[i].t_s = static_cast<float>(5 * c + i);
+      chunk.points[i].position_m[0] = 0.05f * static_cast<float>(5 * c + i);
+      chunk.points[i].position_m[2] = 1;
+    }
+    const std::size_t n = fw::encode_body(chunk, body, sizeof body);
+    ASSERT_GT(n, 0u);
+    seal(fw::RadioPacketType::kTrajectoryChunk, body, n);
+  }
+  fw::ReferenceWindow idle;
+  const fw::Real here[3] = {0, 0, 1};
+  idle.fill_constant(here);
+  long allocations = 0;
+  for (std::uint32_t k = 0; k < 1500; ++k) {
+    const fw::ReferenceWindow* w = nullptr;
+    {
+      Counting c;
+      if (k < packets.size()) radio->receive(packets[k].data(), packets[k].size(), k, k * 11);
+      w = &radio->before_step(k, idle);
+      allocations += c.count();
+    }
+    sim.step(*w, agent::Environment{});
+    {
+      Counting c;
+      radio->after_step(k, k * 11);
+      allocations += c.count();
+    }
+  }
+  EXPECT_EQ(allocations, 0);
+  // It did the work: the plan began at step 100 and was flown to its end, and packets went out.
+  EXPECT_EQ(radio->follower().started_step(), 100);
+  EXPECT_TRUE(radio->follower().completed());
+  EXPECT_GT(sim.core().filter(0).state()[fw::kPos], 0.4f);
+  EXPECT_GT(sent, 0u);
 }
