@@ -114,7 +114,8 @@ int PlanStore::allocate(const PlanKey& key, std::uint16_t chunk_count) {
     if (free_slot >= 0 && free_blocks() >= chunk_count) {
       if (!place(chunk_count, first)) {
         compact();
-        place(chunk_count, first);  // holds: free_blocks() is enough once they are together
+        // Holds once the free blocks are together (free_blocks() is enough); never overlap a plan.
+        if (!place(chunk_count, first)) return -1;
       }
       Slot& s = slots_[free_slot];
       s = Slot{};
