@@ -4,6 +4,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <functional>
 #include <string>
 
@@ -27,6 +28,20 @@ Command add_provision(CLI::App& app);
 // file alone when it already holds the text (the build does not recompile for nothing). False, and
 // logged, when it cannot.
 bool write_if_changed(const std::string& path, const std::string& text);
+
+// Refuses a number that is not finite ("nan", "inf"): CLI11 reads them as doubles.
+inline const CLI::Validator kFinite(
+    [](std::string& v) -> std::string {
+      try {
+        std::size_t used = 0;
+        const double d = std::stod(v, &used);
+        if (!std::isfinite(d)) return "not a finite number: " + v;
+      } catch (const std::exception&) {
+        return "not a number: " + v;
+      }
+      return "";
+    },
+    "FINITE");
 
 // The configs/ folder (see swarm::idl::config_dir).
 using idl::config_dir;

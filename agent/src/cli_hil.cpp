@@ -173,7 +173,7 @@ Command add_hil(CLI::App& app) {
       ->required();
   sub->add_option("--baud", o->baud, "Baud rate of the serial device")->check(CLI::PositiveNumber);
   sub->add_option("--vehicle", o->vehicle, "Vehicle file (default configs/vehicles/tricopter-2015.yaml)");
-  sub->add_option("--start", o->start, "Where the vehicle stands, x,y,z [m]")->delimiter(',')->expected(3);
+  sub->add_option("--start", o->start, "Where the vehicle stands, x,y,z [m]")->delimiter(',')->check(kFinite)->expected(3);
   sub->add_option("--id", o->id, "Vehicle id of its simulated truth on DDS (1-65535)")->check(CLI::Range(1, 65535));
   sub->add_option("--domain", o->domain, "DDS domain (default $SWARM_DOMAIN, else 0)")->check(CLI::Range(0, 232));
   sub->add_option("--seed", o->seed, "Seed of the sensor noise");

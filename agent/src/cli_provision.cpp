@@ -74,7 +74,7 @@ Command add_provision(CLI::App& app) {
   sub->add_option("--radios", o->radios, "Radios file (default configs/radios.yaml)");
   sub->add_option("--api-mode", o->api_mode, "The module's API mode (AP)")->check(CLI::IsMember({1, 2}));
   sub->add_option("--start", o->start, "Where the vehicle stands when it boots, x,y,z [m] (default 0,0,0)")
-      ->delimiter(',')->expected(3);
+      ->delimiter(',')->check(kFinite)->expected(3);
   sub->add_option("--out", o->out, "File to write the 32-byte record to")->required();
   sub->add_flag("--json", o->json, "Print what was written as one JSON object");
   return {sub, [o] { return run(*o); }};

@@ -251,7 +251,7 @@ Command add_run(CLI::App& app) {
   sub->add_option("--start", o->start,
                   "Start position x,y,z [m] (on the ground: z = 0); with --ids the first of a 1 m "
                   "grid, or x,y,z of every vehicle in order")
-      ->delimiter(',')->expected(3, 3 * 65535);
+      ->delimiter(',')->check(kFinite)->expected(3, 3 * 65535);
   sub->add_option("--speed", o->speed, "Run K times faster than real time")
       ->check(CLI::Range(0.01, 100.0));
   sub->add_option("--telemetry-hz", o->telemetry_hz, "Telemetry rate (wall clock)")

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include "swarm/firmware/vehicle_report.hpp"
+
 #include <cmath>
 #include <numbers>
 
@@ -217,6 +219,15 @@ VehicleConfig read_vehicle(const idl::ConfigNode& root) {
     }
     c.volume.min_m[a] = real(vmin[a]);
     c.volume.max_m[a] = real(vmax[a]);
+  }
+
+  // The default takeoff must be one the vehicle itself accepts (vehicle_report.hpp).
+  if (c.takeoff_altitude_m > fw::max_commanded_altitude_m(c) || c.takeoff_altitude_m < fw::min_commanded_altitude_m(c)) {
+    throw idl::ConfigError(flight.file(), flight.line(), flight.path() + ".takeoff_altitude_m",
+                           fmt::format("{} m is outside {:.2f}-{:.2f} m: the flight volume and the sonar's range "
+                                       "(estimator.altitude valid_min to valid_max less {} m)",
+                                       c.takeoff_altitude_m, fw::min_commanded_altitude_m(c),
+                                       fw::max_commanded_altitude_m(c), fw::kSonarMargin_m));
   }
 
   read_ppm(root.child("ppm"), c);

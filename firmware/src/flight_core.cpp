@@ -4,6 +4,17 @@
 
 namespace swarm::fw {
 
+Real max_commanded_altitude_m(const CoreConfig& config) {
+  const Real sonar = config.kalman[2].valid_max - kSonarMargin_m;
+  return config.volume.max_m[2] < sonar ? config.volume.max_m[2] : sonar;
+}
+
+Real min_commanded_altitude_m(const CoreConfig& config) {
+  const Real sonar = config.kalman[2].valid_min;
+  return config.volume.min_m[2] > sonar ? config.volume.min_m[2] : sonar;
+}
+
+
 MpcBuildError CoreTables::build(const CoreConfig& config) {
   horizontal = AxisModel::make(config.horizontal);
   altitude = AxisModel::make(config.altitude);

@@ -49,6 +49,12 @@ bool PlanFollower::load(int slot, const FlightCore& core, Text& why) {
         return false;
       }
     }
+    // Inside the volume but where the sonar no longer reads (a volume higher than the sonar's reach).
+    if (p.position_m[2] > max_commanded_altitude_m(*config_)) {
+      why.add("point ").add(static_cast<std::int32_t>(i)).add(" at ").add(p.position_m[2], 2);
+      why.add(" m is above the vehicle's ceiling (").add(max_commanded_altitude_m(*config_), 2).add(" m)");
+      return false;
+    }
     if (!store_->next(slot, c)) break;
   }
   const FlightMode mode = core.mode();

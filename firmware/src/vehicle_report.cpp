@@ -36,7 +36,16 @@ ModeTransition execute_command(FlightCore& core, PlanFollower& follower, const C
   ModeRequest request{};
   if (!request_for(kind, request)) return {false, core.mode(), core.mode(), "unknown command kind"};
   if (kind == RadioCommandKind::kTakeoff) {
-    core.set_takeoff_altitude(altitude_m > 0 ? altitude_m : config.takeoff_altitude_m);
+    if (altitude_m != altitude_m) return {false, core.mode(), core.mode(), "takeoff altitude is not a number"};
+    const Real target = altitude_m > 0 ? altitude_m : config.takeoff_altitude_m;
+    if (!(target <= max_commanded_altitude_m(config))) {
+      return {false, core.mode(), core.mode(),
+              "takeoff altitude above the vehicle's ceiling (flight volume, sonar range)"};
+    }
+    if (!(target >= min_commanded_altitude_m(config))) {
+      return {false, core.mode(), core.mode(), "takeoff altitude below the sonar's range or the volume's floor"};
+    }
+    core.set_takeoff_altitude(target);
   }
   if (kind == RadioCommandKind::kHold || kind == RadioCommandKind::kLand ||
       kind == RadioCommandKind::kEmergencyLand) {

@@ -152,14 +152,47 @@ ConfigError::ConfigError(std::string file, int line, std::string key, std::strin
       key_(std::move(key)),
       message_(std::move(message)) {}
 
-ConfigNode ConfigNode::load_file(const std::string& path) {
+std::string read_bounded_file(const std::string& path, std::size_t max_bytes, std::string& error) {
+  error.clear();
   std::error_code ec;
+  const std::filesystem::file_status st = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(st)) {
+    error = "file not found";
+    return "";
+  }
+  if (!std::filesystem::is_regular_file(st)) {
+    error = std::filesystem::is_directory(st) ? "is a directory, not a file"
+                                               : "not a regular file (a device, a FIFO or a socket)";
+    return "";
+  }
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (!ec && size > max_bytes) {
+    error = std::to_string(size) + " bytes: larger than the " + std::to_string(max_bytes) + " bytes such a file may be";
+    return "";
+  }
   std::ifstream in(path, std::ios::binary);
-  if (!in || std::filesystem::is_directory(path, ec))
-    throw ConfigError(path, 0, "",
-                      std::filesystem::exists(path, ec) ? "cannot read file" : "file not found");
-  const std::string text{std::istreambuf_iterator<char>(in), {}};
-  if (in.bad()) throw ConfigError(path, 0, "", "cannot read file");
+  if (!in) {
+    error = "cannot read file";
+    return "";
+  }
+  std::string text(max_bytes + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  if (in.bad()) {
+    error = "cannot read file";
+    return "";
+  }
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (text.size() > max_bytes) {
+    error = "larger than the " + std::to_string(max_bytes) + " bytes such a file may be";
+    return "";
+  }
+  return text;
+}
+
+ConfigNode ConfigNode::load_file(const std::string& path) {
+  std::string error;
+  const std::string text = read_bounded_file(path, kMaxConfigFileBytes, error);
+  if (!error.empty()) throw ConfigError(path, 0, "", error);
   return load_string(text, path);
 }
 

@@ -5,6 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <unistd.h>
+
 #include <cstdlib>
 #include <string>
 #include <vector>
@@ -114,6 +117,22 @@ TEST(HilCli, BadInputIsExitTwo) {
     EXPECT_TRUE(WIFEXITED(status)) << args;
     EXPECT_EQ(WEXITSTATUS(status), 2) << args;
   }
+}
+
+// A start that is not a number anywhere on the agent's command lines: refused, exit 2, nothing
+// flown or written (issue 13: `--start nan,0,0` was accepted).
+TEST(AgentCli, ANonFiniteStartIsExitTwo) {
+  const std::string agent = std::string(SWARM_BIN_DIR) + "/swarm-agent ";
+  const std::string out = (std::filesystem::temp_directory_path() / ("prov_nan_" + std::to_string(::getpid()))).string();
+  for (const std::string& args : {std::string("run --id 1 --duration 1 --start nan,0,0"),
+                                  std::string("run --id 1 --duration 1 --start 0,inf,0"),
+                                  std::string("hil --serial /dev/null --duration 1 --start 0,0,nan"),
+                                  std::string("provision --id 1 --start nan,0,0 --out " + out)}) {
+    const int status = std::system((agent + args + " >/dev/null 2>&1").c_str());
+    EXPECT_TRUE(WIFEXITED(status)) << args;
+    EXPECT_EQ(WEXITSTATUS(status), 2) << args;
+  }
+  EXPECT_FALSE(std::filesystem::exists(out));
 }
 
 }  // namespace

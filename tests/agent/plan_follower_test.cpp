@@ -166,6 +166,11 @@ TEST_F(Follower, RefusesWhatWouldBeUnsafeOrWrong) {
   high[40].position_m[2] = 3.6;  // above the 3.5 m ceiling of the volume
   EXPECT_EQ(load(16, high, sim_->core()).find("point 40 (0.50, 0.00, 3.60) leaves the flight volume"), 0u);
   EXPECT_EQ(load(17, line_plan(2.0), sim_->core()), "the trajectory starts 2.00 m away (at most 0.5 m)");
+  vehicle_.core.volume.max_m[2] = 10;  // a volume above the sonar's reach (4 m less 0.3 m)
+  std::vector<PlannedPoint> above = line_plan();
+  above[50].position_m[2] = 3.8;
+  EXPECT_EQ(load(18, above, sim_->core()), "point 50 at 3.80 m is above the vehicle's ceiling (3.70 m)");
+  vehicle_.core.volume.max_m[2] = 3.5f;
   EXPECT_EQ(schedule(1, 5.0, 0), "that trajectory is not loaded");
   ASSERT_EQ(load(2, line_plan(), sim_->core()), "");
   EXPECT_EQ(schedule(3, 5.0, 0), "that trajectory is not loaded");

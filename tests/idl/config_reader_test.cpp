@@ -333,7 +333,24 @@ TEST_F(ConfigFileTest, MissingFile) {
   const std::string path = (dir_ / "nope.yaml").string();
   check_error([&] { ConfigNode::load_file(path); }, path, 0, "", "file not found");
   check_error([&] { ConfigNode::load_file(dir_.string()); }, dir_.string(), 0, "",
-              "cannot read file");
+              "is a directory, not a file");
+}
+
+// A wrong path (a device, a recording) is an error naming it, not gigabytes of memory or an abort.
+TEST_F(ConfigFileTest, DevicesAndOversizedFilesAreRefusedBeforeTheyAreRead) {
+  check_error([&] { ConfigNode::load_file("/dev/zero"); }, "/dev/zero", 0, "",
+              "not a regular file (a device, a FIFO or a socket)");
+  const std::string big = write("big.yaml", "a: [" + std::string(swarm::idl::kMaxConfigFileBytes, '1') + "]\n");
+  try {
+    ConfigNode::load_file(big);
+    FAIL() << "an oversized file was read";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.file(), big);
+    EXPECT_NE(e.message().find("larger than the 1048576 bytes"), std::string::npos) << e.message();
+  }
+  // Exactly at the limit is read (and judged on its content).
+  const std::string edge = write("edge.yaml", "a: 1" + std::string(swarm::idl::kMaxConfigFileBytes - 5, ' ') + "\n");
+  EXPECT_NO_THROW(ConfigNode::load_file(edge).number("a", 0, 0, 2));
 }
 
 TEST_F(ConfigFileTest, SyntaxErrorHasLine) {

@@ -63,6 +63,14 @@ struct CoreConfig {
   LinkBudgetConfig radio;
 };
 
+// The highest altitude the vehicle accepts to be sent to: inside its flight volume, and where its
+// sonar still reads (the altitude estimator's valid range) with a margin, since above it the
+// altitude is no longer measured and the estimate runs on the model alone.
+inline constexpr Real kSonarMargin_m = Real(0.3);
+Real max_commanded_altitude_m(const CoreConfig& config);
+// Lowest: the volume's floor, and no lower than the sonar's blind zone's top (its valid minimum).
+Real min_commanded_altitude_m(const CoreConfig& config);
+
 struct CoreTables {
   AxisModel horizontal;
   AxisModel altitude;

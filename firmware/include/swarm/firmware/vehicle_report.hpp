@@ -35,7 +35,8 @@ SampleCounts sample_counts(const FlightCore& core);
 bool request_for(RadioCommandKind kind, ModeRequest& out);
 
 // An operator's command on board: the takeoff altitude with a takeoff (0: the vehicle's default),
-// a hold or a landing also calls off a plan waiting for its start, then the mode request.
+// checked against the vehicle's own limits whoever sent it (refused with the reason, as a static
+// text); a hold or a landing also calls off a plan waiting for its start; then the mode request.
 ModeTransition execute_command(FlightCore& core, PlanFollower& follower, const CoreConfig& config,
                                RadioCommandKind kind, Real altitude_m);
 

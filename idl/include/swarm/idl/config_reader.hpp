@@ -50,13 +50,22 @@ class ConfigError : public std::runtime_error {
   std::string message_;
 };
 
+// The largest configuration file a program reads: far above any the project ships (the largest is
+// a few kB), so that a wrong path (/dev/zero, a recording) is an error, not gigabytes of memory.
+inline constexpr std::size_t kMaxConfigFileBytes = 1 << 20;
+
+// The whole of a small regular file: "" and `error` set (what is wrong, without the file's name)
+// when it is not a regular file (a device, a FIFO, a directory), is larger than max_bytes, cannot
+// be read or does not exist. Only what fits is read, so a file growing meanwhile is caught too.
+std::string read_bounded_file(const std::string& path, std::size_t max_bytes, std::string& error);
+
 // A YAML mapping being read. Copies share the record of which keys were read, and a child obtained
 // twice for the same key shares it too, so finish() on the root sees every read made anywhere
 // below.
 class ConfigNode {
  public:
-  // Missing/unreadable file or YAML syntax error -> ConfigError (with yaml-cpp's line). The root
-  // must be a mapping.
+  // Missing/unreadable file, not a regular file, over kMaxConfigFileBytes, or YAML syntax error ->
+  // ConfigError (with yaml-cpp's line). The root must be a mapping.
   static ConfigNode load_file(const std::string& path);
   // Same for text already in memory; `name` stands in for the file name in errors.
   static ConfigNode load_string(const std::string& text, const std::string& name);
