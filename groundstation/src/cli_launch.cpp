@@ -61,6 +61,7 @@ struct Options {
   double refresh_s = 0.5;
   double grace_s = 5;
   std::string record;  // overrides the scenario's record:
+  bool no_land = false;  // stop the vehicles' processes without landing those in the air
 };
 
 // swarm-agent beside the running swarm-gs (both land in build/bin).
@@ -171,6 +172,9 @@ class Launch {
   }
   void watch_children();
   void watch_vehicles();
+  // Lands the vehicles still in the air before their processes are stopped (a process stopped in
+  // the air drops its vehicle); skipped by --no-land or a signal after signals_seen.
+  void land_the_flying(int signals_seen);
   // The live view; once the children are stopped it shows the swarm as it was before.
   void draw(bool force);
   void fail(const std::string& why) {
@@ -243,6 +247,59 @@ std::vector<std::string> Launch::agent_argv(const std::vector<const ScenarioVehi
   if (!vs[0]->vehicle_file.empty()) a.insert(a.end(), {"--vehicle", vs[0]->vehicle_file});
   if (!vs[0]->controller.empty()) a.insert(a.end(), {"--controller", vs[0]->controller});
   return a;
+}
+
+void Launch::land_the_flying(int signals_seen) {
+  if (!view_ || !commander_) return;
+  const auto in_the_air = [&] {
+    std::vector<std::uint16_t> ids;
+    for (const auto& [id, v] : view_->vehicles()) {
+      if (ended_.count(id) || !v.status || v.state() != VehicleState::kOk) continue;
+      // The freshest mode: telemetry comes four times as often as status.
+      const msg::FlightMode mode = v.telemetry ? v.telemetry->mode() : v.status->mode();
+      if (airborne(mode)) ids.push_back(id);
+    }
+    return ids;
+  };
+  const std::vector<std::uint16_t> flying = in_the_air();
+  if (flying.empty()) return;
+  if (o_.no_land) {
+    events_.warn(fmt::format("not landing {} (--no-land): they drop when their processes stop",
+                             idl::format_ids(flying)));
+    return;
+  }
+  events_.warn(fmt::format("landing {} before stopping them (another Ctrl-C skips it)", idl::format_ids(flying)));
+  // From the volume's top at the governor's vertical speed is well under a minute of the swarm clock.
+  const double timeout_s = std::max(10.0, 60.0 / speed_) + (s_.xbee ? 20.0 : 5.0);
+  const auto deadline = clock_type::now() + std::chrono::milliseconds(static_cast<long>(timeout_s * 1000));
+  commander_->begin(flying, msg::CMD_LAND, 0, std::chrono::milliseconds(s_.xbee ? 20000 : 5000));
+  bool answered = false;
+  std::vector<std::uint16_t> still = flying;
+  while (!still.empty() && clock_type::now() < deadline && g_signals.load() == signals_seen) {
+    view_->poll();
+    watch_children();
+    if (!answered && commander_->poll()) {
+      answered = true;
+      for (const CommandOutcome& c : commander_->outcomes()) {
+        // Refused because it has landed meanwhile is no failure.
+        if (c.result != CommandOutcome::Result::kAccepted &&
+            !(c.result == CommandOutcome::Result::kRefused && !airborne(c.mode_after))) {
+          fail(fmt::format("vehicle {} did not accept the landing before the stop: {}", c.id,
+                           c.result == CommandOutcome::Result::kNoAnswer ? "no answer" : c.reason));
+        }
+      }
+    }
+    still = in_the_air();
+    draw(false);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (g_signals.load() != signals_seen) {
+    events_.warn(fmt::format("landing skipped on a signal: {} still in the air", idl::format_ids(still)));
+  } else if (!still.empty()) {
+    fail(fmt::format("{} still in the air {:.0f} s after the landing command", idl::format_ids(still), timeout_s));
+  } else {
+    events_.info(fmt::format("landed {} before stopping them", idl::format_ids(flying)));
+  }
 }
 
 void Launch::spawn_radio() {
@@ -560,6 +617,7 @@ int Launch::run() {
   }
   draw(true);
   events_.info(fmt::format("stopping: {}", end_reason));
+  land_the_flying(signals_seen);
   // Children first, then the view: the ground station would otherwise see them go LOST.
   std::set<std::size_t> already_failed;
   for (std::size_t i = 0; i < procs_.children().size(); ++i) {
@@ -626,6 +684,9 @@ Command add_launch(CLI::App& app, const Common& common) {
   sub->add_option("--refresh", o->refresh_s, "Redraw the live view every this many seconds")
       ->check(CLI::Range(0.05, 60.0));
   sub->add_option("--record", o->record, "Record the swarm into this MCAP file (overrides the scenario's record:)");
+  sub->add_flag("--no-land", o->no_land,
+                "At the end (a failure, a signal, the duration), stop vehicles in the air without landing them "
+                "first (by default they are landed; a second Ctrl-C skips it too)");
   sub->add_option("--grace", o->grace_s,
                   "Seconds a vehicle process gets to stop after SIGTERM before it is killed")
       ->check(CLI::Range(0.1, 60.0));

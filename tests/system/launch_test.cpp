@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <tuple>
@@ -234,6 +235,55 @@ TEST_F(Launch, AVehicleHungMidMissionFailsTheLaunch) {
   EXPECT_NE(out.find("vehicle 3 is LOST"), std::string::npos) << out;
   EXPECT_NE(out.find("vehicle 3 has been LOST for 3 s: hung or gone"), std::string::npos) << out;
   EXPECT_EQ(agents_left(domain_), "");  // the stopped one too: the launcher continues it to stop it
+}
+
+// A launch that fails with vehicles in the air lands them before it stops their processes (a process
+// stopped in the air drops its vehicle): here one vehicle hangs mid-mission, and the recording shows
+// the other two on the ground when the launch ends.
+TEST_F(Launch, AFailedLaunchLandsTheVehiclesStillFlying) {
+  const std::string s = scenario("land-on-failure", std::string(kIdleThree) +
+                                                        "mission:\n"
+                                                        "  - {do: arm}\n"
+                                                        "  - {do: takeoff, altitude_m: 1.0}\n"
+                                                        "  - {do: wait, seconds: 600}\n");
+  const std::string file = (dir_ / "land-on-failure.mcap").string();
+  std::filesystem::remove(file);
+  start_launcher(test_domain(34), {s, "--speed", "4", "--record", file});
+  ASSERT_TRUE(eventually(40, [&] { return output().find("step 3/3 wait 600 s") != std::string::npos; }))
+      << output();
+  const pid_t victim = swarm::test::agent_pid(domain_, 3);
+  ASSERT_GT(victim, 0);
+  ::kill(victim, SIGSTOP);
+  EXPECT_EQ(wait_launcher(90), 1) << output();
+  EXPECT_EQ(agents_left(domain_), "");
+  const std::string csv = (dir_ / "land-on-failure-csv").string();
+  ASSERT_EQ(run_command(kGs + " export " + file + " --csv " + csv).status, 0);
+  for (int id : {1, 2}) {
+    std::ifstream in(csv + "/telemetry_" + std::to_string(id) + ".csv");
+    std::string header, line, last;
+    std::getline(in, header);
+    double top = 0;
+    std::size_t z_column = 0, mode_column = 0, k = 0;
+    for (std::stringstream h(header); std::getline(h, line, ','); ++k) {
+      if (line == "position_z_m") z_column = k;
+      if (line == "mode") mode_column = k;
+    }
+    while (std::getline(in, line)) {
+      last = line;
+      std::stringstream row(line);
+      std::string cell;
+      for (std::size_t c = 0; std::getline(row, cell, ','); ++c) {
+        if (c == z_column) top = std::max(top, std::stod(cell));
+      }
+    }
+    std::vector<std::string> cells;
+    std::stringstream row(last);
+    for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
+    ASSERT_GT(cells.size(), std::max(z_column, mode_column)) << last;
+    EXPECT_GT(top, 0.9) << "vehicle " << id << " never flew";
+    EXPECT_EQ(cells[mode_column], "landed") << "vehicle " << id;
+    EXPECT_LT(std::stod(cells[z_column]), 0.15) << "vehicle " << id;
+  }
 }
 
 TEST_F(Launch, ShippedFiveTenAndFormationScenariosFly) {
