@@ -2,7 +2,6 @@
 
 #include <spdlog/spdlog.h>
 
-#include <cstring>
 
 namespace swarm::agent {
 
@@ -49,14 +48,8 @@ void XbeePort::poll(const std::function<void(const std::uint8_t*, std::size_t)>&
 
 void XbeePort::transmit(const std::uint8_t* rf, std::size_t length) {
   if (!open()) return;
-  fw::XbeeTransmitRequest tx;
-  tx.frame_id = 0;  // no Transmit Status: the ack layer knows what arrived
-  tx.destination64 = 0;  // the coordinator
-  tx.destination16 = fw::kXbeeUnknown16;
-  std::memcpy(tx.rf_data, rf, length);
-  tx.rf_length = length;
   std::uint8_t wire[fw::kXbeeMaxEncodedFrame];
-  const std::size_t w = fw::xbee_encode(mode_, tx, wire, sizeof wire);
+  const std::size_t w = fw::xbee_encode_to_coordinator(mode_, rf, length, wire, sizeof wire);
   if (w == 0) return;
   try {
     port_->write(wire, w);

@@ -58,15 +58,8 @@ mcu::Usart& radio_port() { return mcu::Usart::get(mcu::Usart::Port::k2); }
 
 // The radio vehicle's packets framed for the module (a Transmit Request to the coordinator).
 void radio_send(void*, const std::uint8_t* rf, std::size_t length) {
-  fw::XbeeTransmitRequest tx;
-  tx.frame_id = 0;  // no Transmit Status: the ack layer knows what arrived
-  tx.destination64 = 0;
-  tx.destination16 = fw::kXbeeUnknown16;
-  if (length > sizeof tx.rf_data) return;
-  for (std::size_t i = 0; i < length; ++i) tx.rf_data[i] = rf[i];
-  tx.rf_length = length;
   std::uint8_t wire[fw::kXbeeMaxEncodedFrame];
-  const std::size_t n = fw::xbee_encode(g_identity.api_mode, tx, wire, sizeof wire);
+  const std::size_t n = fw::xbee_encode_to_coordinator(g_identity.api_mode, rf, length, wire, sizeof wire);
   if (n > 0) radio_port().write(wire, n);
 }
 

@@ -28,6 +28,15 @@ void LinkBudget::refill(std::uint32_t now_ms) {
   if (tokens_ > kBurstBytes) tokens_ = kBurstBytes;
 }
 
+bool LinkBudget::due(LinkTraffic kind, std::uint32_t now_ms, bool news) const {
+  switch (kind) {
+    case LinkTraffic::kAck: return true;
+    case LinkTraffic::kStatus: return !status_sent_ || news || reached(now_ms, next_status_ms_);
+    case LinkTraffic::kTelemetry: return reached(now_ms, next_telemetry_ms_);
+  }
+  return false;
+}
+
 bool LinkBudget::admit(LinkTraffic kind, std::uint32_t rf_bytes, std::uint32_t now_ms, bool news) {
   refill(now_ms);
   const Real cost = static_cast<Real>(rf_bytes + kTransmitFramingBytes);

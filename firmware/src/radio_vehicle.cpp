@@ -155,32 +155,42 @@ const ReferenceWindow& RadioVehicle::before_step(std::uint32_t step, const Refer
 }
 
 void RadioVehicle::after_step(std::uint32_t step, std::uint32_t now_ms, std::uint32_t extra_health) {
+  // Built only when due: most control steps send nothing.
   const CoreOutput& o = core_->output();
-  TelemetryPacket t;
-  t.vehicle_id = endpoint_.vehicle_id();
-  t.control_step = step;
-  t.mode = o.mode;
-  for (int a = 0; a < kAxes; ++a) {
-    const AxisReport& r = o.axis[a];
-    t.position_m[a] = r.estimate[kPos];
-    t.velocity_m_s[a] = r.estimate[kVel];
-    t.reference_m[a] = r.reference_m;
-    t.disturbance_m_s2[a] = r.estimate[kAccDisturbance];
-    if (r.qp.iterations > t.qp_iterations) t.qp_iterations = r.qp.iterations;
-  }
-  t.yaw_rad = o.yaw_rad;
   std::uint8_t buf[kMaxStatusBytes];
-  std::size_t n = encode(t, buf, sizeof buf);
-  if (n > 0 && budget_.admit(LinkTraffic::kTelemetry, static_cast<std::uint32_t>(n), now_ms)) {
-    ++counters_.telemetry_sent;
-    transmit(buf, n);
+  if (budget_.due(LinkTraffic::kTelemetry, now_ms)) {
+    TelemetryPacket t;
+    t.vehicle_id = endpoint_.vehicle_id();
+    t.control_step = step;
+    t.mode = o.mode;
+    for (int a = 0; a < kAxes; ++a) {
+      const AxisReport& r = o.axis[a];
+      t.position_m[a] = r.estimate[kPos];
+      t.velocity_m_s[a] = r.estimate[kVel];
+      t.reference_m[a] = r.reference_m;
+      t.disturbance_m_s2[a] = r.estimate[kAccDisturbance];
+      if (r.qp.iterations > t.qp_iterations) t.qp_iterations = r.qp.iterations;
+    }
+    t.yaw_rad = o.yaw_rad;
+    const std::size_t n = encode(t, buf, sizeof buf);
+    if (n > 0 && budget_.admit(LinkTraffic::kTelemetry, static_cast<std::uint32_t>(n), now_ms)) {
+      ++counters_.telemetry_sent;
+      transmit(buf, n);
+    }
   }
 
+  // News goes out at once (a new mode or health, a plan begun or finished), the rest at the
+  // status interval.
+  const std::uint32_t health = core_health(o) | extra_health;
+  const PlanKey flown = follower_.flown_key();
+  const News news{o.mode, health, flown.issuer, follower_.started_step() >= 0, follower_.completed()};
+  const bool is_news = !status_sent_ || !(news == last_news_);
+  if (!budget_.due(LinkTraffic::kStatus, now_ms, is_news)) return;
   StatusPacket s;
   s.vehicle_id = endpoint_.vehicle_id();
   s.control_steps = step;
   s.mode = o.mode;
-  s.health = core_health(o) | extra_health;
+  s.health = health;
   s.failsafe = o.mode == FlightMode::kEmergencyLand;
   const SampleCounts samples = sample_counts(*core_);
   s.samples_accepted = samples.accepted;
@@ -195,17 +205,12 @@ void RadioVehicle::after_step(std::uint32_t step, std::uint32_t now_ms, std::uin
     s.limits.volume_max_m[a] = config_->volume.max_m[a];
   }
   s.limits.period_s = config_->period_s;
-  const PlanKey flown = follower_.flown_key();
   s.trajectory_handle = flown.issuer <= 0xFFFF ? static_cast<std::uint16_t>(flown.issuer) : 0;
   s.trajectory_started_step =
       follower_.started_step() < 0 ? 0 : static_cast<std::uint32_t>(follower_.started_step());
   s.trajectory_completed = follower_.completed();
   copy_text(s.vehicle_type, sizeof s.vehicle_type, vehicle_type_);
-  // News goes out at once (a new mode or health, a plan begun or finished), the rest at the
-  // status interval.
-  const News news{s.mode, s.health, flown.issuer, follower_.started_step() >= 0, follower_.completed()};
-  const bool is_news = !status_sent_ || !(news == last_news_);
-  n = encode(s, buf, sizeof buf);
+  const std::size_t n = encode(s, buf, sizeof buf);
   if (n > 0 && budget_.admit(LinkTraffic::kStatus, static_cast<std::uint32_t>(n), now_ms, is_news)) {
     last_news_ = news;
     status_sent_ = true;

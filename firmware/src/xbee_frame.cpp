@@ -380,6 +380,18 @@ XbeePush XbeeDecoder::evaluate_window() {
   return XbeePush::kNeedMore;
 }
 
+std::size_t xbee_encode_to_coordinator(XbeeApiMode mode, const std::uint8_t* rf, std::size_t length,
+                                       std::uint8_t* out, std::size_t capacity) {
+  XbeeTransmitRequest tx;
+  if (length > sizeof tx.rf_data) return 0;
+  tx.frame_id = 0;
+  tx.destination64 = 0;
+  tx.destination16 = kXbeeUnknown16;
+  for (std::size_t i = 0; i < length; ++i) tx.rf_data[i] = rf[i];
+  tx.rf_length = length;
+  return xbee_encode(mode, tx, out, capacity);
+}
+
 std::size_t xbee_encode(XbeeApiMode mode, const XbeeTransmitRequest& frame, std::uint8_t* out,
                         std::size_t capacity) {
   std::uint8_t data[kXbeeMaxFrameData];

@@ -38,6 +38,9 @@ class LinkBudget {
   // Whether a packet of rf_bytes of that kind goes out now; if so it is paid for. Acks always go.
   // A status goes early when it carries news; telemetry keeps to telemetry_max_hz.
   bool admit(LinkTraffic kind, std::uint32_t rf_bytes, std::uint32_t now_ms, bool news = false);
+  // Whether a packet of that kind is due now (its rate allows it), before it is built: a vehicle
+  // asks each control step and builds only what may go. admit() still decides on the bytes.
+  bool due(LinkTraffic kind, std::uint32_t now_ms, bool news = false) const;
 
   Real tokens_bytes() const { return tokens_; }
   std::uint32_t skipped_telemetry() const { return skipped_telemetry_; }

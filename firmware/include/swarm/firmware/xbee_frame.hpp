@@ -125,6 +125,11 @@ std::size_t xbee_build(const XbeeTransmitRequest& frame, std::uint8_t* out, std:
 // not fit `capacity` (kXbeeMaxEncodedFrame always does).
 std::size_t xbee_encode(XbeeApiMode mode, const XbeeTransmitRequest& frame, std::uint8_t* out,
                         std::size_t capacity);
+// What a vehicle's module sends: rf to the coordinator (destination 0), no Transmit Status asked
+// (the radio's acks say what arrived), on the wire; 0 if rf is longer than kXbeeMaxRfData or the
+// frame does not fit `capacity`.
+std::size_t xbee_encode_to_coordinator(XbeeApiMode mode, const std::uint8_t* rf, std::size_t length,
+                                       std::uint8_t* out, std::size_t capacity);
 std::size_t xbee_build(const XbeeTransmitStatus& frame, std::uint8_t* out, std::size_t capacity);
 std::size_t xbee_build(const XbeeReceivePacket& frame, std::uint8_t* out, std::size_t capacity);
 std::size_t xbee_build(const XbeeAtCommand& frame, std::uint8_t* out, std::size_t capacity);
