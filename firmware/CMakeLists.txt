@@ -8,6 +8,7 @@ add_library(swarm_firmware STATIC
   src/pid.cpp
   src/flight_modes.cpp
   src/flight_core.cpp
+  src/failsafe.cpp
   src/xbee_frame.cpp
   src/radio_auth.cpp
   src/radio_reliability.cpp

@@ -29,6 +29,11 @@ static_assert(fw::kHealthEstimatorDegraded == msg::kHealthEstimatorDegraded &&
                   fw::kHealthSensorMalformed == msg::kHealthSensorMalformed &&
                   fw::kHealthRebootedAfterFault == msg::kHealthRebootedAfterFault,
               "the core's health bits are the IDL's (the bridge copies a radio vehicle's as they are)");
+static_assert(static_cast<int>(fw::FailsafeCause::kPredictedBreach) == msg::FAILSAFE_PREDICTED_BREACH &&
+                  static_cast<int>(fw::FailsafeCause::kLinkLost) == msg::FAILSAFE_LINK_LOST &&
+                  static_cast<int>(fw::FailsafeAction::kEmergencyLand) == msg::FAILSAFE_ACTION_EMERGENCY_LAND &&
+                  static_cast<int>(fw::FailsafeAction::kDescend) == msg::FAILSAFE_ACTION_DESCEND,
+              "the core's failsafe causes and actions are numbered as the IDL's");
 
 }  // namespace
 
@@ -153,16 +158,26 @@ void Fleet::execute(Member& m, const msg::Command& c) {
 }
 
 void Fleet::advance_to(double t_s) {
+  // A heartbeat, a command or a plan (repeats included) shows the ground station is there.
+  if (link_.take_heartbeat()) {
+    for (Member& m : members_) m.sim->core().link_heard();
+  }
   msg::Command c;
   while (link_.take_command(c)) {
     for (Member& m : members_) {
-      if (c.target_id() == 0 || c.target_id() == m.id) execute(m, c);
+      if (c.target_id() == 0 || c.target_id() == m.id) {
+        m.sim->core().link_heard();
+        execute(m, c);
+      }
     }
   }
   msg::Trajectory traj;
   while (link_.take_trajectory(traj)) {
     for (Member& m : members_) {
-      if (traj.vehicle_id() == m.id) take_trajectory(m, traj);
+      if (traj.vehicle_id() == m.id) {
+        m.sim->core().link_heard();
+        take_trajectory(m, traj);
+      }
     }
   }
   for (Member& m : members_) {
@@ -241,7 +256,11 @@ void Fleet::publish_status() {
     std::uint32_t health = link_.duplicate(m.id) ? msg::kHealthDuplicateId : 0;
     if (m.last) health |= fw::core_health(*m.last);
     s.health(health);
-    s.failsafe(core.mode() == fw::FlightMode::kEmergencyLand);
+    const fw::FailsafeState& fs = core.failsafe();
+    s.failsafe(fs.cause != fw::FailsafeCause::kNone);
+    s.failsafe_cause(static_cast<msg::FailsafeCause>(fs.cause));
+    s.failsafe_action(static_cast<msg::FailsafeAction>(fs.action));
+    s.failsafe_present(fs.present);
     s.control_steps(static_cast<std::uint64_t>(m.sim->time_s() / m.sim->period_s() + 0.5));
     s.samples_accepted(samples.accepted);
     s.samples_rejected(samples.rejected);

@@ -12,6 +12,8 @@ DdsLink::DdsLink(idl::Participant& participant, const PeerWatch& peers)
       commands_(participant.reader(participant.topic<msg::CommandPubSubType>(idl::kCommandTopic), "command_reader")),
       trajectories_(participant.reader(participant.topic<msg::TrajectoryPubSubType>(idl::kTrajectoryTopic),
                                        "trajectory_reader")),
+      heartbeats_(participant.reader(participant.topic<msg::HeartbeatPubSubType>(idl::kHeartbeatTopic),
+                                     "telemetry_reader")),
       truth_(participant.writer(participant.topic<msg::SimTruthPubSubType>(idl::kSimTruthTopic),
                                 "telemetry_writer")) {}
 

@@ -97,7 +97,9 @@ fw::SensorSample Sensors::collect(double t) {
       ++it;
       continue;
     }
-    if (it->flow) {
+    if (it->flow ? faults_.flow_stopped : faults_.sonar_stopped) {
+      ++counters_.withheld;
+    } else if (it->flow) {
       if (out.flow_fresh) ++counters_.superseded;
       out.flow_fresh = true;
       out.flow_velocity_m_s[0] = static_cast<fw::Real>(it->value[0]);

@@ -238,6 +238,21 @@ VehicleConfig read_vehicle(const idl::ConfigNode& root) {
   c.radio.telemetry_max_hz = real(radio.number("telemetry_max_hz", budget.telemetry_max_hz, 0.1, 100));
   c.radio.status_interval_s = real(radio.number("status_interval_s", budget.status_interval_s, 0.1, 60));
 
+  // The failsafes (failsafe.hpp): the defaults are the struct's.
+  const idl::ConfigNode fs = root.child("failsafe");
+  const fw::FailsafeConfig f;
+  fw::FailsafeConfig& cf = c.failsafe;
+  cf.link_hold_s = real(fs.number("link_hold_s", f.link_hold_s, 0.1, 60));
+  cf.link_land_s = real(fs.number("link_land_s", f.link_land_s, 0, 600));
+  cf.sensor_hold_s = real(fs.number("sensor_hold_s", f.sensor_hold_s, 0.05, 10));
+  cf.sensor_land_s = real(fs.number("sensor_land_s", f.sensor_land_s, 0, 60));
+  cf.sonar_lost_s = real(fs.number("sonar_lost_s", f.sonar_lost_s, 0.05, 10));
+  cf.nis_window_s = real(fs.number("nis_window_s", f.nis_window_s, 0.1, 10));
+  cf.nis_limit = real(fs.number("nis_limit", f.nis_limit, 1, 1e6));
+  cf.disturbance_limit_m_s2 = real(fs.number("disturbance_limit_m_s2", f.disturbance_limit_m_s2, 0.1, 100));
+  cf.estimator_bad_s = real(fs.number("estimator_bad_s", f.estimator_bad_s, 0.1, 60));
+  cf.volume_margin_m = real(fs.number("volume_margin_m", f.volume_margin_m, 0, 5));
+
   // The simulated airframe: the identified model's numbers, with the offsets of a real vehicle.
   const idl::ConfigNode pl = root.child("plant");
   PlantConfig& p = v.plant;

@@ -44,6 +44,11 @@ std::uint16_t plan_handle(std::uint64_t issuer, std::uint32_t sequence) {
   return v == 0 ? 1 : v;
 }
 
+// Three heartbeats within the vehicles' default failsafe.link_hold_s (1 s), so that two may be lost;
+// 20 bytes each, ~0.9 kbit/s framed per flying vehicle.
+constexpr auto kHeartbeatInterval = std::chrono::milliseconds(300);
+constexpr auto kGroundStationFresh = std::chrono::milliseconds(600);
+
 // Chunks of at most kTrajectoryPointsPerChunk points a plan of `points` points travels in.
 std::size_t chunks_for(std::size_t points) {
   return (points + fw::kTrajectoryPointsPerChunk - 1) / fw::kTrajectoryPointsPerChunk;
@@ -87,6 +92,8 @@ RadioBridge::RadioBridge(idl::Participant& participant, const idl::RadiosConfig&
   commands_ = participant.reader(participant.topic<msg::CommandPubSubType>(idl::kCommandTopic), "command_reader");
   trajectories_ = participant.reader(participant.topic<msg::TrajectoryPubSubType>(idl::kTrajectoryTopic),
                                      "trajectory_reader");
+  heartbeats_ = participant.reader(participant.topic<msg::HeartbeatPubSubType>(idl::kHeartbeatTopic),
+                                   "telemetry_reader");
 }
 
 const RadioBridge::VehicleCounters* RadioBridge::counters(std::uint16_t id) const {
@@ -109,6 +116,8 @@ std::uint32_t RadioBridge::step_of(const Vehicle& v, std::uint64_t stamp_ns) con
 }
 
 void RadioBridge::poll_dds() {
+  msg::Heartbeat h;
+  while (idl::take_next(heartbeats_, h)) ground_station_heard_ = Clock::now();
   msg::Command c;
   while (idl::take_next(commands_, c)) {
     if (c.target_id() == 0) {
@@ -336,8 +345,38 @@ std::vector<RadioOut> RadioBridge::due(Clock::time_point now, std::size_t room) 
       v.counters.bytes_down += n;
       out.push_back(std::move(o));
     }
+    if (out.size() < room && heartbeat_due(v, now)) out.push_back(heartbeat(id, v, now));
   }
   return out;
+}
+
+bool RadioBridge::heartbeat_due(const Vehicle& v, Clock::time_point now) const {
+  // The ground station writes at 4 Hz: heard within 0.6 s, it is there.
+  if (!ground_station_heard_ || now - *ground_station_heard_ > kGroundStationFresh) return false;
+  if (!v.status || now < v.next_heartbeat) return false;
+  switch (v.status->mode()) {
+    case msg::MODE_DISARMED:
+    case msg::MODE_LANDED:
+      return false;  // on the ground the vehicle has no use for it: the link stays free
+    default:
+      return true;
+  }
+}
+
+RadioOut RadioBridge::heartbeat(std::uint16_t id, Vehicle& v, Clock::time_point now) {
+  const fw::ReliableFields link{id, session_, ++v.heartbeat_counter, {}};
+  RadioOut o;
+  o.destination = v.radio.address;
+  o.rf.resize(fw::kHeartbeatBytes);
+  const std::size_t n =
+      fw::encode_reliable(fw::RadioPacketType::kHeartbeat, link, nullptr, 0, o.rf.data(), o.rf.size());
+  const fw::MacSpan span = fw::mac_span(o.rf.data(), n);
+  fw::write_tag(o.rf.data(), n,
+                fw::compute_tag(v.key, fw::MacDomain::kHeartbeat, id, session_, link.sequence, span.data, span.length));
+  v.counters.bytes_down += n;
+  ++v.counters.heartbeats_sent;
+  v.next_heartbeat = now + kHeartbeatInterval;
+  return o;
 }
 
 void RadioBridge::on_transmit_status(std::uint8_t frame_id, std::uint8_t delivery_status, std::uint8_t) {
@@ -417,6 +456,9 @@ void RadioBridge::on_receive(std::uint64_t source, const std::uint8_t* rf, std::
       s.link(msg::LINK_XBEE);
       s.health(p.health);
       s.failsafe(p.failsafe);
+      s.failsafe_cause(static_cast<msg::FailsafeCause>(p.failsafe_cause));
+      s.failsafe_action(static_cast<msg::FailsafeAction>(p.failsafe_action));
+      s.failsafe_present(0);  // not carried on the radio
       s.control_steps(p.control_steps);
       s.samples_accepted(p.samples_accepted);
       s.samples_rejected(p.samples_rejected);

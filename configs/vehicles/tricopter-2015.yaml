@@ -123,6 +123,19 @@ radio:                      # over an XBee radio (swarm-agent run --link xbee:DE
   status_interval_s: 5      # [s] the status packet (~100 bytes framed); a change (mode, health, a
                             #     plan begun or finished) goes out at once
 
+failsafe:                   # what the vehicle does on its own (README, "Failsafes"); every row of the
+  # escalation table: a cause present for its time asks for an action, the most severe one wins.
+  link_hold_s: 1            # [s] no command or ground-station heartbeat (once armed): hold
+  link_land_s: 5            # [s] ... this much longer: land
+  sensor_hold_s: 0.3        # [s] no valid flow sample: hold on prediction, altitude on the sonar
+  sensor_land_s: 3          # [s] ... this much longer: land
+  sonar_lost_s: 0.3         # [s] no usable sonar reading (absent, beyond range): descend until it reads
+  nis_window_s: 1           # [s] innovations judged over windows this long ...
+  nis_limit: 25             # [-] ... bad when their mean normalised innovation squared exceeds this
+  disturbance_limit_m_s2: 3 # [m/s^2] a disturbance estimate beyond this on any axis is bad
+  estimator_bad_s: 2        # [s] bad (either test) this long: emergency land
+  volume_margin_m: 0.1      # [m] outside the volume by more than this: hold at the nearest point inside
+
 plant:                      # the simulated airframe: identified values with a real vehicle's offsets
   gravity_m_s2: 9.81
   attitude_time_constant_scale: 1.15   # true/identified time constant of the attitude loop

@@ -4,6 +4,28 @@
 
 namespace swarm::fw {
 
+namespace {
+
+// How often the MPC's prediction is checked against the volume while tracking (every 91 ms at the
+// reference period): flying the horizon forward costs a few hundred model steps.
+constexpr std::uint32_t kBreachCheckSteps = 8;
+
+// Why an operator's takeoff, plan or resume is refused while a failsafe holds the vehicle.
+const char* refusal(FailsafeCause c) {
+  switch (c) {
+    case FailsafeCause::kFlowLost: return "refused while a failsafe holds the vehicle: flow lost";
+    case FailsafeCause::kSonarLost: return "refused while a failsafe holds the vehicle: sonar lost";
+    case FailsafeCause::kEstimatorBad: return "refused while a failsafe holds the vehicle: estimator bad";
+    case FailsafeCause::kOutsideVolume: return "refused while a failsafe holds the vehicle: outside volume";
+    case FailsafeCause::kPredictedBreach: return "refused while a failsafe holds the vehicle: predicted breach";
+    case FailsafeCause::kLinkLost:
+    case FailsafeCause::kNone: break;
+  }
+  return "refused while a failsafe holds the vehicle";
+}
+
+}  // namespace
+
 Real max_commanded_altitude_m(const CoreConfig& config) {
   const Real sonar = config.kalman[2].valid_max - kSonarMargin_m;
   return config.volume.max_m[2] < sonar ? config.volume.max_m[2] : sonar;
@@ -48,6 +70,13 @@ void FlightCore::init(const CoreConfig* config, const CoreTables* tables,
   out_ = CoreOutput{};
   out_.mode = initial;
   out_.input[2] = airborne ? hover_input_ : config->mpc_altitude.input_min;
+  monitor_.init(&config->failsafe, config->period_s);
+  innovations_.init(&config->failsafe, config->period_s);
+  failsafe_ = FailsafeState{};
+  steps_ = 0;
+  link_heard_ = link_supervised_ = false;
+  flow_valid_ = sonar_usable_ = false;
+  sonar_descent_ = was_outside_ = breach_predicted_ = false;
 }
 
 void FlightCore::set_pilot_input(const Real input[kAxes]) {
@@ -56,9 +85,122 @@ void FlightCore::set_pilot_input(const Real input[kAxes]) {
 
 ModeTransition FlightCore::request(ModeRequest r) {
   const FlightMode from = modes_.mode();
+  const bool climbs = r == ModeRequest::kTakeoff || r == ModeRequest::kTrack || r == ModeRequest::kResumeAuto;
+  if (climbs && monitor_.sensor_action() != FailsafeAction::kNone) {
+    return {false, from, from, refusal(monitor_.sensor_cause())};
+  }
+  const ModeTransition t = transition(r);
+  if (t.accepted) {
+    if (r == ModeRequest::kArm) link_supervised_ = true;
+    failsafe_.cause = FailsafeCause::kNone;
+    failsafe_.action = FailsafeAction::kNone;
+    sonar_descent_ = false;
+  }
+  return t;
+}
+
+ModeTransition FlightCore::transition(ModeRequest r) {
+  const FlightMode from = modes_.mode();
   const ModeTransition t = modes_.request(r);
   if (t.accepted && t.to != from) on_mode_entered(from);
   return t;
+}
+
+void FlightCore::latch(const FailsafeVerdict& v) {
+  failsafe_.cause = v.cause;
+  failsafe_.action = v.action;
+  ++failsafe_.events;
+}
+
+bool FlightCore::outside_volume(Real margin) const {
+  for (int a = 0; a < kAxes; ++a) {
+    const Real p = kf_[a].state()[kPos];
+    if (!(p >= config_->volume.min_m[a] - margin && p <= config_->volume.max_m[a] + margin)) return true;
+  }
+  return false;
+}
+
+void FlightCore::hold_inside_volume() {
+  // The nearest point a margin inside the volume (and where the sonar reads): back the short way.
+  const Real margin = config_->failsafe.volume_margin_m;
+  Real target[kAxes];
+  for (int a = 0; a < kAxes; ++a) {
+    Real lo = config_->volume.min_m[a] + margin;
+    Real hi = config_->volume.max_m[a] - margin;
+    if (a == 2) {
+      if (lo < min_commanded_altitude_m(*config_)) lo = min_commanded_altitude_m(*config_);
+      if (hi > max_commanded_altitude_m(*config_)) hi = max_commanded_altitude_m(*config_);
+    }
+    if (lo > hi) lo = hi = Real(0.5) * (lo + hi);
+    target[a] = clamp(kf_[a].state()[kPos], lo, hi);
+  }
+  own_reference_.fill_constant(target);
+}
+
+bool FlightCore::predicts_breach() const {
+  const Real margin = config_->failsafe.volume_margin_m;
+  for (int a = 0; a < kAxes; ++a) {
+    Real lo = 0, hi = 0;
+    predicted_extent(tables_->model(a), tables_->mpc(a), kf_[a].state(), mpc_[a].plan(), lo, hi);
+    if (!(lo >= config_->volume.min_m[a] - margin && hi <= config_->volume.max_m[a] + margin)) return true;
+  }
+  return false;
+}
+
+void FlightCore::supervise() {
+  bool estimator_bad = innovations_.step();
+  const Real limit = config_->failsafe.disturbance_limit_m_s2;
+  for (int a = 0; a < kAxes; ++a) {
+    const Real d = kf_[a].state()[kAccDisturbance];
+    if (!(d <= limit && d >= -limit)) estimator_bad = true;  // NaN too
+  }
+  FailsafeInputs in;
+  in.link_supervised = link_supervised_;
+  in.link_heard = link_heard_;
+  in.flow_valid = flow_valid_;
+  in.sonar_usable = sonar_usable_;
+  in.estimator_bad = estimator_bad;
+  in.outside_volume = outside_volume(config_->failsafe.volume_margin_m);
+  in.predicted_breach = breach_predicted_;
+  link_heard_ = false;
+  const FailsafeVerdict v = monitor_.update(in);
+  failsafe_.present = monitor_.present();
+  const FlightMode mode = modes_.mode();
+  const bool flying_auto = mode == FlightMode::kTakeoff || mode == FlightMode::kHold || mode == FlightMode::kTracking;
+  // A failsafe acts once per new verdict (a more severe action, or another cause for the same one),
+  // and says so even when the vehicle is already doing what it asks (holding, landing): a plan
+  // waiting for its start is then called off all the same.
+  const bool news = v.action != FailsafeAction::kNone &&
+                    (v.action > failsafe_.action || (v.action == failsafe_.action && v.cause != failsafe_.cause));
+  if (news) {
+    switch (v.action) {
+      case FailsafeAction::kNone:
+        break;
+      case FailsafeAction::kHold:
+        if (mode == FlightMode::kTakeoff || mode == FlightMode::kTracking) transition(ModeRequest::kHold);
+        break;
+      case FailsafeAction::kDescend:
+      case FailsafeAction::kLand: {
+        const bool landed_by_us = flying_auto && transition(ModeRequest::kLand).accepted;
+        sonar_descent_ = landed_by_us && v.action == FailsafeAction::kDescend;
+        break;
+      }
+      case FailsafeAction::kEmergencyLand:
+        transition(ModeRequest::kFailsafe);
+        break;
+    }
+    latch(v);
+  }
+  const std::uint32_t sonar_bit = 1u << static_cast<int>(FailsafeCause::kSonarLost);
+  if (sonar_descent_ && (failsafe_.present & sonar_bit) == 0 && v.action < FailsafeAction::kDescend &&
+      modes_.mode() == FlightMode::kLanding) {
+    // The sonar reads again: stop the descent there.
+    sonar_descent_ = false;
+    transition(ModeRequest::kHold);
+    latch({FailsafeAction::kHold, FailsafeCause::kSonarLost});
+  }
+  if (in.outside_volume && !was_outside_ && modes_.mode() == FlightMode::kHold) hold_inside_volume();
+  was_outside_ = in.outside_volume;
 }
 
 void FlightCore::on_mode_entered(FlightMode from) {
@@ -99,6 +241,7 @@ void FlightCore::on_mode_entered(FlightMode from) {
 }
 
 void FlightCore::estimate(const SensorSample& sample) {
+  flow_valid_ = sonar_usable_ = false;
   for (int a = 0; a < kAxes; ++a) {
     kf_[a].predict(out_.input[a]);
     AxisReport& r = out_.axis[a];
@@ -106,6 +249,15 @@ void FlightCore::estimate(const SensorSample& sample) {
     if (r.sampled) {
       r.measurement = a < 2 ? sample.flow_velocity_m_s[a] : sample.sonar_altitude_m;
       r.verdict = kf_[a].correct(r.measurement);
+      const bool accepted = r.verdict == SampleVerdict::kAccepted;
+      if (accepted) innovations_.add(a, kf_[a].last_nis());
+      if (a < 2) {
+        flow_valid_ = flow_valid_ || accepted;
+      } else {
+        // A reading short of the range says "closer than the range": the sonar sees the ground.
+        const KalmanConfig& k = config_->kalman[2];
+        sonar_usable_ = accepted || (k.below_range_is_bound && r.measurement > 0 && r.measurement < k.valid_min);
+      }
     } else {
       kf_[a].mark_predict_only();
     }
@@ -201,15 +353,30 @@ void FlightCore::control(const ReferenceWindow& raw) {
       r.fallback = MpcFallback::kNone;
     }
   }
+  if (!tracking || config_->controller != ControllerKind::kMpc) {
+    breach_predicted_ = false;
+  } else if (steps_ % kBreachCheckSteps == 0) {
+    breach_predicted_ = predicts_breach();
+  }
 }
 
 const CoreOutput& FlightCore::step(const SensorSample& sample, const ReferenceWindow& trajectory) {
   mark(StepPart::kStart);
-  const FlightMode mode = modes_.mode();
-  if (mode == FlightMode::kDisarmed || mode == FlightMode::kArmed || mode == FlightMode::kLanded) {
+  ++steps_;
+  if (modes_.mode() == FlightMode::kDisarmed || modes_.mode() == FlightMode::kArmed ||
+      modes_.mode() == FlightMode::kLanded) {
     ground_state();
+    // On the ground nothing is watched; every timer starts afresh at the next takeoff.
+    monitor_.reset();
+    innovations_.init(&config_->failsafe, config_->period_s);
+    failsafe_.present = 0;
+    sonar_descent_ = was_outside_ = breach_predicted_ = false;
+    link_heard_ = false;
   } else {
     estimate(sample);
+    // The pilot is the failsafe in manual flight.
+    if (modes_.mode() != FlightMode::kManual) supervise();
+    const FlightMode mode = modes_.mode();
     mark(StepPart::kFilter);
     if (mode == FlightMode::kManual) {
       for (int a = 0; a < kAxes; ++a) out_.input[a] = pilot_input_[a];
@@ -221,11 +388,11 @@ const CoreOutput& FlightCore::step(const SensorSample& sample, const ReferenceWi
     if (mode == FlightMode::kTakeoff &&
         std::fabs(z[kPos] - takeoff_altitude_m_) < config_->takeoff_tolerance_m &&
         std::fabs(z[kVel]) < Real(0.1)) {
-      request(ModeRequest::kTakeoffComplete);
+      transition(ModeRequest::kTakeoffComplete);
     } else if ((mode == FlightMode::kLanding || mode == FlightMode::kEmergencyLand) &&
                landing_target_m_ <= config_->ground_altitude_m &&
                z[kPos] < config_->ground_altitude_m + config_->landed_altitude_m) {
-      request(ModeRequest::kLandingComplete);
+      transition(ModeRequest::kLandingComplete);
     }
   }
   out_.qp_not_certified = out_.qp_refused = false;

@@ -12,6 +12,7 @@ void AxisKalmanFilter::init(const AxisModel* model, const KalmanConfig* config,
   p_.setZero();
   for (int i = 0; i < kStates; ++i) p_(i, i) = config->initial_variance[i];
   counters_ = KalmanCounters{};
+  last_nis_ = 0;
 }
 
 void AxisKalmanFilter::predict(Real u) {
@@ -46,7 +47,9 @@ void AxisKalmanFilter::update(Real z) {
   const int m = config_->measured_state;
   const Real s = p_(m, m) + config_->measurement_noise;
   const StateVec k = p_.col(m) / s;
-  x_ += k * (z - x_[m]);
+  const Real innovation = z - x_[m];
+  last_nis_ = innovation * innovation / s;
+  x_ += k * innovation;
   // Joseph-free update, then symmetrise: float rounding otherwise lets P drift asymmetric.
   const Eigen::Matrix<Real, 1, kStates> row = p_.row(m);
   p_.noalias() -= k * row;

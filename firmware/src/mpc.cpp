@@ -265,4 +265,18 @@ MpcSolution AxisMpc::fall_back(const MpcTables& tables, const StateVec& x, QpSta
   return out;
 }
 
+void predicted_extent(const AxisModel& model, const MpcTables& tables, const StateVec& x, const BlockVec& plan,
+                      Real& lo, Real& hi) {
+  StateVec p = x;
+  lo = hi = x[kPos];
+  for (int j = 0; j < tables.block_count; ++j) {
+    for (int k = tables.block_start[j]; k < tables.block_start[j + 1]; ++k) {
+      p = model.step(p, plan[j]);
+      if (p[kPos] < lo) lo = p[kPos];
+      if (p[kPos] > hi) hi = p[kPos];
+      if (!(p[kPos] == p[kPos])) lo = hi = p[kPos];  // NaN: no extent, every check fails
+    }
+  }
+}
+
 }  // namespace swarm::fw

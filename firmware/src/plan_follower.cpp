@@ -15,6 +15,7 @@ void PlanFollower::init(const CoreConfig* config, PlanStore* store) {
   flown_key_ = PlanKey{};
   started_step_ = -1;
   completed_ = false;
+  failsafe_events_ = 0;
 }
 
 bool PlanFollower::load(int slot, const FlightCore& core, Text& why) {
@@ -141,6 +142,11 @@ void PlanFollower::end() {
 }
 
 const ReferenceWindow& PlanFollower::before_step(std::uint32_t step, FlightCore& core, const ReferenceWindow& idle) {
+  if (core.failsafe().events != failsafe_events_) {
+    // A failsafe took over: a plan waiting for its start is called off, never flown later.
+    failsafe_events_ = core.failsafe().events;
+    scheduled_ = false;
+  }
   if (scheduled_ && pending_ >= 0 && static_cast<std::int64_t>(step) >= start_step_) {
     scheduled_ = false;
     if (core.request(ModeRequest::kTrack).accepted) {

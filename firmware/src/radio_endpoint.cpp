@@ -8,6 +8,7 @@ void RadioEndpoint::init(const MacKey& key, std::uint16_t vehicle_id, std::uint3
   gate_.init(key, vehicle_id, session_floor);
   answers_ = AnswerCache{};
   counters_ = RadioEndpointCounters{};
+  heartbeat_counter_ = heartbeat_session_ = 0;
 }
 
 RadioEvent RadioEndpoint::refuse(RadioEvent e, RadioRefusal why, std::uint32_t& counter) {
@@ -32,6 +33,7 @@ RadioEvent RadioEndpoint::receive(const std::uint8_t* rf, std::size_t length) {
     return refuse(e, RadioRefusal::kNotForUs, counters_.not_for_us);
   }
   e.ref = {frame.link.session, frame.link.sequence};
+  if (frame.type == RadioPacketType::kHeartbeat) return heartbeat(e, frame);
   switch (gate_.check(frame.link.session, frame.link.sequence, frame.mac.data, frame.mac.length, frame.link.tag)) {
     case CommandVerdict::kForged: return refuse(e, RadioRefusal::kForged, counters_.forged);
     case CommandVerdict::kTooOld:
@@ -61,6 +63,22 @@ RadioEvent RadioEndpoint::receive(const std::uint8_t* rf, std::size_t length) {
   // or its resends would wait for an answer that never comes.
   e = refuse(e, RadioRefusal::kMalformed, counters_.malformed);
   return answered(e, AckReason::kMalformed);
+}
+
+RadioEvent RadioEndpoint::heartbeat(RadioEvent e, const ReliableFrame& frame) {
+  if (!verify_tag(key_, MacDomain::kHeartbeat, vehicle_id_, frame.link.session, frame.link.sequence, frame.mac.data,
+                  frame.mac.length, frame.link.tag)) {
+    return refuse(e, RadioRefusal::kForged, counters_.forged);
+  }
+  if (frame.body_length != 0) return refuse(e, RadioRefusal::kMalformed, counters_.malformed);
+  const bool fresh = gate_.has_session() && frame.link.session == gate_.session() &&
+                     (heartbeat_session_ != frame.link.session || frame.link.sequence > heartbeat_counter_);
+  if (!fresh) return refuse(e, RadioRefusal::kReplayed, counters_.replayed);
+  heartbeat_session_ = frame.link.session;
+  heartbeat_counter_ = frame.link.sequence;
+  ++counters_.heartbeats;
+  e.kind = RadioEventKind::kHeartbeat;
+  return e;
 }
 
 std::size_t RadioEndpoint::answer(const RadioRef& ref, const AckBody& body, const std::uint8_t** bytes) {

@@ -20,8 +20,6 @@ static_assert(kChunkFirstPointBytes == 3 * 2 + 2 && kChunkPointBytes == 2 + kChu
               "chunk point layout");
 static_assert(kMaxStatusBytes <= kMaxMacInputBytes + kMacBytes, "scratch buffers are big enough");
 
-constexpr std::uint8_t kStatusReservedFlags =
-    static_cast<std::uint8_t>(~(kStatusFlagFailsafe | kStatusFlagTrajectoryCompleted));
 constexpr std::uint8_t kAckFlagAccepted = 1u << 0;
 constexpr std::uint8_t kAckFlagAnswerStep = 1u << 1;
 constexpr std::uint8_t kAckReservedFlags = static_cast<std::uint8_t>(~(kAckFlagAccepted | kAckFlagAnswerStep));
@@ -81,7 +79,7 @@ bool printable(std::uint8_t c) { return c >= 0x20 && c <= 0x7E; }
 
 bool reliable_type(RadioPacketType t) {
   return t == RadioPacketType::kCommand || t == RadioPacketType::kCommandAck ||
-         t == RadioPacketType::kTrajectoryChunk;
+         t == RadioPacketType::kTrajectoryChunk || t == RadioPacketType::kHeartbeat;
 }
 
 // A valid code of q, or its NaN code where that decodes (vehicle -> bridge packets).
@@ -256,7 +254,7 @@ PacketError peek_header(const std::uint8_t* bytes, std::size_t length, RadioHead
   if (bytes == nullptr || length < kRadioHeaderBytes) return PacketError::kTooShort;
   if (bytes[0] != kRadioProtocolVersion) return PacketError::kBadVersion;
   if (bytes[1] < static_cast<std::uint8_t>(RadioPacketType::kTelemetry) ||
-      bytes[1] > static_cast<std::uint8_t>(RadioPacketType::kTrajectoryChunk)) {
+      bytes[1] > static_cast<std::uint8_t>(RadioPacketType::kHeartbeat)) {
     return PacketError::kWrongType;
   }
   Reader r{bytes, 2};
@@ -327,13 +325,17 @@ std::size_t encode(const StatusPacket& p, std::uint8_t* out, std::size_t capacit
   EncodeReport r;
   finish_report(r, report);
   if (p.vehicle_id == 0 || !valid_mode(p.mode)) return 0;
+  const auto cause = static_cast<std::uint8_t>(p.failsafe_cause);
+  const auto action = static_cast<std::uint8_t>(p.failsafe_action);
+  if (cause >= kFailsafeCauseCount || action > static_cast<std::uint8_t>(FailsafeAction::kEmergencyLand)) return 0;
   std::uint8_t scratch[kMaxStatusBytes];
   Writer w{scratch};
   write_header(w, RadioPacketType::kStatus, p.vehicle_id);
   w.u32(p.control_steps);
   w.u8(static_cast<std::uint8_t>(p.mode));
   w.u8(static_cast<std::uint8_t>((p.failsafe ? kStatusFlagFailsafe : 0u) |
-                                 (p.trajectory_completed ? kStatusFlagTrajectoryCompleted : 0u)));
+                                 (p.trajectory_completed ? kStatusFlagTrajectoryCompleted : 0u) |
+                                 (cause << kStatusCauseShift) | (action << kStatusActionShift)));
   if (p.health > 0xFFFFu) ++r.saturated;
   w.u16(static_cast<std::uint16_t>(p.health & 0xFFFFu));
   w.u32(p.samples_accepted);
@@ -370,9 +372,14 @@ PacketError decode(const std::uint8_t* bytes, std::size_t length, StatusPacket& 
   p.control_steps = r.u32();
   const std::uint8_t mode = r.u8();
   const std::uint8_t flags = r.u8();
-  if (p.vehicle_id == 0 || !valid_mode_code(mode) || (flags & kStatusReservedFlags) != 0) {
+  const std::uint8_t cause = (flags >> kStatusCauseShift) & 7u;
+  const std::uint8_t action = static_cast<std::uint8_t>(flags >> kStatusActionShift);
+  if (p.vehicle_id == 0 || !valid_mode_code(mode) || cause >= kFailsafeCauseCount ||
+      action > static_cast<std::uint8_t>(FailsafeAction::kEmergencyLand)) {
     return PacketError::kOutOfRange;
   }
+  p.failsafe_cause = static_cast<FailsafeCause>(cause);
+  p.failsafe_action = static_cast<FailsafeAction>(action);
   p.mode = static_cast<FlightMode>(mode);
   p.failsafe = (flags & kStatusFlagFailsafe) != 0;
   p.trajectory_completed = (flags & kStatusFlagTrajectoryCompleted) != 0;

@@ -49,6 +49,8 @@ void RadioVehicle::receive(const std::uint8_t* rf, std::size_t length, std::uint
     ++counters_.acks_sent;
     transmit(e.reply, e.reply_length);
   }
+  // Anything authentic from the bridge, a resend included, shows that the ground station is there.
+  if (e.kind != RadioEventKind::kNone || e.refusal == RadioRefusal::kDuplicate) core_->link_heard();
   if (e.kind == RadioEventKind::kCommand) on_command(e.ref, e.command, step, now_ms);
   if (e.kind == RadioEventKind::kChunk) on_chunk(e.ref, e.chunk, step, now_ms);
 }
@@ -183,7 +185,8 @@ void RadioVehicle::after_step(std::uint32_t step, std::uint32_t now_ms, std::uin
   // status interval.
   const std::uint32_t health = core_health(o) | extra_health;
   const PlanKey flown = follower_.flown_key();
-  const News news{o.mode, health, flown.issuer, follower_.started_step() >= 0, follower_.completed()};
+  const News news{o.mode, health, flown.issuer, follower_.started_step() >= 0, follower_.completed(),
+                  core_->failsafe().cause, core_->failsafe().action};
   const bool is_news = !status_sent_ || !(news == last_news_);
   if (!budget_.due(LinkTraffic::kStatus, now_ms, is_news)) return;
   StatusPacket s;
@@ -191,7 +194,10 @@ void RadioVehicle::after_step(std::uint32_t step, std::uint32_t now_ms, std::uin
   s.control_steps = step;
   s.mode = o.mode;
   s.health = health;
-  s.failsafe = o.mode == FlightMode::kEmergencyLand;
+  const FailsafeState& fs = core_->failsafe();
+  s.failsafe = fs.cause != FailsafeCause::kNone;
+  s.failsafe_cause = fs.cause;
+  s.failsafe_action = fs.action;
   const SampleCounts samples = sample_counts(*core_);
   s.samples_accepted = samples.accepted;
   s.samples_rejected = samples.rejected;

@@ -9,8 +9,8 @@
 namespace swarm::gs::cli {
 
 std::string status_table(const SwarmView& view, clock_type::time_point now) {
-  std::string out = fmt::format("{:>5} {:<15} {:<8} {:<4} {:>22} {:>8} {:>8}\n", "id", "mode",
-                                "state", "link", "position_m", "dist_y", "age_s");
+  std::string out = fmt::format("{:>5} {:<15} {:<8} {:<4} {:>22} {:>8} {:>8}  {}\n", "id", "mode",
+                                "state", "link", "position_m", "dist_y", "age_s", "failsafe");
   for (const auto& [id, v] : view.vehicles()) {
     std::string pos = "-";
     double dist = 0;
@@ -19,9 +19,9 @@ std::string status_table(const SwarmView& view, clock_type::time_point now) {
       pos = fmt::format("{:6.2f} {:6.2f} {:6.2f}", p.x(), p.y(), p.z());
       dist = v.telemetry->disturbance_m_s2().y();
     }
-    out += fmt::format("{:>5} {:<15} {:<8} {:<4} {:>22} {:8.3f} {:8.2f}\n", id, v.mode_name(),
+    out += fmt::format("{:>5} {:<15} {:<8} {:<4} {:>22} {:8.3f} {:8.2f}  {}\n", id, v.mode_name(),
                        to_string(v.state()), v.link_name(), pos, dist,
-                       std::chrono::duration<double>(now - v.last_seen).count());
+                       std::chrono::duration<double>(now - v.last_seen).count(), v.failsafe_text());
   }
   return out;
 }

@@ -10,7 +10,7 @@ constexpr auto kRepeat = std::chrono::milliseconds(300);
 }  // namespace
 
 Commander::Commander(idl::Participant& p)
-    : issuer_(idl::random_instance()) {
+    : heartbeat_(p), issuer_(idl::random_instance()) {
   commands_ = p.writer(p.topic<msg::CommandPubSubType>(idl::kCommandTopic), "command_writer");
   acks_ = p.reader(p.topic<msg::CommandAckPubSubType>(idl::kCommandAckTopic), "command_reader");
 }

@@ -13,7 +13,9 @@
 #include <thread>
 
 #include "cli.hpp"
+#include "swarm/firmware/failsafe.hpp"
 #include "swarm/groundstation/commander.hpp"
+#include "swarm/groundstation/heartbeat.hpp"
 #include "swarm/groundstation/swarm_view.hpp"
 
 namespace {
@@ -72,6 +74,20 @@ int watch(const Common& c, double refresh_s, double duration_s) {
   return 0;
 }
 
+// The ground station's heartbeat alone, until Ctrl-C (or duration_s): what keeps armed vehicles
+// flying between one-shot commands (failsafe.link_hold_s).
+int heartbeat(const Common& c, double duration_s) {
+  idl::Participant participant(c.domain, "swarm-gs heartbeat");
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  gs::HeartbeatPublisher beat(participant);
+  const auto start = clock_type::now();
+  while (!g_stop && (duration_s <= 0 || clock_type::now() - start < std::chrono::duration<double>(duration_s))) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return 0;
+}
+
 int status(const Common& c, bool json) {
   idl::Participant participant(c.domain, "swarm-gs status");
   gs::SwarmView view(participant);
@@ -92,6 +108,22 @@ int status(const Common& c, bool json) {
         j["reference_m"] = vec(v.telemetry->reference_m());
       } else {
         j["position_m"] = j["velocity_m_s"] = j["disturbance_m_s2"] = j["reference_m"] = nullptr;
+      }
+      if (v.status && v.status->failsafe_cause() != msg::FAILSAFE_NONE) {
+        j["failsafe"] = {
+            {"cause", fw::to_string(static_cast<fw::FailsafeCause>(v.status->failsafe_cause()))},
+            {"action", fw::to_string(static_cast<fw::FailsafeAction>(v.status->failsafe_action()))}};
+      } else {
+        j["failsafe"] = nullptr;
+      }
+      if (v.status) {
+        nlohmann::json present = nlohmann::json::array();
+        for (int cause = 1; cause < fw::kFailsafeCauseCount; ++cause) {
+          if (v.status->failsafe_present() & (1u << cause)) {
+            present.push_back(fw::to_string(static_cast<fw::FailsafeCause>(cause)));
+          }
+        }
+        j["failsafe_present"] = present;
       }
       j["last_seen_s"] = std::chrono::duration<double>(now - v.last_seen).count();
       out.push_back(j);
@@ -165,6 +197,12 @@ int main(int argc, char** argv) {
   wt->add_option("--duration", duration_s, "Stop after this long [s] (0: until Ctrl-C)")
       ->check(CLI::NonNegativeNumber);
 
+  CLI::App* hb = app.add_subcommand(
+      "heartbeat", "Publish the ground station's heartbeat until Ctrl-C: armed vehicles hold, then land, without one");
+  double heartbeat_s = 0;
+  hb->add_option("--duration", heartbeat_s, "Stop after this long [s] (0: until Ctrl-C)")
+      ->check(CLI::NonNegativeNumber);
+
   CLI::App* st = app.add_subcommand("status", "Every vehicle seen: mode, state, position, age");
   bool json = false;
   st->add_flag("--json", json, "Print one JSON array of vehicles");
@@ -219,6 +257,7 @@ int main(int argc, char** argv) {
     if (c.domain < 0) c.domain = idl::default_domain();
     if (st->parsed()) return status(c, json);
     if (wt->parsed()) return watch(c, refresh_s, duration_s);
+    if (hb->parsed()) return heartbeat(c, heartbeat_s);
     if (launch.app->parsed()) return launch.run();
     if (record.app->parsed()) return record.run();
     if (exporter.app->parsed()) return exporter.run();

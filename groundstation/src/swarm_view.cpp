@@ -1,5 +1,7 @@
 #include "swarm/groundstation/swarm_view.hpp"
 
+#include "swarm/firmware/failsafe.hpp"
+
 #include <algorithm>
 
 namespace swarm::gs {
@@ -52,6 +54,13 @@ std::optional<msg::FlightMode> VehicleView::mode() const {
 const char* VehicleView::mode_name() const {
   const auto m = mode();
   return m ? to_string(*m) : "unknown";
+}
+
+std::string VehicleView::failsafe_text() const {
+  if (!status || status->failsafe_cause() == msg::FAILSAFE_NONE) return "-";
+  // The core names its causes and actions; the IDL numbers them alike (fleet.cpp checks).
+  return std::string(fw::to_string(static_cast<fw::FailsafeCause>(status->failsafe_cause()))) + ": " +
+         fw::to_string(static_cast<fw::FailsafeAction>(status->failsafe_action()));
 }
 
 const char* VehicleView::link_name() const {

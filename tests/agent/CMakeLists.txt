@@ -25,3 +25,4 @@ target_include_directories(vehicle_header_test PRIVATE ${CMAKE_CURRENT_BINARY_DI
 target_compile_definitions(vehicle_header_test PRIVATE SWARM_TEST_VEHICLE="${SWARM_TEST_VEHICLE}")
 add_dependencies(vehicle_header_test swarm-agent)
 swarm_test(onboard_commands_test unit onboard_commands_test.cpp LIBS swarm_agent_lib)
+swarm_test(failsafe_test unit failsafe_test.cpp LIBS swarm_agent_lib)

@@ -121,3 +121,49 @@ TEST(RadioEndpoint, AnAuthenticPacketThatCannotBeReadIsRefusedWithAnAnswer) {
 
 }  // namespace
 }  // namespace swarm::fw
+
+namespace swarm::fw {
+namespace {
+
+std::vector<std::uint8_t> heartbeat(std::uint32_t counter, std::uint32_t session = kSession, const MacKey& signer = key(1),
+                                    MacDomain domain = MacDomain::kHeartbeat) {
+  std::uint8_t rf[kMaxRfPayloadBytes];
+  const std::size_t len =
+      encode_reliable(RadioPacketType::kHeartbeat, {kVehicle, session, counter, {}}, nullptr, 0, rf, sizeof rf);
+  EXPECT_EQ(len, kHeartbeatBytes);
+  const MacSpan span = mac_span(rf, len);
+  write_tag(rf, len, compute_tag(signer, domain, kVehicle, session, counter, span.data, span.length));
+  return {rf, rf + len};
+}
+
+TEST(RadioEndpoint, AHeartbeatCountsOnlyInTheCommandsSessionAndOnlyWhenNewer) {
+  RadioEndpoint ep;
+  ep.init(key(1), kVehicle);
+  auto hb = heartbeat(1);
+  // No command yet: no session to judge a heartbeat by.
+  EXPECT_EQ(ep.receive(hb.data(), hb.size()).kind, RadioEventKind::kNone);
+  const auto cmd = command(RadioCommandKind::kArm, 1);
+  ASSERT_EQ(ep.receive(cmd.data(), cmd.size()).kind, RadioEventKind::kCommand);
+  RadioEvent e = ep.receive(hb.data(), hb.size());
+  EXPECT_EQ(e.kind, RadioEventKind::kHeartbeat);
+  EXPECT_EQ(e.reply_length, 0u) << "a heartbeat is not answered";
+  // The same one again, or an older one: a recording played back proves nothing.
+  e = ep.receive(hb.data(), hb.size());
+  EXPECT_EQ(e.kind, RadioEventKind::kNone);
+  EXPECT_EQ(e.refusal, RadioRefusal::kReplayed);
+  hb = heartbeat(5);
+  EXPECT_EQ(ep.receive(hb.data(), hb.size()).kind, RadioEventKind::kHeartbeat);
+  hb = heartbeat(4);
+  EXPECT_EQ(ep.receive(hb.data(), hb.size()).refusal, RadioRefusal::kReplayed);
+  // Another session, another key, a command's tag: refused.
+  hb = heartbeat(6, kSession - 1);
+  EXPECT_EQ(ep.receive(hb.data(), hb.size()).refusal, RadioRefusal::kReplayed);
+  hb = heartbeat(7, kSession, key(2));
+  EXPECT_EQ(ep.receive(hb.data(), hb.size()).refusal, RadioRefusal::kForged);
+  hb = heartbeat(8, kSession, key(1), MacDomain::kCommand);
+  EXPECT_EQ(ep.receive(hb.data(), hb.size()).refusal, RadioRefusal::kForged);
+  EXPECT_EQ(ep.counters().heartbeats, 2u);
+}
+
+}  // namespace
+}  // namespace swarm::fw

@@ -914,6 +914,7 @@ PacketError decode_as_own_type(const Bytes& b, RadioPacketType type) {
     case RadioPacketType::kCommand: return dec(b, c);
     case RadioPacketType::kCommandAck: return dec(b, a);
     case RadioPacketType::kTrajectoryChunk: return dec(b, k);
+    case RadioPacketType::kHeartbeat: break;  // no body to decode (radio_endpoint_test)
   }
   return PacketError::kWrongType;
 }
@@ -1199,6 +1200,9 @@ TEST(RadioPackets, EncodeHonoursCapacity) {
         got = encode(p, out, n);
         break;
       }
+      case RadioPacketType::kHeartbeat:
+        ADD_FAILURE() << "a heartbeat has no golden packet: " << g.name;
+        break;
     }
     EXPECT_EQ(got, n) << g.name;
     EXPECT_EQ(Bytes(out, out + n), g.bytes) << g.name;

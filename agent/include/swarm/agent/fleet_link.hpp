@@ -16,6 +16,8 @@ class FleetLink {
   // Next command or trajectory that arrived for any vehicle of the fleet; false: none.
   virtual bool take_command(msg::Command& c) = 0;
   virtual bool take_trajectory(msg::Trajectory& t) = 0;
+  // A ground station's heartbeat arrived (false: none since the last call).
+  virtual bool take_heartbeat() = 0;
   virtual void send_ack(const msg::CommandAck& a) = 0;
   virtual void send_telemetry(const msg::Telemetry& t) = 0;
   virtual void send_status(const msg::Status& s) = 0;
@@ -32,6 +34,12 @@ class DdsLink : public FleetLink {
   DdsLink(idl::Participant& participant, const PeerWatch& peers);
   bool take_command(msg::Command& c) override { return idl::take_next(commands_, c); }
   bool take_trajectory(msg::Trajectory& t) override { return idl::take_next(trajectories_, t); }
+  bool take_heartbeat() override {
+    msg::Heartbeat h;
+    bool any = false;
+    while (idl::take_next(heartbeats_, h)) any = true;
+    return any;
+  }
   void send_ack(const msg::CommandAck& a) override { ack_->write(const_cast<msg::CommandAck*>(&a)); }
   void send_telemetry(const msg::Telemetry& t) override { telemetry_->write(const_cast<msg::Telemetry*>(&t)); }
   void send_status(const msg::Status& s) override { status_->write(const_cast<msg::Status*>(&s)); }
@@ -46,6 +54,7 @@ class DdsLink : public FleetLink {
   idl::dds::DataWriter* ack_;
   idl::dds::DataReader* commands_;
   idl::dds::DataReader* trajectories_;
+  idl::dds::DataReader* heartbeats_;
   idl::dds::DataWriter* truth_;
 };
 

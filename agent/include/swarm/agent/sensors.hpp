@@ -48,12 +48,20 @@ struct SensorConfig {
   double noise_scale = 1.0;  // multiplies every noise std (experiments: outdoor conditions)
 };
 
+// Faults injected into a simulated vehicle's sensors (swarm-agent run --inject): a sensor whose
+// samples stop arriving, as a broken cable or a failed board would.
+struct SensorFaults {
+  bool flow_stopped = false;
+  bool sonar_stopped = false;
+};
+
 struct SensorCounters {
   std::uint64_t flow_samples = 0;
   std::uint64_t flow_garbage = 0;      // produced above the reliable speed
   std::uint64_t sonar_samples = 0;
   std::uint64_t sonar_out_of_range = 0;
   std::uint64_t superseded = 0;        // arrived in the same control step as a newer one
+  std::uint64_t withheld = 0;          // dropped by an injected fault
 };
 
 class Sensors {
@@ -64,6 +72,8 @@ class Sensors {
   // Samples that arrived in (t - period, t], the newest of each sensor.
   fw::SensorSample collect(double t);
   const SensorCounters& counters() const { return counters_; }
+  void set_faults(const SensorFaults& faults) { faults_ = faults; }
+  const SensorFaults& faults() const { return faults_; }
   std::array<double, 2> flow_bias() const { return {bias_[0], bias_[1]}; }
 
  private:
@@ -94,6 +104,7 @@ class Sensors {
   double bias_[2] = {0, 0};
   double bias_time_s_ = 0;
   SensorCounters counters_;
+  SensorFaults faults_;
 };
 
 }  // namespace swarm::agent

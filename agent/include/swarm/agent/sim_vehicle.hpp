@@ -27,6 +27,7 @@ class SimVehicle {
   // The truth at the time of the last step, when its samples were taken and its input began.
   const PlantState& truth_at_step() const { return truth_at_step_; }
   const Sensors& sensors() const { return sensors_; }
+  Sensors& sensors() { return sensors_; }
   fw::FlightCore& core() { return core_; }
   const fw::FlightCore& core() const { return core_; }
   double period_s() const { return period_s_; }

@@ -82,6 +82,7 @@ class RadioBridge {
   struct VehicleCounters {
     std::uint64_t packets_in = 0, packets_bad = 0, bytes_up = 0, bytes_down = 0;
     std::uint64_t acks_forged = 0, delivery_failures = 0, commands_failed = 0;
+    std::uint64_t heartbeats_sent = 0;
   };
   const VehicleCounters* counters(std::uint16_t id) const;
 
@@ -130,9 +131,14 @@ class RadioBridge {
     VehicleCounters counters;
     VehicleCounters counted_at_last_stats;
     double latency_s = 0;
+    std::uint32_t heartbeat_counter = 0;  // the last heartbeat sent in this session
+    Clock::time_point next_heartbeat{};
   };
 
   void command(Vehicle& v, const msg::Command& c);
+  // The ground station's heartbeat relayed: due while one was heard lately and the vehicle flies.
+  bool heartbeat_due(const Vehicle& v, Clock::time_point now) const;
+  RadioOut heartbeat(std::uint16_t id, Vehicle& v, Clock::time_point now);
   void trajectory(Vehicle& v, const msg::Trajectory& t);
   const Plan& hold_plan(Vehicle& v, std::uint16_t handle, Plan plan);
   void touch_plan(Vehicle& v, std::uint16_t handle);
@@ -165,6 +171,8 @@ class RadioBridge {
   idl::dds::DataWriter* link_stats_;
   idl::dds::DataReader* commands_;
   idl::dds::DataReader* trajectories_;
+  idl::dds::DataReader* heartbeats_;
+  std::optional<Clock::time_point> ground_station_heard_;
 };
 
 }  // namespace swarm::bridge

@@ -108,6 +108,16 @@ constexpr void visit_fields(Config& c, V&& v) {
   v("radio", "budget_bps", -1, c.radio.budget_bps);
   v("radio", "telemetry_max_hz", -1, c.radio.telemetry_max_hz);
   v("radio", "status_interval_s", -1, c.radio.status_interval_s);
+  v("failsafe", "link_hold_s", -1, c.failsafe.link_hold_s);
+  v("failsafe", "link_land_s", -1, c.failsafe.link_land_s);
+  v("failsafe", "sensor_hold_s", -1, c.failsafe.sensor_hold_s);
+  v("failsafe", "sensor_land_s", -1, c.failsafe.sensor_land_s);
+  v("failsafe", "sonar_lost_s", -1, c.failsafe.sonar_lost_s);
+  v("failsafe", "nis_window_s", -1, c.failsafe.nis_window_s);
+  v("failsafe", "nis_limit", -1, c.failsafe.nis_limit);
+  v("failsafe", "disturbance_limit_m_s2", -1, c.failsafe.disturbance_limit_m_s2);
+  v("failsafe", "estimator_bad_s", -1, c.failsafe.estimator_bad_s);
+  v("failsafe", "volume_margin_m", -1, c.failsafe.volume_margin_m);
 }
 
 // A field's name: "section.key", or "section.key[i]" for an array's entry; cut to `capacity`.

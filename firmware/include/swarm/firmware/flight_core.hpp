@@ -7,6 +7,7 @@
 // so one process can fly many vehicles.
 #pragma once
 
+#include "swarm/firmware/failsafe.hpp"
 #include "swarm/firmware/flight_modes.hpp"
 #include "swarm/firmware/governor.hpp"
 #include "swarm/firmware/link_budget.hpp"
@@ -61,6 +62,7 @@ struct CoreConfig {
   Real max_acceleration_m_s2 = Real(0.5);  // per axis, what the vehicle follows without lagging
   // What a radio vehicle may send (link_budget.hpp).
   LinkBudgetConfig radio;
+  FailsafeConfig failsafe;
 };
 
 // The highest altitude the vehicle accepts to be sent to: inside its flight volume, and where its
@@ -115,6 +117,16 @@ struct CoreOutput {
   bool qp_refused = false;
 };
 
+// What the failsafes did and see: the cause and action behind the vehicle's current mode (kNone
+// once an operator has commanded since), the causes present now (bit 1 << cause), and how many
+// times a failsafe has changed the mode.
+struct FailsafeState {
+  FailsafeCause cause = FailsafeCause::kNone;
+  FailsafeAction action = FailsafeAction::kNone;
+  std::uint32_t present = 0;
+  std::uint32_t events = 0;
+};
+
 // Where a control step spends its time, for the MCU's self-test: the core calls `mark` as each part
 // of a step ends, and the caller reads its clock there. kStart opens a step, kRest closes it (yaw,
 // mode checks, the report). Nothing is called while no probe is set.
@@ -132,7 +144,15 @@ class FlightCore {
             FlightMode initial);
   // `trajectory` is used only while tracking; other modes make their own reference.
   const CoreOutput& step(const SensorSample& sample, const ReferenceWindow& trajectory);
+  // An operator's (or a plan's) request. Taking off, starting a plan or resuming automatic flight
+  // is refused while a failsafe other than the link's holds the vehicle; an accepted request ends
+  // the failsafe's say over the mode (FailsafeState::cause).
   ModeTransition request(ModeRequest r);
+  // A valid command or ground-station heartbeat arrived (the link's failsafe watches for these
+  // once the vehicle has been armed).
+  void link_heard() { link_heard_ = true; }
+  const FailsafeState& failsafe() const { return failsafe_; }
+  const InnovationTest& innovations() const { return innovations_; }
   void set_takeoff_altitude(Real altitude_m) { takeoff_altitude_m_ = altitude_m; }
   void set_pilot_input(const Real input[kAxes]);
   void set_heading(Real yaw_rad) { yaw_reference_rad_ = yaw_rad; }
@@ -155,6 +175,12 @@ class FlightCore {
   void control(const ReferenceWindow& raw);
   void control_yaw();
   void descend();
+  void supervise();
+  ModeTransition transition(ModeRequest r);
+  void latch(const FailsafeVerdict& v);
+  void hold_inside_volume();
+  bool outside_volume(Real margin) const;
+  bool predicts_breach() const;
   void mark(StepPart part, int axis = -1) const {
     if (probe_.mark != nullptr) probe_.mark(probe_.context, part, axis);
   }
@@ -177,6 +203,17 @@ class FlightCore {
   Real hover_input_ = 0;
   StepProbe probe_;
   CoreOutput out_;
+  FailsafeMonitor monitor_;
+  InnovationTest innovations_;
+  FailsafeState failsafe_;
+  std::uint32_t steps_ = 0;
+  bool link_heard_ = false;
+  bool link_supervised_ = false;
+  bool flow_valid_ = false;
+  bool sonar_usable_ = false;
+  bool sonar_descent_ = false;   // landing because the sonar was lost: hold once it reads again
+  bool was_outside_ = false;
+  bool breach_predicted_ = false;
 };
 
 }  // namespace swarm::fw

@@ -48,6 +48,9 @@ class AxisKalmanFilter {
   const StateVec& state() const { return x_; }
   const StateMat& covariance() const { return p_; }
   const KalmanCounters& counters() const { return counters_; }
+  // The last accepted sample's normalised innovation squared: innovation^2 over its predicted
+  // variance (about 1 on average while the filter's model fits the vehicle).
+  Real last_nis() const { return last_nis_; }
 
  private:
   void update(Real z);
@@ -57,6 +60,7 @@ class AxisKalmanFilter {
   StateVec x_ = StateVec::Zero();
   StateMat p_ = StateMat::Identity();
   KalmanCounters counters_;
+  Real last_nis_ = 0;
 };
 
 }  // namespace swarm::fw

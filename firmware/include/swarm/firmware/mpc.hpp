@@ -126,4 +126,10 @@ class AxisMpc {
   int stale_steps_ = 0;  // control steps the plan has been shifted since the last good solve
 };
 
+// The lowest and highest position of the MPC's own prediction: state x flown with `plan` (one input
+// per block) over the tables' horizon through the model. What the vehicle expects to do if nothing
+// changes; the flight core checks it against the flight volume.
+void predicted_extent(const AxisModel& model, const MpcTables& tables, const StateVec& x, const BlockVec& plan,
+                      Real& lo, Real& hi);
+
 }  // namespace swarm::fw

@@ -71,6 +71,7 @@ class PlanFollower {
   PlanStore::Cursor now_;   // the current step's point (for the heading)
   PlanPoint last_;
   ReferenceWindow window_;
+  std::uint32_t failsafe_events_ = 0;  // the core's count when last seen
 };
 
 }  // namespace swarm::fw

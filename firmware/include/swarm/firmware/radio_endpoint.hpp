@@ -1,7 +1,9 @@
 // The vehicle's end of the radio link, in the core (no heap), so that the XBee vehicle of
 // swarm-agent and the MCU image answer the bridge with the same code. Every packet is decoded,
 // checked to be for this vehicle, authenticated and checked against replay (CommandGate) before
-// anything acts on it. A resend of a packet already answered gets the kept answer again
+// anything acts on it. A heartbeat counts only in the session the commands have established (a
+// vehicle that has executed no command has no use for one) and only if newer than the last, so a
+// recorded one played back proves nothing. A resend of a packet already answered gets the kept answer again
 // (AnswerCache) without reaching the vehicle; a packet that is authentic but cannot be read gets a
 // refusing answer, so the bridge does not resend it until it gives up. Answers go out
 // authenticated (MacDomain::kAck) and are kept for resends.
@@ -25,6 +27,7 @@ enum class RadioEventKind : std::uint8_t {
   kNone,     // nothing for the vehicle to do (see RadioEvent::refusal and reply)
   kCommand,  // execute `command`, then answer(ref, ...)
   kChunk,    // store or start the trajectory chunk `chunk`, then answer(ref, ...)
+  kHeartbeat,  // the ground station is alive (authentic, of the current session, newer): no answer
 };
 
 // Why a packet reached nothing: what a vehicle logs or counts.
@@ -55,6 +58,7 @@ struct RadioEndpointCounters {
   std::uint32_t replayed = 0;
   std::uint32_t duplicates = 0;
   std::uint32_t malformed = 0;
+  std::uint32_t heartbeats = 0;
 };
 
 class RadioEndpoint {
@@ -74,6 +78,7 @@ class RadioEndpoint {
  private:
   RadioEvent refuse(RadioEvent e, RadioRefusal why, std::uint32_t& counter);
   RadioEvent answered(RadioEvent e, AckReason reason);
+  RadioEvent heartbeat(RadioEvent e, const ReliableFrame& frame);
 
   MacKey key_;
   std::uint16_t vehicle_id_ = 0;
@@ -81,6 +86,8 @@ class RadioEndpoint {
   AnswerCache answers_;
   RadioEndpointCounters counters_;
   std::uint8_t out_[kMaxRfPayloadBytes] = {};
+  std::uint32_t heartbeat_counter_ = 0;  // the newest heartbeat of the current session
+  std::uint32_t heartbeat_session_ = 0;
 };
 
 }  // namespace swarm::fw

@@ -60,6 +60,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "swarm/firmware/failsafe.hpp"
 #include "swarm/firmware/flight_modes.hpp"
 #include "swarm/firmware/radio_auth.hpp"
 #include "swarm/firmware/radio_reliability.hpp"
@@ -68,7 +69,7 @@
 namespace swarm::fw {
 
 // Bumped on any change of the layout below; a receiver refuses every other version.
-inline constexpr std::uint8_t kRadioProtocolVersion = 1;
+inline constexpr std::uint8_t kRadioProtocolVersion = 2;
 
 // 0 is never a type, so an all-zero buffer is refused.
 enum class RadioPacketType : std::uint8_t {
@@ -77,6 +78,7 @@ enum class RadioPacketType : std::uint8_t {
   kCommand = 3,          // bridge -> vehicle, reliable, MacDomain::kCommand
   kCommandAck = 4,       // vehicle -> bridge, answers a command or a chunk, MacDomain::kAck
   kTrajectoryChunk = 5,  // bridge -> vehicle, reliable, MacDomain::kCommand
+  kHeartbeat = 6,        // bridge -> vehicle: the ground station is alive, MacDomain::kHeartbeat
 };
 
 enum class PacketError : std::uint8_t {
@@ -211,7 +213,8 @@ inline std::uint32_t extend_telemetry_step(std::uint32_t step28, std::uint32_t n
 //   [0..3]   header (type 2)
 //   [4..7]   control steps since boot (u32): also the status' stamp (the bridge maps it)
 //   [8]      flight mode (0..8)
-//   [9]      flags: bit 0 failsafe, bit 1 trajectory completed, bits 2..7 zero
+//   [9]      flags: bit 0 failsafe, bit 1 trajectory completed, bits 2..4 the failsafe's cause
+//            (FailsafeCause 0..6), bits 5..7 its action (FailsafeAction 0..4)
 //   [10..11] health bits (u16: the kHealth* bits of the IDL; bits 16..31 do not travel)
 //   [12..15] samples accepted (u32)      [16..19] samples rejected (u32)
 //   [20..21] commands executed (u16, saturating)  [22..23] commands refused (u16, saturating)
@@ -235,6 +238,8 @@ inline constexpr std::size_t kMaxVehicleTypeChars = 32;  // string<32> in the ID
 inline constexpr std::size_t kMaxStatusBytes = kStatusFixedBytes + kMaxVehicleTypeChars;
 inline constexpr std::uint8_t kStatusFlagFailsafe = 1u << 0;
 inline constexpr std::uint8_t kStatusFlagTrajectoryCompleted = 1u << 1;
+inline constexpr int kStatusCauseShift = 2;
+inline constexpr int kStatusActionShift = 5;
 
 struct RadioLimits {
   Real speed_m_s = 0;
@@ -251,6 +256,8 @@ struct StatusPacket {
   FlightMode mode = FlightMode::kDisarmed;
   std::uint32_t health = 0;  // only bits 0..15 travel; higher ones count as saturated
   bool failsafe = false;
+  FailsafeCause failsafe_cause = FailsafeCause::kNone;    // the causes in effect do not travel
+  FailsafeAction failsafe_action = FailsafeAction::kNone;
   std::uint32_t samples_accepted = 0;
   std::uint32_t samples_rejected = 0;
   std::uint32_t commands_executed = 0;  // saturate at 65535 on the wire
@@ -312,6 +319,14 @@ std::size_t encode_reliable(RadioPacketType type, const ReliableFields& link,
 // whose body then fails decode_body() deserves a refusing ack (AckReason::kMalformed), not silence,
 // or the bridge would resend it until it gives up.
 PacketError decode_reliable(const std::uint8_t* bytes, std::size_t length, ReliableFrame& out);
+
+// ---- Heartbeat (bridge -> vehicle) -------------------------------------------------------------
+//
+// 20 bytes: the reliable framing with an empty body; the sequence is the bridge's heartbeat
+// counter of the session (not a command sequence: no answer, no retry), the tag
+// compute_tag(key, MacDomain::kHeartbeat, id, session, counter, mac_span). Sent while the bridge
+// hears a ground station's heartbeat on DDS, a few times within the vehicle's failsafe.link_hold_s.
+inline constexpr std::size_t kHeartbeatBytes = kReliableOverheadBytes;
 
 // ---- Command (bridge -> vehicle) ---------------------------------------------------------------
 //

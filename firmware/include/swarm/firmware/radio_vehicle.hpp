@@ -90,6 +90,8 @@ class RadioVehicle {
     std::uint64_t plan = 0;
     bool started = false;
     bool completed = false;
+    FailsafeCause failsafe_cause = FailsafeCause::kNone;
+    FailsafeAction failsafe_action = FailsafeAction::kNone;
     bool operator==(const News&) const = default;
   };
   News last_news_;

@@ -1,7 +1,8 @@
 // Sends commands to vehicles and collects their acknowledgements: one command per target, each
 // answered once (accepted, or refused with the vehicle's reason), or not at all within the timeout.
 // A command in flight is polled, so a caller with other work (the launcher) never blocks on it;
-// send() is the blocking form for one-shot tools.
+// send() is the blocking form for one-shot tools. A commander publishes the ground station's
+// heartbeat for as long as it lives (heartbeat.hpp).
 #pragma once
 
 #include <chrono>
@@ -10,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "swarm/groundstation/heartbeat.hpp"
 #include "swarm/idl/dds.hpp"
 
 namespace swarm::gs {
@@ -44,6 +46,7 @@ class Commander {
   using clock = std::chrono::steady_clock;
   bool matched() const;
 
+  HeartbeatPublisher heartbeat_;
   idl::dds::DataWriter* commands_;
   idl::dds::DataReader* acks_;
   std::uint64_t issuer_;

@@ -41,6 +41,8 @@ struct VehicleView {
   // to_string(mode()), or "unknown".
   const char* mode_name() const;
   const char* link_name() const;  // "dds" or "xbee"
+  // What a failsafe did, from the last status: "link lost: land", "-" if nothing (or no status).
+  std::string failsafe_text() const;
 };
 
 class SwarmView {

@@ -31,6 +31,7 @@ inline constexpr const char* kCommandAckTopic = "swarm/command_ack";
 inline constexpr const char* kTrajectoryTopic = "swarm/trajectory";
 inline constexpr const char* kLinkStatsTopic = "swarm/link_stats";
 inline constexpr const char* kSimTruthTopic = "swarm/sim_truth";
+inline constexpr const char* kHeartbeatTopic = "swarm/heartbeat";
 
 // Thrown when DDS refuses to create an entity or the QoS file cannot be used.
 class DdsError : public std::runtime_error {
