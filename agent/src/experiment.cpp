@@ -289,6 +289,8 @@ ExperimentResult run_experiment(const ExperimentSpec& spec, fw::ControllerKind c
     const fw::KalmanCounters& c = sim.core().filter(a).counters();
     r.samples_rejected += c.not_finite + c.out_of_range;
   }
+  r.failsafe_events = sim.core().failsafe().events;
+  if (r.failsafe_events > 0) r.failsafe_cause = fw::to_string(sim.core().failsafe().cause);
   if (spec.wind.fan && !fan_trace.empty()) {
     // Settled: from then on within 10% of the step in the estimate (at least 0.01 m/s^2).
     const double t_on = spec.wind.fan_start_s, t_off = spec.wind.fan_stop_s;

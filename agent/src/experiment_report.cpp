@@ -55,6 +55,7 @@ nlohmann::json to_json(const ExperimentResult& r) {
              {"iterations_max", r.qp_iterations_max},
              {"residual_max", round_to(r.qp_residual_max, 4)},
              {"not_optimal", r.qp_not_optimal}};
+  j["failsafe"] = {{"events", r.failsafe_events}, {"cause", r.failsafe_cause}};
   return j;
 }
 

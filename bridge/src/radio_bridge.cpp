@@ -44,9 +44,11 @@ std::uint16_t plan_handle(std::uint64_t issuer, std::uint32_t sequence) {
   return v == 0 ? 1 : v;
 }
 
-// Three heartbeats within the vehicles' default failsafe.link_hold_s (1 s), so that two may be lost;
-// 20 bytes each, ~0.9 kbit/s framed per flying vehicle.
-constexpr auto kHeartbeatInterval = std::chrono::milliseconds(300);
+// Four heartbeats per second of swarm time within the vehicles' default failsafe.link_hold_s (1 s),
+// so that three in a row may be lost; 20 bytes each (38 framed), ~1.2 kbit/s per flying vehicle in
+// real time, less when commands or chunks go to it (any authentic packet counts as one).
+constexpr double kHeartbeatInterval_s = 0.25;
+// The ground station writes at 20 Hz: heard within 0.6 s, it is there.
 constexpr auto kGroundStationFresh = std::chrono::milliseconds(600);
 
 // Chunks of at most kTrajectoryPointsPerChunk points a plan of `points` points travels in.
@@ -344,14 +346,22 @@ std::vector<RadioOut> RadioBridge::due(Clock::time_point now, std::size_t room) 
       next_frame_id_ = static_cast<std::uint8_t>(next_frame_id_ == 255 ? 1 : next_frame_id_ + 1);
       v.counters.bytes_down += n;
       out.push_back(std::move(o));
+      v.next_heartbeat = now + heartbeat_interval();  // this one shows the ground station too
     }
-    if (out.size() < room && heartbeat_due(v, now)) out.push_back(heartbeat(id, v, now));
+    // Outside the room for frames awaiting their Transmit Status (a heartbeat wants none): a burst
+    // of plan chunks to other vehicles must not starve this one's link.
+    if (heartbeat_due(v, now)) out.push_back(heartbeat(id, v, now));
   }
   return out;
 }
 
+RadioBridge::Clock::duration RadioBridge::heartbeat_interval() const {
+  // In swarm time: a launch at 2x speed needs them twice as often.
+  const double rate = options_.clock_rate > 0 ? options_.clock_rate : 1.0;
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(kHeartbeatInterval_s / rate));
+}
+
 bool RadioBridge::heartbeat_due(const Vehicle& v, Clock::time_point now) const {
-  // The ground station writes at 4 Hz: heard within 0.6 s, it is there.
   if (!ground_station_heard_ || now - *ground_station_heard_ > kGroundStationFresh) return false;
   if (!v.status || now < v.next_heartbeat) return false;
   switch (v.status->mode()) {
@@ -375,7 +385,7 @@ RadioOut RadioBridge::heartbeat(std::uint16_t id, Vehicle& v, Clock::time_point 
                 fw::compute_tag(v.key, fw::MacDomain::kHeartbeat, id, session_, link.sequence, span.data, span.length));
   v.counters.bytes_down += n;
   ++v.counters.heartbeats_sent;
-  v.next_heartbeat = now + kHeartbeatInterval;
+  v.next_heartbeat = now + heartbeat_interval();
   return o;
 }
 

@@ -5,8 +5,9 @@
 namespace swarm::gs {
 
 namespace {
-// Four a second: the vehicles hold after 1 s without one, so three may be lost.
-constexpr auto kInterval = std::chrono::milliseconds(250);
+// 20 a second: the vehicles hold after 1 s of their (simulated) time without one, and a launch at
+// 10x speed still gets two per simulated second to them. A few bytes each, on DDS.
+constexpr auto kInterval = std::chrono::milliseconds(50);
 }  // namespace
 
 HeartbeatPublisher::HeartbeatPublisher(idl::Participant& participant)

@@ -150,13 +150,19 @@ TEST(ClosedLoop, TakeoffHoldLandThroughTheModes) {
   ASSERT_TRUE(sim.core().request(fw::ModeRequest::kArm).accepted);
   sim.core().set_takeoff_altitude(1.2f);
   ASSERT_TRUE(sim.core().request(fw::ModeRequest::kTakeoff).accepted);
+  // Flown as the ground station flies it: its heartbeat arrives all along (an armed vehicle without
+  // one holds, then lands: failsafe_test.cpp).
+  const auto step = [&] {
+    sim.core().link_heard();
+    sim.step(unused, calm);
+  };
   int steps = 0;
   while (sim.core().mode() == fw::FlightMode::kTakeoff && steps < 3000) {
-    sim.step(unused, calm);
+    step();
     ++steps;
   }
   ASSERT_EQ(sim.core().mode(), fw::FlightMode::kHold) << "takeoff did not complete";
-  for (int k = 0; k < 600; ++k) sim.step(unused, calm);
+  for (int k = 0; k < 600; ++k) step();
   EXPECT_NEAR(sim.truth().position_m[2], 1.2, 0.05);
   EXPECT_NEAR(sim.truth().position_m[0], 0.5, 0.1);
   EXPECT_NEAR(sim.truth().position_m[1], -0.5, 0.1);
@@ -166,7 +172,7 @@ TEST(ClosedLoop, TakeoffHoldLandThroughTheModes) {
   while (sim.core().mode() != fw::FlightMode::kLanded && steps < 5000) {
     const double vz = sim.truth().velocity_m_s[2];
     const bool was_airborne = sim.truth().position_m[2] > 0;
-    sim.step(unused, calm);
+    step();
     if (was_airborne && sim.truth().position_m[2] <= 0) touchdown_speed = -vz;
     ++steps;
   }
@@ -175,7 +181,7 @@ TEST(ClosedLoop, TakeoffHoldLandThroughTheModes) {
   ASSERT_GE(touchdown_speed, 0) << "landed was declared before touching the ground";
   EXPECT_LT(touchdown_speed, 0.25);
   EXPECT_LT(sim.truth().position_m[2], 0.01);
-  for (int k = 0; k < 100; ++k) sim.step(unused, calm);
+  for (int k = 0; k < 100; ++k) step();
   EXPECT_LT(sim.truth().position_m[2], 0.02);
   EXPECT_TRUE(sim.core().request(fw::ModeRequest::kDisarm).accepted);
 }
@@ -192,6 +198,8 @@ TEST(ClosedLoop, EveryShippedExperimentFliesWithBothControllers) {
       // Every QP answer flown was certified optimal (within the MPC's 1-unit tolerance).
       EXPECT_EQ(r.qp_not_optimal, 0u) << name << " " << r.controller;
       EXPECT_LE(r.qp_residual_max, 1.0) << name << " " << r.controller;
+      // The wind and the gusts are flown, not mistaken for a fault.
+      EXPECT_EQ(r.failsafe_events, 0u) << name << " " << r.controller << ": " << r.failsafe_cause;
     }
   }
 }
@@ -223,12 +231,24 @@ TEST(ClosedLoop, ARefusedQpNeverReachesTheActuators) {
   const agent::ExperimentSpec spec = experiment("hover");
   fw::CoreTables tables;
   agent::build_tables(spec.vehicle, tables);
-  const fw::CoreConfig& config = spec.vehicle.core;
+  // The failsafes out of the way first, to see the MPC's fallbacks over a long stretch; with them,
+  // the same vehicle declares its estimate bad (below).
+  fw::CoreConfig config = spec.vehicle.core;
+  config.failsafe.sensor_hold_s = config.failsafe.sonar_lost_s = config.failsafe.estimator_bad_s = 1e6f;
+  config.failsafe.volume_margin_m = 1e6f;
   fw::ReferenceWindow window;
   window.fill_constant(std::array<fw::Real, 3>{0, 0, 1}.data());
   fw::SensorSample nothing;
   const fw::Real nan = std::numeric_limits<fw::Real>::quiet_NaN();
   const fw::Real start[3] = {nan, 0, 1};
+  fw::FlightCore guarded;
+  guarded.init(&spec.vehicle.core, &tables, start, fw::FlightMode::kTracking);
+  for (int k = 0; k < 400 && guarded.failsafe().cause != fw::FailsafeCause::kEstimatorBad; ++k) {
+    const fw::CoreOutput& out = guarded.step(nothing, window);
+    for (int a = 0; a < 3; ++a) ASSERT_TRUE(std::isfinite(out.input[a])) << "axis " << a << " step " << k;
+  }
+  EXPECT_EQ(guarded.failsafe().cause, fw::FailsafeCause::kEstimatorBad);
+  EXPECT_EQ(guarded.mode(), fw::FlightMode::kEmergencyLand);
   fw::FlightCore core;
   core.init(&config, &tables, start, fw::FlightMode::kTracking);
   for (int k = 0; k < 400; ++k) {

@@ -33,26 +33,26 @@ constexpr Real kInf = std::numeric_limits<Real>::infinity();
 
 // ---- Golden vectors (from the layout tables, computed independently) ---------------------------
 
-const Bytes kGoldenTelemetry = {0x01, 0x01, 0x07, 0x00, 0x40, 0xE2, 0x01, 0x40, 0x03, 0x69, 0x02,
+const Bytes kGoldenTelemetry = {0x02, 0x01, 0x07, 0x00, 0x40, 0xE2, 0x01, 0x40, 0x03, 0x69, 0x02,
                                 0x1E, 0xFB, 0xC2, 0x01, 0xF4, 0x01, 0x06, 0xFF, 0x0A, 0x00, 0x71,
                                 0x02, 0x1E, 0xFB, 0xF4, 0x01, 0x04, 0xF8, 0x02, 0xF4, 0x01};
 const Bytes kGoldenStatus = {
-    0x01, 0x02, 0x07, 0x00, 0xA0, 0x86, 0x01, 0x00, 0x03, 0x02, 0x09, 0x00, 0x88, 0x13,
+    0x02, 0x02, 0x07, 0x00, 0xA0, 0x86, 0x01, 0x00, 0x03, 0x02, 0x09, 0x00, 0x88, 0x13,
     0x00, 0x00, 0x0C, 0x00, 0x00, 0x00, 0x04, 0x00, 0x01, 0x00, 0xE8, 0x03, 0xF4, 0x01,
     0xD0, 0x07, 0xF0, 0xD8, 0xF0, 0xD8, 0x00, 0x00, 0x10, 0x27, 0x10, 0x27, 0xC4, 0x09,
     0x88, 0x2C, 0xEF, 0xBE, 0xB8, 0x82, 0x01, 0x00, 0x0E, 0x74, 0x72, 0x69, 0x63, 0x6F,
     0x70, 0x74, 0x65, 0x72, 0x2D, 0x32, 0x30, 0x31, 0x35};
-const Bytes kGoldenCommand = {0x01, 0x03, 0x07, 0x00, 0x00, 0xF1, 0x53, 0x65, 0x2A, 0x00, 0x00, 0x00,
+const Bytes kGoldenCommand = {0x02, 0x03, 0x07, 0x00, 0x00, 0xF1, 0x53, 0x65, 0x2A, 0x00, 0x00, 0x00,
                               0x02, 0xDC, 0x05, 0xA0, 0xA1, 0xA2, 0xA3, 0xA4, 0xA5, 0xA6, 0xA7};
-const Bytes kGoldenAck = {0x01, 0x04, 0x07, 0x00, 0x00, 0xF1, 0x53, 0x65, 0x2A, 0x00, 0x00, 0x00,
+const Bytes kGoldenAck = {0x02, 0x04, 0x07, 0x00, 0x00, 0xF1, 0x53, 0x65, 0x2A, 0x00, 0x00, 0x00,
                           0x03, 0x02, 0x00, 0x00, 0x00, 0x00, 0x00, 0x34, 0x12, 0x02, 0x6F, 0x6B,
                           0xB0, 0xB1, 0xB2, 0xB3, 0xB4, 0xB5, 0xB6, 0xB7};
 const Bytes kGoldenChunk = {
-    0x01, 0x05, 0x07, 0x00, 0x00, 0xF1, 0x53, 0x65, 0x2B, 0x00, 0x00, 0x00, 0x34, 0x12, 0x00, 0x00,
+    0x02, 0x05, 0x07, 0x00, 0x00, 0xF1, 0x53, 0x65, 0x2B, 0x00, 0x00, 0x00, 0x34, 0x12, 0x00, 0x00,
     0x02, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x03, 0x00, 0x00, 0x00, 0x00, 0xF4,
     0x01, 0x00, 0x00, 0xF4, 0x01, 0x7D, 0x00, 0x00, 0x00, 0xF4, 0x01, 0x00, 0x00, 0xE8, 0x03, 0xFA,
     0x00, 0x32, 0x00, 0x58, 0x02, 0x64, 0x00, 0xC0, 0xC1, 0xC2, 0xC3, 0xC4, 0xC5, 0xC6, 0xC7};
-const Bytes kGoldenStartChunk = {0x01, 0x05, 0x07, 0x00, 0x00, 0xF1, 0x53, 0x65, 0x2C,
+const Bytes kGoldenStartChunk = {0x02, 0x05, 0x07, 0x00, 0x00, 0xF1, 0x53, 0x65, 0x2C,
                                  0x00, 0x00, 0x00, 0x34, 0x12, 0x00, 0x00, 0x02, 0x00,
                                  0x40, 0x0D, 0x03, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,
                                  0xD0, 0xD1, 0xD2, 0xD3, 0xD4, 0xD5, 0xD6, 0xD7};
@@ -343,6 +343,26 @@ TEST(RadioPackets, TelemetryRoundTrip) {
   EXPECT_NEAR(out.yaw_rad, in.yaw_rad, tolerance(kYawQ, in.yaw_rad));
 }
 
+TEST(RadioPackets, EveryFailsafeCauseAndActionTravelsInTheStatus) {
+  for (int c = 0; c < kFailsafeCauseCount; ++c) {
+    for (int a = 0; a <= static_cast<int>(FailsafeAction::kEmergencyLand); ++a) {
+      StatusPacket in = typical_status();
+      in.failsafe = c != 0;
+      in.failsafe_cause = static_cast<FailsafeCause>(c);
+      in.failsafe_action = static_cast<FailsafeAction>(a);
+      StatusPacket out;
+      ASSERT_EQ(dec(enc(in), out), PacketError::kOk) << c << " " << a;
+      EXPECT_EQ(out.failsafe_cause, in.failsafe_cause);
+      EXPECT_EQ(out.failsafe_action, in.failsafe_action);
+      EXPECT_EQ(out.trajectory_completed, in.trajectory_completed);
+    }
+  }
+  StatusPacket bad = typical_status();
+  bad.failsafe_cause = static_cast<FailsafeCause>(kFailsafeCauseCount);
+  std::uint8_t buf[kMaxStatusBytes];
+  EXPECT_EQ(encode(bad, buf, sizeof buf), 0u);
+}
+
 TEST(RadioPackets, StatusRoundTrip) {
   const StatusPacket in = typical_status();
   StatusPacket out;
@@ -352,6 +372,8 @@ TEST(RadioPackets, StatusRoundTrip) {
   EXPECT_EQ(out.mode, in.mode);
   EXPECT_EQ(out.health, in.health);
   EXPECT_EQ(out.failsafe, in.failsafe);
+  EXPECT_EQ(out.failsafe_cause, in.failsafe_cause);
+  EXPECT_EQ(out.failsafe_action, in.failsafe_action);
   EXPECT_EQ(out.samples_accepted, in.samples_accepted);
   EXPECT_EQ(out.samples_rejected, in.samples_rejected);
   EXPECT_EQ(out.commands_executed, in.commands_executed);
@@ -946,7 +968,7 @@ TEST(RadioPackets, TrailingBytesAreTooLong) {
 
 TEST(RadioPackets, ForeignVersionIsRefused) {
   for (const Golden& g : all_packets()) {
-    for (int v : {0, 2, 0x7E, 255}) {
+    for (int v : {0, 1, 3, 0x7E, 255}) {
       Bytes b = g.bytes;
       b[0] = static_cast<std::uint8_t>(v);
       EXPECT_EQ(decode_as_own_type(b, static_cast<RadioPacketType>(g.bytes[1])),
@@ -970,7 +992,7 @@ TEST(RadioPackets, WrongTypeIsRefusedByEveryOtherDecoder) {
       EXPECT_EQ(decode_as_own_type(header, static_cast<RadioPacketType>(t)),
                 PacketError::kWrongType);
     }
-    for (int bad : {0, 6, 0x90, 255}) {
+    for (int bad : {0, 7, 0x90, 255}) {
       Bytes b = g.bytes;
       b[1] = static_cast<std::uint8_t>(bad);
       RadioHeader h;
@@ -1038,8 +1060,10 @@ TEST(RadioPackets, UnknownEnumsAndReservedBitsAreOutOfRange) {
     expect_out_of_range(kGoldenStatus, 8, static_cast<std::uint8_t>(mode), "status mode");
     expect_out_of_range(kGoldenAck, 13, static_cast<std::uint8_t>(mode), "ack mode");
   }
-  for (int bit = 2; bit < 8; ++bit) {
-    expect_out_of_range(kGoldenStatus, 9, static_cast<std::uint8_t>(1u << bit), "status flags");
+  // Status flags: bits 2..4 the failsafe's cause (0..6), bits 5..7 its action (0..4).
+  expect_out_of_range(kGoldenStatus, 9, static_cast<std::uint8_t>(7u << kStatusCauseShift), "failsafe cause");
+  for (unsigned action = 5; action < 8; ++action) {
+    expect_out_of_range(kGoldenStatus, 9, static_cast<std::uint8_t>(action << kStatusActionShift), "failsafe action");
   }
   for (int bit = 2; bit < 8; ++bit) {
     expect_out_of_range(kGoldenAck, 12, static_cast<std::uint8_t>(1u << bit), "ack flags");
@@ -1316,7 +1340,7 @@ TEST(RadioPackets, CommandTravelsThroughReliabilityAndTheAckIsAuthentic) {
   for (std::size_t offset : {std::size_t{0}, std::size_t{1}}) {
     Bytes retyped = packet;
     retyped[offset] = offset == 1 ? static_cast<std::uint8_t>(RadioPacketType::kTrajectoryChunk)
-                                  : std::uint8_t{2};
+                                  : std::uint8_t{3};
     const MacSpan s = mac_span(retyped.data(), retyped.size());
     EXPECT_FALSE(verify_tag(test_key(), MacDomain::kCommand, kVehicle, kSession, sequence, s.data,
                             s.length, cmd.link.tag));

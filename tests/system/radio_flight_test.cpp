@@ -67,6 +67,14 @@ void fly_radio_mission(int slot, double loss, const std::string& name) {
   // A lossy link also needs a longer lead: every start and its confirmation may take several
   // resends (half the lead is theirs; 30 s simulated at 2x gives each 7.5 s).
   if (loss > 0) scenario = std::regex_replace(scenario, std::regex("(do: formation,)"), "$1 lead_s: 30,");
+  // And a longer failsafe.link_hold_s: four heartbeats a second, a fifth of them lost, lose three in
+  // a row about once a minute per vehicle; two seconds' worth (eight) almost never.
+  if (loss > 0) {
+    std::string vehicle = read(kConfigs + "/vehicles/tricopter-2015.yaml");
+    vehicle = std::regex_replace(vehicle, std::regex("\\n  link_hold_s: 1 "), "\n  link_hold_s: 2 ");
+    std::ofstream(dir / "tricopter-lossy.yaml") << vehicle;
+    scenario = std::regex_replace(scenario, std::regex("\\nspeed:"), "\nvehicle: tricopter-lossy.yaml\nspeed:");
+  }
   std::ofstream(dir / "radio.yaml") << scenario;
   const auto r = run_command(kGs + " --domain " + std::to_string(test_domain(slot)) + " launch " +
                                  (dir / "radio.yaml").string() + " --log-dir " + (dir / "logs").string() +

@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "swarm/groundstation/heartbeat.hpp"
 #include "swarm/groundstation/swarm_view.hpp"
 #include "system_test_support.hpp"
 
@@ -59,6 +60,9 @@ class Swarm : public ::testing::Test {
     for (int id = 1; id <= count; ++id) spawn(id, speed);
     participant_ = std::make_unique<idl::Participant>(domain, "system test");
     view_ = std::make_unique<gs::SwarmView>(*participant_);
+    // The test is the operator's ground station: its heartbeat keeps armed vehicles flying between
+    // the one-shot commands it runs (a swarm without one: failsafe_system_test.cpp).
+    heartbeat_ = std::make_unique<gs::HeartbeatPublisher>(*participant_);
     ASSERT_TRUE(wait_for(10, [&] { return view_->with_status() == static_cast<std::size_t>(count); }))
         << "not every agent was discovered";
   }
@@ -96,6 +100,7 @@ class Swarm : public ::testing::Test {
   std::vector<pid_t> pids_;
   std::unique_ptr<idl::Participant> participant_;
   std::unique_ptr<gs::SwarmView> view_;
+  std::unique_ptr<gs::HeartbeatPublisher> heartbeat_;
 };
 
 bool all_of(const std::map<std::uint16_t, gs::VehicleView>& vehicles,

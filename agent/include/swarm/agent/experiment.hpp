@@ -85,6 +85,10 @@ struct ExperimentResult {
   double qp_residual_max = 0;        // largest certified distance bound of a QP answer [input units]
   std::uint64_t qp_not_optimal = 0;  // QP solves not certified optimal (capped, imprecise, refused)
   std::uint64_t samples_rejected = 0;
+  // Failsafes that acted during the run (0 in a run that measures the controller) and the last one's
+  // cause ("none").
+  std::uint32_t failsafe_events = 0;
+  std::string failsafe_cause = "none";
   // RMS of the step-to-step change of the horizontal inputs [input units]: how hard the controller
   // works the actuators (a chattering controller tracks well in simulation and badly in the air).
   double input_activity = 0;

@@ -139,6 +139,7 @@ class RadioBridge {
   // The ground station's heartbeat relayed: due while one was heard lately and the vehicle flies.
   bool heartbeat_due(const Vehicle& v, Clock::time_point now) const;
   RadioOut heartbeat(std::uint16_t id, Vehicle& v, Clock::time_point now);
+  Clock::duration heartbeat_interval() const;
   void trajectory(Vehicle& v, const msg::Trajectory& t);
   const Plan& hold_plan(Vehicle& v, std::uint16_t handle, Plan plan);
   void touch_plan(Vehicle& v, std::uint16_t handle);

@@ -1,5 +1,5 @@
 // The ground station's heartbeat (topic swarm/heartbeat): while this object lives, a thread of its
-// own writes one every 250 ms, so that a ground station busy planning or blocked on a slow call
+// own writes one every 50 ms, so that a ground station busy planning or blocked on a slow call
 // still counts as there, and one that dies (or is stopped) falls silent at once. Every Commander
 // holds one: a swarm-gs that commands is what armed vehicles watch for (failsafe.link_hold_s).
 #pragma once
