@@ -7,6 +7,7 @@ add_library(swarm_agent_lib STATIC
   src/vehicle_config.cpp
   src/plant.cpp
   src/sensors.cpp
+  src/faults.cpp
   src/sim_vehicle.cpp
   src/trajectory.cpp
   src/experiment.cpp

@@ -39,12 +39,22 @@ struct Options {
   std::string radios;
   int baud = 115200;
   int api_mode = 2;
+  std::vector<std::string> inject;  // faults.hpp
 };
 
 int run(const Options& o) {
   // First of all: a launcher may stop us while we are still starting, and that is a clean stop.
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
+  std::vector<InjectedFault> faults;
+  for (const std::string& f : o.inject) {
+    try {
+      faults.push_back(parse_fault(f));
+    } catch (const std::invalid_argument& e) {
+      spdlog::error("--inject {}", e.what());
+      return 2;
+    }
+  }
   VehicleConfig vehicle;
   fw::CoreTables tables;
   try {
@@ -139,6 +149,10 @@ int run(const Options& o) {
       participant = std::make_unique<idl::Participant>(domain, peers->participant_name(), peers.get());
       link = std::make_unique<DdsLink>(*participant, *peers);
       node = std::make_unique<Fleet>(*link, vehicle, tables, ids, starts, o.seed ? o.seed : ids.front(), swarm_clock);
+    }
+    if (!faults.empty()) {
+      node ? node->set_faults(FaultSchedule(faults)) : radio->set_faults(FaultSchedule(faults));
+      spdlog::warn("vehicles {}: {} fault(s) injected (--inject)", idl::format_ids(ids), faults.size());
     }
     // The onboard log: flushed every half second, so a vehicle killed outright loses at most that.
     std::unique_ptr<idl::McapWriter> log_file;
@@ -268,6 +282,9 @@ Command add_run(CLI::App& app) {
       ->check(CLI::IsMember({9600, 19200, 38400, 57600, 115200, 230400}));
   sub->add_option("--api-mode", o->api_mode, "With --link xbee: the module's API mode (AP)")
       ->check(CLI::IsMember({1, 2}));
+  sub->add_option("--inject", o->inject,
+                  "Inject a fault, KIND@START[+DURATION][:X,Y,Z] in simulated seconds: flow@12 (the flow "
+                  "stops), sonar@12+3 (silent for 3 s), gust@20+1.5:1,0,0 (a push [m/s^2]); repeatable");
   sub->add_option("--epoch-ns", o->epoch_ns,
                   "Shared clock of a launch: wall-clock time [ns since 1970] at which simulated time "
                   "is 0 (default: this process's start)")

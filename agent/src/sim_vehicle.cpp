@@ -26,6 +26,7 @@ SimVehicle::SimVehicle(const VehicleConfig& config, const fw::CoreTables& tables
 
 const fw::CoreOutput& SimVehicle::step(const fw::ReferenceWindow& trajectory,
                                        const Environment& env) {
+  if (!faults_.empty()) sensors_.set_faults(faults_.sensors_at(time_s()));
   sensors_.observe(time_s(), plant_.state());
   const fw::CoreOutput& out = core_.step(sensors_.collect(time_s()), trajectory);
   PlantInput input;
@@ -34,7 +35,7 @@ const fw::CoreOutput& SimVehicle::step(const fw::ReferenceWindow& trajectory,
   input.thrust_input = out.input[2];
   input.yaw_rate_rad_s = out.yaw_rate_rad_s;
   truth_at_step_ = plant_.state();
-  plant_.step(input, env, period_s_);
+  plant_.step(input, faults_.empty() ? env : faults_.environment_at(time_s(), env), period_s_);
   ++steps_;
   return out;
 }

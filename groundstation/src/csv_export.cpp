@@ -4,6 +4,7 @@
 
 #include <cstring>
 
+#include "swarm/firmware/failsafe.hpp"
 #include "swarm/groundstation/cdr_decode.hpp"
 #include "swarm/groundstation/swarm_view.hpp"
 #include "swarm/idl/dds.hpp"
@@ -40,6 +41,15 @@ CsvFormat format(std::vector<std::string> header, std::function<void(const T&, s
           }};
 }
 
+// "link lost" -> "link_lost": one token per field, as the other enums in these files.
+std::string failsafe_name(const char* text) {
+  std::string s = text;
+  for (char& c : s) {
+    if (c == ' ') c = '_';
+  }
+  return s;
+}
+
 }  // namespace
 
 std::optional<CsvFormat> csv_format(const std::string& schema) {
@@ -74,14 +84,17 @@ std::optional<CsvFormat> csv_format(const std::string& schema) {
   }
   if (schema == "swarm::msg::Status") {
     return format<msg::StatusPubSubType, msg::Status>(
-        {"vehicle_id", "stamp_ns", "clock_rate", "mode", "link", "health_bits", "failsafe", "control_steps",
+        {"vehicle_id", "stamp_ns", "clock_rate", "mode", "link", "health_bits", "failsafe", "failsafe_cause",
+         "failsafe_action", "failsafe_present_bits", "control_steps",
          "samples_accepted", "samples_rejected", "commands_executed", "commands_refused", "trajectory_sequence",
          "trajectory_started_ns", "trajectory_completed"},
         [](const msg::Status& s, std::uint16_t& id, std::vector<std::string>& r) {
           id = s.vehicle_id();
           r = {std::to_string(s.vehicle_id()), std::to_string(s.stamp_ns()), num(s.clock_rate()), to_string(s.mode()),
                s.link() == msg::LINK_XBEE ? "xbee" : "dds", std::to_string(s.health()), s.failsafe() ? "1" : "0",
-               std::to_string(s.control_steps()), std::to_string(s.samples_accepted()),
+               failsafe_name(fw::to_string(static_cast<fw::FailsafeCause>(s.failsafe_cause()))),
+               fw::to_string(static_cast<fw::FailsafeAction>(s.failsafe_action())),
+               std::to_string(s.failsafe_present()), std::to_string(s.control_steps()), std::to_string(s.samples_accepted()),
                std::to_string(s.samples_rejected()), std::to_string(s.commands_executed()),
                std::to_string(s.commands_refused()), std::to_string(s.trajectory_sequence()),
                std::to_string(s.trajectory_started_ns()), s.trajectory_completed() ? "1" : "0"};

@@ -26,3 +26,4 @@ target_compile_definitions(vehicle_header_test PRIVATE SWARM_TEST_VEHICLE="${SWA
 add_dependencies(vehicle_header_test swarm-agent)
 swarm_test(onboard_commands_test unit onboard_commands_test.cpp LIBS swarm_agent_lib)
 swarm_test(failsafe_test unit failsafe_test.cpp LIBS swarm_agent_lib)
+swarm_test(faults_test unit faults_test.cpp LIBS swarm_agent_lib)

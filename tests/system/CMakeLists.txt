@@ -18,3 +18,5 @@ swarm_test(radio_security_test system radio_security_test.cpp LIBS swarm_serial 
 add_dependencies(radio_security_test swarm-agent swarm-bridge)
 swarm_test(radio_plan_test system radio_plan_test.cpp LIBS swarm_gs_lib swarm_serial swarm_firmware swarm_config)
 add_dependencies(radio_plan_test swarm-agent swarm-bridge)
+swarm_test(failsafe_system_test system failsafe_system_test.cpp LIBS swarm_gs_lib)
+add_dependencies(failsafe_system_test swarm-agent swarm-gs)

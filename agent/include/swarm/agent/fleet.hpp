@@ -52,6 +52,10 @@ class Fleet {
   // Every control step from now on also goes into this log (nullptr: none); it must outlive the
   // fleet or be unset first.
   void set_log(VehicleLogWriter* log) { log_ = log; }
+  // Faults injected into every vehicle of the fleet (faults.hpp).
+  void set_faults(const FaultSchedule& faults) {
+    for (Member& m : members_) m.sim->set_faults(faults);
+  }
 
  private:
   // A vehicle's plans, in the core's store and follower as on every vehicle; not moved once made

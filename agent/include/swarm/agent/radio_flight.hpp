@@ -29,6 +29,7 @@ class RadioFlight {
   void advance_to(double t_s);
   // Every control step from now on also goes into this log (nullptr: none).
   void set_log(VehicleLogWriter* log) { log_ = log; }
+  void set_faults(const FaultSchedule& faults) { sim_->set_faults(faults); }
 
   std::uint16_t id() const { return id_; }
   const fw::RadioVehicle& vehicle() const { return *vehicle_; }

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 
+#include "swarm/agent/faults.hpp"
 #include "swarm/agent/plant.hpp"
 #include "swarm/agent/sensors.hpp"
 #include "swarm/agent/vehicle_config.hpp"
@@ -19,7 +20,7 @@ class SimVehicle {
              fw::FlightMode initial, std::uint64_t seed);
 
   // Sensors sample the plant up to now, the core computes the command, the plant flies it for one
-  // period under `env`.
+  // period under `env` (and the injected faults in effect).
   const fw::CoreOutput& step(const fw::ReferenceWindow& trajectory, const Environment& env);
 
   double time_s() const { return static_cast<double>(steps_) * period_s_; }
@@ -28,6 +29,7 @@ class SimVehicle {
   const PlantState& truth_at_step() const { return truth_at_step_; }
   const Sensors& sensors() const { return sensors_; }
   Sensors& sensors() { return sensors_; }
+  void set_faults(FaultSchedule faults) { faults_ = std::move(faults); }
   fw::FlightCore& core() { return core_; }
   const fw::FlightCore& core() const { return core_; }
   double period_s() const { return period_s_; }
@@ -40,6 +42,7 @@ class SimVehicle {
   double period_s_;
   std::uint64_t steps_ = 0;
   PlantState truth_at_step_;
+  FaultSchedule faults_;
 };
 
 }  // namespace swarm::agent
