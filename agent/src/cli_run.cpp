@@ -40,6 +40,7 @@ struct Options {
   int baud = 115200;
   int api_mode = 2;
   std::vector<std::string> inject;  // faults.hpp
+  std::string radio_state;          // with --link xbee: RadioFlight's state file
 };
 
 int run(const Options& o) {
@@ -139,8 +140,16 @@ int run(const Options& o) {
         spdlog::error("--link: {}", e.what());
         return 2;
       }
-      radio = std::make_unique<RadioFlight>(vehicle, tables, *entry, starts.front(), o.seed ? o.seed : ids.front(),
-                                            *port, swarm_clock.epoch_ns);
+      try {
+        radio = std::make_unique<RadioFlight>(vehicle, tables, *entry, starts.front(), o.seed ? o.seed : ids.front(),
+                                              *port, swarm_clock.epoch_ns, o.radio_state);
+      } catch (const std::runtime_error& e) {
+        spdlog::error("--radio-state {}", e.what());
+        return 2;
+      }
+    } else if (!o.radio_state.empty()) {
+      spdlog::error("--radio-state is for a vehicle on a radio (--link xbee:DEVICE)");
+      return 2;
     } else if (!o.link.empty() && o.link != "dds") {
       spdlog::error("--link {}: give dds or xbee:DEVICE", o.link);
       return 2;
@@ -278,6 +287,9 @@ Command add_run(CLI::App& app) {
   sub->add_option("--link", o->link,
                   "dds (default), or xbee:DEVICE: speak only XBee API frames on that serial device, as the MCU");
   sub->add_option("--radios", o->radios, "With --link xbee: the radios file (default configs/radios.yaml)");
+  sub->add_option("--radio-state", o->radio_state,
+                  "With --link xbee: keep the radio session here, so that after a restart the vehicle refuses "
+                  "commands it executed before (recorded radio traffic played back)");
   sub->add_option("--baud", o->baud, "With --link xbee: the serial device's baud rate")
       ->check(CLI::IsMember({9600, 19200, 38400, 57600, 115200, 230400}));
   sub->add_option("--api-mode", o->api_mode, "With --link xbee: the module's API mode (AP)")

@@ -4,11 +4,15 @@
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
 
 namespace swarm::agent {
 
 RadioFlight::RadioFlight(const VehicleConfig& config, const fw::CoreTables& tables, const idl::RadioEntry& radio,
-                         const Vec3& start, std::uint64_t seed, XbeePort& port, std::uint64_t epoch_ns)
+                         const Vec3& start, std::uint64_t seed, XbeePort& port, std::uint64_t epoch_ns,
+                         std::string state_file)
     : id_(radio.vehicle_id),
       port_(port),
       epoch_ns_(epoch_ns),
@@ -16,7 +20,8 @@ RadioFlight::RadioFlight(const VehicleConfig& config, const fw::CoreTables& tabl
       // As much room for plans as the MCU image has.
       blocks_(new fw::PlanBlock[fw::kMcuPlanBlocks]),
       vehicle_(std::make_unique<fw::RadioVehicle>()),
-      started_(std::chrono::steady_clock::now()) {
+      started_(std::chrono::steady_clock::now()),
+      state_file_(std::move(state_file)) {
   const fw::Real here[3] = {fw::Real(start[0]), fw::Real(start[1]), fw::Real(start[2])};
   hold_.fill_constant(here);
   fw::MacKey key;
@@ -27,6 +32,39 @@ RadioFlight::RadioFlight(const VehicleConfig& config, const fw::CoreTables& tabl
                                this};
   vehicle_->init(&config.core, &sim_->core(), blocks_.get(), fw::kMcuPlanBlocks, key, id_,
                  config.name.c_str(), sender, now_ms());
+  if (state_file_.empty()) return;
+  std::error_code ec;
+  if (std::filesystem::exists(state_file_, ec)) {
+    std::ifstream in(state_file_);
+    std::uint64_t session = 0, highest = 0;
+    std::string rest;
+    if (!(in >> session >> highest) || (in >> rest) || session > 0xFFFFFFFFu || highest > 0xFFFFFFFFu) {
+      throw std::runtime_error(state_file_ + ": not a radio state (two numbers: session and highest sequence)");
+    }
+    vehicle_->endpoint().restore(static_cast<std::uint32_t>(session), static_cast<std::uint32_t>(highest));
+    spdlog::info("vehicle {}: radio session {} restored from {} (commands up to {} count as executed)", id_,
+                 session, state_file_, highest);
+  }
+  vehicle_->endpoint().set_hook({[](void* self, std::uint32_t session, std::uint32_t highest) {
+                                   static_cast<RadioFlight*>(self)->persist(session, highest);
+                                 },
+                                 this});
+}
+
+void RadioFlight::persist(std::uint32_t session, std::uint32_t highest) {
+  // Written aside and renamed over, so a crash mid-write leaves the previous state, never half.
+  const std::string tmp = state_file_ + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    out << session << ' ' << highest << '\n';
+    if (!out.flush()) {
+      spdlog::error("vehicle {}: cannot write {}: after a restart recorded commands could execute again", id_, tmp);
+      return;
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, state_file_, ec);
+  if (ec) spdlog::error("vehicle {}: cannot replace {}: {}", id_, state_file_, ec.message());
 }
 
 std::uint32_t RadioFlight::step() const {

@@ -47,7 +47,10 @@ RadioEvent RadioEndpoint::receive(const std::uint8_t* rf, std::size_t length) {
       }
       return e;
     }
-    case CommandVerdict::kExecute: answers_.expect(e.ref.session, e.ref.sequence); break;
+    case CommandVerdict::kExecute:
+      if (hook_.executing != nullptr) hook_.executing(hook_.context, gate_.session(), gate_.highest());
+      answers_.expect(e.ref.session, e.ref.sequence);
+      break;
   }
   if (frame.type == RadioPacketType::kCommand &&
       decode_body(frame.body, frame.body_length, e.command) == PacketError::kOk) {

@@ -29,6 +29,14 @@ void CommandGate::init(const MacKey& key, std::uint16_t vehicle_id, std::uint32_
   counters_ = CommandGateCounters{};
 }
 
+void CommandGate::restore(std::uint32_t session, std::uint32_t highest) {
+  if (session < session_floor_) return;
+  has_session_ = true;
+  session_ = session;
+  highest_ = highest;
+  seen_ = ~std::uint64_t{0};
+}
+
 CommandVerdict CommandGate::check(std::uint32_t session, std::uint32_t sequence,
                                   const std::uint8_t* payload, std::size_t payload_length,
                                   const MacTag& tag) {

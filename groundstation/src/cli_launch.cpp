@@ -218,6 +218,8 @@ class Launch {
   double flight_started_s_ = 0;  // shared clock when every vehicle had been discovered
   std::set<std::uint16_t> ended_;  // vehicles whose process has ended
   std::vector<std::string> failures_;
+  std::map<std::uint16_t, std::string> last_failsafe_;  // VehicleView::failsafe_text() last seen
+  std::vector<std::string> failsafes_;                  // every failsafe that acted, in order
   clock_type::time_point started_{};
   clock_type::time_point next_draw_{};
   bool stopped_ = false;
@@ -243,6 +245,8 @@ std::vector<std::string> Launch::agent_argv(const std::vector<const ScenarioVehi
     a.insert(a.end(), {"--link", fmt::format("xbee:{}/vehicle-{}", radio_links_, ids[0]), "--api-mode",
                        std::to_string(s_.radio.api_mode)});
     if (!s_.radio.radios.empty()) a.insert(a.end(), {"--radios", s_.radio.radios});
+    // A vehicle process that restarts within the launch still refuses what it executed before.
+    a.insert(a.end(), {"--radio-state", fmt::format("{}/radio-state-{}", log_dir_, ids[0])});
   }
   if (!vs[0]->vehicle_file.empty()) a.insert(a.end(), {"--vehicle", vs[0]->vehicle_file});
   if (!vs[0]->controller.empty()) a.insert(a.end(), {"--controller", vs[0]->controller});
@@ -400,6 +404,17 @@ void Launch::watch_vehicles() {
   const auto now = clock_type::now();
   for (const auto& [id, v] : view_->vehicles()) {
     if (!v.status || ended_.count(id)) continue;  // a process that ended is a failure of its own
+    // A failsafe is the vehicle's own decision, said in its status: reported, and kept for the
+    // summary (the mission's steps fail on their own if it leaves them undone).
+    const std::string failsafe = v.failsafe_text();
+    if (auto& last = last_failsafe_[id]; failsafe != last) {
+      last = failsafe;
+      if (failsafe != "-") {
+        const std::string line = fmt::format("vehicle {}: failsafe: {} (t = {:.1f} s)", id, failsafe, sim_now());
+        events_.warn(line);
+        failsafes_.push_back(line);
+      }
+    }
     const VehicleState state = v.state();
     auto [it, fresh] = last_state_.emplace(id, state);
     const VehicleState before = fresh ? VehicleState::kOk : it->second;
@@ -656,12 +671,16 @@ int Launch::run() {
                   failures_.empty() ? "no failures" : fmt::format("{} failure(s)", failures_.size()));
   stopped_ = true;
   draw(true);
+  const std::string failsafes =
+      failsafes_.empty() ? std::string() : fmt::format("; {} failsafe(s) acted", failsafes_.size());
   if (failures_.empty()) {
-    spdlog::info("{}", summary);
+    spdlog::info("{}{}", summary, failsafes);
+    for (const std::string& f : failsafes_) spdlog::warn("  {}", f);
     return 0;
   }
-  spdlog::error("{}", summary);
+  spdlog::error("{}{}", summary, failsafes);
   for (const std::string& f : failures_) spdlog::error("  {}", f);
+  for (const std::string& f : failsafes_) spdlog::warn("  {}", f);
   return bad_input_ ? 2 : 1;
 }
 

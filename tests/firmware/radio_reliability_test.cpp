@@ -76,6 +76,24 @@ TEST(CommandGate, ExecutesAnAuthenticCommandOnceAndReAcksItsResend) {
                           gate.ack_tag(kSession, 1)));
 }
 
+TEST(CommandGate, ARestoredGateRefusesWhatItExecutedBeforeItsRestart) {
+  CommandGate before = make_gate();
+  for (std::uint32_t seq : {70u, 71u, 100u}) ASSERT_EQ(deliver(before, make_command(seq)), CommandVerdict::kExecute);
+  CommandGate after = make_gate();
+  after.restore(before.session(), before.highest());
+  EXPECT_EQ(deliver(after, make_command(100)), CommandVerdict::kDuplicate);
+  EXPECT_EQ(deliver(after, make_command(71)), CommandVerdict::kDuplicate);
+  EXPECT_EQ(deliver(after, make_command(80)), CommandVerdict::kDuplicate) << "unknown: counted as executed";
+  EXPECT_EQ(deliver(after, make_command(100 - kReplayWindow)), CommandVerdict::kTooOld);
+  EXPECT_EQ(deliver(after, make_command(1, kSession - 1)), CommandVerdict::kStaleSession);
+  EXPECT_EQ(deliver(after, make_command(101)), CommandVerdict::kExecute);
+  EXPECT_EQ(deliver(after, make_command(1, kSession + 1)), CommandVerdict::kExecute);
+  // A persisted session below the floor is not restored.
+  CommandGate floored = make_gate(kSession + 1);
+  floored.restore(kSession, 9);
+  EXPECT_FALSE(floored.has_session());
+}
+
 TEST(CommandGate, ForgeriesAreCountedAndChangeNothing) {
   CommandGate gate = make_gate();
   ASSERT_EQ(deliver(gate, make_command(10)), CommandVerdict::kExecute);

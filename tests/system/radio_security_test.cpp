@@ -135,4 +135,67 @@ TEST(RadioSecurity, ForgedAndReplayedCommandsAreRefusedAndAResendIsNotExecutedAg
   fs::remove_all(dir);
 }
 
+// Recorded radio bytes played to a vehicle that restarted: with its radio state kept
+// (--radio-state) the commands it executed before are answered "answer lost" and do nothing; the
+// bridge's next command executes. Without it (the control case) the replay executes again.
+TEST(RadioSecurity, ARestartedVehicleRefusesRecordedCommandsItExecutedBefore) {
+  const fs::path dir = fs::temp_directory_path() / ("radio_restart_test_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string bin = SWARM_BIN_DIR;
+  const pid_t sim = swarm::test::spawn_logged(
+      {bin + "/swarm-bridge", "radio-sim", "--vehicles", "1", "--links", (dir / "radio").string()}, dir / "radio-sim.log");
+  for (int i = 0; i < 250 && !fs::exists(dir / "radio" / "coordinator"); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_TRUE(fs::exists(dir / "radio" / "vehicle-1")) << read(dir / "radio-sim.log");
+  const idl::RadiosConfig radios = idl::load_radios(std::string(SWARM_SOURCE_DIR) + "/configs/radios.yaml");
+  const auto vehicle = [&](bool keep_state) {
+    std::vector<std::string> args = {bin + "/swarm-agent", "run", "--id", "1", "--link",
+                                     "xbee:" + (dir / "radio" / "vehicle-1").string()};
+    if (keep_state) args.insert(args.end(), {"--radio-state", (dir / "radio-state").string()});
+    return swarm::test::spawn_logged(args, dir / "agent.log");
+  };
+  for (const bool keep_state : {true, false}) {
+    fs::remove(dir / "radio-state");
+    Ground ground((dir / "radio" / "coordinator").string(), *radios.find(1));
+    const std::uint32_t session = keep_state ? 2000 : 3000;
+    const auto arm = ground.command(session, 1, fw::RadioCommandKind::kArm, ground.key());
+    const auto disarm = ground.command(session, 2, fw::RadioCommandKind::kDisarm, ground.key());
+    pid_t agent = vehicle(keep_state);
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    ground.send(arm);
+    auto a = ground.ack(session, 1);
+    ASSERT_TRUE(a) << read(dir / "agent.log");
+    EXPECT_TRUE(a->body.accepted);
+    ground.send(disarm);
+    a = ground.ack(session, 2);
+    ASSERT_TRUE(a);
+    EXPECT_EQ(a->body.mode_after, fw::FlightMode::kDisarmed);
+    swarm::test::stop_process(agent);
+
+    agent = vehicle(keep_state);
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    ground.send(arm);  // the recording of the first command, played back
+    a = ground.ack(session, 1);
+    ASSERT_TRUE(a) << read(dir / "agent.log");
+    if (keep_state) {
+      EXPECT_FALSE(a->body.accepted);
+      EXPECT_EQ(a->body.reason, fw::AckReason::kAnswerLost);
+      // Still disarmed: the bridge's next command finds it so, and executes.
+      ground.send(ground.command(session, 3, fw::RadioCommandKind::kDisarm, ground.key()));
+      a = ground.ack(session, 3);
+      ASSERT_TRUE(a);
+      EXPECT_TRUE(a->body.accepted);
+      EXPECT_EQ(a->body.mode_after, fw::FlightMode::kDisarmed);
+    } else {
+      EXPECT_TRUE(a->body.accepted) << "the replay executed again: what the radio state prevents";
+      EXPECT_EQ(a->body.mode_after, fw::FlightMode::kArmed);
+    }
+    swarm::test::stop_process(agent);
+  }
+  swarm::test::stop_process(sim);
+  fs::remove_all(dir);
+}
+
 }  // namespace

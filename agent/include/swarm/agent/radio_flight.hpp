@@ -21,8 +21,13 @@ class RadioFlight {
  public:
   // config, tables and port must outlive the flight. Stamps of the log are epoch_ns + the step's
   // simulated time.
+  // state_file ("": none) keeps the radio session and the highest command sequence executed, written
+  // before each command executes and read back at start, so that a restarted vehicle refuses the
+  // commands it executed before (radio_reliability.hpp). Throws std::runtime_error naming the file
+  // if it holds anything else.
   RadioFlight(const VehicleConfig& config, const fw::CoreTables& tables, const idl::RadioEntry& radio,
-              const Vec3& start, std::uint64_t seed, XbeePort& port, std::uint64_t epoch_ns);
+              const Vec3& start, std::uint64_t seed, XbeePort& port, std::uint64_t epoch_ns,
+              std::string state_file = "");
 
   // Hands what the radio received to the vehicle, then flies control steps until simulated time
   // t_s, each followed by the telemetry and status the budget lets out.
@@ -38,6 +43,7 @@ class RadioFlight {
  private:
   std::uint32_t step() const;
   std::uint32_t now_ms() const;
+  void persist(std::uint32_t session, std::uint32_t highest);
 
   std::uint16_t id_;
   XbeePort& port_;
@@ -48,6 +54,7 @@ class RadioFlight {
   fw::ReferenceWindow hold_;
   std::chrono::steady_clock::time_point started_;
   VehicleLogWriter* log_ = nullptr;
+  std::string state_file_;
 };
 
 }  // namespace swarm::agent

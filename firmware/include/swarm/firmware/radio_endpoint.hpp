@@ -61,9 +61,20 @@ struct RadioEndpointCounters {
   std::uint32_t heartbeats = 0;
 };
 
+// Called when a packet passes the gate to be executed, before the event is returned, with the gate's
+// session and highest sequence: the vehicle persists them there (CommandGate::restore after a
+// restart).
+struct GateHook {
+  void (*executing)(void* context, std::uint32_t session, std::uint32_t sequence) = nullptr;
+  void* context = nullptr;
+};
+
 class RadioEndpoint {
  public:
   void init(const MacKey& key, std::uint16_t vehicle_id, std::uint32_t session_floor = 0);
+  // What a previous run persisted through the hook (radio_reliability.hpp).
+  void restore(std::uint32_t session, std::uint32_t highest) { gate_.restore(session, highest); }
+  void set_hook(const GateHook& hook) { hook_ = hook; }
 
   // One packet's RF data.
   RadioEvent receive(const std::uint8_t* rf, std::size_t length);
@@ -86,6 +97,7 @@ class RadioEndpoint {
   AnswerCache answers_;
   RadioEndpointCounters counters_;
   std::uint8_t out_[kMaxRfPayloadBytes] = {};
+  GateHook hook_;
   std::uint32_t heartbeat_counter_ = 0;  // the newest heartbeat of the current session
   std::uint32_t heartbeat_session_ = 0;
 };

@@ -27,14 +27,14 @@
 // sessions up to the bridge's current one, and a higher session needs a tag, so an attacker cannot
 // move the vehicle past the bridge and lock the bridge out.
 //
-// What this does not cover: a vehicle that reboots forgets its session and window. With floor 0
-// (nothing persisted) it takes the first authentic session it hears, which may be recorded traffic,
-// until the bridge's next command moves it up again. Persisting session() when it changes and
-// passing it as the floor to CommandGate::init() keeps all older sessions refused; commands of the
-// floor session itself can still be replayed until the bridge moves on. Floor = persisted session
-// + 1 closes that too, at the cost of the bridge having to start a new session before the vehicle
-// listens again. Closing it without that needs a per-boot nonce from the vehicle in the MAC input,
-// which this protocol does not have.
+// A vehicle that reboots forgets its session and window. With nothing persisted it takes the first
+// authentic session it hears, which may be recorded traffic, until the bridge's next command moves
+// it up again. Persisting (session(), highest()) before each command executes and handing them to
+// restore() after init() closes that: older sessions are refused, and in the persisted session
+// every sequence up to the highest counts as executed (a resend is answered "answer lost", never
+// executed again), so recorded traffic played to a restarted vehicle does nothing. The simulated
+// radio vehicle keeps them in a file (swarm-agent run --radio-state); the MCU image does not yet
+// (a flash sector erase stalls the control loop for about a second).
 //
 // Time is uint32 milliseconds from any monotonic clock, compared modulo 2^32, so it may wrap
 // (every 49.7 days) as long as no single timeout approaches 2^31 ms.
@@ -112,7 +112,12 @@ class CommandGate {
   // Tag for the ack of (session, sequence), to send after kExecute or kDuplicate.
   MacTag ack_tag(std::uint32_t session, std::uint32_t sequence) const;
 
+  // What a vehicle persisted before it restarted: the session, and the highest sequence executed in
+  // it. Every sequence of the window up to it counts as executed.
+  void restore(std::uint32_t session, std::uint32_t highest);
+
   bool has_session() const { return has_session_; }
+  std::uint32_t highest() const { return highest_; }
   // Meaningful once has_session(); the value to persist as the next boot's floor.
   std::uint32_t session() const { return session_; }
   const CommandGateCounters& counters() const { return counters_; }

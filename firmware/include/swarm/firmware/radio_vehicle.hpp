@@ -49,6 +49,7 @@ class RadioVehicle {
 
   const RadioVehicleCounters& counters() const { return counters_; }
   const RadioEndpoint& endpoint() const { return endpoint_; }
+  RadioEndpoint& endpoint() { return endpoint_; }
   const LinkBudget& budget() const { return budget_; }
   const PlanStore& store() const { return store_; }
   const PlanFollower& follower() const { return follower_; }
