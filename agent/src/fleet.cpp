@@ -63,11 +63,7 @@ Fleet::Fleet(FleetLink& link, const VehicleConfig& config, const fw::CoreTables&
 }
 
 void Fleet::take_trajectory(Member& m, const msg::Trajectory& t) {
-  const auto key = std::make_tuple(m.id, t.issuer(), t.sequence_number(), t.start_stamp_ns());
-  if (const auto done = trajectory_answers_.find(key); done != trajectory_answers_.end()) {
-    link_.send_ack(done->second);  // delivered again: answer again, do nothing again
-    return;
-  }
+  if (answer_repeat(m.plan_answers, m.id, t.issuer(), t.sequence_number(), t.start_stamp_ns())) return;
   msg::CommandAck ack;
   ack.vehicle_id(m.id);
   ack.issuer(t.issuer());
@@ -96,7 +92,28 @@ void Fleet::take_trajectory(Member& m, const msg::Trajectory& t) {
   ack.mode_after(to_msg(m.sim->core().mode()));
   ack.answer_stamp_ns(stamp_ns(m.sim->time_s()));
   link_.send_ack(ack);
-  trajectory_answers_[key] = ack;
+  m.plan_answers.keep(t.issuer(), t.sequence_number(), t.start_stamp_ns(), ack);
+}
+
+bool Fleet::answer_repeat(const idl::AnswerMemory<msg::CommandAck>& memory, std::uint16_t id, std::uint64_t issuer,
+                          std::uint32_t sequence, std::uint64_t variant) {
+  msg::CommandAck ack;
+  switch (memory.find(issuer, sequence, variant, &ack)) {
+    case idl::AnswerMemory<msg::CommandAck>::Found::kNew:
+      return false;
+    case idl::AnswerMemory<msg::CommandAck>::Found::kAnswered:
+      break;  // delivered again: answer again, do nothing again
+    case idl::AnswerMemory<msg::CommandAck>::Found::kTooOld:
+      ack.vehicle_id(id);
+      ack.issuer(issuer);
+      ack.sequence_number(sequence);
+      ack.trajectory_start_ns(variant);
+      ack.accepted(false);
+      ack.reason("too old: its answer is no longer kept, so it is not executed again");
+      break;
+  }
+  link_.send_ack(ack);
+  return true;
 }
 
 std::string Fleet::load(Member& m, const msg::Trajectory& t) {
@@ -131,11 +148,7 @@ std::string Fleet::load(Member& m, const msg::Trajectory& t) {
 void Fleet::execute(Member& m, const msg::Command& c) {
   // A command repeated (by the ground station, or redelivered) is executed once; the repeat gets
   // the same acknowledgement again.
-  const auto key = std::make_tuple(m.id, c.issuer(), c.sequence_number());
-  if (const auto done = executed_.find(key); done != executed_.end()) {
-    link_.send_ack(done->second);
-    return;
-  }
+  if (answer_repeat(m.command_answers, m.id, c.issuer(), c.sequence_number(), 0)) return;
   msg::CommandAck ack;
   ack.vehicle_id(m.id);
   ack.issuer(c.issuer());
@@ -154,7 +167,7 @@ void Fleet::execute(Member& m, const msg::Command& c) {
   ack.mode_after(to_msg(m.sim->core().mode()));
   ack.answer_stamp_ns(stamp_ns(m.sim->time_s()));
   link_.send_ack(ack);
-  executed_[key] = ack;
+  m.command_answers.keep(c.issuer(), c.sequence_number(), 0, ack);
 }
 
 void Fleet::advance_to(double t_s) {

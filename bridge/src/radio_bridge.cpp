@@ -48,6 +48,9 @@ std::uint16_t plan_handle(std::uint64_t issuer, std::uint32_t sequence) {
 // so that three in a row may be lost; 20 bytes each (38 framed), ~1.2 kbit/s per flying vehicle in
 // real time, less when commands or chunks go to it (any authentic packet counts as one).
 constexpr double kHeartbeatInterval_s = 0.25;
+// Packets waiting for room in a vehicle's retry queue: two of the longest plans (820 chunks each).
+// Past it a command or plan is refused at once rather than kept without bound.
+constexpr std::size_t kMaxBacklog = 2048;
 // The ground station writes at 20 Hz: heard within 0.6 s, it is there.
 constexpr auto kGroundStationFresh = std::chrono::milliseconds(600);
 
@@ -141,10 +144,7 @@ void RadioBridge::command(Vehicle& v, const msg::Command& c) {
   const auto key = std::make_tuple(c.issuer(), c.sequence_number(), std::uint64_t{0});
   // The ground station repeats a command until it is answered: over the radio it goes once (and
   // is resent by the queue); a repeat after the answer gets the answer again.
-  if (const auto done = v.answered.find(key); done != v.answered.end()) {
-    ack_->write(&done->second);
-    return;
-  }
+  if (answer_repeat(v, key)) return;
   if (!v.pending.insert(key).second) return;
   Answer a;
   a.kind = Answer::kCommand;
@@ -162,15 +162,42 @@ void RadioBridge::command(Vehicle& v, const msg::Command& c) {
     publish_ack(v, a, false, msg::MODE_DISARMED, "the altitude cannot be sent over the radio (0 to 65 m)");
     return;
   }
+  if (saturated(v, a, 1)) return;
   v.backlog.push_back({payload_of(fw::RadioPacketType::kCommand, buf, n), a});
+}
+
+bool RadioBridge::answer_repeat(Vehicle& v, const AnswerKey& key) {
+  const auto [issuer, sequence, variant] = key;
+  msg::CommandAck ack;
+  switch (v.answered.find(issuer, sequence, variant, &ack)) {
+    case idl::AnswerMemory<msg::CommandAck>::Found::kNew:
+      return false;
+    case idl::AnswerMemory<msg::CommandAck>::Found::kAnswered:
+      break;
+    case idl::AnswerMemory<msg::CommandAck>::Found::kTooOld:
+      ack.vehicle_id(v.radio.vehicle_id);
+      ack.issuer(issuer);
+      ack.sequence_number(sequence);
+      ack.trajectory_start_ns(variant);
+      ack.accepted(false);
+      ack.reason("too old: its answer is no longer kept, so it is not sent again");
+      break;
+  }
+  ack_->write(&ack);
+  return true;
+}
+
+bool RadioBridge::saturated(Vehicle& v, const Answer& a, std::size_t packets) {
+  if (v.backlog.size() + packets <= kMaxBacklog) return false;
+  publish_ack(v, a, false, msg::MODE_DISARMED,
+              fmt::format("the radio link is saturated: {} packets wait for vehicle {}", v.backlog.size(),
+                          v.radio.vehicle_id));
+  return true;
 }
 
 void RadioBridge::trajectory(Vehicle& v, const msg::Trajectory& t) {
   const auto key = std::make_tuple(t.issuer(), t.sequence_number(), t.start_stamp_ns());
-  if (const auto done = v.answered.find(key); done != v.answered.end()) {
-    ack_->write(&done->second);
-    return;
-  }
+  if (answer_repeat(v, key)) return;
   if (!v.pending.insert(key).second) return;
   const std::uint16_t handle = plan_handle(t.issuer(), t.sequence_number());
   Answer a;
@@ -204,6 +231,7 @@ void RadioBridge::trajectory(Vehicle& v, const msg::Trajectory& t) {
     } else if (held) {
       touch_plan(v, handle);
     }
+    if (saturated(v, a, 1)) return;
     v.backlog.push_back({payload_of(fw::RadioPacketType::kTrajectoryChunk, buf, n), a});
     return;
   }
@@ -267,6 +295,7 @@ bool RadioBridge::queue_chunks(Vehicle& v, const Plan& plan, Answer a, std::uint
     if (a.kind == Answer::kLoad && c + 1 < chunks) part.kind = Answer::kChunk;
     parts.push_back({payload_of(fw::RadioPacketType::kTrajectoryChunk, buf, n), part});
   }
+  if (saturated(v, a, parts.size())) return false;
   for (Queued& q : parts) v.backlog.push_back(std::move(q));
   return true;
 }
@@ -286,7 +315,8 @@ void RadioBridge::publish_ack(Vehicle& v, const Answer& a, bool accepted, msg::F
   ack_->write(&ack);
   const AnswerKey key = a.key();
   v.pending.erase(key);
-  v.answered[key] = ack;
+  v.resent.erase(key);
+  v.answered.keep(std::get<0>(key), std::get<1>(key), std::get<2>(key), ack);
 }
 
 std::size_t RadioBridge::frames_unconfirmed(Clock::time_point now) {
@@ -322,7 +352,8 @@ std::vector<RadioOut> RadioBridge::due(Clock::time_point now, std::size_t room) 
           Answer a = f->second;
           if (a.kind == Answer::kChunk) a.kind = Answer::kLoad;
           const AnswerKey key = a.key();
-          if (!v.answered.count(key)) {
+          if (v.answered.find(std::get<0>(key), std::get<1>(key), std::get<2>(key), nullptr) ==
+              idl::AnswerMemory<msg::CommandAck>::Found::kNew) {
             publish_ack(v, a, false, msg::MODE_DISARMED,
                         "no answer over the radio after " + std::to_string(options_.retry.max_attempts) + " sends");
           }
@@ -538,7 +569,10 @@ void RadioBridge::on_ack(Vehicle& v, const fw::CommandAckPacket& p, Clock::time_
   const bool plan_part = a.kind == Answer::kChunk || a.kind == Answer::kLoad;
   const Answer dds = plan_part ? Answer{Answer::kLoad, a.issuer, a.sequence, 0, a.handle, a.resent, {}} : a;
   const AnswerKey key = dds.key();
-  if (v.answered.count(key)) return;  // answered already, by another chunk or a failure
+  if (v.answered.find(std::get<0>(key), std::get<1>(key), std::get<2>(key), nullptr) !=
+      idl::AnswerMemory<msg::CommandAck>::Found::kNew) {
+    return;  // answered already, by another chunk or a failure
+  }
   if (p.body.reason == fw::AckReason::kChunkStored && (plan_part || a.resent)) return;
   // The plan this answer is about, if the bridge still holds it (the handle is a 16-bit hash: the
   // DDS identity must match too).

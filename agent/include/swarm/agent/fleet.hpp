@@ -19,6 +19,7 @@
 #include "swarm/firmware/plan_follower.hpp"
 #include "swarm/firmware/plan_store.hpp"
 #include "swarm/agent/vehicle_log.hpp"
+#include "swarm/idl/answer_memory.hpp"
 #include "swarm/idl/dds.hpp"
 
 namespace swarm::agent {
@@ -75,7 +76,14 @@ class Fleet {
     std::uint32_t executed = 0;
     std::uint32_t refused = 0;
     bool duplicate_reported = false;
+    // Every command executed and every plan answered (by its start stamp: loading and starting one
+    // are two answers), for their repeats: answered again, never executed again (bounded).
+    idl::AnswerMemory<msg::CommandAck> command_answers;
+    idl::AnswerMemory<msg::CommandAck> plan_answers;
   };
+  // Answers a repeat from memory; true if `ack` was sent (answered before, or too old to tell).
+  bool answer_repeat(const idl::AnswerMemory<msg::CommandAck>& memory, std::uint16_t id, std::uint64_t issuer,
+                     std::uint32_t sequence, std::uint64_t variant);
   void execute(Member& m, const msg::Command& c);
   void take_trajectory(Member& m, const msg::Trajectory& t);
   // Stores and loads a plan the follower does not have pending: "" or why not.
@@ -94,13 +102,6 @@ class Fleet {
   const VehicleConfig& config_;
   std::vector<Member> members_;
   std::uint64_t instance_;
-  // Acknowledgement of every command executed, by (id, issuer, sequence): a repeated command is
-  // not executed again, its acknowledgement is sent again.
-  std::map<std::tuple<std::uint16_t, std::uint64_t, std::uint32_t>, msg::CommandAck> executed_;
-  // The same for trajectories, by (id, issuer, sequence, start stamp): loading and starting one
-  // are two answers.
-  std::map<std::tuple<std::uint16_t, std::uint64_t, std::uint32_t, std::uint64_t>, msg::CommandAck>
-      trajectory_answers_;
 };
 
 }  // namespace swarm::agent

@@ -21,6 +21,7 @@
 
 #include "swarm/firmware/radio_packets.hpp"
 #include "swarm/firmware/radio_reliability.hpp"
+#include "swarm/idl/answer_memory.hpp"
 #include "swarm/idl/dds.hpp"
 #include "swarm/idl/radios_config.hpp"
 
@@ -116,7 +117,7 @@ class RadioBridge {
     fw::RetryQueue queue;
     std::deque<Queued> backlog;  // waiting for room in the queue
     std::map<std::uint32_t, Answer> in_flight;
-    std::map<AnswerKey, msg::CommandAck> answered;
+    idl::AnswerMemory<msg::CommandAck> answered;  // by AnswerKey (bounded)
     std::set<AnswerKey> pending;
     std::set<AnswerKey> resent;  // plans sent again
     std::map<std::uint16_t, Plan> plans;  // by handle: the last kPlansHeld
@@ -136,6 +137,10 @@ class RadioBridge {
   };
 
   void command(Vehicle& v, const msg::Command& c);
+  // A DDS sample answered before (answered again, true), too old to tell (refused, true), or new.
+  bool answer_repeat(Vehicle& v, const AnswerKey& key);
+  // True (and `a` refused) if `packets` more would overfill the vehicle's backlog.
+  bool saturated(Vehicle& v, const Answer& a, std::size_t packets);
   // The ground station's heartbeat relayed: due while one was heard lately and the vehicle flies.
   bool heartbeat_due(const Vehicle& v, Clock::time_point now) const;
   RadioOut heartbeat(std::uint16_t id, Vehicle& v, Clock::time_point now);
