@@ -28,3 +28,8 @@ target_compile_definitions(qp_corpus_dump PRIVATE SWARM_SOURCE_DIR="${PROJECT_SO
 # Packs the QP corpus for the MCU self-test (firmware/mcu/qp_selftest.cpp).
 add_executable(qp_corpus_pack qp_corpus_pack.cpp)
 target_link_libraries(qp_corpus_pack PRIVATE swarm_firmware swarm_warnings)
+
+add_executable(bench_soak soak_bench.cpp)
+target_link_libraries(bench_soak PRIVATE swarm_gs_lib swarm_warnings)
+target_compile_definitions(bench_soak PRIVATE SWARM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+add_dependencies(bench_soak swarm-agent)

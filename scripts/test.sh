@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds the host tree and the flight core for the Cortex-M4F (mcu preset),
-# and runs every test: unit tests, the CLI tests and the check of the MCU build of the core.
+# and runs every test: unit tests, the CLI tests and the check of the MCU build of the core; then
+# every libFuzzer target for 30 s (scripts/fuzz.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -11,3 +12,4 @@ cmake --build --preset mcu
 # pinned by tests/tools/mcap-reader/package-lock.json).
 npm ci --prefix tests/tools/mcap-reader --no-audit --no-fund --loglevel=error
 ctest --preset host
+bash scripts/fuzz.sh 30

@@ -1,5 +1,6 @@
 #include "swarm/idl/config_reader.hpp"
 
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <charconv>
@@ -9,6 +10,7 @@
 #include <iterator>
 #include <map>
 #include <set>
+#include <sstream>
 #include <string_view>
 #include <system_error>
 
@@ -40,6 +42,20 @@ struct Value {
 };
 
 int line_of(const YAML::Mark& m, int fallback) { return m.line >= 0 ? m.line + 1 : fallback; }
+
+// Where the documents of a text start; only counted, nothing built.
+struct DocumentStarts : YAML::EventHandler {
+  std::vector<YAML::Mark> starts;
+  void OnDocumentStart(const YAML::Mark& m) override { starts.push_back(m); }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+};
 std::string join(const std::string& p, const std::string& k) { return p.empty() ? k : p + "." + k; }
 bool is_plain(const YAML::Node& v) { return v.IsScalar() && v.Tag() == "?"; }
 
@@ -197,16 +213,32 @@ ConfigNode ConfigNode::load_file(const std::string& path) {
 }
 
 ConfigNode ConfigNode::load_string(const std::string& text, const std::string& name) {
-  std::vector<YAML::Node> docs;
+  // Control characters are never part of a configuration (a binary file, or a corrupted one), and
+  // yaml-cpp 0.7 loops forever on a NUL byte (found by tests/fuzz/fuzz_config): refused first.
+  int line = 1;
+  for (const char ch : text) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c == '\n') ++line;
+    if (c < 0x20 && c != '\n' && c != '\r' && c != '\t') {
+      throw ConfigError(name, line, "", "control character " + std::to_string(c) + " in the text: not a YAML file");
+    }
+  }
+  // One document only. Counted first, and no further than a second: from some malformed texts
+  // yaml-cpp 0.7 makes documents without end (YAML::LoadAll then grows until memory runs out; found
+  // by tests/fuzz/fuzz_config).
+  YAML::Node root;
   try {
-    docs = YAML::LoadAll(text);
+    std::istringstream in(text);
+    YAML::Parser parser(in);
+    DocumentStarts docs;
+    while (docs.starts.size() < 2 && parser.HandleNextDocument(docs)) {
+    }
+    if (docs.starts.size() > 1) throw ConfigError(name, line_of(docs.starts[1], 0), "", "more than one YAML document");
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw ConfigError(name, line_of(e.mark, 0), "", e.msg);
   }
-  if (docs.size() > 1)
-    throw ConfigError(name, line_of(docs[1].Mark(), 0), "", "more than one YAML document");
-  const YAML::Node root = docs.empty() ? YAML::Node() : docs[0];
-  const int line = line_of(root.Mark(), 1);
+  line = line_of(root.Mark(), 1);
   if (!root.IsMap() && !root.IsNull())
     throw ConfigError(name, line, "", "expected a mapping at the top level, got " + describe(root));
   validate(root, "", name);

@@ -83,6 +83,14 @@ TEST(ConfigReader, ReadsEveryKindAndFinishes) {
   EXPECT_NO_THROW(cfg.finish());
 }
 
+// A NUL byte made yaml-cpp 0.7 loop forever (tests/fuzz/fuzz_config found it); every control
+// character is refused with its line before yaml-cpp sees the text.
+TEST(ConfigReader, ControlCharactersAreRefusedWithTheirLine) {
+  EXPECT_CONFIG_ERROR(load(std::string("a: 1\nb: \0x\n", 12)), 2, "", "control character 0 in the text: not a YAML file");
+  EXPECT_CONFIG_ERROR(load("a: 1\n\n\x07: 2\n"), 3, "", "control character 7 in the text: not a YAML file");
+  EXPECT_EQ(load("a: 1\r\nb:\t2\n").number("a", 0, 0, 9), 1);  // CR LF and tabs are text
+}
+
 TEST(ConfigReader, ReadsThroughCopiesAreShared) {
   const ConfigNode cfg = load("a: 1\nm:\n  b: 2\n");
   const ConfigNode copy = cfg;  // NOLINT(performance-unnecessary-copy-initialization)
@@ -282,7 +290,7 @@ TEST(ConfigReader, RootMustBeASingleMapping) {
                       "expected a mapping at the top level, got a sequence");
   EXPECT_CONFIG_ERROR(load("just text\n"), 1, "",
                       "expected a mapping at the top level, got 'just text'");
-  EXPECT_CONFIG_ERROR(load("a: 1\n---\nb: 2\n"), 3, "", "more than one YAML document");
+  EXPECT_CONFIG_ERROR(load("a: 1\n---\nb: 2\n"), 2, "", "more than one YAML document");
   EXPECT_CONFIG_ERROR(load("? [a, b]\n: 1\n"), 1, "", "keys must be strings");
 }
 

@@ -1,0 +1,20 @@
+# libFuzzer targets (the fuzz preset: clang, ASan and UBSan). Each runs for 30 s in the test command
+# on a copy of its seed corpus (corpus/NAME/); a crash found becomes a regression test.
+set(SWARM_FUZZ_FLAGS -fsanitize=fuzzer)
+function(swarm_fuzz name)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${name}.cpp)
+  target_compile_options(${name} PRIVATE ${SWARM_FUZZ_FLAGS})
+  target_link_options(${name} PRIVATE ${SWARM_FUZZ_FLAGS})
+  target_link_libraries(${name} PRIVATE swarm_warnings ${ARG_LIBS})
+  list(APPEND SWARM_FUZZ_TARGETS ${name})
+  set(SWARM_FUZZ_TARGETS ${SWARM_FUZZ_TARGETS} PARENT_SCOPE)
+endfunction()
+
+swarm_fuzz(fuzz_xbee_stream LIBS swarm_firmware)
+swarm_fuzz(fuzz_radio_packets LIBS swarm_firmware)
+swarm_fuzz(fuzz_radio_auth LIBS swarm_firmware)
+swarm_fuzz(fuzz_radio_vehicle LIBS swarm_firmware)
+swarm_fuzz(fuzz_mcap_reader LIBS swarm_mcap)
+swarm_fuzz(fuzz_config LIBS swarm_agent_lib swarm_gs_lib)
+add_custom_target(fuzz_all DEPENDS ${SWARM_FUZZ_TARGETS})
