@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -18,6 +19,7 @@
 #include <thread>
 #include <vector>
 
+#include "swarm/groundstation/commander.hpp"
 #include "swarm/groundstation/swarm_view.hpp"
 #include "swarm/idl/dds.hpp"
 #include "system_test_support.hpp"
@@ -315,6 +317,123 @@ TEST_F(FailsafeSwarm, AGustThatPushesAVehicleOutOfItsVolumeEndsWithItHoldingInsi
   EXPECT_NEAR(std::stod(t.back().at("reference_x_m")), -19.9, 0.02) << "held a margin inside the wall";
   const std::vector<Row> truth = rows("sim_truth", 1);
   EXPECT_NEAR(std::stod(truth.back().at("position_x_m")), -19.9, 0.15);
+}
+
+}  // namespace
+
+namespace {
+
+// Three radio vehicles behind the emulated XBee network and the bridge; the bridge killed under
+// them: they no longer hear the ground station's heartbeat (the bridge relays it), hold, then land;
+// a restarted bridge (a new session) reaches them again and a hold stops their landing.
+TEST(RadioFailsafe, TheBridgeKilledTheRadioVehiclesHoldThenLandAndARestartedBridgeHoldsThemAgain) {
+  using namespace swarm;
+  using namespace swarm::test;
+  idl::load_qos_profiles();
+  const int domain = test_domain(76);
+  const fs::path dir = fs::temp_directory_path() / ("swarm-radio-failsafe-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string d = std::to_string(domain);
+  const pid_t sim = spawn_logged({kBin + "/swarm-bridge", "radio-sim", "--vehicles", "3", "--links", (dir / "radio").string()},
+                                 (dir / "radio-sim.log").string());
+  for (int i = 0; i < 250 && !fs::exists(dir / "radio" / "coordinator"); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_TRUE(fs::exists(dir / "radio" / "vehicle-3"));
+  const auto bridge = [&] {
+    return spawn_logged({kBin + "/swarm-bridge", "--port", (dir / "radio" / "coordinator").string(), "--domain", d,
+                         "--vehicles", "1-3", "--session-file", (dir / "session").string()},
+                        (dir / "bridge.log").string());
+  };
+  pid_t bridge_pid = bridge();
+  // A status a second instead of every 5 s, so that the restarted bridge hears the landing soon.
+  {
+    std::ifstream in(std::string(SWARM_SOURCE_DIR) + "/configs/vehicles/tricopter-2015.yaml");
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string from = "status_interval_s: 5 ", to = "status_interval_s: 1 ";
+    ASSERT_NE(text.find(from), std::string::npos);
+    text.replace(text.find(from), from.size(), to);
+    std::ofstream(dir / "vehicle.yaml") << text;
+  }
+  std::vector<pid_t> agents;
+  for (int id = 1; id <= 3; ++id) {
+    agents.push_back(spawn_logged({kBin + "/swarm-agent", "run", "--id", std::to_string(id), "--link",
+                                   "xbee:" + (dir / "radio" / ("vehicle-" + std::to_string(id))).string(), "--start",
+                                   std::to_string(id) + ",0,0", "--vehicle", (dir / "vehicle.yaml").string()},
+                                  (dir / ("agent-" + std::to_string(id) + ".log")).string()));
+  }
+  {
+    idl::Participant participant(domain, "radio failsafe test");
+    gs::SwarmView view(participant);
+    gs::Commander commander(participant);  // the ground station, and its heartbeat
+    const auto wait_for = [&](double s, const std::function<bool()>& pred) {
+      const auto end = Clock::now() + std::chrono::milliseconds(static_cast<long>(s * 1000));
+      while (Clock::now() < end) {
+        view.poll();
+        if (pred()) return true;
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+      return pred();
+    };
+    const auto all = [&](const std::function<bool(const gs::VehicleView&)>& f) {
+      if (view.vehicles().size() < 3) return false;
+      for (const auto& [id, v] : view.vehicles()) {
+        if (!f(v)) return false;
+      }
+      return true;
+    };
+    const auto mode_is = [](msg::FlightMode m) {
+      return [m](const gs::VehicleView& v) { return v.status && v.status->mode() == m; };
+    };
+    const std::vector<std::uint16_t> ids = {1, 2, 3};
+    const auto accepted = [](const std::vector<gs::CommandOutcome>& out) {
+      int n = 0;
+      for (const auto& o : out) n += o.result == gs::CommandOutcome::Result::kAccepted;
+      return n;
+    };
+    ASSERT_TRUE(wait_for(15, [&] { return view.with_status() == 3; })) << "the radio vehicles were not heard";
+    ASSERT_EQ(accepted(commander.send(ids, msg::CMD_ARM, 0, std::chrono::seconds(10))), 3);
+    // High enough that the landing lasts (7.7 s from 2 m) while the bridge restarts and is heard.
+    ASSERT_EQ(accepted(commander.send(ids, msg::CMD_TAKEOFF, 2.0f, std::chrono::seconds(10))), 3);
+    ASSERT_TRUE(wait_for(20, [&] { return all(mode_is(msg::MODE_HOLD)); }));
+
+    ::kill(bridge_pid, SIGKILL);
+    ::waitpid(bridge_pid, nullptr, 0);
+    // Past the hold (1 s) and into the landing (6 s): then the bridge is back, in a new session.
+    std::this_thread::sleep_for(std::chrono::milliseconds(6300));
+    bridge_pid = bridge();
+    EXPECT_TRUE(wait_for(10, [&] {
+      return all([](const gs::VehicleView& v) {
+        return v.status && v.status->failsafe_cause() == msg::FAILSAFE_LINK_LOST &&
+               v.status->failsafe_action() == msg::FAILSAFE_ACTION_LAND && v.status->mode() == msg::MODE_LANDING;
+      });
+    })) << "the vehicles did not say they were landing for the lost link: " << [&] {
+      std::string out;
+      for (const auto& [id, v] : view.vehicles()) {
+        out += std::to_string(id) + ": " + v.mode_name() + " " + v.failsafe_text() + "; ";
+      }
+      return out;
+    }();
+    EXPECT_EQ(accepted(commander.send(ids, msg::CMD_HOLD, 0, std::chrono::seconds(10))), 3);
+    EXPECT_TRUE(wait_for(5, [&] {
+      return all([](const gs::VehicleView& v) {
+        return v.status && v.status->mode() == msg::MODE_HOLD && v.status->failsafe_cause() == msg::FAILSAFE_NONE &&
+               v.telemetry && v.telemetry->position_m().z() > 0.3f && v.telemetry->position_m().z() < 1.9f;
+      });
+    })) << "held again in the air: " << [&] {
+      std::string out;
+      for (const auto& [id, v] : view.vehicles()) {
+        out += std::to_string(id) + ": " + v.mode_name() + " " + v.failsafe_text() + " z " +
+               (v.telemetry ? std::to_string(v.telemetry->position_m().z()) : "-") + "; ";
+      }
+      return out;
+    }();
+  }
+  for (pid_t p : agents) stop_process(p);
+  stop_process(bridge_pid);
+  stop_process(sim);
+  if (!::testing::Test::HasFailure()) fs::remove_all(dir);
 }
 
 }  // namespace
