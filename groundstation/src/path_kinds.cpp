@@ -7,11 +7,26 @@
 #include <functional>
 #include <numbers>
 
+#include "swarm/firmware/radio_packets.hpp"
+
 namespace swarm::gs {
 
 namespace {
 
 constexpr double kPi = std::numbers::pi;
+
+// The longest plan a vehicle holds (its plan store keeps times to the millisecond up to one hour):
+// anything longer is refused before a single point is sampled, so that a typo in --period or
+// --cycles is an error, not gigabytes of points.
+constexpr double kMaxPlanDuration_s = static_cast<double>(fw::kMaxTrajectoryTimeMs) / 1000.0;
+
+void check_duration(const char* what, double total_s) {
+  if (!(total_s <= kMaxPlanDuration_s)) {
+    throw PlanError(fmt::format("{}: the trajectory would last {:.0f} s; a plan lasts at most {:.0f} s (fewer cycles, "
+                                "or a shorter period)",
+                                what, total_s, kMaxPlanDuration_s));
+  }
+}
 
 // A curve c(phi), phi from 0 to phi_end, flown at the nominal rate rate_rad_s with a ramp of
 // constant angular acceleration at each end, so that it starts and stops at rest. `scale_m` is
@@ -25,6 +40,7 @@ Path periodic(const std::function<Point3(double)>& c, double phi_end, double rat
   if (rate_rad_s * ramp_s > phi_end) ramp_s = phi_end / rate_rad_s;
   const double cruise_s = (phi_end - rate_rad_s * ramp_s) / rate_rad_s;
   const double total_s = 2 * ramp_s + cruise_s;
+  check_duration("the curve", total_s);
   const auto phase = [&](double t) {
     if (t <= ramp_s) return 0.5 * rate_rad_s * t * t / ramp_s;
     if (t <= ramp_s + cruise_s) return 0.5 * rate_rad_s * ramp_s + rate_rad_s * (t - ramp_s);
@@ -58,6 +74,7 @@ Path legs(const Point3& from, const std::vector<Point3>& points, double speed_m_
     if (distance(at, q) < 1e-6) continue;
     const Path leg = smooth_move(at, q, capped);
     const double t0 = p.duration_s();
+    check_duration("the legs", t0 + leg.duration_s());
     for (std::size_t i = 1; i < leg.points.size(); ++i) p.points.push_back({t0 + leg.points[i].t_s, leg.points[i].position_m, 0, 0});
     at = q;
   }

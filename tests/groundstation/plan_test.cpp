@@ -167,6 +167,26 @@ TEST(Plan, APlanLongerThanOneTrajectoryHoldsIsRefused) {
   }
 }
 
+// Issue 13: `trajectory circle --period 100000 --cycles 1000` sampled 10^9 points (12 GB) before
+// anything said no; a path longer than a plan can last is refused before one point is sampled.
+TEST(Plan, APathLongerThanAnyPlanIsRefusedBeforeItIsSampled) {
+  PathSpec circle;
+  circle.kind = PathSpec::Kind::kCircle;
+  circle.radius_m = 1;
+  circle.period_s = 100000;
+  circle.cycles = 1000;
+  try {
+    make_path(circle, {0, 0, 1}, options());
+    FAIL();
+  } catch (const PlanError& e) {
+    EXPECT_NE(std::string(e.what()).find("a plan lasts at most 3600 s"), std::string::npos) << e.what();
+  }
+  PathSpec waypoints;
+  waypoints.kind = PathSpec::Kind::kWaypoints;
+  for (int i = 0; i < 2000; ++i) waypoints.waypoints_m.push_back({i % 2 ? 19.0 : -19.0, 0, 1});
+  EXPECT_THROW(make_path(waypoints, {0, 0, 1}, options()), PlanError);
+}
+
 TEST(Plan, RefusesWhatCannotBeSafe) {
   const PlanOptions o = options();
   FormationSpec tight;
