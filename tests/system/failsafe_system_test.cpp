@@ -326,17 +326,22 @@ namespace {
 // Three radio vehicles behind the emulated XBee network and the bridge; the bridge killed under
 // them: they no longer hear the ground station's heartbeat (the bridge relays it), hold, then land;
 // a restarted bridge (a new session) reaches them again and a hold stops their landing.
-TEST(RadioFailsafe, TheBridgeKilledTheRadioVehiclesHoldThenLandAndARestartedBridgeHoldsThemAgain) {
+// Kills the bridge (or the radio emulator) under three flying radio vehicles and restarts it.
+void cut_the_radio_link(int slot, bool emulator) {
   using namespace swarm;
   using namespace swarm::test;
   idl::load_qos_profiles();
-  const int domain = test_domain(76);
-  const fs::path dir = fs::temp_directory_path() / ("swarm-radio-failsafe-" + std::to_string(::getpid()));
+  const int domain = test_domain(slot);
+  const fs::path dir = fs::temp_directory_path() / ("swarm-radio-failsafe-" + std::to_string(::getpid()) + "-" +
+                                                    std::to_string(slot));
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::string d = std::to_string(domain);
-  const pid_t sim = spawn_logged({kBin + "/swarm-bridge", "radio-sim", "--vehicles", "3", "--links", (dir / "radio").string()},
-                                 (dir / "radio-sim.log").string());
+  const auto emulator_start = [&] {
+    return spawn_logged({kBin + "/swarm-bridge", "radio-sim", "--vehicles", "3", "--links", (dir / "radio").string()},
+                        (dir / "radio-sim.log").string());
+  };
+  pid_t sim = emulator_start();
   for (int i = 0; i < 250 && !fs::exists(dir / "radio" / "coordinator"); ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
@@ -398,11 +403,13 @@ TEST(RadioFailsafe, TheBridgeKilledTheRadioVehiclesHoldThenLandAndARestartedBrid
     ASSERT_EQ(accepted(commander.send(ids, msg::CMD_TAKEOFF, 2.0f, std::chrono::seconds(10))), 3);
     ASSERT_TRUE(wait_for(20, [&] { return all(mode_is(msg::MODE_HOLD)); }));
 
-    ::kill(bridge_pid, SIGKILL);
-    ::waitpid(bridge_pid, nullptr, 0);
-    // Past the hold (1 s) and into the landing (6 s): then the bridge is back, in a new session.
+    pid_t& cut = emulator ? sim : bridge_pid;
+    ::kill(cut, SIGKILL);
+    ::waitpid(cut, nullptr, 0);
+    // Past the hold (1 s) and into the landing (6 s): then it is back (a bridge in a new session;
+    // the emulator's devices reopened by the bridge and the vehicles).
     std::this_thread::sleep_for(std::chrono::milliseconds(6300));
-    bridge_pid = bridge();
+    cut = emulator ? emulator_start() : bridge();
     EXPECT_TRUE(wait_for(10, [&] {
       return all([](const gs::VehicleView& v) {
         return v.status && v.status->failsafe_cause() == msg::FAILSAFE_LINK_LOST &&
@@ -434,6 +441,15 @@ TEST(RadioFailsafe, TheBridgeKilledTheRadioVehiclesHoldThenLandAndARestartedBrid
   stop_process(bridge_pid);
   stop_process(sim);
   if (!::testing::Test::HasFailure()) fs::remove_all(dir);
+}
+
+// The bridge relays the ground station's heartbeat: without it the radio vehicles hold, then land.
+TEST(RadioFailsafe, TheBridgeKilledTheRadioVehiclesHoldThenLandAndARestartedBridgeHoldsThemAgain) {
+  cut_the_radio_link(76, false);
+}
+
+TEST(RadioFailsafe, TheRadioGoneTheVehiclesHoldThenLandAndTheRadioBackHoldsThemAgain) {
+  cut_the_radio_link(77, true);
 }
 
 }  // namespace
