@@ -394,14 +394,9 @@ RadioBridge::Clock::duration RadioBridge::heartbeat_interval() const {
 
 bool RadioBridge::heartbeat_due(const Vehicle& v, Clock::time_point now) const {
   if (!ground_station_heard_ || now - *ground_station_heard_ > kGroundStationFresh) return false;
-  if (!v.status || now < v.next_heartbeat) return false;
-  switch (v.status->mode()) {
-    case msg::MODE_DISARMED:
-    case msg::MODE_LANDED:
-      return false;  // on the ground the vehicle has no use for it: the link stays free
-    default:
-      return true;
-  }
+  if (!v.mode || now < v.next_heartbeat) return false;
+  // On the ground the vehicle has no use for it: the link stays free.
+  return *v.mode != fw::FlightMode::kDisarmed && *v.mode != fw::FlightMode::kLanded;
 }
 
 RadioOut RadioBridge::heartbeat(std::uint16_t id, Vehicle& v, Clock::time_point now) {
@@ -443,6 +438,7 @@ void RadioBridge::on_receive(std::uint64_t source, const std::uint8_t* rf, std::
       fw::TelemetryPacket p;
       if (fw::decode(rf, length, p) != fw::PacketError::kOk) break;
       v.heard = now;
+      v.mode = p.mode;  // telemetry comes often: a restarted bridge knows who flies within a second
       ++v.counters.packets_in;
       if (!v.epoch_ns) return;  // stamps need the first status
       msg::Telemetry t;
@@ -466,6 +462,7 @@ void RadioBridge::on_receive(std::uint64_t source, const std::uint8_t* rf, std::
     case fw::RadioPacketType::kStatus: {
       fw::StatusPacket p;
       if (fw::decode(rf, length, p) != fw::PacketError::kOk) break;
+      v.mode = p.mode;
       v.heard = now;
       ++v.counters.packets_in;
       if (p.limits.period_s > 0) v.period_s = p.limits.period_s;

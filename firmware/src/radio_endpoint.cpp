@@ -74,8 +74,12 @@ RadioEvent RadioEndpoint::heartbeat(RadioEvent e, const ReliableFrame& frame) {
     return refuse(e, RadioRefusal::kForged, counters_.forged);
   }
   if (frame.body_length != 0) return refuse(e, RadioRefusal::kMalformed, counters_.malformed);
-  const bool fresh = gate_.has_session() && frame.link.session == gate_.session() &&
-                     (heartbeat_session_ != frame.link.session || frame.link.sequence > heartbeat_counter_);
+  // Not before a command has established a session, nor below it; a higher one is a restarted
+  // bridge (only the bridge has the key), whose heartbeats count before its first command does.
+  const std::uint32_t session = frame.link.session;
+  const bool fresh = gate_.has_session() && session >= gate_.session() &&
+                     (session > heartbeat_session_ ||
+                      (session == heartbeat_session_ && frame.link.sequence > heartbeat_counter_));
   if (!fresh) return refuse(e, RadioRefusal::kReplayed, counters_.replayed);
   heartbeat_session_ = frame.link.session;
   heartbeat_counter_ = frame.link.sequence;

@@ -136,7 +136,7 @@ std::vector<std::uint8_t> heartbeat(std::uint32_t counter, std::uint32_t session
   return {rf, rf + len};
 }
 
-TEST(RadioEndpoint, AHeartbeatCountsOnlyInTheCommandsSessionAndOnlyWhenNewer) {
+TEST(RadioEndpoint, AHeartbeatCountsFromTheCommandsSessionOnAndOnlyWhenNewer) {
   RadioEndpoint ep;
   ep.init(key(1), kVehicle);
   auto hb = heartbeat(1);
@@ -162,7 +162,12 @@ TEST(RadioEndpoint, AHeartbeatCountsOnlyInTheCommandsSessionAndOnlyWhenNewer) {
   EXPECT_EQ(ep.receive(hb.data(), hb.size()).refusal, RadioRefusal::kForged);
   hb = heartbeat(8, kSession, key(1), MacDomain::kCommand);
   EXPECT_EQ(ep.receive(hb.data(), hb.size()).refusal, RadioRefusal::kForged);
-  EXPECT_EQ(ep.counters().heartbeats, 2u);
+  // A restarted bridge: a higher session counts before its first command; then the old one is over.
+  hb = heartbeat(1, kSession + 1);
+  EXPECT_EQ(ep.receive(hb.data(), hb.size()).kind, RadioEventKind::kHeartbeat);
+  hb = heartbeat(9, kSession);
+  EXPECT_EQ(ep.receive(hb.data(), hb.size()).refusal, RadioRefusal::kReplayed);
+  EXPECT_EQ(ep.counters().heartbeats, 3u);
 }
 
 }  // namespace

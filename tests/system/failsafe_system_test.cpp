@@ -326,8 +326,12 @@ namespace {
 // Three radio vehicles behind the emulated XBee network and the bridge; the bridge killed under
 // them: they no longer hear the ground station's heartbeat (the bridge relays it), hold, then land;
 // a restarted bridge (a new session) reaches them again and a hold stops their landing.
-// Kills the bridge (or the radio emulator) under three flying radio vehicles and restarts it.
-void cut_the_radio_link(int slot, bool emulator) {
+// Kills the bridge (or the radio emulator) under three flying radio vehicles and restarts it
+// `down_ms` later. Long enough (6.3 s), the vehicles are landing for the lost link by then; short
+// (1.5 s), they hold and stay holding once the bridge is back (its heartbeat resumes as soon as it
+// hears them fly, not at their next status, 5 s apart).
+void cut_the_radio_link(int slot, bool emulator, int down_ms = 6300) {
+  const bool long_outage = down_ms > 6000;
   using namespace swarm;
   using namespace swarm::test;
   idl::load_qos_profiles();
@@ -356,7 +360,7 @@ void cut_the_radio_link(int slot, bool emulator) {
   {
     std::ifstream in(std::string(SWARM_SOURCE_DIR) + "/configs/vehicles/tricopter-2015.yaml");
     std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    const std::string from = "status_interval_s: 5 ", to = "status_interval_s: 1 ";
+    const std::string from = "status_interval_s: 5 ", to = long_outage ? "status_interval_s: 1 " : from;
     ASSERT_NE(text.find(from), std::string::npos);
     text.replace(text.find(from), from.size(), to);
     std::ofstream(dir / "vehicle.yaml") << text;
@@ -408,34 +412,48 @@ void cut_the_radio_link(int slot, bool emulator) {
     ::waitpid(cut, nullptr, 0);
     // Past the hold (1 s) and into the landing (6 s): then it is back (a bridge in a new session;
     // the emulator's devices reopened by the bridge and the vehicles).
-    std::this_thread::sleep_for(std::chrono::milliseconds(6300));
+    std::this_thread::sleep_for(std::chrono::milliseconds(down_ms));
     cut = emulator ? emulator_start() : bridge();
-    EXPECT_TRUE(wait_for(10, [&] {
-      return all([](const gs::VehicleView& v) {
-        return v.status && v.status->failsafe_cause() == msg::FAILSAFE_LINK_LOST &&
-               v.status->failsafe_action() == msg::FAILSAFE_ACTION_LAND && v.status->mode() == msg::MODE_LANDING;
-      });
-    })) << "the vehicles did not say they were landing for the lost link: " << [&] {
-      std::string out;
-      for (const auto& [id, v] : view.vehicles()) {
-        out += std::to_string(id) + ": " + v.mode_name() + " " + v.failsafe_text() + "; ";
-      }
-      return out;
-    }();
-    EXPECT_EQ(accepted(commander.send(ids, msg::CMD_HOLD, 0, std::chrono::seconds(10))), 3);
-    EXPECT_TRUE(wait_for(5, [&] {
-      return all([](const gs::VehicleView& v) {
-        return v.status && v.status->mode() == msg::MODE_HOLD && v.status->failsafe_cause() == msg::FAILSAFE_NONE &&
-               v.telemetry && v.telemetry->position_m().z() > 0.3f && v.telemetry->position_m().z() < 1.9f;
-      });
-    })) << "held again in the air: " << [&] {
-      std::string out;
-      for (const auto& [id, v] : view.vehicles()) {
-        out += std::to_string(id) + ": " + v.mode_name() + " " + v.failsafe_text() + " z " +
-               (v.telemetry ? std::to_string(v.telemetry->position_m().z()) : "-") + "; ";
-      }
-      return out;
-    }();
+    if (!long_outage) {
+      std::this_thread::sleep_for(std::chrono::seconds(8));  // past link_land_s, had it stayed away
+      EXPECT_TRUE(wait_for(6, [&] {
+        return all([](const gs::VehicleView& v) {
+          return v.status && v.status->mode() == msg::MODE_HOLD && v.status->failsafe_cause() == msg::FAILSAFE_LINK_LOST &&
+                 v.status->failsafe_action() == msg::FAILSAFE_ACTION_HOLD;
+        });
+      })) << "not holding for the short outage: " << [&] {
+        std::string out;
+        for (const auto& [id, v] : view.vehicles()) out += std::to_string(id) + ": " + v.mode_name() + " " + v.failsafe_text() + "; ";
+        return out;
+      }();
+    } else {
+      EXPECT_TRUE(wait_for(10, [&] {
+        return all([](const gs::VehicleView& v) {
+          return v.status && v.status->failsafe_cause() == msg::FAILSAFE_LINK_LOST &&
+                 v.status->failsafe_action() == msg::FAILSAFE_ACTION_LAND && v.status->mode() == msg::MODE_LANDING;
+        });
+      })) << "the vehicles did not say they were landing for the lost link: " << [&] {
+        std::string out;
+        for (const auto& [id, v] : view.vehicles()) {
+          out += std::to_string(id) + ": " + v.mode_name() + " " + v.failsafe_text() + "; ";
+        }
+        return out;
+      }();
+      EXPECT_EQ(accepted(commander.send(ids, msg::CMD_HOLD, 0, std::chrono::seconds(10))), 3);
+      EXPECT_TRUE(wait_for(5, [&] {
+        return all([](const gs::VehicleView& v) {
+          return v.status && v.status->mode() == msg::MODE_HOLD && v.status->failsafe_cause() == msg::FAILSAFE_NONE &&
+                 v.telemetry && v.telemetry->position_m().z() > 0.3f && v.telemetry->position_m().z() < 1.9f;
+        });
+      })) << "held again in the air: " << [&] {
+        std::string out;
+        for (const auto& [id, v] : view.vehicles()) {
+          out += std::to_string(id) + ": " + v.mode_name() + " " + v.failsafe_text() + " z " +
+                 (v.telemetry ? std::to_string(v.telemetry->position_m().z()) : "-") + "; ";
+        }
+        return out;
+      }();
+    }
   }
   for (pid_t p : agents) stop_process(p);
   stop_process(bridge_pid);
@@ -450,6 +468,10 @@ TEST(RadioFailsafe, TheBridgeKilledTheRadioVehiclesHoldThenLandAndARestartedBrid
 
 TEST(RadioFailsafe, TheRadioGoneTheVehiclesHoldThenLandAndTheRadioBackHoldsThemAgain) {
   cut_the_radio_link(77, true);
+}
+
+TEST(RadioFailsafe, ABridgeBackWithinASecondAndAHalfKeepsItsVehiclesHolding) {
+  cut_the_radio_link(78, false, 1500);
 }
 
 }  // namespace

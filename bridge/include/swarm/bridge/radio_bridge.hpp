@@ -132,6 +132,7 @@ class RadioBridge {
     VehicleCounters counters;
     VehicleCounters counted_at_last_stats;
     double latency_s = 0;
+    std::optional<fw::FlightMode> mode;   // the latest heard (telemetry or status)
     std::uint32_t heartbeat_counter = 0;  // the last heartbeat sent in this session
     Clock::time_point next_heartbeat{};
   };

@@ -1,9 +1,10 @@
 // The vehicle's end of the radio link, in the core (no heap), so that the XBee vehicle of
 // swarm-agent and the MCU image answer the bridge with the same code. Every packet is decoded,
 // checked to be for this vehicle, authenticated and checked against replay (CommandGate) before
-// anything acts on it. A heartbeat counts only in the session the commands have established (a
-// vehicle that has executed no command has no use for one) and only if newer than the last, so a
-// recorded one played back proves nothing. A resend of a packet already answered gets the kept answer again
+// anything acts on it. A heartbeat counts once a command has established a session (a vehicle
+// that has executed no command has no use for one), in that session or a higher one (a restarted
+// bridge, before its first command), and only if newer than the last heartbeat, so a recorded one
+// played back proves nothing. A resend of a packet already answered gets the kept answer again
 // (AnswerCache) without reaching the vehicle; a packet that is authentic but cannot be read gets a
 // refusing answer, so the bridge does not resend it until it gives up. Answers go out
 // authenticated (MacDomain::kAck) and are kept for resends.

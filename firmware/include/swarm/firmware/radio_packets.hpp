@@ -323,7 +323,7 @@ PacketError decode_reliable(const std::uint8_t* bytes, std::size_t length, Relia
 // ---- Heartbeat (bridge -> vehicle) -------------------------------------------------------------
 //
 // 20 bytes: the reliable framing with an empty body; the sequence is the bridge's heartbeat
-// counter of the session (not a command sequence: no answer, no retry), the tag
+// counter of its session (not a command sequence: no answer, no retry), the tag
 // compute_tag(key, MacDomain::kHeartbeat, id, session, counter, mac_span). Sent while the bridge
 // hears a ground station's heartbeat on DDS, a few times within the vehicle's failsafe.link_hold_s.
 inline constexpr std::size_t kHeartbeatBytes = kReliableOverheadBytes;
