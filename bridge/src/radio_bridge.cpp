@@ -543,6 +543,9 @@ void RadioBridge::on_ack(Vehicle& v, const fw::CommandAckPacket& p, Clock::time_
     return;
   }
   v.queue.ack(p.link.sequence);
+  // The mode after a command, acked reliably: what the heartbeat goes by when a lossy link has
+  // eaten the status and telemetry that said the vehicle took off.
+  if (p.body.reason != fw::AckReason::kAnswerLost && p.body.reason != fw::AckReason::kMalformed) v.mode = p.body.mode_after;
   const auto f = v.in_flight.find(p.link.sequence);
   spdlog::debug("bridge: vehicle {} answered {} ({}): {} {}", v.radio.vehicle_id, p.link.sequence,
                f == v.in_flight.end() ? "done" : std::to_string(static_cast<int>(f->second.kind)), p.body.accepted,
