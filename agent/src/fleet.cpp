@@ -95,24 +95,11 @@ void Fleet::take_trajectory(Member& m, const msg::Trajectory& t) {
   m.plan_answers.keep(t.issuer(), t.sequence_number(), t.start_stamp_ns(), ack);
 }
 
-bool Fleet::answer_repeat(const idl::AnswerMemory<msg::CommandAck>& memory, std::uint16_t id, std::uint64_t issuer,
-                          std::uint32_t sequence, std::uint64_t variant) {
+bool Fleet::answer_repeat(const idl::AckMemory& memory, std::uint16_t id, std::uint64_t issuer, std::uint32_t sequence,
+                          std::uint64_t variant) {
   msg::CommandAck ack;
-  switch (memory.find(issuer, sequence, variant, &ack)) {
-    case idl::AnswerMemory<msg::CommandAck>::Found::kNew:
-      return false;
-    case idl::AnswerMemory<msg::CommandAck>::Found::kAnswered:
-      break;  // delivered again: answer again, do nothing again
-    case idl::AnswerMemory<msg::CommandAck>::Found::kTooOld:
-      ack.vehicle_id(id);
-      ack.issuer(issuer);
-      ack.sequence_number(sequence);
-      ack.trajectory_start_ns(variant);
-      ack.accepted(false);
-      ack.reason("too old: its answer is no longer kept, so it is not executed again");
-      break;
-  }
-  link_.send_ack(ack);
+  if (!idl::answer_for_repeat(memory, id, issuer, sequence, variant, ack)) return false;
+  link_.send_ack(ack);  // delivered again: answer again, do nothing again
   return true;
 }
 

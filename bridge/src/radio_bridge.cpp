@@ -169,20 +169,7 @@ void RadioBridge::command(Vehicle& v, const msg::Command& c) {
 bool RadioBridge::answer_repeat(Vehicle& v, const AnswerKey& key) {
   const auto [issuer, sequence, variant] = key;
   msg::CommandAck ack;
-  switch (v.answered.find(issuer, sequence, variant, &ack)) {
-    case idl::AnswerMemory<msg::CommandAck>::Found::kNew:
-      return false;
-    case idl::AnswerMemory<msg::CommandAck>::Found::kAnswered:
-      break;
-    case idl::AnswerMemory<msg::CommandAck>::Found::kTooOld:
-      ack.vehicle_id(v.radio.vehicle_id);
-      ack.issuer(issuer);
-      ack.sequence_number(sequence);
-      ack.trajectory_start_ns(variant);
-      ack.accepted(false);
-      ack.reason("too old: its answer is no longer kept, so it is not sent again");
-      break;
-  }
+  if (!idl::answer_for_repeat(v.answered, v.radio.vehicle_id, issuer, sequence, variant, ack)) return false;
   ack_->write(&ack);
   return true;
 }
@@ -352,8 +339,7 @@ std::vector<RadioOut> RadioBridge::due(Clock::time_point now, std::size_t room) 
           Answer a = f->second;
           if (a.kind == Answer::kChunk) a.kind = Answer::kLoad;
           const AnswerKey key = a.key();
-          if (v.answered.find(std::get<0>(key), std::get<1>(key), std::get<2>(key), nullptr) ==
-              idl::AnswerMemory<msg::CommandAck>::Found::kNew) {
+          if (v.answered.find(std::get<0>(key), std::get<1>(key), std::get<2>(key), nullptr) == idl::AckMemory::Found::kNew) {
             publish_ack(v, a, false, msg::MODE_DISARMED,
                         "no answer over the radio after " + std::to_string(options_.retry.max_attempts) + " sends");
           }
@@ -569,8 +555,7 @@ void RadioBridge::on_ack(Vehicle& v, const fw::CommandAckPacket& p, Clock::time_
   const bool plan_part = a.kind == Answer::kChunk || a.kind == Answer::kLoad;
   const Answer dds = plan_part ? Answer{Answer::kLoad, a.issuer, a.sequence, 0, a.handle, a.resent, {}} : a;
   const AnswerKey key = dds.key();
-  if (v.answered.find(std::get<0>(key), std::get<1>(key), std::get<2>(key), nullptr) !=
-      idl::AnswerMemory<msg::CommandAck>::Found::kNew) {
+  if (v.answered.find(std::get<0>(key), std::get<1>(key), std::get<2>(key), nullptr) != idl::AckMemory::Found::kNew) {
     return;  // answered already, by another chunk or a failure
   }
   if (p.body.reason == fw::AckReason::kChunkStored && (plan_part || a.resent)) return;

@@ -71,12 +71,19 @@ void FlightCore::init(const CoreConfig* config, const CoreTables* tables,
   out_.mode = initial;
   out_.input[2] = airborne ? hover_input_ : config->mpc_altitude.input_min;
   monitor_.init(&config->failsafe, config->period_s);
-  innovations_.init(&config->failsafe, config->period_s);
   failsafe_ = FailsafeState{};
   steps_ = 0;
-  link_heard_ = link_supervised_ = false;
+  link_supervised_ = false;
   flow_valid_ = sonar_usable_ = false;
+  restart_supervision();
+}
+
+void FlightCore::restart_supervision() {
+  monitor_.reset();
+  innovations_.init(&config_->failsafe, config_->period_s);
+  failsafe_.present = 0;
   sonar_descent_ = was_outside_ = breach_predicted_ = false;
+  link_heard_ = false;
 }
 
 void FlightCore::set_pilot_input(const Real input[kAxes]) {
@@ -363,15 +370,10 @@ void FlightCore::control(const ReferenceWindow& raw) {
 const CoreOutput& FlightCore::step(const SensorSample& sample, const ReferenceWindow& trajectory) {
   mark(StepPart::kStart);
   ++steps_;
-  if (modes_.mode() == FlightMode::kDisarmed || modes_.mode() == FlightMode::kArmed ||
-      modes_.mode() == FlightMode::kLanded) {
+  if (!modes_.airborne()) {
     ground_state();
     // On the ground nothing is watched; every timer starts afresh at the next takeoff.
-    monitor_.reset();
-    innovations_.init(&config_->failsafe, config_->period_s);
-    failsafe_.present = 0;
-    sonar_descent_ = was_outside_ = breach_predicted_ = false;
-    link_heard_ = false;
+    restart_supervision();
   } else {
     estimate(sample);
     // The pilot is the failsafe in manual flight.

@@ -78,12 +78,12 @@ class Fleet {
     bool duplicate_reported = false;
     // Every command executed and every plan answered (by its start stamp: loading and starting one
     // are two answers), for their repeats: answered again, never executed again (bounded).
-    idl::AnswerMemory<msg::CommandAck> command_answers;
-    idl::AnswerMemory<msg::CommandAck> plan_answers;
+    idl::AckMemory command_answers;
+    idl::AckMemory plan_answers;
   };
   // Answers a repeat from memory; true if `ack` was sent (answered before, or too old to tell).
-  bool answer_repeat(const idl::AnswerMemory<msg::CommandAck>& memory, std::uint16_t id, std::uint64_t issuer,
-                     std::uint32_t sequence, std::uint64_t variant);
+  bool answer_repeat(const idl::AckMemory& memory, std::uint16_t id, std::uint64_t issuer, std::uint32_t sequence,
+                     std::uint64_t variant);
   void execute(Member& m, const msg::Command& c);
   void take_trajectory(Member& m, const msg::Trajectory& t);
   // Stores and loads a plan the follower does not have pending: "" or why not.

@@ -117,7 +117,7 @@ class RadioBridge {
     fw::RetryQueue queue;
     std::deque<Queued> backlog;  // waiting for room in the queue
     std::map<std::uint32_t, Answer> in_flight;
-    idl::AnswerMemory<msg::CommandAck> answered;  // by AnswerKey (bounded)
+    idl::AckMemory answered;  // by AnswerKey (bounded)
     std::set<AnswerKey> pending;
     std::set<AnswerKey> resent;  // plans sent again
     std::map<std::uint16_t, Plan> plans;  // by handle: the last kPlansHeld

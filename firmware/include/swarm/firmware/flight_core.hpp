@@ -176,6 +176,7 @@ class FlightCore {
   void control_yaw();
   void descend();
   void supervise();
+  void restart_supervision();
   ModeTransition transition(ModeRequest r);
   void latch(const FailsafeVerdict& v);
   void hold_inside_volume();

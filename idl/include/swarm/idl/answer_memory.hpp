@@ -15,6 +15,8 @@
 #include <deque>
 #include <map>
 
+#include "swarm/idl/dds.hpp"
+
 namespace swarm::idl {
 
 template <class Answer>
@@ -82,5 +84,30 @@ class AnswerMemory {
   std::map<std::uint64_t, Issuer> issuers_;
   std::uint64_t clock_ = 0;
 };
+
+using AckMemory = AnswerMemory<msg::CommandAck>;
+
+// The answer to a repeat of a command or plan sample: the one kept, or, for one too old to tell, a
+// refusal (never executed again); false if it is new. What the vehicles' fleet and the bridge both
+// send back.
+inline bool answer_for_repeat(const AckMemory& memory, std::uint16_t vehicle_id, std::uint64_t issuer,
+                              std::uint32_t sequence, std::uint64_t variant, msg::CommandAck& ack) {
+  switch (memory.find(issuer, sequence, variant, &ack)) {
+    case AckMemory::Found::kNew:
+      return false;
+    case AckMemory::Found::kAnswered:
+      return true;
+    case AckMemory::Found::kTooOld:
+      break;
+  }
+  ack = msg::CommandAck{};
+  ack.vehicle_id(vehicle_id);
+  ack.issuer(issuer);
+  ack.sequence_number(sequence);
+  ack.trajectory_start_ns(variant);
+  ack.accepted(false);
+  ack.reason("too old: its answer is no longer kept, so it is not executed again");
+  return true;
+}
 
 }  // namespace swarm::idl
