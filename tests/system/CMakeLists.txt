@@ -20,3 +20,4 @@ swarm_test(radio_plan_test system radio_plan_test.cpp LIBS swarm_gs_lib swarm_se
 add_dependencies(radio_plan_test swarm-agent swarm-bridge)
 swarm_test(failsafe_system_test system failsafe_system_test.cpp LIBS swarm_gs_lib)
 add_dependencies(failsafe_system_test swarm-agent swarm-gs swarm-bridge)
+swarm_test(test_support_test system test_support_test.cpp)

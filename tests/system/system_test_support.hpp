@@ -59,7 +59,7 @@ inline int test_domain(int slot) { return 100 - slot; }
 // or did not exit normally).
 class BackgroundCommand {
  public:
-  explicit BackgroundCommand(const std::string& command) : pipe_(::popen((command + " 2>&1").c_str(), "r")) {
+  explicit BackgroundCommand(const std::string& command) : pipe_(::popen(("exec 2>&1; " + command).c_str(), "r")) {
     if (pipe_ == nullptr) return;
     reader_ = std::thread([this] {
       char buf[4096];
@@ -77,11 +77,14 @@ class BackgroundCommand {
     std::lock_guard<std::mutex> lock(mutex_);
     return out_;
   }
+  // The reader reads to the end of the output before the stream is closed: closing it while the
+  // reader may still call fread on it frees the FILE under the reader (a crash whenever the last
+  // output arrives as the test finishes).
   int finish() {
     if (pipe_ == nullptr) return status_;
+    if (reader_.joinable()) reader_.join();
     const int s = ::pclose(pipe_);
     pipe_ = nullptr;
-    if (reader_.joinable()) reader_.join();
     status_ = WIFEXITED(s) ? WEXITSTATUS(s) : -1;
     return status_;
   }
