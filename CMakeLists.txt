@@ -5,7 +5,7 @@ project(mav_swarm VERSION 0.1.0 LANGUAGES CXX)
 # arm-none-eabi toolchain so the core can never drift away from the microcontroller.
 option(SWARM_HOST "Build host components: agent, tests, benchmarks" ON)
 option(SWARM_WERROR "Treat warnings as errors" OFF)
-option(SWARM_FUZZ "Build the libFuzzer targets (tests/fuzz) instead of the tests and benchmarks" OFF)
+option(SWARM_FUZZ "Build the libFuzzer targets (tests/fuzz) and the unit tests only, for the sanitizers" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -27,7 +27,9 @@ if(SWARM_HOST)
   add_subdirectory(groundstation)
   add_subdirectory(bridge)
   if(SWARM_FUZZ)
+    # The sanitizer tree: the libFuzzer targets and the unit tests, on the same instrumented libraries.
     add_subdirectory(tests/fuzz)
+    add_subdirectory(tests)
   else()
     add_subdirectory(tests)
     add_subdirectory(bench)

@@ -61,7 +61,8 @@ int main(int argc, char** argv) {
   idl::load_qos_profiles();
   idl::Participant p(domain, "bench_radio");
   gs::SwarmView view(p);
-  auto* commands = p.writer(p.topic<msg::CommandPubSubType>(idl::kCommandTopic), "command_writer");
+  auto* commands = p.writer(p.topic<msg::CommandPubSubType>(idl::kCommandTopic), "command_writer", nullptr,
+                            {idl::kEveryVehicle});
   auto* acks = p.reader(p.topic<msg::CommandAckPubSubType>(idl::kCommandAckTopic), "command_reader");
   // Every vehicle heard (its status came through the bridge) before the clock starts.
   const auto t0 = clock_type::now();

@@ -6,7 +6,7 @@ find_package(fmt REQUIRED)
 add_library(swarm_gs_lib STATIC src/swarm_view.cpp src/commander.cpp src/heartbeat.cpp src/scenario.cpp src/mission.cpp
   src/agent_processes.cpp src/assignment.cpp src/path.cpp src/formation.cpp src/plan.cpp
   src/path_kinds.cpp src/plan_sender.cpp src/recorder.cpp src/csv_export.cpp src/flight_report.cpp src/flight_plots.cpp
-  src/identify.cpp src/onboard_log.cpp)
+  src/identify.cpp src/onboard_log.cpp src/credentials.cpp)
 target_include_directories(swarm_gs_lib PUBLIC include)
 target_link_libraries(swarm_gs_lib PUBLIC swarm_dds swarm_config swarm_mcap swarm_firmware PRIVATE fmt::fmt swarm_warnings)
 

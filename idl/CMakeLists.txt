@@ -46,6 +46,8 @@ file(READ ${CMAKE_CURRENT_SOURCE_DIR}/swarm_msgs.idl SWARM_IDL_TEXT)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS swarm_msgs.idl)
 configure_file(src/idl_text.cpp.in ${gen_dir}/idl_text.cpp @ONLY)
 
-add_library(swarm_dds STATIC src/dds.cpp src/raw_type.cpp ${gen_dir}/idl_text.cpp)
+# DDS Security's identity files are checked with OpenSSL (the library Fast DDS's plugins use).
+find_package(OpenSSL REQUIRED)
+add_library(swarm_dds STATIC src/dds.cpp src/raw_type.cpp src/security.cpp ${gen_dir}/idl_text.cpp)
 target_include_directories(swarm_dds PUBLIC include)
-target_link_libraries(swarm_dds PUBLIC swarm_idl PRIVATE swarm_warnings)
+target_link_libraries(swarm_dds PUBLIC swarm_idl PRIVATE OpenSSL::Crypto swarm_warnings)

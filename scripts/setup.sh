@@ -11,6 +11,7 @@ packages=(
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   qemu-system-arm
   clang libclang-common-14-dev
+  openssl libssl-dev
 )
 
 # node runs the independent MCAP reader of the tests (tests/tools/mcap-reader); a node already on

@@ -2,8 +2,13 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # swarm_test(NAME LABEL src... LIBS lib...): one GoogleTest binary, its cases registered with ctest
-# under the given label (unit, system, mcu, fuzz, slow).
+# under the given label (unit, system, mcu, fuzz, slow). The sanitizer tree (fuzz preset) builds the
+# unit tests only, gathered in the target unit_all.
 function(swarm_test name label)
+  if(SWARM_FUZZ AND NOT label STREQUAL "unit")
+    return()
+  endif()
+  set_property(GLOBAL APPEND PROPERTY SWARM_UNIT_TESTS ${name})
   cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main swarm_warnings ${ARG_LIBS})
@@ -18,6 +23,12 @@ add_subdirectory(agent)
 add_subdirectory(idl)
 add_subdirectory(groundstation)
 add_subdirectory(bridge)
+if(SWARM_FUZZ)
+  # The unit tests that run the programs (the CLI's) need them in this tree too.
+  get_property(unit_tests GLOBAL PROPERTY SWARM_UNIT_TESTS)
+  add_custom_target(unit_all DEPENDS ${unit_tests} swarm-agent swarm-gs)
+  return()
+endif()
 add_subdirectory(system)
 
 # The flight core as built by the mcu preset keeps the core's rules (no runtime needs, no statics).

@@ -30,6 +30,7 @@ struct Options {
   std::vector<double> start{0, 0, 0};
   int id = 1;
   int domain = -1;
+  std::string secure;  // DDS Security identity folder
   std::uint64_t seed = 1;
   double duration_s = 0;
   bool json = false;
@@ -93,6 +94,10 @@ int run(const Options& o) {
     spdlog::error("{}", e.what());
     return 2;
   }
+  if (const std::string e = idl::use_security_dir(o.secure); !e.empty()) {
+    spdlog::error("--secure: {}", e);
+    return 2;
+  }
   std::unique_ptr<idl::Participant> participant;
   idl::dds::DataWriter* truth_writer = nullptr;
   try {
@@ -100,7 +105,8 @@ int run(const Options& o) {
     participant = std::make_unique<idl::Participant>(o.domain >= 0 ? o.domain : idl::default_domain(),
                                                       "swarm-agent hil");
     truth_writer = participant->writer(participant->topic<msg::SimTruthPubSubType>(idl::kSimTruthTopic),
-                                       "telemetry_writer");
+                                       "telemetry_writer", nullptr,
+                                       {idl::vehicle_partition(static_cast<std::uint16_t>(o.id))});
   } catch (const idl::DdsError& e) {
     spdlog::error("DDS: {}", e.what());
     return 1;
@@ -176,6 +182,7 @@ Command add_hil(CLI::App& app) {
   sub->add_option("--start", o->start, "Where the vehicle stands, x,y,z [m]")->delimiter(',')->check(kFinite)->expected(3);
   sub->add_option("--id", o->id, "Vehicle id of its simulated truth on DDS (1-65535)")->check(CLI::Range(1, 65535));
   sub->add_option("--domain", o->domain, "DDS domain (default $SWARM_DOMAIN, else 0)")->check(CLI::Range(0, 232));
+  sub->add_option("--secure", o->secure, "DDS Security: the identity folder of scripts/make-certs.sh for this vehicle");
   sub->add_option("--seed", o->seed, "Seed of the sensor noise");
   sub->add_option("--duration", o->duration_s, "Stop after this long [s] (0: until signalled)")
       ->check(CLI::NonNegativeNumber);

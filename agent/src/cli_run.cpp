@@ -41,6 +41,7 @@ struct Options {
   int api_mode = 2;
   std::vector<std::string> inject;  // faults.hpp
   std::string radio_state;          // with --link xbee: RadioFlight's state file
+  std::string secure;               // DDS Security identity folder
 };
 
 int run(const Options& o) {
@@ -154,6 +155,10 @@ int run(const Options& o) {
       spdlog::error("--link {}: give dds or xbee:DEVICE", o.link);
       return 2;
     } else {
+      if (const std::string e = idl::use_security_dir(o.secure); !e.empty()) {
+        spdlog::error("--secure: {}", e);
+        return 2;
+      }
       peers = std::make_unique<PeerWatch>(ids, idl::wall_clock_ns());
       participant = std::make_unique<idl::Participant>(domain, peers->participant_name(), peers.get());
       link = std::make_unique<DdsLink>(*participant, *peers);
@@ -269,6 +274,8 @@ Command add_run(CLI::App& app) {
   sub->add_option("--vehicle", o->vehicle, "Vehicle file (default configs/vehicles/tricopter-2015.yaml)");
   sub->add_option("--domain", o->domain, "DDS domain (default $SWARM_DOMAIN, else 0)")
       ->check(CLI::Range(0, 232));
+  sub->add_option("--secure", o->secure,
+                  "DDS Security: the identity folder of scripts/make-certs.sh covering these vehicles");
   sub->add_option("--controller", o->controller, "Override the vehicle file's controller")
       ->check(CLI::IsMember({"mpc", "pid"}));
   sub->add_option("--start", o->start,

@@ -27,6 +27,7 @@ struct BridgeCliOptions {
   int api_mode = 2;
   std::string radios;
   int domain = -1;
+  std::string secure;  // DDS Security identity folder
   std::int64_t epoch_ns = -1;
   double speed = 1.0;
   std::string session_file = "~/.swarm-bridge-session";

@@ -28,6 +28,10 @@ int run(const BridgeCliOptions& options_in) {
     const char* home = std::getenv("HOME");
     o.session_file = std::string(home && *home ? home : "/tmp") + "/.swarm-bridge-session";
   }
+  if (const std::string e = idl::use_security_dir(o.secure); !e.empty()) {
+    spdlog::error("--secure: {}", e);
+    return 2;
+  }
   const std::string radios_path = o.radios.empty() ? idl::config_dir() + "/radios.yaml" : o.radios;
   idl::RadiosConfig radios;
   try {
@@ -150,6 +154,7 @@ void add_bridge_options(CLI::App& app, BridgeCliOptions& o) {
   app.add_option("--api-mode", o.api_mode, "Its API mode (AP)")->check(CLI::IsMember({1, 2}));
   app.add_option("--radios", o.radios, "Radios file (default configs/radios.yaml)");
   app.add_option("--domain", o.domain, "DDS domain (default $SWARM_DOMAIN, else 0)")->check(CLI::Range(0, 232));
+  app.add_option("--secure", o.secure, "DDS Security: the bridge's identity folder of scripts/make-certs.sh");
   app.add_option("--epoch-ns", o.epoch_ns,
                  "Swarm clock at the vehicles' control step 0 [ns since 1970] (a launch's epoch; default: estimated)")
       ->check(CLI::NonNegativeNumber);

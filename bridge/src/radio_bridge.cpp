@@ -89,14 +89,20 @@ RadioBridge::RadioBridge(idl::Participant& participant, const idl::RadiosConfig&
     v.queue.init(&options_.retry);
     by_address_[r.address] = id;
   }
+  // The bridge speaks for its radio vehicles in their partitions, as they would on DDS.
+  std::vector<std::uint16_t> ids;
+  for (const auto& [id, r] : radios.vehicles) ids.push_back(id);
+  const std::vector<std::string> theirs = idl::vehicle_partitions(ids);
   telemetry_ = participant.writer(participant.topic<msg::TelemetryPubSubType>(idl::kTelemetryTopic),
-                                  "telemetry_writer");
-  ack_ = participant.writer(participant.topic<msg::CommandAckPubSubType>(idl::kCommandAckTopic), "command_writer");
+                                  "telemetry_writer", nullptr, theirs);
+  ack_ = participant.writer(participant.topic<msg::CommandAckPubSubType>(idl::kCommandAckTopic), "command_writer",
+                            nullptr, theirs);
   link_stats_ = participant.writer(participant.topic<msg::LinkStatsPubSubType>(idl::kLinkStatsTopic),
                                    "status_writer");
-  commands_ = participant.reader(participant.topic<msg::CommandPubSubType>(idl::kCommandTopic), "command_reader");
+  commands_ = participant.reader(participant.topic<msg::CommandPubSubType>(idl::kCommandTopic), "command_reader",
+                                 nullptr, theirs);
   trajectories_ = participant.reader(participant.topic<msg::TrajectoryPubSubType>(idl::kTrajectoryTopic),
-                                     "trajectory_reader");
+                                     "trajectory_reader", nullptr, theirs);
   heartbeats_ = participant.reader(participant.topic<msg::HeartbeatPubSubType>(idl::kHeartbeatTopic),
                                    "telemetry_reader");
 }
@@ -468,7 +474,7 @@ void RadioBridge::on_receive(std::uint64_t source, const std::uint8_t* rf, std::
         // A writer of its own per vehicle: liveliness belongs to a writer, and each radio vehicle
         // must be able to go LOST on its own.
         v.status_writer = participant_.writer(participant_.topic<msg::StatusPubSubType>(idl::kStatusTopic),
-                                              "status_writer");
+                                              "status_writer", nullptr, {idl::vehicle_partition(p.vehicle_id)});
       }
       msg::Status s;
       s.vehicle_id(p.vehicle_id);

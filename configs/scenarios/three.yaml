@@ -34,6 +34,10 @@ link: dds                   # dds: each vehicle a DDS participant; xbee: the veh
 record: ""                  # MCAP file to record the swarm into while it flies (like swarm-gs record;
                             #     relative to the working directory; the file must not exist yet;
                             #     default "": no recording; `--record` overrides)
+secure: ""                  # DDS Security: the folder scripts/make-certs.sh made (relative to the
+                            #     working directory); each process gets the identity covering its
+                            #     vehicles, the launch and its recorder gs/ (default "": unsecured;
+                            #     `swarm-gs --secure FOLDER/gs launch` does the same)
 separation_m: 0.5           # [m] formation, trajectory and goto plans keep every pair of vehicles
                             #     at least this far apart (default 0.5; 0.05-100)
 separation_margin_m: 0.15   # [m] planned on top of separation_m for estimate drift and tracking

@@ -22,6 +22,7 @@ struct Command {
 // Options every subcommand shares; `domain` is resolved (flag, $SWARM_DOMAIN, 0) before run().
 struct Common {
   int domain = -1;
+  std::string secure;  // --secure: DDS Security identity folder ("": none); the process's once parsed
 };
 
 // The swarm as a table: one row per vehicle (id, mode, state, link, position, disturbance, age).

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <set>
 #include <string_view>
 #include <thread>
@@ -19,6 +20,7 @@
 #include "cli.hpp"
 #include "swarm/groundstation/agent_processes.hpp"
 #include "swarm/groundstation/commander.hpp"
+#include "swarm/groundstation/credentials.hpp"
 #include "swarm/groundstation/mission.hpp"
 #include "swarm/groundstation/scenario.hpp"
 #include "swarm/firmware/provisioning.hpp"
@@ -165,6 +167,9 @@ class Launch {
   void spawn_all();
   void spawn_radio();
   void spawn_mcu(const ScenarioVehicle& v);
+  // A secured launch (the scenario's secure:, or --secure ROOT/gs): every identity it will hand out
+  // found and checked before anything starts, and the launch's own set. False (logged) if not.
+  bool secure_identities();
   // The shared clock: the wall clock is read once (at the epoch), then the steady clock runs it,
   // so a step of the system clock moves no deadline.
   double sim_now() const {
@@ -194,6 +199,7 @@ class Launch {
   std::string firmware_image_;
   std::string log_dir_;
   std::int64_t epoch_ns_ = 0;
+  std::optional<Credentials> credentials_;  // a secured launch's identities
   AgentProcesses procs_;
   AgentProcesses recorder_;  // swarm-gs record, when the launch records
   AgentProcesses radio_;     // link: xbee: the radio emulator and the bridge
@@ -235,6 +241,7 @@ std::vector<std::string> Launch::agent_argv(const std::vector<const ScenarioVehi
     ids.push_back(v->id);
     starts += fmt::format("{}{},{},{}", starts.empty() ? "" : ",", v->start_m[0], v->start_m[1], v->start_m[2]);
   }
+  if (credentials_) a.insert(a.end(), {"--secure", credentials_->vehicles(ids)});
   if (vs.size() == 1) {
     a.insert(a.end(), {"--id", std::to_string(ids[0])});
   } else {
@@ -334,6 +341,7 @@ void Launch::spawn_radio() {
                                      "--vehicles", idl::format_ids(ids)};
   if (!s_.qemu_ids().empty()) bridge.insert(bridge.end(), {"--own-clock", idl::format_ids(s_.qemu_ids())});
   if (!s_.radio.radios.empty()) bridge.insert(bridge.end(), {"--radios", s_.radio.radios});
+  if (credentials_) bridge.insert(bridge.end(), {"--secure", credentials_->bridge()});
   radio_.spawn(bridge, log_dir_ + "/bridge.log", {});
 }
 
@@ -363,7 +371,29 @@ void Launch::spawn_mcu(const ScenarioVehicle& v) {
                                   std::to_string(domain_), "--start",
                                   fmt::format("{},{},{}", v.start_m[0], v.start_m[1], v.start_m[2])};
   if (!v.vehicle_file.empty()) hil.insert(hil.end(), {"--vehicle", v.vehicle_file});
+  if (credentials_) hil.insert(hil.end(), {"--secure", credentials_->vehicles({v.id})});
   procs_.spawn(hil, fmt::format("{}/hil-{}.log", log_dir_, v.id), {v.id});
+}
+
+bool Launch::secure_identities() {
+  std::string root = s_.secure;
+  if (root.empty() && idl::process_security()) root = Credentials::root_of_identity(idl::process_security()->dir);
+  if (root.empty()) return true;
+  try {
+    credentials_.emplace(root);
+    idl::set_process_security(idl::check_security_dir(credentials_->ground_station()));
+    if (s_.one_process) {
+      credentials_->vehicles(s_.ids());
+    } else {
+      for (const ScenarioVehicle& v : s_.vehicles) credentials_->vehicles({v.id});
+    }
+    if (s_.xbee) credentials_->bridge();
+  } catch (const std::runtime_error& e) {
+    spdlog::error("{}: {}", s_.source, e.what());
+    return false;
+  }
+  events_.info(fmt::format("secured with DDS Security: identities from {}", root));
+  return true;
 }
 
 void Launch::spawn_all() {
@@ -498,6 +528,7 @@ int Launch::run() {
       return 2;
     }
   }
+  if (!secure_identities()) return 2;
   record_file_ = !o_.record.empty() ? o_.record : s_.record;
   if (!record_file_.empty() && std::filesystem::exists(record_file_, ec)) {
     spdlog::error("{}: exists; the launch does not replace a recording (choose another record: file)", record_file_);
@@ -514,9 +545,10 @@ int Launch::run() {
       record_ready_ = log_dir_ + "/recorder.ready";
       recorder_ready_ = false;
       std::filesystem::remove(record_ready_, ec);
-      recorder_.spawn({self_ec ? "swarm-gs" : self.string(), "--domain", std::to_string(domain_), "record",
-                       record_file_, "--ready-file", record_ready_, "--ready-vehicles", ids},
-                      log_dir_ + "/recorder.log", {});
+      std::vector<std::string> recorder = {self_ec ? "swarm-gs" : self.string(), "--domain", std::to_string(domain_)};
+      if (credentials_) recorder.insert(recorder.end(), {"--secure", credentials_->ground_station()});
+      recorder.insert(recorder.end(), {"record", record_file_, "--ready-file", record_ready_, "--ready-vehicles", ids});
+      recorder_.spawn(recorder, log_dir_ + "/recorder.log", {});
       events_.info(fmt::format("recording into {}", record_file_));
     }
     spawn_all();

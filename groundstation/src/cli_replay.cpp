@@ -71,8 +71,9 @@ int replay(const Common& common, const ReplayOptions& o) {
             spdlog::warn("{}: recorded with another type; not replayed", c.topic);
             break;
           }
+          // In every vehicle's partition: the recording's commands and plans reach them.
           writer = participant.writer(participant.raw_topic(t.topic, t.type_name, t.max_size, t.keyed),
-                                      writer_profile(t.topic));
+                                      writer_profile(t.topic), nullptr, {idl::kEveryVehicle});
         }
         w = writer_of.emplace(m.channel_id, writer).first;
       }

@@ -10,8 +10,9 @@ constexpr auto kRepeat = std::chrono::milliseconds(300);
 }  // namespace
 
 Commander::Commander(idl::Participant& p)
-    : heartbeat_(p), issuer_(idl::random_instance()) {
-  commands_ = p.writer(p.topic<msg::CommandPubSubType>(idl::kCommandTopic), "command_writer");
+    : heartbeat_(p), participant_(p), issuer_(idl::random_instance()) {
+  commands_ = p.writer(p.topic<msg::CommandPubSubType>(idl::kCommandTopic), "command_writer", nullptr,
+                       {idl::kEveryVehicle});
   acks_ = p.reader(p.topic<msg::CommandAckPubSubType>(idl::kCommandAckTopic), "command_reader");
 }
 
@@ -57,8 +58,9 @@ bool Commander::poll() {
     next_repeat_ = clock::now() + kRepeat;
   }
   msg::CommandAck ack;
-  while (idl::take_next(acks_, ack)) {
-    if (ack.issuer() != issuer_) continue;
+  idl::dds::SampleInfo info;
+  while (idl::take_next(acks_, ack, &info)) {
+    if (ack.issuer() != issuer_ || !participant_.speaks_for(info, ack.vehicle_id())) continue;
     auto it = pending_.find(ack.sequence_number());
     if (it == pending_.end() || it->second.id != ack.vehicle_id() ||
         it->second.result != CommandOutcome::Result::kNoAnswer) {

@@ -190,6 +190,8 @@ int main(int argc, char** argv) {
   Common c;
   app.add_option("--domain", c.domain, "DDS domain (default $SWARM_DOMAIN, else 0)")
       ->check(CLI::Range(0, 232));
+  app.add_option("--secure", c.secure,
+                 "DDS Security: this identity folder of scripts/make-certs.sh (launch: the vehicles' are beside it)");
 
   CLI::App* wt = app.add_subcommand("watch", "A live, refreshing view of the swarm (Ctrl-C ends it)");
   double refresh_s = 0.5, duration_s = 0;
@@ -251,6 +253,10 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (const std::string e = idl::use_security_dir(c.secure); !e.empty()) {
+    spdlog::error("--secure: {}", e);
+    return 2;
   }
   try {
     idl::load_qos_profiles();

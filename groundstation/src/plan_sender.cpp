@@ -18,8 +18,9 @@ msg::Vec3 vec(const Point3& p) {
 }
 }  // namespace
 
-PlanSender::PlanSender(idl::Participant& p) : issuer_(idl::random_instance()) {
-  writer_ = p.writer(p.topic<msg::TrajectoryPubSubType>(idl::kTrajectoryTopic), "trajectory_writer");
+PlanSender::PlanSender(idl::Participant& p) : participant_(p), issuer_(idl::random_instance()) {
+  writer_ = p.writer(p.topic<msg::TrajectoryPubSubType>(idl::kTrajectoryTopic), "trajectory_writer", nullptr,
+                     {idl::kEveryVehicle});
   acks_ = p.reader(p.topic<msg::CommandAckPubSubType>(idl::kCommandAckTopic), "command_reader");
 }
 
@@ -67,8 +68,12 @@ void PlanSender::write_all() {
 bool PlanSender::collect() {
   msg::CommandAck ack;
   const std::uint64_t phase_start = state_ == State::kStarting ? start_ns_ : 0;
-  while (idl::take_next(acks_, ack)) {
-    if (ack.issuer() != issuer_ || ack.trajectory_start_ns() != phase_start) continue;
+  idl::dds::SampleInfo info;
+  while (idl::take_next(acks_, ack, &info)) {
+    if (ack.issuer() != issuer_ || ack.trajectory_start_ns() != phase_start ||
+        !participant_.speaks_for(info, ack.vehicle_id())) {
+      continue;
+    }
     const auto it = sent_.find(ack.vehicle_id());
     if (it == sent_.end() || it->second.sequence_number() != ack.sequence_number()) continue;
     if (ack.accepted()) {

@@ -365,6 +365,7 @@ Scenario load_scenario(const std::string& path) {
   }
   const std::vector<std::uint16_t> ids = s.ids();
   s.record = root.string("record", "");
+  s.secure = root.string("secure", "");
   s.separation.separation_m = root.number("separation_m", 0.5, 0.05, 100.0);
   s.separation.margin_m = root.number("separation_margin_m", 0.15, 0.0, 100.0);
   // A plan's start must reach every vehicle, and their confirmations come back, within half the lead:

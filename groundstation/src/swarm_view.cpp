@@ -67,7 +67,7 @@ const char* VehicleView::link_name() const {
   return status && status->link() == msg::LINK_XBEE ? "xbee" : "dds";
 }
 
-SwarmView::SwarmView(idl::Participant& p) {
+SwarmView::SwarmView(idl::Participant& p) : participant_(p) {
   telemetry_ = p.reader(p.topic<msg::TelemetryPubSubType>(idl::kTelemetryTopic), "telemetry_reader");
   status_ = p.reader(p.topic<msg::StatusPubSubType>(idl::kStatusTopic), "status_reader",
                      &liveliness_);
@@ -89,15 +89,23 @@ VehicleView& SwarmView::at(std::uint16_t id) {
 void SwarmView::poll() {
   const auto now = std::chrono::steady_clock::now();
   msg::Telemetry t;
-  while (idl::take_next(telemetry_, t)) {
+  idl::dds::SampleInfo info;
+  while (idl::take_next(telemetry_, t, &info)) {
+    if (!participant_.speaks_for(info, t.vehicle_id())) {
+      ++impostor_samples_;
+      continue;
+    }
     VehicleView& v = at(t.vehicle_id());
     v.telemetry = t;
     v.last_seen = now;
   }
   // Status: every valid sample is a heartbeat of its writer.
   msg::Status s;
-  idl::dds::SampleInfo info;
   while (idl::take_next(status_, s, &info)) {
+    if (!participant_.speaks_for(info, s.vehicle_id())) {
+      ++impostor_samples_;
+      continue;
+    }
     VehicleView& v = at(s.vehicle_id());
     v.status = s;
     v.instances.insert(s.instance());

@@ -3,6 +3,7 @@
 #include "swarm/idl/raw_type.hpp"
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fnmatch.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -99,23 +100,82 @@ void check_discovery_port(int domain, const dds::DomainParticipantQos& qos) {
 
 }  // namespace
 
-Participant::Participant(int domain, const std::string& name,
-                         dds::DomainParticipantListener* listener) {
+std::string vehicle_partition(std::uint16_t id) { return "vehicle/" + std::to_string(id); }
+
+std::vector<std::string> vehicle_partitions(const std::vector<std::uint16_t>& ids) {
+  std::vector<std::string> out;
+  for (std::uint16_t id : ids) out.push_back(vehicle_partition(id));
+  return out;
+}
+
+// The participant's own listener: it keeps the partitions of every writer discovered (what
+// speaks_for checks a sample's writer against) and passes each discovery on to the caller's.
+class Participant::Discovery : public dds::DomainParticipantListener {
+ public:
+  explicit Discovery(dds::DomainParticipantListener* next) : next_(next) {}
+
+  void on_participant_discovery(dds::DomainParticipant* p, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    if (next_) next_->on_participant_discovery(p, std::move(info));
+  }
+  void on_subscriber_discovery(dds::DomainParticipant* p, eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
+    if (next_) next_->on_subscriber_discovery(p, std::move(info));
+  }
+  void on_publisher_discovery(dds::DomainParticipant* p, eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      const dds::InstanceHandle_t handle(info.info.guid());
+      if (info.status == eprosima::fastrtps::rtps::WriterDiscoveryInfo::REMOVED_WRITER) {
+        writers_.erase(handle);
+      } else {
+        std::vector<std::string> names;
+        for (const auto& n : info.info.m_qos.m_partition.names()) names.push_back(n);
+        writers_[handle] = std::move(names);
+      }
+    }
+    if (next_) next_->on_publisher_discovery(p, std::move(info));
+  }
+
+  // The writer's partitions; false if it is not known (yet).
+  bool partitions(const dds::InstanceHandle_t& writer, std::vector<std::string>& out) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = writers_.find(writer);
+    if (it == writers_.end()) return false;
+    out = it->second;
+    return true;
+  }
+
+ private:
+  dds::DomainParticipantListener* next_;
+  mutable std::mutex mutex_;
+  std::map<dds::InstanceHandle_t, std::vector<std::string>> writers_;
+};
+
+Participant::Participant(int domain, const std::string& name, dds::DomainParticipantListener* listener,
+                         const std::optional<SecurityFiles>& security)
+    : discovery_(std::make_unique<Discovery>(listener)) {
   dds::DomainParticipantQos qos;
   auto* factory = dds::DomainParticipantFactory::get_instance();
   factory->get_participant_qos_from_profile("swarm_participant", qos);
   qos.name(name);
   check_discovery_port(domain, qos);
+  if (security) {
+    add_security_properties(qos, *security);
+    secure_ = true;
+  }
   // Participant discovery reaches the listener whatever the mask; none keeps every entity status
   // with the entity, where the code polls it.
-  participant_ = factory->create_participant(domain, qos, listener, dds::StatusMask::none());
-  if (!participant_) throw DdsError("cannot create a DDS participant on domain " + std::to_string(domain));
-  publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
-  subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
-  if (!publisher_ || !subscriber_) {
+  participant_ = factory->create_participant(domain, qos, discovery_.get(), dds::StatusMask::none());
+  if (!participant_) {
+    throw DdsError("cannot create a DDS participant on domain " + std::to_string(domain) +
+                   (security ? " with the identity in " + security->dir + " (Fast DDS refused it: see its log above)" : ""));
+  }
+  try {
+    publisher({});
+    subscriber({});
+  } catch (const DdsError&) {
     participant_->delete_contained_entities();
     factory->delete_participant(participant_);
-    throw DdsError("cannot create a publisher and subscriber");
+    throw;
   }
 }
 
@@ -124,18 +184,60 @@ Participant::~Participant() {
   dds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
 }
 
+dds::Publisher* Participant::publisher(const std::vector<std::string>& partitions) {
+  auto it = publishers_.find(partitions);
+  if (it != publishers_.end()) return it->second;
+  dds::PublisherQos qos = dds::PUBLISHER_QOS_DEFAULT;
+  for (const auto& p : partitions) qos.partition().push_back(p.c_str());
+  dds::Publisher* pub = participant_->create_publisher(qos);
+  if (!pub) throw DdsError("cannot create a publisher" + (partitions.empty() ? std::string() : " in partitions " + partitions.front() + "..."));
+  publishers_[partitions] = pub;
+  return pub;
+}
+
+dds::Subscriber* Participant::subscriber(const std::vector<std::string>& partitions) {
+  auto it = subscribers_.find(partitions);
+  if (it != subscribers_.end()) return it->second;
+  dds::SubscriberQos qos = dds::SUBSCRIBER_QOS_DEFAULT;
+  for (const auto& p : partitions) qos.partition().push_back(p.c_str());
+  dds::Subscriber* sub = participant_->create_subscriber(qos);
+  if (!sub) throw DdsError("cannot create a subscriber" + (partitions.empty() ? std::string() : " in partitions " + partitions.front() + "..."));
+  subscribers_[partitions] = sub;
+  return sub;
+}
+
 dds::DataWriter* Participant::writer(dds::Topic* topic, const std::string& profile,
-                                     dds::DataWriterListener* listener) {
-  dds::DataWriter* w = publisher_->create_datawriter_with_profile(topic, profile, listener);
-  if (!w) throw DdsError("cannot create a writer with QoS profile " + profile);
+                                     dds::DataWriterListener* listener, const std::vector<std::string>& partitions) {
+  dds::DataWriter* w = publisher(partitions)->create_datawriter_with_profile(topic, profile, listener);
+  if (!w) {
+    throw DdsError("cannot create a writer of " + topic->get_name() + " with QoS profile " + profile +
+                   (secure_ ? " (or this identity may not publish it" + (partitions.empty() ? std::string() : " in partition " + partitions.front()) + ")" : ""));
+  }
   return w;
 }
 
 dds::DataReader* Participant::reader(dds::Topic* topic, const std::string& profile,
-                                     dds::DataReaderListener* listener) {
-  dds::DataReader* r = subscriber_->create_datareader_with_profile(topic, profile, listener);
-  if (!r) throw DdsError("cannot create a reader with QoS profile " + profile);
+                                     dds::DataReaderListener* listener, const std::vector<std::string>& partitions) {
+  // "*" matches every named partition; the empty name is the default one, where writers without a
+  // partition are.
+  const std::vector<std::string> every{"", "*"};
+  dds::DataReader* r = subscriber(partitions.empty() ? every : partitions)->create_datareader_with_profile(topic, profile, listener);
+  if (!r) {
+    throw DdsError("cannot create a reader of " + topic->get_name() + " with QoS profile " + profile +
+                   (secure_ ? " (or this identity may not subscribe to it" + (partitions.empty() ? std::string() : " in partition " + partitions.front()) + ")" : ""));
+  }
   return r;
+}
+
+bool Participant::speaks_for(const dds::SampleInfo& info, std::uint16_t vehicle) const {
+  std::vector<std::string> partitions;
+  if (!discovery_->partitions(info.publication_handle, partitions)) return !secure_;
+  if (partitions.empty()) return true;
+  const std::string own = vehicle_partition(vehicle);
+  for (const auto& p : partitions) {
+    if (::fnmatch(p.c_str(), own.c_str(), 0) == 0) return true;
+  }
+  return false;
 }
 
 std::vector<std::uint16_t> parse_ids(const std::string& text) {

@@ -108,7 +108,7 @@ TEST_F(RadioPlan, AVehicleThatRestartedGetsThePlanAgainWithItsStart) {
   gs::SwarmView view(participant);
   gs::Commander commander(participant);
   auto* plans = participant.writer(participant.topic<msg::TrajectoryPubSubType>(idl::kTrajectoryTopic),
-                                   "trajectory_writer");
+                                   "trajectory_writer", nullptr, {idl::kEveryVehicle});
   auto* acks = participant.reader(participant.topic<msg::CommandAckPubSubType>(idl::kCommandAckTopic),
                                   "command_reader");
   ASSERT_TRUE(until(view, 20, [&] { return view.with_status() == 1; })) << "the radio vehicle was not heard";
@@ -193,7 +193,7 @@ TEST_F(RadioPlan, APlanWhoseAnswerTheVehicleLostIsSentAgain) {
   idl::load_qos_profiles();
   idl::Participant participant(domain_, "radio plan test");
   auto* plans = participant.writer(participant.topic<msg::TrajectoryPubSubType>(idl::kTrajectoryTopic),
-                                   "trajectory_writer");
+                                   "trajectory_writer", nullptr, {idl::kEveryVehicle});
   auto* acks = participant.reader(participant.topic<msg::CommandAckPubSubType>(idl::kCommandAckTopic),
                                   "command_reader");
   msg::Trajectory t;

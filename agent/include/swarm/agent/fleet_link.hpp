@@ -49,6 +49,7 @@ class DdsLink : public FleetLink {
 
  private:
   const PeerWatch& peers_;
+  const std::vector<std::string> own_;  // the vehicles' partitions
   idl::dds::DataWriter* telemetry_;
   idl::dds::DataWriter* status_;
   idl::dds::DataWriter* ack_;

@@ -18,6 +18,8 @@ class PeerWatch : public idl::dds::DomainParticipantListener {
   PeerWatch(std::vector<std::uint16_t> ids, std::uint64_t start_ns);
   // The name this process's participant must carry.
   std::string participant_name() const;
+  // The ids this process flies (sorted).
+  const std::vector<std::uint16_t>& ids() const { return ids_; }
   // True once an earlier process flying this id has been seen.
   bool duplicate(std::uint16_t id) const;
 

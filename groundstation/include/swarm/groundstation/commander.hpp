@@ -48,6 +48,7 @@ class Commander {
 
   HeartbeatPublisher heartbeat_;
   idl::dds::DataWriter* commands_;
+  const idl::Participant& participant_;
   idl::dds::DataReader* acks_;
   std::uint64_t issuer_;
   std::uint32_t sequence_ = 0;

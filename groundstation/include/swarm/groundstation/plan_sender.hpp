@@ -59,6 +59,7 @@ class PlanSender {
   bool collect();
 
   idl::dds::DataWriter* writer_;
+  const idl::Participant& participant_;
   idl::dds::DataReader* acks_;
   std::uint64_t issuer_;
   std::uint32_t sequence_ = 0;

@@ -83,6 +83,7 @@ struct Scenario {
   SeparationSpec separation;
   std::string record;  // MCAP file the launch records the swarm into ("": none); relative to the
                        // working directory
+  std::string secure;  // DDS Security: the credentials folder of scripts/make-certs.sh ("": none)
 
   std::vector<std::uint16_t> ids() const;
   // The vehicles on the radio, and those of them flown by the MCU image.

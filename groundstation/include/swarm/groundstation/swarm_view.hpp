@@ -58,6 +58,9 @@ class SwarmView {
   // vehicles if none given): the latest estimate, and in spread_s how far the estimates differ
   // (vehicles that do not share one clock). 0 before any telemetry.
   std::uint64_t swarm_clock_ns(const std::vector<std::uint16_t>& ids = {}, double* spread_s = nullptr) const;
+  // Samples dropped because their writer may not speak for the vehicle they name (a vehicle's
+  // identity publishing as another, on a secured domain: Participant::speaks_for).
+  std::size_t impostor_samples() const { return impostor_samples_; }
 
  private:
   // Liveliness changes arrive on a DDS thread; they are queued and applied in poll().
@@ -70,8 +73,10 @@ class SwarmView {
 
   VehicleView& at(std::uint16_t id);
   LivelinessListener liveliness_;
+  const idl::Participant& participant_;
   idl::dds::DataReader* telemetry_;
   idl::dds::DataReader* status_;
+  std::size_t impostor_samples_ = 0;
   std::map<std::uint16_t, VehicleView> vehicles_;
 };
 

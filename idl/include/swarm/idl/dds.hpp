@@ -14,10 +14,13 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <map>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "swarm/idl/security.hpp"
 #include "swarm_msgsPubSubTypes.h"
 
 namespace swarm::idl {
@@ -61,10 +64,20 @@ std::vector<std::uint16_t> parse_ids(const std::string& text);
 // The inverse for a sorted list: {1,2,3,7} -> "1-3,7".
 std::string format_ids(const std::vector<std::uint16_t>& ids);
 
+// The partition a vehicle's own samples go in ("vehicle/7"), and the pattern that reaches every
+// vehicle's. Under DDS Security a vehicle's permissions name its partitions, so its identity can
+// neither publish for another vehicle nor read another's commands; readers of the shared topics
+// use "*", which also matches writers in no partition.
+std::string vehicle_partition(std::uint16_t id);
+std::vector<std::string> vehicle_partitions(const std::vector<std::uint16_t>& ids);
+inline constexpr const char* kEveryVehicle = "vehicle/*";
+
 class Participant {
  public:
-  // listener (optional, must outlive the participant) hears about other participants.
-  Participant(int domain, const std::string& name, dds::DomainParticipantListener* listener = nullptr);
+  // listener (optional, must outlive the participant) hears about other participants. security:
+  // the identity to join with (DDS Security), by default the process's (set_process_security).
+  Participant(int domain, const std::string& name, dds::DomainParticipantListener* listener = nullptr,
+              const std::optional<SecurityFiles>& security = process_security());
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
@@ -87,17 +100,32 @@ class Participant {
   dds::Topic* raw_topic(const std::string& name, const std::string& type_name, std::uint32_t max_size,
                         bool keyed);
 
+  // Writers and readers in the given partitions (none: the profile's; a publisher or subscriber
+  // per set of partitions, since DDS puts partitions there).
   dds::DataWriter* writer(dds::Topic* topic, const std::string& profile,
-                          dds::DataWriterListener* listener = nullptr);
+                          dds::DataWriterListener* listener = nullptr,
+                          const std::vector<std::string>& partitions = {});
   dds::DataReader* reader(dds::Topic* topic, const std::string& profile,
-                          dds::DataReaderListener* listener = nullptr);
+                          dds::DataReaderListener* listener = nullptr,
+                          const std::vector<std::string>& partitions = {});
   dds::DomainParticipant* get() { return participant_; }
+  bool secure() const { return secure_; }
+
+  // Whether the writer of this sample may speak for that vehicle: it writes in no partition (the
+  // ground station's, or anyone's on an unsecured domain) or in one that matches the vehicle's.
+  // A writer not discovered yet counts as speaking for no one on a secured domain.
+  bool speaks_for(const dds::SampleInfo& info, std::uint16_t vehicle) const;
 
  private:
+  class Discovery;
+  std::unique_ptr<Discovery> discovery_;
   dds::DomainParticipant* participant_ = nullptr;
-  dds::Publisher* publisher_ = nullptr;
-  dds::Subscriber* subscriber_ = nullptr;
+  bool secure_ = false;
+  std::map<std::vector<std::string>, dds::Publisher*> publishers_;
+  std::map<std::vector<std::string>, dds::Subscriber*> subscribers_;
   std::map<std::string, dds::Topic*> topics_;
+  dds::Publisher* publisher(const std::vector<std::string>& partitions);
+  dds::Subscriber* subscriber(const std::vector<std::string>& partitions);
 };
 
 // Takes the next valid sample; false when none is left.

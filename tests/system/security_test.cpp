@@ -1,0 +1,326 @@
+// DDS Security on real processes: a secured vehicle (swarm-agent run --secure) and participants of
+// this test with the identities scripts/make-certs.sh made, a foreign CA's, an expired one, or none.
+// What each may see and do is asserted on the samples that arrive (or do not), and the wire is
+// searched for a known telemetry value.
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <linux/if_ether.h>
+#include <linux/if_packet.h>
+#include <net/if.h>
+#include <sys/socket.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <functional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "swarm/groundstation/commander.hpp"
+#include "swarm/groundstation/swarm_view.hpp"
+#include "swarm/idl/security.hpp"
+#include "system_test_support.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace swarm;
+using Clock = std::chrono::steady_clock;
+const std::string kBin = SWARM_BIN_DIR;
+const std::string kMakeCerts = std::string(SWARM_SOURCE_DIR) + "/scripts/make-certs.sh";
+
+// Polls the views until pred holds or timeout_s passes.
+bool wait_for(double timeout_s, const std::vector<gs::SwarmView*>& views, const std::function<bool()>& pred) {
+  const auto end = Clock::now() + std::chrono::milliseconds(static_cast<long>(timeout_s * 1000));
+  while (true) {
+    for (auto* v : views) v->poll();
+    if (pred()) return true;
+    if (Clock::now() >= end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
+bool sees(const gs::SwarmView& view, std::uint16_t id) {
+  const auto it = view.vehicles().find(id);
+  return it != view.vehicles().end() && it->second.status.has_value();
+}
+
+class Security : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("security_test_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    ASSERT_EQ(test::run_command(kMakeCerts + " " + (dir_ / "certs").string() + " --vehicles 1,2").status, 0);
+    idl::load_qos_profiles();
+  }
+  void TearDown() override {
+    for (pid_t p : agents_) {
+      ::kill(p, SIGCONT);
+      test::stop_process(p);
+    }
+    fs::remove_all(dir_);
+  }
+  std::string identity(const std::string& name) const { return (dir_ / "certs" / name).string(); }
+  idl::SecurityFiles files(const std::string& name) const { return idl::check_security_dir(identity(name)); }
+  // A secured vehicle process, on the ground at start.
+  pid_t start_vehicle(int domain, int id, const std::string& secure, const std::string& start = "0,0,0") {
+    const pid_t p = test::spawn_logged({kBin + "/swarm-agent", "run", "--id", std::to_string(id), "--domain",
+                                        std::to_string(domain), "--start", start, "--secure", secure},
+                                       (dir_ / ("agent-" + std::to_string(id) + ".log")).string());
+    agents_.push_back(p);
+    return p;
+  }
+
+  fs::path dir_;
+  std::vector<pid_t> agents_;
+};
+
+// No certificate, another CA's, an expired one: such a participant hears nothing of the secured
+// swarm, and what it publishes reaches no one in it. The ground station's identity sees vehicle 1
+// throughout (the control).
+TEST_F(Security, AParticipantWithoutAValidIdentityGetsNoSampleAndDeliversNone) {
+  const int domain = test::test_domain(80);
+  ASSERT_EQ(test::run_command(kMakeCerts + " " + (dir_ / "other").string() + " --vehicles 1").status, 0);
+  ASSERT_EQ(test::run_command(kMakeCerts + " " + (dir_ / "expired").string() +
+                              " --vehicles 1 --not-before 20200101000000Z --not-after 20210101000000Z")
+                .status,
+            0);
+  // The programs refuse the expired set before Fast DDS sees it, naming the file.
+  try {
+    idl::check_security_dir((dir_ / "expired" / "gs").string());
+    ADD_FAILURE() << "an expired certificate was accepted";
+  } catch (const idl::DdsError& e) {
+    EXPECT_NE(std::string(e.what()).find((dir_ / "expired" / "gs" / "cert.pem").string()), std::string::npos) << e.what();
+  }
+  start_vehicle(domain, 1, identity("vehicles-1"));
+  idl::Participant ground(domain, "security test gs", nullptr, files("gs"));
+  gs::SwarmView view(ground);
+  ASSERT_TRUE(wait_for(15, {&view}, [&] { return sees(view, 1) && view.vehicles().at(1).telemetry; }))
+      << "the ground station's identity sees no vehicle";
+
+  struct Outsider {
+    std::string what;
+    std::optional<idl::SecurityFiles> security;
+  };
+  const std::vector<Outsider> outsiders = {
+      {"no certificate", std::nullopt},
+      {"another CA", idl::check_security_dir((dir_ / "other" / "gs").string())},
+      {"an expired certificate", idl::SecurityFiles{(dir_ / "expired" / "gs").string()}},  // unchecked
+  };
+  for (const Outsider& o : outsiders) {
+    SCOPED_TRACE(o.what);
+    std::unique_ptr<idl::Participant> p;
+    try {
+      p = std::make_unique<idl::Participant>(domain, "security test outsider", nullptr, o.security);
+    } catch (const idl::DdsError&) {
+      // Fast DDS refused to create it at all: it can neither hear nor speak.
+      EXPECT_TRUE(o.security.has_value()) << "a participant without security could not be created";
+      continue;
+    }
+    gs::SwarmView outside(*p);
+    // It tries to speak for a vehicle 9 that does not exist, and to command vehicle 1.
+    auto* status = p->writer(p->topic<msg::StatusPubSubType>(idl::kStatusTopic), "status_writer");
+    gs::Commander commander(*p);
+    msg::Status forged;
+    forged.vehicle_id(9);
+    const auto outcomes = commander.send({1}, msg::CMD_ARM, 0, std::chrono::milliseconds(3000));
+    for (int i = 0; i < 20; ++i) {
+      status->write(&forged);
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    wait_for(0.5, {&view, &outside}, [] { return false; });
+    // (It hears its own vehicle 9, inside its participant.)
+    EXPECT_FALSE(outside.vehicles().count(1)) << "it heard vehicle 1";
+    ASSERT_EQ(outcomes.size(), 1u);
+    EXPECT_EQ(outcomes[0].result, gs::CommandOutcome::Result::kNoAnswer);
+    EXPECT_FALSE(view.vehicles().count(9)) << "its forged vehicle 9 reached the ground station";
+    ASSERT_TRUE(view.vehicles().at(1).telemetry);
+    EXPECT_EQ(view.vehicles().at(1).telemetry->mode(), msg::MODE_DISARMED) << "its arm command reached vehicle 1";
+  }
+}
+
+// Vehicle 2's identity may publish only as vehicle 2 and may not command at all.
+TEST_F(Security, AVehicleIdentityCanNeitherCommandAnotherNorSpeakForIt) {
+  const int domain = test::test_domain(81);
+  start_vehicle(domain, 1, identity("vehicles-1"));
+  idl::Participant ground(domain, "security test gs", nullptr, files("gs"));
+  gs::SwarmView view(ground);
+  ASSERT_TRUE(wait_for(15, {&view}, [&] { return sees(view, 1); }));
+
+  idl::Participant two(domain, "security test vehicle 2", nullptr, files("vehicles-2"));
+  auto* commands = two.topic<msg::CommandPubSubType>(idl::kCommandTopic);
+  auto* status_topic = two.topic<msg::StatusPubSubType>(idl::kStatusTopic);
+  // Its permissions refuse a command writer in any partition, and a status writer in vehicle 1's.
+  EXPECT_THROW(two.writer(commands, "command_writer", nullptr, {idl::kEveryVehicle}), idl::DdsError);
+  EXPECT_THROW(two.writer(commands, "command_writer", nullptr, {idl::vehicle_partition(1)}), idl::DdsError);
+  EXPECT_THROW(two.writer(commands, "command_writer"), idl::DdsError);
+  EXPECT_THROW(two.writer(status_topic, "status_writer", nullptr, {idl::vehicle_partition(1)}), idl::DdsError);
+  EXPECT_THROW(two.writer(status_topic, "status_writer"), idl::DdsError);
+  EXPECT_THROW(two.reader(commands, "command_reader", nullptr, {idl::vehicle_partition(1)}), idl::DdsError);
+  // In its own partition it may publish, and it lies there: a status and telemetry as vehicle 1,
+  // in emergency at (9, 9, 9). Its own status as vehicle 2 is the control.
+  auto* status = two.writer(status_topic, "status_writer", nullptr, {idl::vehicle_partition(2)});
+  auto* telemetry = two.writer(two.topic<msg::TelemetryPubSubType>(idl::kTelemetryTopic), "telemetry_writer",
+                               nullptr, {idl::vehicle_partition(2)});
+  msg::Status as_one, as_two;
+  as_one.vehicle_id(1);
+  as_one.mode(msg::MODE_EMERGENCY_LAND);
+  as_two.vehicle_id(2);
+  msg::Telemetry t;
+  t.vehicle_id(1);
+  t.mode(msg::MODE_EMERGENCY_LAND);
+  t.position_m().x(9);
+  t.position_m().y(9);
+  t.position_m().z(9);
+  bool forged_seen = false;
+  const auto end = Clock::now() + std::chrono::seconds(3);
+  while (Clock::now() < end) {
+    status->write(&as_one);
+    status->write(&as_two);
+    telemetry->write(&t);
+    view.poll();
+    const auto& one = view.vehicles().at(1);
+    if ((one.status && one.status->mode() == msg::MODE_EMERGENCY_LAND) ||
+        (one.telemetry && one.telemetry->position_m().z() > 8)) {
+      forged_seen = true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  EXPECT_FALSE(forged_seen) << "vehicle 2's identity spoke for vehicle 1";
+  EXPECT_GT(view.impostor_samples(), 0u);
+  EXPECT_TRUE(sees(view, 2)) << "vehicle 2's own status did not arrive (the control)";
+  EXPECT_EQ(view.vehicles().at(1).telemetry->mode(), msg::MODE_DISARMED);
+}
+
+// Frames on the loopback interface while a vehicle on the ground publishes telemetry whose
+// reference is its start (1.2345678, -2.3456789): the two floats, as CDR writes them, are on the
+// wire unsecured (the control) and nowhere secured.
+TEST_F(Security, NoTelemetryValueIsOnTheWireInPlaintext) {
+  const int fd = ::socket(AF_PACKET, SOCK_RAW, htons(ETH_P_ALL));
+  if (fd < 0) GTEST_SKIP() << "a raw socket needs CAP_NET_RAW (run the tests as root): " << std::strerror(errno);
+  sockaddr_ll where{};
+  where.sll_family = AF_PACKET;
+  where.sll_protocol = htons(ETH_P_ALL);
+  where.sll_ifindex = static_cast<int>(::if_nametoindex("lo"));
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&where), sizeof where), 0) << std::strerror(errno);
+  timeval tv{0, 100000};
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  const float x = 1.2345678f, y = -2.3456789f;
+  std::string needle(8, '\0');
+  std::memcpy(needle.data(), &x, 4);
+  std::memcpy(needle.data() + 4, &y, 4);
+  // Captures for `seconds` and says whether the value was in any frame, and how many frames came.
+  const auto capture = [&](double seconds, std::size_t& frames) {
+    bool found = false;
+    frames = 0;
+    char buf[70000];
+    const auto end = Clock::now() + std::chrono::milliseconds(static_cast<long>(seconds * 1000));
+    while (Clock::now() < end) {
+      const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+      if (n <= 0) continue;
+      ++frames;
+      if (std::string(buf, static_cast<std::size_t>(n)).find(needle) != std::string::npos) found = true;
+    }
+    return found;
+  };
+  const std::string start = "1.2345678,-2.3456789,0";
+  {
+    const int domain = test::test_domain(82);
+    const pid_t p = test::spawn_logged({kBin + "/swarm-agent", "run", "--id", "1", "--domain", std::to_string(domain),
+                                        "--start", start},
+                                       (dir_ / "plain.log").string());
+    agents_.push_back(p);
+    idl::Participant ground(domain, "security test plain gs", nullptr, std::nullopt);
+    gs::SwarmView view(ground);
+    ASSERT_TRUE(wait_for(15, {&view}, [&] { return sees(view, 1) && view.vehicles().at(1).telemetry; }));
+    ASSERT_FLOAT_EQ(view.vehicles().at(1).telemetry->reference_m().x(), x);
+    std::size_t frames = 0;
+    EXPECT_TRUE(capture(1.0, frames)) << "the value is not on the wire unsecured either: the capture sees nothing ("
+                                      << frames << " frames)";
+    test::stop_process(p);
+  }
+  {
+    const int domain = test::test_domain(83);
+    start_vehicle(domain, 1, identity("vehicles-1"), start);
+    idl::Participant ground(domain, "security test gs", nullptr, files("gs"));
+    gs::SwarmView view(ground);
+    ASSERT_TRUE(wait_for(15, {&view}, [&] { return sees(view, 1) && view.vehicles().at(1).telemetry; }));
+    ASSERT_FLOAT_EQ(view.vehicles().at(1).telemetry->reference_m().x(), x);
+    std::size_t frames = 0;
+    EXPECT_FALSE(capture(2.0, frames)) << "telemetry in plaintext on a secured domain";
+    EXPECT_GT(frames, 20u) << "the capture saw too little traffic to tell";
+  }
+  ::close(fd);
+}
+
+// Liveliness is protected too, and still marks a stopped vehicle LOST within 1.5 s.
+TEST_F(Security, TheSecuredSwarmStillFindsAStoppedVehicleLostWithinOneAndAHalfSeconds) {
+  const int domain = test::test_domain(84);
+  start_vehicle(domain, 1, identity("vehicles-1"));
+  const pid_t two = start_vehicle(domain, 2, identity("vehicles-2"), "1,0,0");
+  idl::Participant ground(domain, "security test gs", nullptr, files("gs"));
+  gs::SwarmView view(ground);
+  ASSERT_TRUE(wait_for(20, {&view}, [&] { return sees(view, 1) && sees(view, 2) && view.vehicles().at(2).alive; }));
+  ::kill(two, SIGSTOP);
+  const auto stopped = Clock::now();
+  ASSERT_TRUE(wait_for(5, {&view}, [&] { return !view.vehicles().at(2).alive; })) << "vehicle 2 never went LOST";
+  const double lost_after_s = std::chrono::duration<double>(Clock::now() - stopped).count();
+  std::printf("secured: vehicle 2 LOST %.2f s after SIGSTOP\n", lost_after_s);
+  EXPECT_LT(lost_after_s, 1.5);
+  EXPECT_TRUE(view.vehicles().at(1).alive);
+  ::kill(two, SIGCONT);
+}
+
+// The programs refuse an incomplete set and name the missing file; a secured launch flies.
+TEST_F(Security, ProgramsRefuseAnIncompleteSetNamingTheFile) {
+  const int domain = test::test_domain(85);
+  fs::remove(dir_ / "certs" / "vehicles-1" / "permissions.p7s");
+  const auto agent = test::run_command(kBin + "/swarm-agent run --id 1 --domain " + std::to_string(domain) +
+                                       " --duration 1 --secure " + identity("vehicles-1"));
+  EXPECT_EQ(agent.status, 2) << agent.out;
+  EXPECT_NE(agent.out.find(identity("vehicles-1") + "/permissions.p7s"), std::string::npos) << agent.out;
+  fs::remove(dir_ / "certs" / "gs" / "key.pem");
+  const auto status = test::run_command(kBin + "/swarm-gs --domain " + std::to_string(domain) + " --secure " +
+                                        identity("gs") + " status");
+  EXPECT_EQ(status.status, 2) << status.out;
+  EXPECT_NE(status.out.find(identity("gs") + "/key.pem"), std::string::npos) << status.out;
+  const auto bridge = test::run_command(kBin + "/swarm-bridge --port /dev/null --domain " + std::to_string(domain) +
+                                        " --secure " + (dir_ / "nowhere").string());
+  EXPECT_EQ(bridge.status, 2) << bridge.out;
+  EXPECT_NE(bridge.out.find((dir_ / "nowhere").string()), std::string::npos) << bridge.out;
+}
+
+}  // namespace
+
+namespace {
+
+// A launch with secure: hands every process its identity (vehicles, recorder) and flies its
+// mission; the recording holds the vehicles' telemetry.
+TEST_F(Security, ASecuredLaunchFliesItsMissionAndRecordsIt) {
+  const int domain = test::test_domain(86);
+  const std::string scenario = (dir_ / "secured.yaml").string();
+  std::ofstream(scenario) << "name: secured\nspeed: 2\nsecure: " << (dir_ / "certs").string()
+                          << "\nvehicles:\n  - {id: 1, start_m: [0, 0, 0]}\n  - {id: 2, start_m: [1, 0, 0]}\n"
+                             "mission:\n  - {do: arm}\n  - {do: takeoff, altitude_m: 1.0}\n  - {do: wait, seconds: 2}\n"
+                             "  - {do: land}\n  - {do: disarm}\n";
+  const std::string record = (dir_ / "secured.mcap").string();
+  const auto launch = test::run_command(kBin + "/swarm-gs --domain " + std::to_string(domain) + " launch " + scenario +
+                                            " --record " + record + " --log-dir " + (dir_ / "logs").string(),
+                                        180);
+  EXPECT_EQ(launch.status, 0) << launch.out;
+  const auto exported = test::run_command(kBin + "/swarm-gs export " + record + " --csv " + (dir_ / "csv").string());
+  ASSERT_EQ(exported.status, 0) << exported.out;
+  for (int id : {1, 2}) {
+    std::ifstream csv(dir_ / "csv" / ("telemetry_" + std::to_string(id) + ".csv"));
+    std::size_t rows = 0;
+    for (std::string line; std::getline(csv, line);) ++rows;
+    EXPECT_GT(rows, 40u) << "vehicle " << id << "'s telemetry was not recorded";
+  }
+}
+
+}  // namespace
