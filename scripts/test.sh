@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds the host tree and the flight core for the Cortex-M4F (mcu preset),
-# and runs every test: unit tests, the CLI tests and the check of the MCU build of the core; then
-# every libFuzzer target for 30 s (scripts/fuzz.sh).
+# and runs every test: unit tests, the CLI tests and the check of the MCU build of the core; then the
+# sanitizer tree (fuzz preset: clang, ASan, UBSan): the unit tests again, on one core, while every
+# libFuzzer target runs for 30 s on the other (scripts/fuzz.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -12,4 +13,18 @@ cmake --build --preset mcu
 # pinned by tests/tools/mcap-reader/package-lock.json).
 npm ci --prefix tests/tools/mcap-reader --no-audit --no-fund --loglevel=error
 ctest --preset host
-bash scripts/fuzz.sh 30
+cmake --preset fuzz >/dev/null
+cmake --build --preset fuzz
+ctest --preset sanitized-unit >build-fuzz/sanitized-unit.log 2>&1 &
+unit=$!
+fuzz_status=0
+bash scripts/fuzz.sh 30 || fuzz_status=$?
+unit_status=0
+wait "$unit" || unit_status=$?
+if [ "$unit_status" -ne 0 ]; then
+  grep -B2 -A60 -E 'ERROR: AddressSanitizer|runtime error|\[  FAILED  \]' build-fuzz/sanitized-unit.log | head -200
+  echo "test: the unit tests failed under ASan/UBSan; the log is build-fuzz/sanitized-unit.log"
+  exit 1
+fi
+echo "test: unit tests under ASan and UBSan: $(grep -E 'tests passed' build-fuzz/sanitized-unit.log)"
+exit "$fuzz_status"

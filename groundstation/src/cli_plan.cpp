@@ -209,7 +209,7 @@ std::vector<Command> add_plan_commands(CLI::App& app, const Common& common) {
   fm->add_option("--centre", f->centre, "Centre x,y,z [m] (default: where the targets are)")->delimiter(',')->expected(3);
   fm->add_option("--offsets", f->offsets, "custom: slot offsets \"x,y,z;x,y,z;...\" [m]");
   add_plan_options(fm, *f);
-  out.push_back({fm, [f, &common, kDeg] {
+  out.push_back({fm, [f, &common] {
                    f->step.action = MissionStep::Action::kFormation;
                    parse_shape(f->shape, &f->step.formation.shape);
                    f->step.formation.heading_rad = f->heading_deg * kDeg;
@@ -244,7 +244,7 @@ std::vector<Command> add_plan_commands(CLI::App& app, const Common& common) {
   tr->add_option("--angle", t->heading_deg, "rotate: turn the group about its centre [deg, counter-clockwise]")
       ->check(CLI::Range(-3600.0, 3600.0));
   add_plan_options(tr, *t);
-  out.push_back({tr, [t, &common, kDeg] {
+  out.push_back({tr, [t, &common] {
                    t->step.action = MissionStep::Action::kTrajectory;
                    PathSpec& ps = t->step.path;
                    parse_path_kind(t->kind, &ps.kind);
