@@ -201,31 +201,44 @@ TEST_F(Security, AVehicleIdentityCanNeitherCommandAnotherNorSpeakForIt) {
 // reference is its start (1.2345678, -2.3456789): the two floats, as CDR writes them, are on the
 // wire unsecured (the control) and nowhere secured.
 TEST_F(Security, NoTelemetryValueIsOnTheWireInPlaintext) {
-  const int fd = ::socket(AF_PACKET, SOCK_RAW, htons(ETH_P_ALL));
-  if (fd < 0) GTEST_SKIP() << "a raw socket needs CAP_NET_RAW (run the tests as root): " << std::strerror(errno);
-  sockaddr_ll where{};
-  where.sll_family = AF_PACKET;
-  where.sll_protocol = htons(ETH_P_ALL);
-  where.sll_ifindex = static_cast<int>(::if_nametoindex("lo"));
-  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&where), sizeof where), 0) << std::strerror(errno);
-  timeval tv{0, 100000};
-  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  {
+    const int probe = ::socket(AF_PACKET, SOCK_RAW, htons(ETH_P_ALL));
+    if (probe < 0) GTEST_SKIP() << "a raw socket needs CAP_NET_RAW (run the tests as root): " << std::strerror(errno);
+    ::close(probe);
+  }
   const float x = 1.2345678f, y = -2.3456789f;
   std::string needle(8, '\0');
   std::memcpy(needle.data(), &x, 4);
   std::memcpy(needle.data() + 4, &y, 4);
-  // Captures for `seconds` and says whether the value was in any frame, and how many frames came.
-  const auto capture = [&](double seconds, std::size_t& frames) {
+  // Captures the domain's UDP datagrams on lo (its ports: 7400 + 250 d and the 250 after) for
+  // `seconds`, on a socket opened for this capture only (one kept open would still hold the frames
+  // of the capture before), and says whether the value was in any; frames counts them.
+  const auto capture = [&](int domain, double seconds, std::size_t& frames) {
+    const int fd = ::socket(AF_PACKET, SOCK_RAW, htons(ETH_P_ALL));
+    sockaddr_ll where{};
+    where.sll_family = AF_PACKET;
+    where.sll_protocol = htons(ETH_P_ALL);
+    where.sll_ifindex = static_cast<int>(::if_nametoindex("lo"));
+    EXPECT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&where), sizeof where), 0) << std::strerror(errno);
+    timeval tv{0, 100000};
+    ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+    const unsigned lo = 7400 + 250 * static_cast<unsigned>(domain), hi = lo + 250;
     bool found = false;
     frames = 0;
-    char buf[70000];
+    std::vector<unsigned char> buf(70000);
     const auto end = Clock::now() + std::chrono::milliseconds(static_cast<long>(seconds * 1000));
     while (Clock::now() < end) {
-      const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
-      if (n <= 0) continue;
+      const ssize_t n = ::recv(fd, buf.data(), buf.size(), 0);
+      // Ethernet (14 bytes), IPv4 (IHL words), UDP: the destination port.
+      if (n < 14 + 20 + 8 || buf[12] != 0x08 || buf[13] != 0x00 || buf[14 + 9] != 17) continue;
+      const std::size_t udp = 14 + 4 * (buf[14] & 0x0F);
+      if (static_cast<std::size_t>(n) < udp + 8) continue;
+      const unsigned port = (buf[udp + 2] << 8) | buf[udp + 3];
+      if (port < lo || port >= hi) continue;
       ++frames;
-      if (std::string(buf, static_cast<std::size_t>(n)).find(needle) != std::string::npos) found = true;
+      if (std::string(buf.begin(), buf.begin() + n).find(needle) != std::string::npos) found = true;
     }
+    ::close(fd);
     return found;
   };
   const std::string start = "1.2345678,-2.3456789,0";
@@ -240,7 +253,7 @@ TEST_F(Security, NoTelemetryValueIsOnTheWireInPlaintext) {
     ASSERT_TRUE(wait_for(15, {&view}, [&] { return sees(view, 1) && view.vehicles().at(1).telemetry; }));
     ASSERT_FLOAT_EQ(view.vehicles().at(1).telemetry->reference_m().x(), x);
     std::size_t frames = 0;
-    EXPECT_TRUE(capture(1.0, frames)) << "the value is not on the wire unsecured either: the capture sees nothing ("
+    EXPECT_TRUE(capture(domain, 1.0, frames)) << "the value is not on the wire unsecured either: the capture sees nothing ("
                                       << frames << " frames)";
     test::stop_process(p);
   }
@@ -252,10 +265,9 @@ TEST_F(Security, NoTelemetryValueIsOnTheWireInPlaintext) {
     ASSERT_TRUE(wait_for(15, {&view}, [&] { return sees(view, 1) && view.vehicles().at(1).telemetry; }));
     ASSERT_FLOAT_EQ(view.vehicles().at(1).telemetry->reference_m().x(), x);
     std::size_t frames = 0;
-    EXPECT_FALSE(capture(2.0, frames)) << "telemetry in plaintext on a secured domain";
-    EXPECT_GT(frames, 20u) << "the capture saw too little traffic to tell";
+    EXPECT_FALSE(capture(domain, 2.0, frames)) << "telemetry in plaintext on a secured domain";
+    EXPECT_GT(frames, 20u) << "the capture saw too little of the domain's traffic to tell";
   }
-  ::close(fd);
 }
 
 // Liveliness is protected too, and still marks a stopped vehicle LOST within 1.5 s.
@@ -276,7 +288,7 @@ TEST_F(Security, TheSecuredSwarmStillFindsAStoppedVehicleLostWithinOneAndAHalfSe
   ::kill(two, SIGCONT);
 }
 
-// The programs refuse an incomplete set and name the missing file; a secured launch flies.
+// The programs refuse an incomplete or expired set and name the file.
 TEST_F(Security, ProgramsRefuseAnIncompleteSetNamingTheFile) {
   const int domain = test::test_domain(85);
   fs::remove(dir_ / "certs" / "vehicles-1" / "permissions.p7s");
@@ -289,6 +301,14 @@ TEST_F(Security, ProgramsRefuseAnIncompleteSetNamingTheFile) {
                                         identity("gs") + " status");
   EXPECT_EQ(status.status, 2) << status.out;
   EXPECT_NE(status.out.find(identity("gs") + "/key.pem"), std::string::npos) << status.out;
+  ASSERT_EQ(test::run_command(kMakeCerts + " " + (dir_ / "expired").string() +
+                              " --vehicles 1 --not-before 20200101000000Z --not-after 20210101000000Z")
+                .status,
+            0);
+  const auto expired = test::run_command(kBin + "/swarm-agent run --id 1 --domain " + std::to_string(domain) +
+                                         " --duration 1 --secure " + (dir_ / "expired" / "vehicles-1").string());
+  EXPECT_EQ(expired.status, 2) << expired.out;
+  EXPECT_NE(expired.out.find((dir_ / "expired" / "vehicles-1" / "cert.pem").string()), std::string::npos) << expired.out;
   const auto bridge = test::run_command(kBin + "/swarm-bridge --port /dev/null --domain " + std::to_string(domain) +
                                         " --secure " + (dir_ / "nowhere").string());
   EXPECT_EQ(bridge.status, 2) << bridge.out;
