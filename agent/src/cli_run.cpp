@@ -120,6 +120,11 @@ int run(const Options& o) {
         spdlog::error("--link xbee: one vehicle per radio: give --id, not --ids");
         return 2;
       }
+      if (!o.secure.empty()) {
+        spdlog::error("--secure is DDS Security, for a vehicle on DDS; a radio vehicle's link is secured by its "
+                      "radio key (the bridge's identity speaks for it on DDS)");
+        return 2;
+      }
       idl::RadiosConfig radios;
       const std::string radios_path = o.radios.empty() ? config_dir() + "/radios.yaml" : o.radios;
       try {

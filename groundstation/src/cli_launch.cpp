@@ -241,7 +241,8 @@ std::vector<std::string> Launch::agent_argv(const std::vector<const ScenarioVehi
     ids.push_back(v->id);
     starts += fmt::format("{}{},{},{}", starts.empty() ? "" : ",", v->start_m[0], v->start_m[1], v->start_m[2]);
   }
-  if (credentials_) a.insert(a.end(), {"--secure", credentials_->vehicles(ids)});
+  // A radio vehicle is on DDS through the bridge's identity only.
+  if (credentials_ && !vs[0]->xbee) a.insert(a.end(), {"--secure", credentials_->vehicles(ids)});
   if (vs.size() == 1) {
     a.insert(a.end(), {"--id", std::to_string(ids[0])});
   } else {
@@ -385,7 +386,10 @@ bool Launch::secure_identities() {
     if (s_.one_process) {
       credentials_->vehicles(s_.ids());
     } else {
-      for (const ScenarioVehicle& v : s_.vehicles) credentials_->vehicles({v.id});
+      // Radio vehicles are on DDS through the bridge; an MCU vehicle's HIL plant publishes its truth.
+      for (const ScenarioVehicle& v : s_.vehicles) {
+        if (!v.xbee || v.qemu) credentials_->vehicles({v.id});
+      }
     }
     if (s_.xbee) credentials_->bridge();
   } catch (const std::runtime_error& e) {

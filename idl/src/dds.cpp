@@ -108,6 +108,15 @@ std::vector<std::string> vehicle_partitions(const std::vector<std::uint16_t>& id
   return out;
 }
 
+// What a reader without partitions of its own reads: "*" matches every named partition, and the
+// empty name is the default one, where writers without a partition are.
+namespace {
+const std::vector<std::string>& every_partition() {
+  static const std::vector<std::string> every{"", "*"};
+  return every;
+}
+}  // namespace
+
 // The participant's own listener: it keeps the partitions of every writer discovered (what
 // speaks_for checks a sample's writer against) and passes each discovery on to the caller's.
 class Participant::Discovery : public dds::DomainParticipantListener {
@@ -171,7 +180,7 @@ Participant::Participant(int domain, const std::string& name, dds::DomainPartici
   }
   try {
     publisher({});
-    subscriber({});
+    subscriber(every_partition());
   } catch (const DdsError&) {
     participant_->delete_contained_entities();
     factory->delete_participant(participant_);
@@ -218,10 +227,7 @@ dds::DataWriter* Participant::writer(dds::Topic* topic, const std::string& profi
 
 dds::DataReader* Participant::reader(dds::Topic* topic, const std::string& profile,
                                      dds::DataReaderListener* listener, const std::vector<std::string>& partitions) {
-  // "*" matches every named partition; the empty name is the default one, where writers without a
-  // partition are.
-  const std::vector<std::string> every{"", "*"};
-  dds::DataReader* r = subscriber(partitions.empty() ? every : partitions)->create_datareader_with_profile(topic, profile, listener);
+  dds::DataReader* r = subscriber(partitions.empty() ? every_partition() : partitions)->create_datareader_with_profile(topic, profile, listener);
   if (!r) {
     throw DdsError("cannot create a reader of " + topic->get_name() + " with QoS profile " + profile +
                    (secure_ ? " (or this identity may not subscribe to it" + (partitions.empty() ? std::string() : " in partition " + partitions.front()) + ")" : ""));

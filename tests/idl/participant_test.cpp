@@ -10,12 +10,12 @@
 namespace swarm::idl {
 namespace {
 
-// A domain of 1-30 (test_domain() hands out 31-100, the benches start at 1) whose discovery port
+// A domain of 1-12 (test_domain() hands out 13-100; the benches, never run beside the tests, 1-30) whose discovery port
 // this test can hold: nobody else is on it.
 TEST(Participant, ADiscoveryPortHeldByAnotherProgramIsNamed) {
   load_qos_profiles();
   int fd = -1, domain = 0, port = 0;
-  for (domain = 30; domain >= 1 && fd < 0; --domain) {
+  for (domain = 12; domain >= 1 && fd < 0; --domain) {
     port = 7400 + 250 * domain;
     fd = ::socket(AF_INET, SOCK_DGRAM, 0);
     ASSERT_GE(fd, 0);

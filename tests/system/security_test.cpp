@@ -344,3 +344,38 @@ TEST_F(Security, ASecuredLaunchFliesItsMissionAndRecordsIt) {
 }
 
 }  // namespace
+
+namespace {
+
+// Radio vehicles in a secured launch: on DDS through the bridge's identity, beside a DDS vehicle
+// with its own; the radio vehicles' own processes take no DDS identity.
+TEST_F(Security, ASecuredLaunchFliesRadioVehiclesThroughTheBridgesIdentity) {
+  const int domain = test::test_domain(87);
+  ASSERT_EQ(test::run_command(kMakeCerts + " " + (dir_ / "mixed").string() + " --vehicles 3 --bridge 1-2").status, 0);
+  const std::string scenario = (dir_ / "mixed.yaml").string();
+  std::ofstream(scenario) << "name: mixed\nspeed: 2\nsecure: " << (dir_ / "mixed").string()
+                          << "\nradio: {latency_ms: 50}\nvehicles:\n  - {id: 1, start_m: [0, 0, 0], link: xbee}\n"
+                             "  - {id: 2, start_m: [1, 0, 0], link: xbee}\n  - {id: 3, start_m: [2, 0, 0]}\n"
+                             "mission:\n  - {do: arm}\n  - {do: takeoff, altitude_m: 1.0}\n  - {do: wait, seconds: 2}\n"
+                             "  - {do: land}\n  - {do: disarm}\n";
+  const std::string record = (dir_ / "mixed.mcap").string();
+  const auto launch = test::run_command(kBin + "/swarm-gs --domain " + std::to_string(domain) + " launch " + scenario +
+                                            " --record " + record + " --log-dir " + (dir_ / "mixed-logs").string(),
+                                        180);
+  EXPECT_EQ(launch.status, 0) << launch.out;
+  const auto exported = test::run_command(kBin + "/swarm-gs export " + record + " --csv " + (dir_ / "mixed-csv").string());
+  ASSERT_EQ(exported.status, 0) << exported.out;
+  for (int id : {1, 2, 3}) {
+    std::ifstream csv(dir_ / "mixed-csv" / ("telemetry_" + std::to_string(id) + ".csv"));
+    std::size_t rows = 0;
+    for (std::string line; std::getline(csv, line);) ++rows;
+    // The radio vehicles' telemetry comes at the radio's rate (a few per second), the DDS one's at 20 Hz.
+    EXPECT_GT(rows, id == 3 ? 40u : 5u) << "vehicle " << id << "'s telemetry was not recorded";
+  }
+  // A radio vehicle refuses a DDS identity.
+  const auto radio = test::run_command(kBin + "/swarm-agent run --id 1 --link xbee:/dev/null --duration 1 --secure " +
+                                       (dir_ / "mixed" / "vehicles-3").string());
+  EXPECT_EQ(radio.status, 2) << radio.out;
+}
+
+}  // namespace
