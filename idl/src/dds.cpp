@@ -144,13 +144,18 @@ class Participant::Discovery : public dds::DomainParticipantListener {
     if (next_) next_->on_publisher_discovery(p, std::move(info));
   }
 
-  // The writer's partitions; false if it is not known (yet).
-  bool partitions(const dds::InstanceHandle_t& writer, std::vector<std::string>& out) const {
+  // Whether the writer is in no partition or in one matching `partition`; empty if the writer is
+  // not known (yet). Matched in place: a sample's check copies nothing (a bridge's writer may be in
+  // a thousand partitions).
+  std::optional<bool> writes_in(const dds::InstanceHandle_t& writer, const std::string& partition) const {
     std::lock_guard<std::mutex> lock(mutex_);
     const auto it = writers_.find(writer);
-    if (it == writers_.end()) return false;
-    out = it->second;
-    return true;
+    if (it == writers_.end()) return std::nullopt;
+    if (it->second.empty()) return true;
+    for (const auto& p : it->second) {
+      if (::fnmatch(p.c_str(), partition.c_str(), 0) == 0) return true;
+    }
+    return false;
   }
 
  private:
@@ -236,14 +241,7 @@ dds::DataReader* Participant::reader(dds::Topic* topic, const std::string& profi
 }
 
 bool Participant::speaks_for(const dds::SampleInfo& info, std::uint16_t vehicle) const {
-  std::vector<std::string> partitions;
-  if (!discovery_->partitions(info.publication_handle, partitions)) return !secure_;
-  if (partitions.empty()) return true;
-  const std::string own = vehicle_partition(vehicle);
-  for (const auto& p : partitions) {
-    if (::fnmatch(p.c_str(), own.c_str(), 0) == 0) return true;
-  }
-  return false;
+  return discovery_->writes_in(info.publication_handle, vehicle_partition(vehicle)).value_or(!secure_);
 }
 
 std::vector<std::uint16_t> parse_ids(const std::string& text) {

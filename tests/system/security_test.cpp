@@ -44,6 +44,14 @@ bool wait_for(double timeout_s, const std::vector<gs::SwarmView*>& views, const 
   }
 }
 
+// Rows of the vehicle's telemetry in a recording exported to CSV in `dir` (swarm-gs export).
+std::size_t telemetry_rows(const fs::path& dir, int id) {
+  std::ifstream csv(dir / ("telemetry_" + std::to_string(id) + ".csv"));
+  std::size_t rows = 0;
+  for (std::string line; std::getline(csv, line);) ++rows;
+  return rows;
+}
+
 bool sees(const gs::SwarmView& view, std::uint16_t id) {
   const auto it = view.vehicles().find(id);
   return it != view.vehicles().end() && it->second.status.has_value();
@@ -335,12 +343,7 @@ TEST_F(Security, ASecuredLaunchFliesItsMissionAndRecordsIt) {
   EXPECT_EQ(launch.status, 0) << launch.out;
   const auto exported = test::run_command(kBin + "/swarm-gs export " + record + " --csv " + (dir_ / "csv").string());
   ASSERT_EQ(exported.status, 0) << exported.out;
-  for (int id : {1, 2}) {
-    std::ifstream csv(dir_ / "csv" / ("telemetry_" + std::to_string(id) + ".csv"));
-    std::size_t rows = 0;
-    for (std::string line; std::getline(csv, line);) ++rows;
-    EXPECT_GT(rows, 40u) << "vehicle " << id << "'s telemetry was not recorded";
-  }
+  for (int id : {1, 2}) EXPECT_GT(telemetry_rows(dir_ / "csv", id), 40u) << "vehicle " << id << "'s telemetry was not recorded";
 }
 
 }  // namespace
@@ -365,12 +368,9 @@ TEST_F(Security, ASecuredLaunchFliesRadioVehiclesThroughTheBridgesIdentity) {
   EXPECT_EQ(launch.status, 0) << launch.out;
   const auto exported = test::run_command(kBin + "/swarm-gs export " + record + " --csv " + (dir_ / "mixed-csv").string());
   ASSERT_EQ(exported.status, 0) << exported.out;
+  // The radio vehicles' telemetry comes at the radio's rate (a few per second), the DDS one's at 20 Hz.
   for (int id : {1, 2, 3}) {
-    std::ifstream csv(dir_ / "mixed-csv" / ("telemetry_" + std::to_string(id) + ".csv"));
-    std::size_t rows = 0;
-    for (std::string line; std::getline(csv, line);) ++rows;
-    // The radio vehicles' telemetry comes at the radio's rate (a few per second), the DDS one's at 20 Hz.
-    EXPECT_GT(rows, id == 3 ? 40u : 5u) << "vehicle " << id << "'s telemetry was not recorded";
+    EXPECT_GT(telemetry_rows(dir_ / "mixed-csv", id), id == 3 ? 40u : 5u) << "vehicle " << id << "'s telemetry was not recorded";
   }
   // A radio vehicle refuses a DDS identity.
   const auto radio = test::run_command(kBin + "/swarm-agent run --id 1 --link xbee:/dev/null --duration 1 --secure " +
