@@ -27,7 +27,8 @@ static_assert(fw::kHealthEstimatorDegraded == msg::kHealthEstimatorDegraded &&
                   fw::kHealthLinkDegraded == msg::kHealthLinkDegraded && fw::kHealthQpRefused == msg::kHealthQpRefused &&
                   fw::kHealthSensorStale == msg::kHealthSensorStale &&
                   fw::kHealthSensorMalformed == msg::kHealthSensorMalformed &&
-                  fw::kHealthRebootedAfterFault == msg::kHealthRebootedAfterFault,
+                  fw::kHealthRebootedAfterFault == msg::kHealthRebootedAfterFault &&
+                  fw::kHealthRadioSessionPending == msg::kHealthRadioSessionPending,
               "the core's health bits are the IDL's (the bridge copies a radio vehicle's as they are)");
 static_assert(static_cast<int>(fw::FailsafeCause::kPredictedBreach) == msg::FAILSAFE_PREDICTED_BREACH &&
                   static_cast<int>(fw::FailsafeCause::kLinkLost) == msg::FAILSAFE_LINK_LOST &&

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <stdexcept>
 
 namespace swarm::agent {
@@ -30,7 +31,9 @@ RadioFlight::RadioFlight(const VehicleConfig& config, const fw::CoreTables& tabl
                                  static_cast<RadioFlight*>(self)->port_.transmit(rf, n);
                                },
                                this};
-  vehicle_->init(&config.core, &sim_->core(), blocks_.get(), fw::kMcuPlanBlocks, key, id_,
+  // Each start a nonce of its own: a session grant of an earlier run is refused (radio_endpoint.hpp).
+  std::random_device entropy;
+  vehicle_->init(&config.core, &sim_->core(), blocks_.get(), fw::kMcuPlanBlocks, key, id_, entropy(),
                  config.name.c_str(), sender, now_ms());
   if (state_file_.empty()) return;
   std::error_code ec;
@@ -83,6 +86,9 @@ void RadioFlight::advance_to(double t_s) {
     const fw::RadioEndpointCounters& after = vehicle_->endpoint().counters();
     if (after.forged != before.forged) spdlog::warn("vehicle {}: refused a forged packet", id_);
     if (after.replayed != before.replayed) spdlog::warn("vehicle {}: refused a replayed packet", id_);
+    if (after.sessions_agreed != before.sessions_agreed) {
+      spdlog::info("vehicle {}: radio session agreed with the bridge; commands execute from now on", id_);
+    }
   });
   while (sim_->time_s() + 0.5 * sim_->period_s() < t_s) {
     const std::uint32_t k = step();

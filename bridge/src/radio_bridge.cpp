@@ -51,6 +51,9 @@ constexpr double kHeartbeatInterval_s = 0.25;
 // Packets waiting for room in a vehicle's retry queue: two of the longest plans (820 chunks each).
 // Past it a command or plan is refused at once rather than kept without bound.
 constexpr std::size_t kMaxBacklog = 2048;
+// A vehicle asks for a session four times a second until it has one; a grant answers at most this
+// often, so that requests played by someone else cannot make the bridge flood the air.
+constexpr auto kGrantInterval = std::chrono::milliseconds(200);
 // The ground station writes at 20 Hz: heard within 0.6 s, it is there.
 constexpr auto kGroundStationFresh = std::chrono::milliseconds(600);
 
@@ -371,9 +374,13 @@ std::vector<RadioOut> RadioBridge::due(Clock::time_point now, std::size_t room) 
       out.push_back(std::move(o));
       v.next_heartbeat = now + heartbeat_interval();  // this one shows the ground station too
     }
-    // Outside the room for frames awaiting their Transmit Status (a heartbeat wants none): a burst
-    // of plan chunks to other vehicles must not starve this one's link.
+    // Outside the room for frames awaiting their Transmit Status (a heartbeat or a grant wants
+    // none): a burst of plan chunks to other vehicles must not starve this one's link.
     if (heartbeat_due(v, now)) out.push_back(heartbeat(id, v, now));
+    if (v.grant_nonce && now >= v.next_grant) {
+      out.push_back(session_grant(id, v, *v.grant_nonce, now));
+      v.grant_nonce.reset();
+    }
   }
   return out;
 }
@@ -404,6 +411,30 @@ RadioOut RadioBridge::heartbeat(std::uint16_t id, Vehicle& v, Clock::time_point 
   v.counters.bytes_down += n;
   ++v.counters.heartbeats_sent;
   v.next_heartbeat = now + heartbeat_interval();
+  return o;
+}
+
+RadioOut RadioBridge::session_grant(std::uint16_t id, Vehicle& v, std::uint32_t nonce, Clock::time_point now) {
+  fw::SessionGrantPacket p;
+  p.link = {id, session_, v.queue.highest_issued(), {}};
+  p.body.nonce = nonce;
+  // What is still in flight is resent and may execute; everything else issued is spent.
+  p.body.spent = v.queue.spent_mask();
+  RadioOut o;
+  o.destination = v.radio.address;
+  o.rf.resize(fw::kSessionGrantBytes);
+  const std::size_t n = fw::encode(p, o.rf.data(), o.rf.size());
+  const fw::MacSpan span = fw::mac_span(o.rf.data(), n);
+  fw::write_tag(o.rf.data(), n,
+                fw::compute_tag(v.key, fw::MacDomain::kSessionGrant, id, session_, p.link.sequence, span.data,
+                                span.length));
+  o.rf.resize(n);
+  v.counters.bytes_down += n;
+  ++v.counters.sessions_granted;
+  v.next_grant = now + kGrantInterval;
+  spdlog::info("vehicle {} has no radio session (it restarted): granted session {}, sequences up to {} spent "
+               "but the {} still in flight",
+               id, session_, p.link.sequence, v.queue.size());
   return o;
 }
 
@@ -454,63 +485,14 @@ void RadioBridge::on_receive(std::uint64_t source, const std::uint8_t* rf, std::
     case fw::RadioPacketType::kStatus: {
       fw::StatusPacket p;
       if (fw::decode(rf, length, p) != fw::PacketError::kOk) break;
-      v.mode = p.mode;
-      v.heard = now;
+      on_status(v, p, now);
+      return;
+    }
+    case fw::RadioPacketType::kSessionRequest: {
+      fw::SessionRequestPacket p;
+      if (fw::decode(rf, length, p) != fw::PacketError::kOk) break;
       ++v.counters.packets_in;
-      if (p.limits.period_s > 0) v.period_s = p.limits.period_s;
-      if (options_.epoch_ns && !options_.own_clock.count(p.vehicle_id)) {
-        v.epoch_ns = options_.epoch_ns;
-      } else {
-        // Step 0 was this many swarm seconds before the status arrived, plus the link's delay.
-        const double flown_ns = static_cast<double>(p.control_steps) * v.period_s * 1e9 / options_.clock_rate;
-        const std::uint64_t raw = wall - static_cast<std::uint64_t>(std::min(flown_ns, static_cast<double>(wall)));
-        if (!v.earliest_ns || p.control_steps < v.steps) v.earliest_ns = raw;  // first, or it restarted
-        v.earliest_ns = std::min(*v.earliest_ns, raw);
-        const auto delay_ns = static_cast<std::uint64_t>(v.latency_s * 1e9 * options_.clock_rate);
-        v.epoch_ns = *v.earliest_ns - std::min(delay_ns, *v.earliest_ns);
-      }
-      v.steps = p.control_steps;
-      if (!v.status_writer) {
-        // A writer of its own per vehicle: liveliness belongs to a writer, and each radio vehicle
-        // must be able to go LOST on its own.
-        v.status_writer = participant_.writer(participant_.topic<msg::StatusPubSubType>(idl::kStatusTopic),
-                                              "status_writer", nullptr, {idl::vehicle_partition(p.vehicle_id)});
-      }
-      msg::Status s;
-      s.vehicle_id(p.vehicle_id);
-      s.stamp_ns(stamp_of(v, p.control_steps));
-      s.clock_rate(static_cast<float>(options_.clock_rate));
-      s.wire_version(msg::kWireVersion);
-      s.instance(v.radio.address);
-      s.mode(static_cast<msg::FlightMode>(p.mode));
-      s.link(msg::LINK_XBEE);
-      s.health(p.health);
-      s.failsafe(p.failsafe);
-      s.failsafe_cause(static_cast<msg::FailsafeCause>(p.failsafe_cause));
-      s.failsafe_action(static_cast<msg::FailsafeAction>(p.failsafe_action));
-      s.failsafe_present(0);  // not carried on the radio
-      s.control_steps(p.control_steps);
-      s.samples_accepted(p.samples_accepted);
-      s.samples_rejected(p.samples_rejected);
-      s.commands_executed(p.commands_executed);
-      s.commands_refused(p.commands_refused);
-      s.vehicle_type(std::string(p.vehicle_type));
-      msg::VehicleLimits l;
-      l.speed_m_s(p.limits.speed_m_s);
-      l.vertical_speed_m_s(p.limits.vertical_speed_m_s);
-      l.acceleration_m_s2(p.limits.acceleration_m_s2);
-      l.volume_min_m(vec(p.limits.volume_min_m));
-      l.volume_max_m(vec(p.limits.volume_max_m));
-      l.period_s(p.limits.period_s);
-      s.limits(l);
-      if (const auto plan = v.plans.find(p.trajectory_handle); plan != v.plans.end()) {
-        s.trajectory_issuer(plan->second.issuer);
-        s.trajectory_sequence(plan->second.sequence);
-      }
-      s.trajectory_started_ns(p.trajectory_started_step ? stamp_of(v, p.trajectory_started_step) : 0);
-      s.trajectory_completed(p.trajectory_completed);
-      v.status_writer->write(&s);
-      v.status = s;
+      v.grant_nonce = p.nonce;  // the latest: an earlier one is of an earlier boot
       return;
     }
     case fw::RadioPacketType::kCommandAck: {
@@ -525,6 +507,67 @@ void RadioBridge::on_receive(std::uint64_t source, const std::uint8_t* rf, std::
       break;
   }
   ++v.counters.packets_bad;
+}
+
+void RadioBridge::on_status(Vehicle& v, const fw::StatusPacket& p, Clock::time_point now) {
+  const std::uint64_t wall = idl::wall_clock_ns();
+  v.mode = p.mode;
+  v.heard = now;
+  ++v.counters.packets_in;
+  if (p.limits.period_s > 0) v.period_s = p.limits.period_s;
+  if (options_.epoch_ns && !options_.own_clock.count(p.vehicle_id)) {
+    v.epoch_ns = options_.epoch_ns;
+  } else {
+    // Step 0 was this many swarm seconds before the status arrived, plus the link's delay.
+    const double flown_ns = static_cast<double>(p.control_steps) * v.period_s * 1e9 / options_.clock_rate;
+    const std::uint64_t raw = wall - static_cast<std::uint64_t>(std::min(flown_ns, static_cast<double>(wall)));
+    if (!v.earliest_ns || p.control_steps < v.steps) v.earliest_ns = raw;  // first, or it restarted
+    v.earliest_ns = std::min(*v.earliest_ns, raw);
+    const auto delay_ns = static_cast<std::uint64_t>(v.latency_s * 1e9 * options_.clock_rate);
+    v.epoch_ns = *v.earliest_ns - std::min(delay_ns, *v.earliest_ns);
+  }
+  v.steps = p.control_steps;
+  if (!v.status_writer) {
+    // A writer of its own per vehicle: liveliness belongs to a writer, and each radio vehicle
+    // must be able to go LOST on its own.
+    v.status_writer = participant_.writer(participant_.topic<msg::StatusPubSubType>(idl::kStatusTopic),
+                                          "status_writer", nullptr, {idl::vehicle_partition(p.vehicle_id)});
+  }
+  msg::Status s;
+  s.vehicle_id(p.vehicle_id);
+  s.stamp_ns(stamp_of(v, p.control_steps));
+  s.clock_rate(static_cast<float>(options_.clock_rate));
+  s.wire_version(msg::kWireVersion);
+  s.instance(v.radio.address);
+  s.mode(static_cast<msg::FlightMode>(p.mode));
+  s.link(msg::LINK_XBEE);
+  s.health(p.health);
+  s.failsafe(p.failsafe);
+  s.failsafe_cause(static_cast<msg::FailsafeCause>(p.failsafe_cause));
+  s.failsafe_action(static_cast<msg::FailsafeAction>(p.failsafe_action));
+  s.failsafe_present(0);  // not carried on the radio
+  s.control_steps(p.control_steps);
+  s.samples_accepted(p.samples_accepted);
+  s.samples_rejected(p.samples_rejected);
+  s.commands_executed(p.commands_executed);
+  s.commands_refused(p.commands_refused);
+  s.vehicle_type(std::string(p.vehicle_type));
+  msg::VehicleLimits l;
+  l.speed_m_s(p.limits.speed_m_s);
+  l.vertical_speed_m_s(p.limits.vertical_speed_m_s);
+  l.acceleration_m_s2(p.limits.acceleration_m_s2);
+  l.volume_min_m(vec(p.limits.volume_min_m));
+  l.volume_max_m(vec(p.limits.volume_max_m));
+  l.period_s(p.limits.period_s);
+  s.limits(l);
+  if (const auto plan = v.plans.find(p.trajectory_handle); plan != v.plans.end()) {
+    s.trajectory_issuer(plan->second.issuer);
+    s.trajectory_sequence(plan->second.sequence);
+  }
+  s.trajectory_started_ns(p.trajectory_started_step ? stamp_of(v, p.trajectory_started_step) : 0);
+  s.trajectory_completed(p.trajectory_completed);
+  v.status_writer->write(&s);
+  v.status = s;
 }
 
 void RadioBridge::on_ack(Vehicle& v, const fw::CommandAckPacket& p, Clock::time_point now) {

@@ -3,7 +3,7 @@
 # port (USART1 by interrupt into the flight core's decoder); swarm-radio-selftest, the XBee port
 # (USART2, decoded and answered with the core's codec); swarm-core-selftest, the control step
 # in flight; swarm-board-selftest, the board support and the crash record across a reset.
-add_library(swarm_mcu_board STATIC startup.cpp semihosting.cpp usart.cpp clock.cpp watchdog.cpp
+add_library(swarm_mcu_board STATIC startup.cpp semihosting.cpp usart.cpp clock.cpp watchdog.cpp boot_nonce.cpp
   crash_record.cpp pulse_output.cpp)
 target_include_directories(swarm_mcu_board PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(swarm_mcu_board PUBLIC swarm_firmware)

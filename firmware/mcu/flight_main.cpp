@@ -14,6 +14,7 @@
 #include <cstdint>
 
 #include "board.hpp"
+#include "boot_nonce.hpp"
 #include "crash_record.hpp"
 #include "pulse_output.hpp"
 #include "swarm/firmware/flight_core.hpp"
@@ -213,16 +214,19 @@ extern "C" int app_main() {
   mcu::PulseOutput::start(static_cast<std::uint32_t>(g_config.ppm.frame_us),
                           fw::ppm_pulses(g_config.ppm, idle_input, 0));
   sensor_port().start(kSensorBaud);
-  RadioPort radio;
-  if (g_provisioning == fw::ProvisioningError::kOk) {
-    radio.decoder = fw::XbeeDecoder(g_identity.api_mode);
-    g_radio.init(&g_config, &g_core, g_plan_blocks, fw::kMcuPlanBlocks, g_identity.key, g_identity.vehicle_id,
-                 vehicle::kName, {radio_send, nullptr}, 0);
-    radio_port().start(kRadioBaud);
-  }
   const std::uint32_t period_ticks = static_cast<std::uint32_t>(
       static_cast<float>(clocks.sysclk_hz) * g_config.period_s + 0.5f);
   mcu::SysTick::start_periodic(period_ticks);
+  RadioPort radio;
+  if (g_provisioning == fw::ProvisioningError::kOk) {
+    radio.decoder = fw::XbeeDecoder(g_identity.api_mode);
+    // Nothing of the radio session survives a reset here (a flash erase would stall the control
+    // loop): the vehicle agrees on one with the bridge before it executes a command.
+    const mcu::BootNonce nonce = mcu::draw_boot_nonce(g_identity.key);
+    g_radio.init(&g_config, &g_core, g_plan_blocks, fw::kMcuPlanBlocks, g_identity.key, g_identity.vehicle_id,
+                 nonce.nonce, vehicle::kName, {radio_send, nullptr}, 0);
+    radio_port().start(kRadioBaud);
+  }
   asm volatile("cpsie i" ::: "memory");
 
   const std::uint64_t period_us = static_cast<std::uint64_t>(g_config.period_s * 1e6f + 0.5f);

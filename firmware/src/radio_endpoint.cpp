@@ -2,13 +2,21 @@
 
 namespace swarm::fw {
 
-void RadioEndpoint::init(const MacKey& key, std::uint16_t vehicle_id, std::uint32_t session_floor) {
+void RadioEndpoint::init(const MacKey& key, std::uint16_t vehicle_id, std::uint32_t boot_nonce) {
   key_ = key;
   vehicle_id_ = vehicle_id;
-  gate_.init(key, vehicle_id, session_floor);
+  gate_.init(key, vehicle_id);
   answers_ = AnswerCache{};
   counters_ = RadioEndpointCounters{};
   heartbeat_counter_ = heartbeat_session_ = 0;
+  boot_nonce_ = boot_nonce == 0 ? 1 : boot_nonce;
+  awaiting_session_ = true;
+}
+
+std::size_t RadioEndpoint::session_request(const std::uint8_t** bytes) {
+  *bytes = out_;
+  if (!awaiting_session_) return 0;
+  return encode(SessionRequestPacket{vehicle_id_, boot_nonce_}, out_, sizeof out_);
 }
 
 RadioEvent RadioEndpoint::refuse(RadioEvent e, RadioRefusal why, std::uint32_t& counter) {
@@ -34,6 +42,15 @@ RadioEvent RadioEndpoint::receive(const std::uint8_t* rf, std::size_t length) {
   }
   e.ref = {frame.link.session, frame.link.sequence};
   if (frame.type == RadioPacketType::kHeartbeat) return heartbeat(e, frame);
+  if (frame.type == RadioPacketType::kSessionGrant) return session_grant(e, frame);
+  if (awaiting_session_) {
+    // Authentic or not, nothing changes; told apart only for the counts and the request it prompts.
+    if (!verify_tag(key_, MacDomain::kCommand, vehicle_id_, frame.link.session, frame.link.sequence, frame.mac.data,
+                    frame.mac.length, frame.link.tag)) {
+      return refuse(e, RadioRefusal::kForged, counters_.forged);
+    }
+    return refuse(e, RadioRefusal::kNoSession, counters_.no_session);
+  }
   switch (gate_.check(frame.link.session, frame.link.sequence, frame.mac.data, frame.mac.length, frame.link.tag)) {
     case CommandVerdict::kForged: return refuse(e, RadioRefusal::kForged, counters_.forged);
     case CommandVerdict::kTooOld:
@@ -85,6 +102,25 @@ RadioEvent RadioEndpoint::heartbeat(RadioEvent e, const ReliableFrame& frame) {
   heartbeat_counter_ = frame.link.sequence;
   ++counters_.heartbeats;
   e.kind = RadioEventKind::kHeartbeat;
+  return e;
+}
+
+RadioEvent RadioEndpoint::session_grant(RadioEvent e, const ReliableFrame& frame) {
+  if (!verify_tag(key_, MacDomain::kSessionGrant, vehicle_id_, frame.link.session, frame.link.sequence,
+                  frame.mac.data, frame.mac.length, frame.link.tag)) {
+    return refuse(e, RadioRefusal::kForged, counters_.forged);
+  }
+  SessionGrantBody body;
+  if (decode_body(frame.body, frame.body_length, body) != PacketError::kOk) {
+    return refuse(e, RadioRefusal::kMalformed, counters_.malformed);
+  }
+  // Another boot's grant (recorded), or one more for this boot after the first: it cannot move the
+  // window back.
+  if (!awaiting_session_ || body.nonce != boot_nonce_) return refuse(e, RadioRefusal::kReplayed, counters_.replayed);
+  gate_.restore(frame.link.session, frame.link.sequence, body.spent);
+  awaiting_session_ = false;
+  ++counters_.sessions_agreed;
+  e.kind = RadioEventKind::kSessionAgreed;
   return e;
 }
 

@@ -79,7 +79,8 @@ bool printable(std::uint8_t c) { return c >= 0x20 && c <= 0x7E; }
 
 bool reliable_type(RadioPacketType t) {
   return t == RadioPacketType::kCommand || t == RadioPacketType::kCommandAck ||
-         t == RadioPacketType::kTrajectoryChunk || t == RadioPacketType::kHeartbeat;
+         t == RadioPacketType::kTrajectoryChunk || t == RadioPacketType::kHeartbeat ||
+         t == RadioPacketType::kSessionGrant;
 }
 
 // A valid code of q, or its NaN code where that decodes (vehicle -> bridge packets).
@@ -254,7 +255,7 @@ PacketError peek_header(const std::uint8_t* bytes, std::size_t length, RadioHead
   if (bytes == nullptr || length < kRadioHeaderBytes) return PacketError::kTooShort;
   if (bytes[0] != kRadioProtocolVersion) return PacketError::kBadVersion;
   if (bytes[1] < static_cast<std::uint8_t>(RadioPacketType::kTelemetry) ||
-      bytes[1] > static_cast<std::uint8_t>(RadioPacketType::kHeartbeat)) {
+      bytes[1] > static_cast<std::uint8_t>(RadioPacketType::kSessionGrant)) {
     return PacketError::kWrongType;
   }
   Reader r{bytes, 2};

@@ -29,12 +29,12 @@ void CommandGate::init(const MacKey& key, std::uint16_t vehicle_id, std::uint32_
   counters_ = CommandGateCounters{};
 }
 
-void CommandGate::restore(std::uint32_t session, std::uint32_t highest) {
+void CommandGate::restore(std::uint32_t session, std::uint32_t highest, std::uint64_t spent) {
   if (session < session_floor_) return;
   has_session_ = true;
   session_ = session;
   highest_ = highest;
-  seen_ = ~std::uint64_t{0};
+  seen_ = spent;
 }
 
 CommandVerdict CommandGate::check(std::uint32_t session, std::uint32_t sequence,
@@ -145,6 +145,18 @@ void RetryQueue::init(const RetryConfig* config, std::uint32_t first_sequence) {
   next_sequence_ = first_sequence;
   exhausted_ = false;
   counters_ = RetryCounters{};
+}
+
+std::uint64_t RetryQueue::spent_mask() const {
+  std::uint64_t spent = ~std::uint64_t{0};
+  const std::uint32_t highest = highest_issued();
+  for (const Slot& s : slots_) {
+    // push() keeps every sequence in flight within the window below the next one.
+    if (s.used && highest - s.sequence < static_cast<std::uint32_t>(kReplayWindow)) {
+      spent &= ~(std::uint64_t{1} << (highest - s.sequence));
+    }
+  }
+  return spent;
 }
 
 PushResult RetryQueue::push(const std::uint8_t* payload, std::size_t payload_length,

@@ -20,11 +20,11 @@ PlanKey key_of(std::uint16_t handle) { return {handle, handle}; }
 }  // namespace
 
 void RadioVehicle::init(const CoreConfig* config, FlightCore* core, PlanBlock* blocks, std::uint16_t block_count,
-                        const MacKey& key, std::uint16_t vehicle_id, const char* vehicle_type, RadioSender sender,
-                        std::uint32_t now_ms) {
+                        const MacKey& key, std::uint16_t vehicle_id, std::uint32_t boot_nonce,
+                        const char* vehicle_type, RadioSender sender, std::uint32_t now_ms) {
   config_ = config;
   core_ = core;
-  endpoint_.init(key, vehicle_id);
+  endpoint_.init(key, vehicle_id, boot_nonce);
   budget_.init(&config->radio, now_ms);
   store_.init(blocks, block_count);
   follower_.init(config, &store_);
@@ -35,6 +35,8 @@ void RadioVehicle::init(const CoreConfig* config, FlightCore* core, PlanBlock* b
   next_answer_ = 0;
   last_news_ = News{};
   status_sent_ = false;
+  session_asked_ = session_wanted_ = false;
+  session_asked_ms_ = 0;
 }
 
 void RadioVehicle::transmit(const std::uint8_t* rf, std::size_t length) {
@@ -51,6 +53,7 @@ void RadioVehicle::receive(const std::uint8_t* rf, std::size_t length, std::uint
   }
   // Anything authentic from the bridge, a resend included, shows that the ground station is there.
   if (e.kind != RadioEventKind::kNone || e.refusal == RadioRefusal::kDuplicate) core_->link_heard();
+  if (e.refusal == RadioRefusal::kNoSession) session_wanted_ = true;
   if (e.kind == RadioEventKind::kCommand) on_command(e.ref, e.command, step, now_ms);
   if (e.kind == RadioEventKind::kChunk) on_chunk(e.ref, e.chunk, step, now_ms);
 }
@@ -156,7 +159,26 @@ const ReferenceWindow& RadioVehicle::before_step(std::uint32_t step, const Refer
   return follower_.before_step(step, *core_, idle);
 }
 
+void RadioVehicle::ask_for_session(std::uint32_t now_ms) {
+  if (!endpoint_.awaiting_session()) return;
+  const std::uint32_t since = now_ms - session_asked_ms_;
+  if (session_asked_ && since < kSessionRequestIntervalMs && !(session_wanted_ && since >= kSessionRequestMinGapMs)) {
+    return;
+  }
+  const std::uint8_t* bytes = nullptr;
+  const std::size_t n = endpoint_.session_request(&bytes);
+  if (n == 0) return;
+  // Paid for as an answer: until it is granted the vehicle can do nothing the bridge asks.
+  budget_.admit(LinkTraffic::kAck, static_cast<std::uint32_t>(n), now_ms);
+  session_asked_ = true;
+  session_wanted_ = false;
+  session_asked_ms_ = now_ms;
+  ++counters_.session_requests_sent;
+  transmit(bytes, n);
+}
+
 void RadioVehicle::after_step(std::uint32_t step, std::uint32_t now_ms, std::uint32_t extra_health) {
+  ask_for_session(now_ms);
   // Built only when due: most control steps send nothing.
   const CoreOutput& o = core_->output();
   std::uint8_t buf[kMaxStatusBytes];
@@ -183,7 +205,8 @@ void RadioVehicle::after_step(std::uint32_t step, std::uint32_t now_ms, std::uin
 
   // News goes out at once (a new mode or health, a plan begun or finished), the rest at the
   // status interval.
-  const std::uint32_t health = core_health(o) | extra_health;
+  const std::uint32_t health =
+      core_health(o) | extra_health | (endpoint_.awaiting_session() ? kHealthRadioSessionPending : 0u);
   const PlanKey flown = follower_.flown_key();
   const News news{o.mode, health, flown.issuer, follower_.started_step() >= 0, follower_.completed(),
                   core_->failsafe().cause, core_->failsafe().action};

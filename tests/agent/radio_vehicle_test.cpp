@@ -29,8 +29,35 @@ class RadioVehicleTest : public ::testing::Test {
     const swarm::idl::RadiosConfig radios =
         swarm::idl::load_radios(std::string(SWARM_SOURCE_DIR) + "/configs/radios.yaml");
     std::memcpy(key_.bytes, radios.find(1)->key.data(), sizeof key_.bytes);
+    boot();
+    grant();
+    sent_.clear();
+  }
+  void boot() {
     radio_.init(&vehicle_.core, &sim_->core(), blocks_.data(), static_cast<std::uint16_t>(blocks_.size()), key_, 1,
-                "tricopter-2015", {&RadioVehicleTest::capture, this}, 0);
+                kNonce, "tricopter-2015", {&RadioVehicleTest::capture, this}, 0);
+  }
+  // The bridge's grant to this boot: the session, with every sequence sent so far spent.
+  void grant(std::uint32_t nonce = kNonce) {
+    fw::SessionGrantPacket g;
+    g.link = {1, kSession, sequence_, {}};
+    g.body.nonce = nonce;
+    g.body.spent = ~std::uint64_t{0};
+    std::uint8_t rf[fw::kMaxRfPayloadBytes];
+    const std::size_t n = fw::encode(g, rf, sizeof rf);
+    ASSERT_GT(n, 0u);
+    const fw::MacSpan span = fw::mac_span(rf, n);
+    fw::write_tag(rf, n, fw::compute_tag(key_, fw::MacDomain::kSessionGrant, 1, kSession, sequence_, span.data, span.length));
+    radio_.receive(rf, n, step_, 0);
+  }
+  // The session requests among what was sent since the last clear.
+  int requests() const {
+    int n = 0;
+    for (const auto& p : sent_) {
+      fw::SessionRequestPacket r;
+      if (fw::decode(p.data(), p.size(), r) == fw::PacketError::kOk && r.nonce == kNonce) ++n;
+    }
+    return n;
   }
   static void capture(void* self, const std::uint8_t* rf, std::size_t n) {
     static_cast<RadioVehicleTest*>(self)->sent_.emplace_back(rf, rf + n);
@@ -87,6 +114,7 @@ class RadioVehicleTest : public ::testing::Test {
   }
 
   static constexpr std::uint32_t kSession = 77;
+  static constexpr std::uint32_t kNonce = 0x5E551011;
   VehicleConfig vehicle_;
   fw::CoreTables tables_;
   std::unique_ptr<SimVehicle> sim_;
@@ -254,6 +282,68 @@ TEST_F(RadioVehicleTest, TelemetryAndStatusKeepToTheBudgetAndStatusCarriesTheBoa
   EXPECT_STREQ(last_status->vehicle_type, "tricopter-2015");
   EXPECT_FLOAT_EQ(last_status->limits.volume_max_m[2], 3.5f);
   EXPECT_GT(last_status->samples_accepted, 0u);
+}
+
+TEST_F(RadioVehicleTest, ARestartedVehicleAsksForASessionAndExecutesNothingUntilItHasOne) {
+  command(fw::RadioCommandKind::kLand);  // executed in the first boot
+  ASSERT_TRUE(last_ack());
+  boot();  // restarted: the core is as it was (the sim), the radio remembers nothing
+  sim_->core().request(fw::ModeRequest::kHold);
+  // Asked at once, then every kSessionRequestIntervalMs; the status says why it does not obey.
+  std::optional<fw::StatusPacket> status;
+  int asked = 0;
+  for (std::uint32_t ms = 0; ms < 1000; ms += 10) {
+    radio_.after_step(step_, ms);
+    asked += requests();
+    for (const auto& p : sent_) {
+      fw::StatusPacket st;
+      if (fw::decode(p.data(), p.size(), st) == fw::PacketError::kOk) status = st;
+    }
+    sent_.clear();
+  }
+  EXPECT_EQ(asked, static_cast<int>(1000 / fw::kSessionRequestIntervalMs));
+  ASSERT_TRUE(status);
+  EXPECT_NE(status->health & fw::kHealthRadioSessionPending, 0u);
+  // The recorded land played back, and a new command of the bridge: neither executes, neither is
+  // answered, and the new one makes it ask again at once.
+  --sequence_;
+  command(fw::RadioCommandKind::kLand);
+  command(fw::RadioCommandKind::kLand);
+  EXPECT_FALSE(last_ack());
+  EXPECT_EQ(sim_->core().mode(), fw::FlightMode::kHold);
+  radio_.after_step(step_, 1000 + fw::kSessionRequestMinGapMs);
+  EXPECT_EQ(requests(), 1);
+  sent_.clear();
+  // A grant to another boot changes nothing; the bridge's (sequence 2 still in flight) does.
+  grant(kNonce + 1);
+  EXPECT_TRUE(radio_.endpoint().awaiting_session());
+  fw::SessionGrantPacket g;
+  g.link = {1, kSession, sequence_, {}};
+  g.body.nonce = kNonce;
+  g.body.spent = ~std::uint64_t{1};  // the last one sent is still resent by the bridge
+  std::uint8_t rf[fw::kMaxRfPayloadBytes];
+  const std::size_t n = fw::encode(g, rf, sizeof rf);
+  const fw::MacSpan span = fw::mac_span(rf, n);
+  fw::write_tag(rf, n, fw::compute_tag(key_, fw::MacDomain::kSessionGrant, 1, kSession, sequence_, span.data, span.length));
+  radio_.receive(rf, n, step_, 1100);
+  EXPECT_FALSE(radio_.endpoint().awaiting_session());
+  // The recording of the first land again: spent, answered "answer lost", not executed.
+  const std::uint32_t resent = sequence_;
+  sequence_ = 0;
+  command(fw::RadioCommandKind::kLand);
+  auto ack = last_ack();
+  ASSERT_TRUE(ack);
+  EXPECT_EQ(ack->body.reason, fw::AckReason::kAnswerLost);
+  EXPECT_EQ(sim_->core().mode(), fw::FlightMode::kHold);
+  // The bridge's resend executes.
+  sequence_ = resent - 1;
+  command(fw::RadioCommandKind::kLand);
+  ack = last_ack();
+  ASSERT_TRUE(ack);
+  EXPECT_TRUE(ack->body.accepted);
+  EXPECT_EQ(sim_->core().mode(), fw::FlightMode::kLanding);
+  for (std::uint32_t ms = 1100; ms < 2000; ms += 10) radio_.after_step(step_, ms);
+  EXPECT_EQ(requests(), 0);
 }
 
 }  // namespace

@@ -144,10 +144,21 @@ TEST(NoHeap, TheRadioVehicleAllocatesNothing) {
   std::size_t sent = 0;
   const fw::RadioSender sender{[](void* n, const std::uint8_t*, std::size_t len) { *static_cast<std::size_t*>(n) += len; },
                                &sent};
-  radio->init(&vehicle.core, &sim.core(), blocks.data(), static_cast<std::uint16_t>(blocks.size()), key, 1,
+  radio->init(&vehicle.core, &sim.core(), blocks.data(), static_cast<std::uint16_t>(blocks.size()), key, 1, 0xB007,
               "tricopter-2015", sender, 0);
-  // The packets, made before counting.
+  // The packets, made before counting: the session grant this boot asks for first.
   std::vector<std::vector<std::uint8_t>> packets;
+  {
+    fw::SessionGrantPacket g;
+    g.link = {1, 9, 0, {}};
+    g.body.nonce = 0xB007;
+    std::vector<std::uint8_t> rf(fw::kMaxRfPayloadBytes);
+    const std::size_t rn = fw::encode(g, rf.data(), rf.size());
+    const fw::MacSpan span = fw::mac_span(rf.data(), rn);
+    fw::write_tag(rf.data(), rn, fw::compute_tag(key, fw::MacDomain::kSessionGrant, 1, 9, 0, span.data, span.length));
+    rf.resize(rn);
+    packets.push_back(rf);
+  }
   std::uint32_t sequence = 0;
   const auto seal = [&](fw::RadioPacketType type, const std::uint8_t* body, std::size_t n) {
     std::vector<std::uint8_t> rf(fw::kMaxRfPayloadBytes);
@@ -199,6 +210,7 @@ TEST(NoHeap, TheRadioVehicleAllocatesNothing) {
   }
   EXPECT_EQ(allocations, 0);
   // It did the work: the plan began at step 100 and was flown to its end, and packets went out.
+  EXPECT_EQ(radio->endpoint().counters().sessions_agreed, 1u);
   EXPECT_EQ(radio->follower().started_step(), 100);
   EXPECT_TRUE(radio->follower().completed());
   EXPECT_GT(sim.core().filter(0).state()[fw::kPos], 0.4f);

@@ -1,6 +1,7 @@
 // The vehicle's end of the radio link: a command reaches the vehicle once; a resend gets the kept
 // answer byte for byte; forged, replayed and foreign packets reach nothing and get no answer; an
-// authentic packet that cannot be read gets a refusing answer; every answer verifies as an ack.
+// authentic packet that cannot be read gets a refusing answer; every answer verifies as an ack. A
+// vehicle without a session executes nothing until the bridge grants one to its boot's nonce.
 #include "swarm/firmware/radio_endpoint.hpp"
 
 #include <gtest/gtest.h>
@@ -40,6 +41,32 @@ std::vector<std::uint8_t> command(RadioCommandKind kind, std::uint32_t sequence,
   return packet(RadioPacketType::kCommand, body, n, session, sequence, signer, vehicle);
 }
 
+constexpr std::uint32_t kNonce = 0xA5A5F00D;
+
+// The bridge's session grant for the boot of `nonce`: sequences up to `highest` spent unless their
+// bit is clear in `spent`.
+std::vector<std::uint8_t> grant(std::uint32_t nonce, std::uint32_t session = kSession, std::uint32_t highest = 0,
+                                std::uint64_t spent = ~std::uint64_t{0}, const MacKey& signer = key(1),
+                                MacDomain domain = MacDomain::kSessionGrant) {
+  SessionGrantPacket g;
+  g.link = {kVehicle, session, highest, {}};
+  g.body.nonce = nonce;
+  g.body.spent = spent;
+  std::uint8_t rf[kMaxRfPayloadBytes];
+  const std::size_t len = encode(g, rf, sizeof rf);
+  EXPECT_EQ(len, kSessionGrantBytes);
+  const MacSpan span = mac_span(rf, len);
+  write_tag(rf, len, compute_tag(signer, domain, kVehicle, session, highest, span.data, span.length));
+  return {rf, rf + len};
+}
+
+// An endpoint as a vehicle has it once the bridge has granted its boot `session`.
+void start(RadioEndpoint& ep, std::uint32_t session = kSession) {
+  ep.init(key(1), kVehicle, kNonce);
+  const auto g = grant(kNonce, session);
+  ASSERT_EQ(ep.receive(g.data(), g.size()).kind, RadioEventKind::kSessionAgreed);
+}
+
 // The ack in `bytes`, checked to be authentic for (session, sequence).
 CommandAckPacket ack_of(const std::uint8_t* bytes, std::size_t n, std::uint32_t session, std::uint32_t sequence) {
   CommandAckPacket a;
@@ -52,7 +79,7 @@ CommandAckPacket ack_of(const std::uint8_t* bytes, std::size_t n, std::uint32_t 
 
 TEST(RadioEndpoint, ACommandReachesTheVehicleOnceAndAResendGetsTheSameAnswer) {
   RadioEndpoint ep;
-  ep.init(key(1), kVehicle);
+  start(ep);
   const auto cmd = command(RadioCommandKind::kTakeoff, 1);
   RadioEvent e = ep.receive(cmd.data(), cmd.size());
   ASSERT_EQ(e.kind, RadioEventKind::kCommand);
@@ -82,7 +109,7 @@ TEST(RadioEndpoint, ACommandReachesTheVehicleOnceAndAResendGetsTheSameAnswer) {
 
 TEST(RadioEndpoint, ForgedReplayedAndForeignPacketsReachNothingAndGetNoAnswer) {
   RadioEndpoint ep;
-  ep.init(key(1), kVehicle);
+  start(ep);
   const auto forged = command(RadioCommandKind::kEmergencyLand, 1, key(9));
   RadioEvent e = ep.receive(forged.data(), forged.size());
   EXPECT_EQ(e.refusal, RadioRefusal::kForged);
@@ -106,7 +133,7 @@ TEST(RadioEndpoint, ForgedReplayedAndForeignPacketsReachNothingAndGetNoAnswer) {
 
 TEST(RadioEndpoint, AnAuthenticPacketThatCannotBeReadIsRefusedWithAnAnswer) {
   RadioEndpoint ep;
-  ep.init(key(1), kVehicle);
+  start(ep);
   const std::uint8_t junk[3] = {0xFF, 0xFF, 0xFF};  // not a command body
   const auto bad = packet(RadioPacketType::kCommand, junk, sizeof junk, kSession, 1, key(1));
   const RadioEvent e = ep.receive(bad.data(), bad.size());
@@ -136,14 +163,14 @@ std::vector<std::uint8_t> heartbeat(std::uint32_t counter, std::uint32_t session
   return {rf, rf + len};
 }
 
-TEST(RadioEndpoint, AHeartbeatCountsFromTheCommandsSessionOnAndOnlyWhenNewer) {
+TEST(RadioEndpoint, AHeartbeatCountsFromTheAgreedSessionOnAndOnlyWhenNewer) {
   RadioEndpoint ep;
-  ep.init(key(1), kVehicle);
+  ep.init(key(1), kVehicle, kNonce);
   auto hb = heartbeat(1);
-  // No command yet: no session to judge a heartbeat by.
+  // No session yet: nothing to judge a heartbeat by.
   EXPECT_EQ(ep.receive(hb.data(), hb.size()).kind, RadioEventKind::kNone);
-  const auto cmd = command(RadioCommandKind::kArm, 1);
-  ASSERT_EQ(ep.receive(cmd.data(), cmd.size()).kind, RadioEventKind::kCommand);
+  const auto g = grant(kNonce);
+  ASSERT_EQ(ep.receive(g.data(), g.size()).kind, RadioEventKind::kSessionAgreed);
   RadioEvent e = ep.receive(hb.data(), hb.size());
   EXPECT_EQ(e.kind, RadioEventKind::kHeartbeat);
   EXPECT_EQ(e.reply_length, 0u) << "a heartbeat is not answered";
@@ -168,6 +195,76 @@ TEST(RadioEndpoint, AHeartbeatCountsFromTheCommandsSessionOnAndOnlyWhenNewer) {
   hb = heartbeat(9, kSession);
   EXPECT_EQ(ep.receive(hb.data(), hb.size()).refusal, RadioRefusal::kReplayed);
   EXPECT_EQ(ep.counters().heartbeats, 3u);
+}
+
+
+TEST(RadioEndpoint, WithoutASessionNothingExecutesUntilTheBridgeGrantsOneToThisBoot) {
+  RadioEndpoint ep;
+  ep.init(key(1), kVehicle, kNonce);
+  ASSERT_TRUE(ep.awaiting_session());
+  // What the vehicle asks with.
+  const std::uint8_t* bytes = nullptr;
+  const std::size_t n = ep.session_request(&bytes);
+  SessionRequestPacket request;
+  ASSERT_EQ(decode(bytes, n, request), PacketError::kOk);
+  EXPECT_EQ(request.vehicle_id, kVehicle);
+  EXPECT_EQ(request.nonce, kNonce);
+  // An authentic command (a recording, or the bridge's own before the grant): refused unanswered.
+  const auto recorded = command(RadioCommandKind::kArm, 3);
+  RadioEvent e = ep.receive(recorded.data(), recorded.size());
+  EXPECT_EQ(e.kind, RadioEventKind::kNone);
+  EXPECT_EQ(e.refusal, RadioRefusal::kNoSession);
+  EXPECT_EQ(e.reply_length, 0u);
+  const auto forged = command(RadioCommandKind::kArm, 3, key(9));
+  EXPECT_EQ(ep.receive(forged.data(), forged.size()).refusal, RadioRefusal::kForged);
+  // Grants that do not count: another key, a command's tag, another boot's nonce.
+  for (const auto& bad : {grant(kNonce, kSession, 5, ~0ull, key(9)),
+                          grant(kNonce, kSession, 5, ~0ull, key(1), MacDomain::kCommand)}) {
+    EXPECT_EQ(ep.receive(bad.data(), bad.size()).refusal, RadioRefusal::kForged);
+  }
+  const auto other_boot = grant(kNonce + 1, kSession, 5);
+  EXPECT_EQ(ep.receive(other_boot.data(), other_boot.size()).refusal, RadioRefusal::kReplayed);
+  EXPECT_TRUE(ep.awaiting_session());
+  // The bridge's: up to 5 issued, 4 still in flight.
+  const auto g = grant(kNonce, kSession, 5, ~(std::uint64_t{1} << 1));
+  e = ep.receive(g.data(), g.size());
+  EXPECT_EQ(e.kind, RadioEventKind::kSessionAgreed);
+  EXPECT_EQ(e.reply_length, 0u);
+  EXPECT_FALSE(ep.awaiting_session());
+  EXPECT_EQ(ep.session_request(&bytes), 0u);
+  // The recorded 3 is spent: answered "answer lost", never executed.
+  e = ep.receive(recorded.data(), recorded.size());
+  EXPECT_EQ(e.kind, RadioEventKind::kNone);
+  ASSERT_GT(e.reply_length, 0u);
+  EXPECT_EQ(ack_of(e.reply, e.reply_length, kSession, 3).body.reason, AckReason::kAnswerLost);
+  // 4, which the bridge still resends, executes; so does the next one.
+  const auto resent = command(RadioCommandKind::kArm, 4);
+  EXPECT_EQ(ep.receive(resent.data(), resent.size()).kind, RadioEventKind::kCommand);
+  const auto next = command(RadioCommandKind::kTakeoff, 6);
+  EXPECT_EQ(ep.receive(next.data(), next.size()).kind, RadioEventKind::kCommand);
+  // The grant again (played back, or a second answer to a repeated request) moves nothing back.
+  EXPECT_EQ(ep.receive(g.data(), g.size()).refusal, RadioRefusal::kReplayed);
+  EXPECT_EQ(ep.receive(resent.data(), resent.size()).refusal, RadioRefusal::kDuplicate);
+  EXPECT_EQ(ep.counters().no_session, 1u);
+  EXPECT_EQ(ep.counters().sessions_agreed, 1u);
+}
+
+TEST(RadioEndpoint, ARestartedVehicleRefusesTheGrantOfItsEarlierBoot) {
+  RadioEndpoint ep;
+  ep.init(key(1), kVehicle, kNonce);
+  const auto first = grant(kNonce, kSession, 2);
+  ASSERT_EQ(ep.receive(first.data(), first.size()).kind, RadioEventKind::kSessionAgreed);
+  ep.init(key(1), kVehicle, kNonce ^ 0x1234);  // it restarted
+  EXPECT_EQ(ep.receive(first.data(), first.size()).refusal, RadioRefusal::kReplayed);
+  EXPECT_TRUE(ep.awaiting_session());
+  const auto arm = command(RadioCommandKind::kArm, 1);
+  EXPECT_EQ(ep.receive(arm.data(), arm.size()).refusal, RadioRefusal::kNoSession);
+  // What it kept across the restart (swarm-agent --radio-state) is as good as a grant.
+  ep.restore(kSession, 2);
+  EXPECT_FALSE(ep.awaiting_session());
+  EXPECT_EQ(ep.receive(arm.data(), arm.size()).refusal, RadioRefusal::kDuplicate);
+  const auto third = command(RadioCommandKind::kArm, 3);
+  EXPECT_EQ(ep.receive(third.data(), third.size()).kind, RadioEventKind::kCommand);
 }
 
 }  // namespace

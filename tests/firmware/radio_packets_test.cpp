@@ -57,6 +57,13 @@ const Bytes kGoldenStartChunk = {0x02, 0x05, 0x07, 0x00, 0x00, 0xF1, 0x53, 0x65,
                                  0x40, 0x0D, 0x03, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,
                                  0xD0, 0xD1, 0xD2, 0xD3, 0xD4, 0xD5, 0xD6, 0xD7};
 
+// Vehicle 7 asks with nonce 0x12345678; the grant of session 1700000000 up to sequence 42, with
+// sequence 40 (bit 2) still in flight.
+const Bytes kGoldenSessionRequest = {0x02, 0x07, 0x07, 0x00, 0x78, 0x56, 0x34, 0x12};
+const Bytes kGoldenSessionGrant = {0x02, 0x08, 0x07, 0x00, 0x00, 0xF1, 0x53, 0x65, 0x2A, 0x00, 0x00,
+                                   0x00, 0x78, 0x56, 0x34, 0x12, 0xFB, 0xFF, 0xFF, 0xFF, 0xFF, 0xFF,
+                                   0xFF, 0xFF, 0xE0, 0xE1, 0xE2, 0xE3, 0xE4, 0xE5, 0xE6, 0xE7};
+
 // ---- Helpers -----------------------------------------------------------------------------------
 
 void set3(Real v[kAxes], Real x, Real y, Real z) {
@@ -230,6 +237,8 @@ TEST(RadioPackets, SizesAreTheDocumentedOnes) {
   EXPECT_EQ(kAckFixedBytes, 30u);
   EXPECT_EQ(kMaxAckBytes, 84u);
   EXPECT_EQ(kMaxChunkBytes, 83u);
+  EXPECT_EQ(kSessionRequestBytes, 8u);
+  EXPECT_EQ(kSessionGrantBytes, 32u);
   EXPECT_EQ(enc(start_chunk()).size(), 35u);
   EXPECT_EQ(enc(full_chunk()).size(), 83u);
   for (int n = 1; n <= kTrajectoryPointsPerChunk; ++n) {
@@ -246,6 +255,36 @@ TEST(RadioPackets, SizesAreTheDocumentedOnes) {
 }
 
 // ---- Golden vectors ----------------------------------------------------------------------------
+
+TEST(RadioPackets, SessionPacketsMatchTheirGoldenVectorsAndRefuseNonceZero) {
+  SessionRequestPacket r;
+  r.vehicle_id = kVehicle;
+  r.nonce = 0x12345678;
+  EXPECT_EQ(enc(r), kGoldenSessionRequest);
+  SessionGrantPacket g;
+  g.link = {kVehicle, kSession, 42, {}};
+  for (int i = 0; i < kMacBytes; ++i) g.link.tag.bytes[i] = static_cast<std::uint8_t>(0xE0 + i);
+  g.body.nonce = 0x12345678;
+  g.body.spent = ~(std::uint64_t{1} << 2);
+  EXPECT_EQ(enc(g), kGoldenSessionGrant);
+  SessionGrantPacket back;
+  ASSERT_EQ(dec(kGoldenSessionGrant, back), PacketError::kOk);
+  EXPECT_EQ(back.link.session, kSession);
+  EXPECT_EQ(back.link.sequence, 42u);
+  EXPECT_EQ(back.body.spent, g.body.spent);
+  EXPECT_EQ(back.mac.length, kSessionGrantBytes - kMacBytes);
+  // Nonce 0 is what an unset field holds: neither side writes or takes it.
+  r.nonce = 0;
+  EXPECT_TRUE(enc(r).empty());
+  g.body.nonce = 0;
+  EXPECT_TRUE(enc(g).empty());
+  Bytes b = kGoldenSessionRequest;
+  std::fill(b.begin() + 4, b.end(), 0);
+  EXPECT_EQ(dec(b, r), PacketError::kOutOfRange);
+  b = kGoldenSessionGrant;
+  std::fill(b.begin() + 12, b.begin() + 16, 0);
+  EXPECT_EQ(dec(b, back), PacketError::kOutOfRange);
+}
 
 TEST(RadioPackets, GoldenTelemetry) {
   EncodeReport r;
@@ -920,6 +959,7 @@ std::vector<Golden> all_packets() {
       {"ack", kGoldenAck},               {"ack max", enc(long_ack)},
       {"ack no text", enc(empty_ack)},   {"chunk", kGoldenChunk},
       {"chunk max", enc(full_chunk())},  {"chunk start", kGoldenStartChunk},
+      {"session request", kGoldenSessionRequest}, {"session grant", kGoldenSessionGrant},
   };
 }
 
@@ -930,6 +970,8 @@ PacketError decode_as_own_type(const Bytes& b, RadioPacketType type) {
   CommandPacket c;
   CommandAckPacket a;
   TrajectoryChunkPacket k;
+  SessionRequestPacket r;
+  SessionGrantPacket g;
   switch (type) {
     case RadioPacketType::kTelemetry: return dec(b, t);
     case RadioPacketType::kStatus: return dec(b, s);
@@ -937,6 +979,8 @@ PacketError decode_as_own_type(const Bytes& b, RadioPacketType type) {
     case RadioPacketType::kCommandAck: return dec(b, a);
     case RadioPacketType::kTrajectoryChunk: return dec(b, k);
     case RadioPacketType::kHeartbeat: break;  // no body to decode (radio_endpoint_test)
+    case RadioPacketType::kSessionRequest: return dec(b, r);
+    case RadioPacketType::kSessionGrant: return dec(b, g);
   }
   return PacketError::kWrongType;
 }
@@ -982,7 +1026,7 @@ TEST(RadioPackets, ForeignVersionIsRefused) {
 
 TEST(RadioPackets, WrongTypeIsRefusedByEveryOtherDecoder) {
   for (const Golden& g : all_packets()) {
-    for (int t = 1; t <= 5; ++t) {
+    for (int t = 1; t <= 8; ++t) {
       if (t == g.bytes[1]) continue;
       EXPECT_EQ(decode_as_own_type(g.bytes, static_cast<RadioPacketType>(t)),
                 PacketError::kWrongType)
@@ -992,7 +1036,7 @@ TEST(RadioPackets, WrongTypeIsRefusedByEveryOtherDecoder) {
       EXPECT_EQ(decode_as_own_type(header, static_cast<RadioPacketType>(t)),
                 PacketError::kWrongType);
     }
-    for (int bad : {0, 7, 0x90, 255}) {
+    for (int bad : {0, 9, 0x90, 255}) {
       Bytes b = g.bytes;
       b[1] = static_cast<std::uint8_t>(bad);
       RadioHeader h;
@@ -1227,6 +1271,20 @@ TEST(RadioPackets, EncodeHonoursCapacity) {
       case RadioPacketType::kHeartbeat:
         ADD_FAILURE() << "a heartbeat has no golden packet: " << g.name;
         break;
+      case RadioPacketType::kSessionRequest: {
+        SessionRequestPacket p;
+        ASSERT_EQ(dec(g.bytes, p), PacketError::kOk);
+        EXPECT_EQ(encode(p, out, n - 1), 0u);
+        got = encode(p, out, n);
+        break;
+      }
+      case RadioPacketType::kSessionGrant: {
+        SessionGrantPacket p;
+        ASSERT_EQ(dec(g.bytes, p), PacketError::kOk);
+        EXPECT_EQ(encode(p, out, n - 1), 0u);
+        got = encode(p, out, n);
+        break;
+      }
     }
     EXPECT_EQ(got, n) << g.name;
     EXPECT_EQ(Bytes(out, out + n), g.bytes) << g.name;
@@ -1432,6 +1490,17 @@ int decode_everything(const Bytes& b) {
   if (dec(b, k) == PacketError::kOk) {
     ++ok;
     EXPECT_EQ(enc(k), b);
+  }
+  SessionRequestPacket r;
+  if (dec(b, r) == PacketError::kOk) {
+    ++ok;
+    EXPECT_EQ(enc(r), b);
+  }
+  SessionGrantPacket g;
+  if (dec(b, g) == PacketError::kOk) {
+    ++ok;
+    EXPECT_EQ(enc(g), b);
+    EXPECT_EQ(g.mac.length, b.size() - kMacBytes);
   }
   // The body decoders on the raw bytes too (they see arbitrary lengths from decode_reliable).
   CommandBody cb;

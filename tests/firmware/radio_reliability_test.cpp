@@ -94,6 +94,18 @@ TEST(CommandGate, ARestoredGateRefusesWhatItExecutedBeforeItsRestart) {
   EXPECT_FALSE(floored.has_session());
 }
 
+TEST(CommandGate, ARestoreWithASpentMaskLeavesTheClearedSequencesToExecute) {
+  CommandGate gate = make_gate();
+  // Up to 10 issued; 8 and 10 are still being resent (bits 2 and 0 clear).
+  gate.restore(kSession, 10, ~((std::uint64_t{1} << 2) | std::uint64_t{1}));
+  EXPECT_EQ(deliver(gate, make_command(9)), CommandVerdict::kDuplicate);
+  EXPECT_EQ(deliver(gate, make_command(1)), CommandVerdict::kDuplicate);
+  EXPECT_EQ(deliver(gate, make_command(8)), CommandVerdict::kExecute);
+  EXPECT_EQ(deliver(gate, make_command(10)), CommandVerdict::kExecute);
+  EXPECT_EQ(deliver(gate, make_command(8)), CommandVerdict::kDuplicate);
+  EXPECT_EQ(deliver(gate, make_command(11)), CommandVerdict::kExecute);
+}
+
 TEST(CommandGate, ForgeriesAreCountedAndChangeNothing) {
   CommandGate gate = make_gate();
   ASSERT_EQ(deliver(gate, make_command(10)), CommandVerdict::kExecute);
@@ -528,6 +540,28 @@ TEST(RetryQueue, KeepsEveryCommandInFlightInsideTheVehiclesWindow) {
   EXPECT_EQ(got, static_cast<std::uint32_t>(kReplayWindow + 1));
 }
 
+TEST(RetryQueue, TheSpentMaskClearsExactlyWhatIsInFlight) {
+  const RetryConfig cfg;
+  RetryQueue q;
+  q.init(&cfg);
+  EXPECT_EQ(q.highest_issued(), 0u);
+  EXPECT_EQ(q.spent_mask(), ~std::uint64_t{0});
+  for (int i = 0; i < 6; ++i) ASSERT_EQ(q.push(nullptr, 0), PushResult::kQueued);
+  ASSERT_TRUE(q.ack(2));
+  ASSERT_TRUE(q.ack(5));
+  ASSERT_TRUE(q.ack(6));
+  // In flight: 1, 3, 4; bits highest - s = 5, 3, 2.
+  EXPECT_EQ(q.highest_issued(), 6u);
+  EXPECT_EQ(q.spent_mask(), ~((std::uint64_t{1} << 5) | (std::uint64_t{1} << 3) | (std::uint64_t{1} << 2)));
+  // Handed to a gate as a grant would: exactly the ones in flight still execute.
+  CommandGate gate = make_gate();
+  gate.restore(kSession, q.highest_issued(), q.spent_mask());
+  for (std::uint32_t s = 1; s <= 6; ++s) {
+    const bool in_flight = s == 1 || s == 3 || s == 4;
+    EXPECT_EQ(deliver(gate, make_command(s)), in_flight ? CommandVerdict::kExecute : CommandVerdict::kDuplicate) << s;
+  }
+}
+
 TEST(RetryQueue, StopsAtTheLastSequenceOfTheSession) {
   const RetryConfig cfg;
   RetryQueue q;
@@ -538,6 +572,8 @@ TEST(RetryQueue, StopsAtTheLastSequenceOfTheSession) {
   ASSERT_EQ(q.push(nullptr, 0, &got), PushResult::kQueued);
   EXPECT_EQ(got, 0xffffffffu);
   EXPECT_EQ(q.push(nullptr, 0), PushResult::kSequencesExhausted);
+  EXPECT_EQ(q.highest_issued(), 0xffffffffu);
+  EXPECT_EQ(q.spent_mask(), ~std::uint64_t{3});
   EXPECT_TRUE(q.ack(0xfffffffeu));
   EXPECT_TRUE(q.ack(0xffffffffu));
   EXPECT_EQ(q.push(nullptr, 0), PushResult::kSequencesExhausted);

@@ -1,6 +1,7 @@
 // The vehicle's side of the radio, past its authentication: each record of the input becomes a
-// packet signed with the vehicle's key (a command, a trajectory chunk, a heartbeat; or unsigned
-// bytes), delivered to the radio vehicle of the flight core, which executes it, stores and flies
+// packet signed with the vehicle's key (a command, a trajectory chunk, a heartbeat, a session grant
+// to this boot or another; or unsigned bytes), delivered to the radio vehicle of the flight core,
+// which agrees on its session, executes it, stores and flies
 // plans, answers, and steps the core once. What a bridge (or a forger who has the key) can make the
 // vehicle do: never crash it, never make it fly a NaN.
 #include <cmath>
@@ -15,6 +16,7 @@ using namespace swarm::fw;
 namespace {
 
 constexpr std::uint16_t kId = 3;
+constexpr std::uint32_t kNonce = 0xF0221E57;
 
 struct Vehicle {
   CoreConfig config;
@@ -38,13 +40,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const Real start[kAxes] = {0, 0, 0};
   core.init(&v.config, &v.tables, start, FlightMode::kDisarmed);
   RadioVehicle radio;
-  radio.init(&v.config, &core, blocks, 64, key, kId, "fuzz", RadioSender{}, 0);
+  radio.init(&v.config, &core, blocks, 64, key, kId, kNonce, "fuzz", RadioSender{}, 0);
   ReferenceWindow idle;
   idle.fill_constant(start);
   std::uint32_t sequence = 0, step = 0;
   std::size_t i = 0;
   while (i + 2 <= size) {
-    const std::uint8_t kind = data[i] % 4;
+    const std::uint8_t kind = data[i] % 5;
     std::size_t n = data[i + 1];
     i += 2;
     if (n > size - i) n = size - i;
@@ -55,6 +57,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (kind == 3) {
       length = n < sizeof rf ? n : sizeof rf;
       for (std::size_t k = 0; k < length; ++k) rf[k] = body[k];
+    } else if (kind == 4) {
+      // A grant: mostly to this boot, its spent mask and highest sequence from the record.
+      SessionGrantPacket g;
+      std::uint64_t word = 0;
+      for (std::size_t k = 0; k < n && k < 8; ++k) word |= static_cast<std::uint64_t>(body[k]) << (8 * k);
+      g.link = {kId, 1000, n > 8 ? body[8] : 0u, {}};
+      g.body.nonce = (word & 0x30) != 0x30 ? kNonce : static_cast<std::uint32_t>(word | 1);
+      g.body.spent = word;
+      length = encode(g, rf, sizeof rf);
+      if (length == 0) continue;
+      const MacSpan span = mac_span(rf, length);
+      write_tag(rf, length, compute_tag(key, MacDomain::kSessionGrant, kId, 1000, g.link.sequence, span.data, span.length));
     } else {
       const RadioPacketType type = kind == 0   ? RadioPacketType::kCommand
                                    : kind == 1 ? RadioPacketType::kTrajectoryChunk

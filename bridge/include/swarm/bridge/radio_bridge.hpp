@@ -1,7 +1,8 @@
 // The relay between DDS and the radio vehicles (swarm-bridge --port DEV): what radio vehicles send
 // (telemetry, status, acks) is published on the same topics as DDS-native vehicles, with the link
 // marked xbee; commands and trajectories on DDS for them become authenticated radio packets,
-// resent with backoff until acknowledged (firmware/radio_reliability.hpp), each executed once.
+// resent with backoff until acknowledged (firmware/radio_reliability.hpp), each executed once. A
+// vehicle that restarted with no session is granted one, with the sequences already spent.
 // Link statistics are published per vehicle.
 //
 // This class does no serial I/O: the driver hands it what the coordinator module received and
@@ -84,6 +85,7 @@ class RadioBridge {
     std::uint64_t packets_in = 0, packets_bad = 0, bytes_up = 0, bytes_down = 0;
     std::uint64_t acks_forged = 0, delivery_failures = 0, commands_failed = 0;
     std::uint64_t heartbeats_sent = 0;
+    std::uint64_t sessions_granted = 0;  // a restarted vehicle told which sequences are spent
   };
   const VehicleCounters* counters(std::uint16_t id) const;
 
@@ -135,6 +137,8 @@ class RadioBridge {
     std::optional<fw::FlightMode> mode;   // the latest heard (telemetry or status)
     std::uint32_t heartbeat_counter = 0;  // the last heartbeat sent in this session
     Clock::time_point next_heartbeat{};
+    std::optional<std::uint32_t> grant_nonce;  // a session request heard, to be granted
+    Clock::time_point next_grant{};
   };
 
   void command(Vehicle& v, const msg::Command& c);
@@ -146,6 +150,9 @@ class RadioBridge {
   bool heartbeat_due(const Vehicle& v, Clock::time_point now) const;
   RadioOut heartbeat(std::uint16_t id, Vehicle& v, Clock::time_point now);
   Clock::duration heartbeat_interval() const;
+  // The session grant a vehicle asked for (radio_packets.hpp, "Session agreement").
+  RadioOut session_grant(std::uint16_t id, Vehicle& v, std::uint32_t nonce, Clock::time_point now);
+  void on_status(Vehicle& v, const fw::StatusPacket& p, Clock::time_point now);
   void trajectory(Vehicle& v, const msg::Trajectory& t);
   const Plan& hold_plan(Vehicle& v, std::uint16_t handle, Plan plan);
   void touch_plan(Vehicle& v, std::uint16_t handle);

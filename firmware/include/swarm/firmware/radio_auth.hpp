@@ -37,7 +37,7 @@ struct MacTag {
 // What a tag vouches for. Part of the MAC input so that a tag made for one kind of frame can never
 // be presented as another: an ack tag covers (vehicle, session, sequence) with an empty payload,
 // which would otherwise be a valid tag for an empty command with the same numbers.
-enum class MacDomain : std::uint8_t { kCommand = 1, kAck = 2, kHeartbeat = 3 };
+enum class MacDomain : std::uint8_t { kCommand = 1, kAck = 2, kHeartbeat = 3, kSessionGrant = 4 };
 
 // Incremental SipHash-2-4, so a tag can be computed over the header fields and the payload in place
 // without first copying them into one buffer. Message bytes are consumed in order; update() may be

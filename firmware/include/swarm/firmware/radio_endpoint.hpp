@@ -8,6 +8,13 @@
 // (AnswerCache) without reaching the vehicle; a packet that is authentic but cannot be read gets a
 // refusing answer, so the bridge does not resend it until it gives up. Answers go out
 // authenticated (MacDomain::kAck) and are kept for resends.
+//
+// A vehicle that starts with no session restored executes nothing until the bridge grants it one
+// (radio_packets.hpp, "Session agreement"): it asks with the nonce it drew at boot, and only an
+// authentic grant of that nonce sets its replay window, with the sequences the bridge has spent
+// marked executed. Until then an authentic command is refused unanswered (the bridge resends it,
+// and it executes once the grant is in), and a recorded command played to a restarted vehicle
+// does nothing, before the grant or after it. A recorded grant carries an earlier boot's nonce.
 #pragma once
 
 #include <cstddef>
@@ -29,6 +36,7 @@ enum class RadioEventKind : std::uint8_t {
   kCommand,  // execute `command`, then answer(ref, ...)
   kChunk,    // store or start the trajectory chunk `chunk`, then answer(ref, ...)
   kHeartbeat,  // the ground station is alive (authentic, of the current session, newer): no answer
+  kSessionAgreed,  // the bridge granted this boot a session: commands execute from now on
 };
 
 // Why a packet reached nothing: what a vehicle logs or counts.
@@ -39,6 +47,7 @@ enum class RadioRefusal : std::uint8_t {
   kReplayed,    // too old, or of an earlier session: no answer
   kDuplicate,   // already executed: answered again from the kept answer (or not yet answered)
   kMalformed,   // authentic, but its body cannot be read, or of a kind this vehicle does not know
+  kNoSession,   // authentic, but no session is agreed yet: no answer, the vehicle asks for one
 };
 
 struct RadioEvent {
@@ -60,6 +69,8 @@ struct RadioEndpointCounters {
   std::uint32_t duplicates = 0;
   std::uint32_t malformed = 0;
   std::uint32_t heartbeats = 0;
+  std::uint32_t no_session = 0;
+  std::uint32_t sessions_agreed = 0;
 };
 
 // Called when a packet passes the gate to be executed, before the event is returned, with the gate's
@@ -72,10 +83,19 @@ struct GateHook {
 
 class RadioEndpoint {
  public:
-  void init(const MacKey& key, std::uint16_t vehicle_id, std::uint32_t session_floor = 0);
-  // What a previous run persisted through the hook (radio_reliability.hpp).
-  void restore(std::uint32_t session, std::uint32_t highest) { gate_.restore(session, highest); }
+  // boot_nonce: drawn at boot from whatever entropy the vehicle has, so that no two boots share
+  // one (0 is taken as 1). The endpoint awaits a session grant until restore() or a grant.
+  void init(const MacKey& key, std::uint16_t vehicle_id, std::uint32_t boot_nonce);
+  // What a previous run persisted through the hook (radio_reliability.hpp): no grant needed.
+  void restore(std::uint32_t session, std::uint32_t highest) {
+    gate_.restore(session, highest);
+    awaiting_session_ = false;
+  }
   void set_hook(const GateHook& hook) { hook_ = hook; }
+  bool awaiting_session() const { return awaiting_session_; }
+  // The session request to send while awaiting_session() (its bytes valid until the next call),
+  // 0 otherwise.
+  std::size_t session_request(const std::uint8_t** bytes);
 
   // One packet's RF data.
   RadioEvent receive(const std::uint8_t* rf, std::size_t length);
@@ -91,6 +111,7 @@ class RadioEndpoint {
   RadioEvent refuse(RadioEvent e, RadioRefusal why, std::uint32_t& counter);
   RadioEvent answered(RadioEvent e, AckReason reason);
   RadioEvent heartbeat(RadioEvent e, const ReliableFrame& frame);
+  RadioEvent session_grant(RadioEvent e, const ReliableFrame& frame);
 
   MacKey key_;
   std::uint16_t vehicle_id_ = 0;
@@ -101,6 +122,8 @@ class RadioEndpoint {
   GateHook hook_;
   std::uint32_t heartbeat_counter_ = 0;  // the newest heartbeat of the current session
   std::uint32_t heartbeat_session_ = 0;
+  std::uint32_t boot_nonce_ = 1;
+  bool awaiting_session_ = true;
 };
 
 }  // namespace swarm::fw

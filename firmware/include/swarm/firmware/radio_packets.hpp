@@ -68,7 +68,8 @@
 
 namespace swarm::fw {
 
-// Bumped on any change of the layout below; a receiver refuses every other version.
+// Bumped on any change of the layout below; a receiver refuses every other version. (Types 7 and 8
+// were added to version 2: no layout changed, and a receiver refuses a type it does not know.)
 inline constexpr std::uint8_t kRadioProtocolVersion = 2;
 
 // 0 is never a type, so an all-zero buffer is refused.
@@ -79,6 +80,8 @@ enum class RadioPacketType : std::uint8_t {
   kCommandAck = 4,       // vehicle -> bridge, answers a command or a chunk, MacDomain::kAck
   kTrajectoryChunk = 5,  // bridge -> vehicle, reliable, MacDomain::kCommand
   kHeartbeat = 6,        // bridge -> vehicle: the ground station is alive, MacDomain::kHeartbeat
+  kSessionRequest = 7,   // vehicle -> bridge, unreliable: a vehicle that holds no session asks
+  kSessionGrant = 8,     // bridge -> vehicle: the session and its spent sequences, MacDomain::kSessionGrant
 };
 
 enum class PacketError : std::uint8_t {
@@ -328,6 +331,41 @@ PacketError decode_reliable(const std::uint8_t* bytes, std::size_t length, Relia
 // hears a ground station's heartbeat on DDS, a few times within the vehicle's failsafe.link_hold_s.
 inline constexpr std::size_t kHeartbeatBytes = kReliableOverheadBytes;
 
+// ---- Session agreement -------------------------------------------------------------------------
+//
+// A vehicle that remembers no session (it restarted with nothing persisted) executes nothing until
+// the bridge has told it which sequences of the bridge's session are spent, so that recorded
+// commands played to it after a restart do nothing (radio_endpoint.hpp):
+//   request  vehicle -> bridge, 8 bytes: header (type 7), [4..7] nonce (u32, not 0), drawn at boot.
+//            Not authenticated: it only asks; what answers it is authenticated.
+//   grant    bridge -> vehicle, 32 bytes: the reliable framing with session = the bridge's, sequence
+//            = the highest sequence it has issued to this vehicle in that session (0: none yet),
+//            body [12..15] the request's nonce (u32), [16..23] spent (u64: bit i set = sequence
+//            - i is not to be executed; the bridge clears the bits of the commands it still
+//            resends, so they execute when they arrive), tag compute_tag(key,
+//            MacDomain::kSessionGrant, id, session, sequence, mac_span). Not acknowledged: the
+//            vehicle asks again until it has one. The nonce makes a grant good for one boot only,
+//            so a recorded grant is refused by a vehicle that has restarted since.
+inline constexpr std::size_t kSessionRequestBytes = kRadioHeaderBytes + 4;
+inline constexpr std::size_t kSessionGrantBodyBytes = 4 + 8;
+inline constexpr std::size_t kSessionGrantBytes = kReliableOverheadBytes + kSessionGrantBodyBytes;
+
+struct SessionRequestPacket {
+  std::uint16_t vehicle_id = 0;
+  std::uint32_t nonce = 0;
+};
+
+struct SessionGrantBody {
+  std::uint32_t nonce = 0;
+  std::uint64_t spent = 0;
+};
+
+struct SessionGrantPacket {
+  ReliableFields link;
+  SessionGrantBody body;
+  MacInput mac;  // filled by decode; encode ignores it
+};
+
 // ---- Command (bridge -> vehicle) ---------------------------------------------------------------
 //
 // 23 bytes: reliable prefix, body [12] kind (u8), [13..14] altitude u16 kAltitudeQ, tag.
@@ -491,6 +529,7 @@ static_assert(kMaxChunkBodyBytes <= kMaxReliableBodyBytes, "a chunk fits the Ret
 static_assert(kAckBodyFixedBytes + kMaxAckTextChars <= kMaxReliableBodyBytes,
               "an ack body is no longer than a command body");
 static_assert(kMaxTrajectoryChunks <= 65535, "chunk index and count are u16");
+static_assert(kSessionGrantBytes <= static_cast<std::size_t>(kMaxRfPayloadBytes), "grant fits");
 
 // ---- Encode / decode ---------------------------------------------------------------------------
 //
@@ -519,6 +558,18 @@ PacketError decode(const std::uint8_t* bytes, std::size_t length, CommandAckPack
 std::size_t encode(const TrajectoryChunkPacket& p, std::uint8_t* out, std::size_t capacity,
                    EncodeReport* report = nullptr);
 PacketError decode(const std::uint8_t* bytes, std::size_t length, TrajectoryChunkPacket& out);
+
+// Nonce 0 and id 0 are refused both ways (radio_session_packets.cpp).
+// (Nothing in them is quantised: a report comes back all zero.)
+std::size_t encode(const SessionRequestPacket& p, std::uint8_t* out, std::size_t capacity,
+                   EncodeReport* report = nullptr);
+PacketError decode(const std::uint8_t* bytes, std::size_t length, SessionRequestPacket& out);
+std::size_t encode_body(const SessionGrantBody& b, std::uint8_t* out, std::size_t capacity,
+                        EncodeReport* report = nullptr);
+PacketError decode_body(const std::uint8_t* bytes, std::size_t length, SessionGrantBody& out);
+std::size_t encode(const SessionGrantPacket& p, std::uint8_t* out, std::size_t capacity,
+                   EncodeReport* report = nullptr);
+PacketError decode(const std::uint8_t* bytes, std::size_t length, SessionGrantPacket& out);
 
 // Bodies alone: what the bridge pushes into its RetryQueue, and what the vehicle interprets once
 // decode_reliable() and the MAC have accepted the frame. Same rules as the packets.

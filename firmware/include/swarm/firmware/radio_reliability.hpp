@@ -33,8 +33,9 @@
 // restore() after init() closes that: older sessions are refused, and in the persisted session
 // every sequence up to the highest counts as executed (a resend is answered "answer lost", never
 // executed again), so recorded traffic played to a restarted vehicle does nothing. The simulated
-// radio vehicle keeps them in a file (swarm-agent run --radio-state); the MCU image does not yet
-// (a flash sector erase stalls the control loop for about a second).
+// radio vehicle can keep them in a file (swarm-agent run --radio-state). Without them a vehicle
+// agrees on a session with the bridge before it executes anything (radio_endpoint.hpp): the MCU
+// image, whose flash sector erase would stall the control loop for about a second, always does.
 //
 // Time is uint32 milliseconds from any monotonic clock, compared modulo 2^32, so it may wrap
 // (every 49.7 days) as long as no single timeout approaches 2^31 ms.
@@ -113,8 +114,9 @@ class CommandGate {
   MacTag ack_tag(std::uint32_t session, std::uint32_t sequence) const;
 
   // What a vehicle persisted before it restarted: the session, and the highest sequence executed in
-  // it. Every sequence of the window up to it counts as executed.
-  void restore(std::uint32_t session, std::uint32_t highest);
+  // it. Every sequence of the window up to it counts as executed, or those whose bit is set in
+  // `spent` (bit i: highest - i), as a session grant says (radio_packets.hpp).
+  void restore(std::uint32_t session, std::uint32_t highest, std::uint64_t spent = ~std::uint64_t{0});
 
   bool has_session() const { return has_session_; }
   std::uint32_t highest() const { return highest_; }
@@ -255,6 +257,12 @@ class RetryQueue {
   int size() const { return size_; }
   bool empty() const { return size_ == 0; }
   std::uint32_t next_sequence() const { return next_sequence_; }
+  // The last sequence pushed (0: none yet).
+  std::uint32_t highest_issued() const { return exhausted_ ? UINT32_MAX : next_sequence_ - 1; }
+  // For a session grant: bit i set unless sequence highest_issued() - i is in flight (so it is
+  // acked, given up, or was never issued), so that a restarted vehicle executes only what is still
+  // resent.
+  std::uint64_t spent_mask() const;
   const RetryCounters& counters() const { return counters_; }
 
  private:

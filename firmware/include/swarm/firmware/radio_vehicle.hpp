@@ -1,6 +1,7 @@
 // A vehicle whose only link is an XBee radio, in the core (no heap): what the MCU image runs, and
 // what swarm-agent run --link xbee runs around a simulated airframe. It takes the RF data of every
-// packet the radio received (radio_endpoint.hpp decides what may act), executes commands on the
+// packet the radio received (radio_endpoint.hpp decides what may act, and asks the bridge for a
+// session after a restart), executes commands on the
 // flight core (vehicle_report.hpp), assembles plans chunk by chunk into its store, loads, schedules
 // and follows them (plan_follower.hpp), answers each packet once, and after each control step sends
 // telemetry and status within the link budget (link_budget.hpp). What it sends goes to `send` as
@@ -30,14 +31,21 @@ struct RadioVehicleCounters {
   std::uint32_t telemetry_sent = 0;
   std::uint32_t status_sent = 0;
   std::uint32_t bytes_sent = 0;  // RF data handed to `send`
+  std::uint32_t session_requests_sent = 0;
 };
+
+// While it awaits a session grant (radio_endpoint.hpp) the vehicle asks this often, and at once
+// (but not more often than the second figure) when an authentic command finds it without one.
+inline constexpr std::uint32_t kSessionRequestIntervalMs = 250;
+inline constexpr std::uint32_t kSessionRequestMinGapMs = 50;
 
 class RadioVehicle {
  public:
   // config, core and the blocks must outlive this; vehicle_type is copied (cut to 32 characters).
+  // boot_nonce: RadioEndpoint::init's.
   void init(const CoreConfig* config, FlightCore* core, PlanBlock* blocks, std::uint16_t block_count,
-            const MacKey& key, std::uint16_t vehicle_id, const char* vehicle_type, RadioSender sender,
-            std::uint32_t now_ms);
+            const MacKey& key, std::uint16_t vehicle_id, std::uint32_t boot_nonce, const char* vehicle_type,
+            RadioSender sender, std::uint32_t now_ms);
 
   // One packet's RF data, arrived before the control step `step`.
   void receive(const std::uint8_t* rf, std::size_t length, std::uint32_t step, std::uint32_t now_ms);
@@ -62,6 +70,7 @@ class RadioVehicle {
   AckBody take_plan(int slot, std::uint32_t start_step, std::uint32_t step);
   void answer(const RadioRef& ref, const AckBody& body, std::uint32_t now_ms);
   void transmit(const std::uint8_t* rf, std::size_t length);
+  void ask_for_session(std::uint32_t now_ms);
   void count(const AckBody& body);
 
   const CoreConfig* config_ = nullptr;
@@ -97,6 +106,9 @@ class RadioVehicle {
   };
   News last_news_;
   bool status_sent_ = false;
+  bool session_asked_ = false;     // a request went out this boot
+  bool session_wanted_ = false;    // a command found no session since the last request
+  std::uint32_t session_asked_ms_ = 0;
 };
 
 }  // namespace swarm::fw
