@@ -114,9 +114,11 @@ RadioEvent RadioEndpoint::session_grant(RadioEvent e, const ReliableFrame& frame
   if (decode_body(frame.body, frame.body_length, body) != PacketError::kOk) {
     return refuse(e, RadioRefusal::kMalformed, counters_.malformed);
   }
-  // Another boot's grant (recorded), or one more for this boot after the first: it cannot move the
-  // window back.
-  if (!awaiting_session_ || body.nonce != boot_nonce_) return refuse(e, RadioRefusal::kReplayed, counters_.replayed);
+  // Another boot's grant is a recording. One more for this boot after the first answers a request
+  // the first had not reached yet (or is played back): either way it cannot move the window back,
+  // and it is no sign of the ground station.
+  if (body.nonce != boot_nonce_) return refuse(e, RadioRefusal::kReplayed, counters_.replayed);
+  if (!awaiting_session_) return refuse(e, RadioRefusal::kAlreadyAgreed, counters_.grants_repeated);
   gate_.restore(frame.link.session, frame.link.sequence, body.spent);
   awaiting_session_ = false;
   ++counters_.sessions_agreed;

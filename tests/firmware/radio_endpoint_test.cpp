@@ -243,8 +243,9 @@ TEST(RadioEndpoint, WithoutASessionNothingExecutesUntilTheBridgeGrantsOneToThisB
   const auto next = command(RadioCommandKind::kTakeoff, 6);
   EXPECT_EQ(ep.receive(next.data(), next.size()).kind, RadioEventKind::kCommand);
   // The grant again (played back, or a second answer to a repeated request) moves nothing back.
-  EXPECT_EQ(ep.receive(g.data(), g.size()).refusal, RadioRefusal::kReplayed);
+  EXPECT_EQ(ep.receive(g.data(), g.size()).refusal, RadioRefusal::kAlreadyAgreed);
   EXPECT_EQ(ep.receive(resent.data(), resent.size()).refusal, RadioRefusal::kDuplicate);
+  EXPECT_EQ(ep.receive(other_boot.data(), other_boot.size()).refusal, RadioRefusal::kReplayed);
   EXPECT_EQ(ep.counters().no_session, 1u);
   EXPECT_EQ(ep.counters().sessions_agreed, 1u);
 }

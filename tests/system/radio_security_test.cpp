@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <filesystem>
@@ -34,47 +35,7 @@ std::string read(const fs::path& p) {
   return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
 }
 
-class Ground {
- public:
-  Ground(const std::string& device, const idl::RadioEntry& radio) : radio_(device), entry_(radio) {
-    std::memcpy(key_.bytes, radio.key.data(), sizeof key_.bytes);
-  }
-
-  // A command packet as the bridge would send it; `key` signs it (the vehicle's, or a forger's).
-  std::vector<std::uint8_t> command(std::uint32_t session, std::uint32_t sequence, fw::RadioCommandKind kind,
-                                    const fw::MacKey& key) {
-    fw::CommandBody body;
-    body.kind = kind;
-    std::uint8_t b[fw::kMaxReliableBodyBytes];
-    const std::size_t bn = fw::encode_body(body, b, sizeof b);
-    return swarm::test::signed_packet(fw::RadioPacketType::kCommand, {entry_.vehicle_id, session, sequence, {}}, b, bn,
-                                      key, fw::MacDomain::kCommand);
-  }
-
-  void send(const std::vector<std::uint8_t>& rf) { radio_.send(entry_.address, rf); }
-
-  // The vehicle's next ack for (session, sequence) within timeout_ms, its tag checked.
-  std::optional<fw::CommandAckPacket> ack(std::uint32_t session, std::uint32_t sequence, int timeout_ms = 3000) {
-    fw::CommandAckPacket p;
-    const auto rx = radio_.receive(timeout_ms, [&](const fw::XbeeReceivePacket& r) {
-      // Telemetry and status are not acks.
-      return fw::decode(r.rf_data, r.rf_length, p) == fw::PacketError::kOk && p.link.session == session &&
-             p.link.sequence == sequence;
-    });
-    if (!rx) return std::nullopt;
-    EXPECT_TRUE(fw::verify_tag(key_, fw::MacDomain::kAck, entry_.vehicle_id, session, sequence, p.mac.bytes,
-                               p.mac.length, p.link.tag))
-        << "an ack whose tag does not verify";
-    return p;
-  }
-
-  const fw::MacKey& key() const { return key_; }
-
- private:
-  swarm::test::RadioEndpoint radio_;
-  idl::RadioEntry entry_;
-  fw::MacKey key_;
-};
+using Ground = swarm::test::RadioGround;
 
 TEST(RadioSecurity, ForgedAndReplayedCommandsAreRefusedAndAResendIsNotExecutedAgain) {
   const fs::path dir = fs::temp_directory_path() / ("radio_security_test_" + std::to_string(::getpid()));
@@ -92,8 +53,9 @@ TEST(RadioSecurity, ForgedAndReplayedCommandsAreRefusedAndAResendIsNotExecutedAg
   const idl::RadiosConfig radios = idl::load_radios(std::string(SWARM_SOURCE_DIR) + "/configs/radios.yaml");
   {
     Ground ground((dir / "radio" / "coordinator").string(), *radios.find(1));
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the agent opens its radio
     const std::uint32_t session = 1000;
+    // A vehicle with no session asks for one first.
+    ASSERT_TRUE(ground.agree_session(session, 0, 5000)) << read(dir / "agent.log");
 
     // Authentic: executed and answered.
     const auto arm = ground.command(session, 1, fw::RadioCommandKind::kArm, ground.key());
@@ -135,9 +97,11 @@ TEST(RadioSecurity, ForgedAndReplayedCommandsAreRefusedAndAResendIsNotExecutedAg
   fs::remove_all(dir);
 }
 
-// Recorded radio bytes played to a vehicle that restarted: with its radio state kept
-// (--radio-state) the commands it executed before are answered "answer lost" and do nothing; the
-// bridge's next command executes. Without it (the control case) the replay executes again.
+// Recorded radio bytes played to a vehicle that restarted. With its radio state kept
+// (--radio-state) the commands it executed before are answered "answer lost" and do nothing, and the
+// bridge's next command executes. Without it the vehicle asks for a session and executes nothing
+// until the bridge grants one to this boot: the recording is refused unanswered, the grant recorded
+// from its earlier boot too, and once granted the recording is spent ("answer lost").
 TEST(RadioSecurity, ARestartedVehicleRefusesRecordedCommandsItExecutedBefore) {
   const fs::path dir = fs::temp_directory_path() / ("radio_restart_test_" + std::to_string(::getpid()));
   fs::remove_all(dir);
@@ -157,13 +121,16 @@ TEST(RadioSecurity, ARestartedVehicleRefusesRecordedCommandsItExecutedBefore) {
     return swarm::test::spawn_logged(args, dir / "agent.log");
   };
   for (const bool keep_state : {true, false}) {
+    SCOPED_TRACE(keep_state ? "radio state kept" : "session agreed");
     fs::remove(dir / "radio-state");
     Ground ground((dir / "radio" / "coordinator").string(), *radios.find(1));
     const std::uint32_t session = keep_state ? 2000 : 3000;
     const auto arm = ground.command(session, 1, fw::RadioCommandKind::kArm, ground.key());
     const auto disarm = ground.command(session, 2, fw::RadioCommandKind::kDisarm, ground.key());
     pid_t agent = vehicle(keep_state);
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    const auto first_nonce = ground.agree_session(session, 0, 5000);  // nothing kept yet: it asks either way
+    ASSERT_TRUE(first_nonce) << read(dir / "agent.log");
+    const auto first_grant = ground.grant(*first_nonce, session, 0);
     ground.send(arm);
     auto a = ground.ack(session, 1);
     ASSERT_TRUE(a) << read(dir / "agent.log");
@@ -175,23 +142,33 @@ TEST(RadioSecurity, ARestartedVehicleRefusesRecordedCommandsItExecutedBefore) {
     swarm::test::stop_process(agent);
 
     agent = vehicle(keep_state);
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    if (keep_state) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    } else {
+      const auto nonce = ground.session_request(5000);
+      ASSERT_TRUE(nonce) << read(dir / "agent.log");
+      EXPECT_NE(*nonce, *first_nonce) << "a boot's nonce must be its own";
+      ground.send(first_grant);  // the recording of the earlier boot's grant
+      ground.send(arm);          // and of its first command
+      EXPECT_FALSE(ground.ack(session, 1, 1000)) << "a command executed before the session was agreed";
+      const auto granted = ground.agree_session(session, 2, 5000);  // what the bridge answers: up to 2 spent
+      ASSERT_TRUE(granted) << read(dir / "agent.log");
+      EXPECT_NE(*granted, *first_nonce);
+    }
     ground.send(arm);  // the recording of the first command, played back
     a = ground.ack(session, 1);
     ASSERT_TRUE(a) << read(dir / "agent.log");
-    if (keep_state) {
-      EXPECT_FALSE(a->body.accepted);
-      EXPECT_EQ(a->body.reason, fw::AckReason::kAnswerLost);
-      // Still disarmed: the bridge's next command finds it so, and executes.
-      ground.send(ground.command(session, 3, fw::RadioCommandKind::kDisarm, ground.key()));
-      a = ground.ack(session, 3);
-      ASSERT_TRUE(a);
-      EXPECT_TRUE(a->body.accepted);
-      EXPECT_EQ(a->body.mode_after, fw::FlightMode::kDisarmed);
-    } else {
-      EXPECT_TRUE(a->body.accepted) << "the replay executed again: what the radio state prevents";
-      EXPECT_EQ(a->body.mode_after, fw::FlightMode::kArmed);
-    }
+    EXPECT_FALSE(a->body.accepted);
+    EXPECT_EQ(a->body.reason, fw::AckReason::kAnswerLost);
+    // Still disarmed, as it says on the radio; the bridge's next command executes.
+    const std::vector<fw::FlightMode> modes = ground.modes(3000);  // the budget lets telemetry out slowly
+    EXPECT_FALSE(modes.empty());
+    EXPECT_EQ(std::count(modes.begin(), modes.end(), fw::FlightMode::kDisarmed), static_cast<long>(modes.size()));
+    ground.send(ground.command(session, 3, fw::RadioCommandKind::kArm, ground.key()));
+    a = ground.ack(session, 3);
+    ASSERT_TRUE(a);
+    EXPECT_TRUE(a->body.accepted);
+    EXPECT_EQ(a->body.mode_after, fw::FlightMode::kArmed);
     swarm::test::stop_process(agent);
   }
   swarm::test::stop_process(sim);

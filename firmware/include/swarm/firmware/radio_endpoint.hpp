@@ -48,6 +48,7 @@ enum class RadioRefusal : std::uint8_t {
   kDuplicate,   // already executed: answered again from the kept answer (or not yet answered)
   kMalformed,   // authentic, but its body cannot be read, or of a kind this vehicle does not know
   kNoSession,   // authentic, but no session is agreed yet: no answer, the vehicle asks for one
+  kAlreadyAgreed,  // a grant to this boot after the first (a second request answered): nothing to do
 };
 
 struct RadioEvent {
@@ -71,6 +72,7 @@ struct RadioEndpointCounters {
   std::uint32_t heartbeats = 0;
   std::uint32_t no_session = 0;
   std::uint32_t sessions_agreed = 0;
+  std::uint32_t grants_repeated = 0;
 };
 
 // Called when a packet passes the gate to be executed, before the event is returned, with the gate's
