@@ -91,10 +91,12 @@ RadioEvent RadioEndpoint::heartbeat(RadioEvent e, const ReliableFrame& frame) {
     return refuse(e, RadioRefusal::kForged, counters_.forged);
   }
   if (frame.body_length != 0) return refuse(e, RadioRefusal::kMalformed, counters_.malformed);
-  // Not before a command has established a session, nor below it; a higher one is a restarted
-  // bridge (only the bridge has the key), whose heartbeats count before its first command does.
+  // Not before a session is agreed (a bridge that takes a restarted vehicle to be flying: it asks at
+  // once), nor below it; a higher one is a restarted bridge (only the bridge has the key), whose
+  // heartbeats count before its first command does.
+  if (!gate_.has_session()) return refuse(e, RadioRefusal::kNoSession, counters_.no_session);
   const std::uint32_t session = frame.link.session;
-  const bool fresh = gate_.has_session() && session >= gate_.session() &&
+  const bool fresh = session >= gate_.session() &&
                      (session > heartbeat_session_ ||
                       (session == heartbeat_session_ && frame.link.sequence > heartbeat_counter_));
   if (!fresh) return refuse(e, RadioRefusal::kReplayed, counters_.replayed);

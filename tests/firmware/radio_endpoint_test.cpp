@@ -167,8 +167,8 @@ TEST(RadioEndpoint, AHeartbeatCountsFromTheAgreedSessionOnAndOnlyWhenNewer) {
   RadioEndpoint ep;
   ep.init(key(1), kVehicle, kNonce);
   auto hb = heartbeat(1);
-  // No session yet: nothing to judge a heartbeat by.
-  EXPECT_EQ(ep.receive(hb.data(), hb.size()).kind, RadioEventKind::kNone);
+  // No session yet: nothing to judge a heartbeat by (the vehicle asks for one).
+  EXPECT_EQ(ep.receive(hb.data(), hb.size()).refusal, RadioRefusal::kNoSession);
   const auto g = grant(kNonce);
   ASSERT_EQ(ep.receive(g.data(), g.size()).kind, RadioEventKind::kSessionAgreed);
   RadioEvent e = ep.receive(hb.data(), hb.size());

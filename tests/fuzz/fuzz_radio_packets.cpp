@@ -26,12 +26,20 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   peek_header(data, size, h);
   round_trip<TelemetryPacket>(data, size);
   round_trip<StatusPacket>(data, size);
+  round_trip<SessionRequestPacket>(data, size);
   CommandPacket c;
   CommandAckPacket a;
   TrajectoryChunkPacket k;
   decode(data, size, c);
   decode(data, size, a);
   decode(data, size, k);
+  SessionGrantPacket g;
+  if (decode(data, size, g) == PacketError::kOk) {
+    // The grant carries no quantised value: it re-encodes exactly, tag included.
+    std::uint8_t out[kMaxRfPayloadBytes];
+    const std::size_t n = encode(g, out, sizeof out);
+    if (n != size || std::memcmp(out, data, n) != 0) __builtin_trap();
+  }
   ReliableFrame f;
   if (decode_reliable(data, size, f) == PacketError::kOk) {
     CommandBody cb;
@@ -40,6 +48,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     decode_body(f.body, f.body_length, cb);
     decode_body(f.body, f.body_length, ab);
     decode_body(f.body, f.body_length, tb);
+    SessionGrantBody gb;
+    decode_body(f.body, f.body_length, gb);
   }
   return 0;
 }

@@ -87,9 +87,12 @@ class RadioPlan : public ::testing::Test {
       ASSERT_EQ(out.size(), 1u);
       ASSERT_EQ(out[0].result, gs::CommandOutcome::Result::kAccepted) << out[0].reason;
     }
+    // By the status, which goes out on news: the telemetry in the view may still be a restarted
+    // vehicle's last before the restart (the budget lets telemetry out slowly).
     ASSERT_TRUE(until(view, 30, [&] {
       const auto it = view.vehicles().find(1);
-      return it != view.vehicles().end() && it->second.telemetry && it->second.telemetry->mode() == msg::MODE_HOLD;
+      return it != view.vehicles().end() && it->second.status && it->second.status->mode() == msg::MODE_HOLD &&
+             it->second.telemetry;
     }));
   }
 
