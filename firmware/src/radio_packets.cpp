@@ -504,6 +504,17 @@ PacketError decode(const std::uint8_t* bytes, std::size_t length, CommandPacket&
   return decode_reliable_typed(bytes, length, RadioPacketType::kCommand, out);
 }
 
+// ---- Session grant (its body: radio_session_packets.cpp) ----------------------------------------
+
+std::size_t encode(const SessionGrantPacket& p, std::uint8_t* out, std::size_t capacity,
+                   EncodeReport* report) {
+  return encode_reliable_typed(p, RadioPacketType::kSessionGrant, out, capacity, report);
+}
+
+PacketError decode(const std::uint8_t* bytes, std::size_t length, SessionGrantPacket& out) {
+  return decode_reliable_typed(bytes, length, RadioPacketType::kSessionGrant, out);
+}
+
 // ---- Command ack -------------------------------------------------------------------------------
 
 std::size_t encode_body(const AckBody& b, std::uint8_t* out, std::size_t capacity,

@@ -1,4 +1,5 @@
-// The session agreement's two packets (radio_packets.hpp, "Session agreement").
+// The session agreement's request and the grant's body (radio_packets.hpp, "Session agreement");
+// the grant's reliable framing is radio_packets.cpp's, as for every reliable packet.
 #include "swarm/firmware/bytes.hpp"
 #include "swarm/firmware/radio_packets.hpp"
 
@@ -54,28 +55,6 @@ PacketError decode_body(const std::uint8_t* bytes, std::size_t length, SessionGr
   b.spent = le::u64(bytes + 4);
   if (b.nonce == 0) return PacketError::kOutOfRange;
   out = b;
-  return PacketError::kOk;
-}
-
-std::size_t encode(const SessionGrantPacket& p, std::uint8_t* out, std::size_t capacity, EncodeReport* report) {
-  std::uint8_t body[kSessionGrantBodyBytes];
-  if (encode_body(p.body, body, sizeof body, report) == 0) return 0;
-  return encode_reliable(RadioPacketType::kSessionGrant, p.link, body, sizeof body, out, capacity);
-}
-
-PacketError decode(const std::uint8_t* bytes, std::size_t length, SessionGrantPacket& out) {
-  const PacketError e = check_type(bytes, length, RadioPacketType::kSessionGrant);
-  if (e != PacketError::kOk) return e;
-  ReliableFrame frame;
-  const PacketError framing = decode_reliable(bytes, length, frame);
-  if (framing != PacketError::kOk) return framing;
-  SessionGrantBody body;
-  const PacketError inner = decode_body(frame.body, frame.body_length, body);
-  if (inner != PacketError::kOk) return inner;
-  out.link = frame.link;
-  out.body = body;
-  for (std::size_t i = 0; i < frame.mac.length; ++i) out.mac.bytes[i] = frame.mac.data[i];
-  out.mac.length = frame.mac.length;
   return PacketError::kOk;
 }
 

@@ -23,11 +23,6 @@ namespace {
 namespace fs = std::filesystem;
 using namespace swarm;
 
-std::string read(const fs::path& p) {
-  std::ifstream f(p);
-  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
-
 TEST(McuSession, ARestartedImageRefusesRecordedRadioBytesUntilAndAfterItAgreesASession) {
   const fs::path image = fs::path(SWARM_MCU_BUILD_DIR) / "bin" / "swarm-fw.elf";
   ASSERT_TRUE(fs::exists(image)) << image << " not built";
@@ -42,7 +37,7 @@ TEST(McuSession, ARestartedImageRefusesRecordedRadioBytesUntilAndAfterItAgreesAS
   for (int i = 0; i < 250 && !fs::exists(dir / "radio" / "coordinator"); ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  ASSERT_TRUE(fs::exists(dir / "radio" / "vehicle-1")) << read(dir / "radio-sim.log");
+  ASSERT_TRUE(fs::exists(dir / "radio" / "vehicle-1")) << swarm::test::read_file(dir / "radio-sim.log");
   const auto boot = [&] {
     return test::spawn_logged(
         {"/usr/bin/qemu-system-arm", "-M", "netduinoplus2", "-nographic", "-monitor", "none", "-serial", "null",
@@ -60,7 +55,7 @@ TEST(McuSession, ARestartedImageRefusesRecordedRadioBytesUntilAndAfterItAgreesAS
   // First boot: a session agreed, then arm and disarm executed.
   pid_t qemu = boot();
   const auto first = ground.agree_session(kSession, 0, 10000);
-  ASSERT_TRUE(first) << "no session agreed with the first boot\n" << read(dir / "qemu.log");
+  ASSERT_TRUE(first) << "no session agreed with the first boot\n" << swarm::test::read_file(dir / "qemu.log");
   const auto first_grant = ground.grant(*first, kSession, 0);
   ground.send(arm);
   auto a = ground.ack(kSession, 1);
@@ -76,7 +71,7 @@ TEST(McuSession, ARestartedImageRefusesRecordedRadioBytesUntilAndAfterItAgreesAS
   // Restarted: a nonce of its own; the recordings played before the grant do nothing.
   qemu = boot();
   const auto second = ground.session_request(10000);
-  ASSERT_TRUE(second) << read(dir / "qemu.log");
+  ASSERT_TRUE(second) << swarm::test::read_file(dir / "qemu.log");
   EXPECT_NE(*second, *first) << "two boots drew the same nonce: the earlier grant would be taken";
   ground.send(first_grant);
   ground.send(arm);

@@ -28,16 +28,11 @@ fs::path temp_dir() {
   return d;
 }
 
-std::string read(const fs::path& p) {
-  std::ifstream f(p);
-  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
-
 void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
 
 // The shipped vehicle with its simulated airframe's scales replaced.
 std::string vehicle_with(double att_tau, double att_gain, double thr_tau, double thr_gain) {
-  std::string v = read(kConfigs + "/vehicles/tricopter-2015.yaml");
+  std::string v = swarm::test::read_file(kConfigs + "/vehicles/tricopter-2015.yaml");
   const auto set = [&](const std::string& key, double value) {
     const std::string prefix = "\n  " + key + ": ";
     const auto at = v.find(prefix);
@@ -54,7 +49,7 @@ std::string vehicle_with(double att_tau, double att_gain, double thr_tau, double
 
 // The identification flight with another vehicle and duration.
 std::string excite_with(const fs::path& vehicle, double duration_s) {
-  std::string e = read(kConfigs + "/identification/excite.yaml");
+  std::string e = swarm::test::read_file(kConfigs + "/identification/excite.yaml");
   e = std::regex_replace(e, std::regex("\\nvehicle: [^ ]+"), "\nvehicle: " + vehicle.string());
   e = std::regex_replace(e, std::regex("\\nduration_s: [0-9.]+"), "\nduration_s: " + std::to_string(duration_s));
   return e;
@@ -62,7 +57,7 @@ std::string excite_with(const fs::path& vehicle, double duration_s) {
 
 // The hover experiment with another vehicle and duration.
 std::string hover_with(const fs::path& vehicle, double duration_s) {
-  std::string e = read(kConfigs + "/experiments/hover.yaml");
+  std::string e = swarm::test::read_file(kConfigs + "/experiments/hover.yaml");
   e = std::regex_replace(e, std::regex("\\nvehicle: [^ ]+"), "\nvehicle: " + vehicle.string());
   e = std::regex_replace(e, std::regex("\\nduration_s: [0-9.]+"), "\nduration_s: " + std::to_string(duration_s));
   return e;
@@ -122,7 +117,7 @@ TEST(IdentifyFlight, RecoversTheTrueLagOfAVehicleUnlikeTheDefaults) {
   EXPECT_TRUE(seen_xy && seen_z);
 
   // The fragment is a vehicle file swarm-agent flies: hover on it for a few seconds.
-  const std::string text = read(fragment);
+  const std::string text = swarm::test::read_file(fragment);
   EXPECT_NE(text.find("lag_pole"), std::string::npos) << text;
   write(dir / "hover.yaml", hover_with(fragment, 5));
   const auto flies = run_command(kAgent + " experiment " + (dir / "hover.yaml").string() + " --json");
@@ -137,17 +132,17 @@ TEST(IdentifyFlight, EachAxisAloneWritesOnlyItsModel) {
   ASSERT_EQ(run_command(kAgent + " experiment " + (dir / "excite.yaml").string() + " --log " + log.string()).status, 0);
   const auto z = run_command(kGs + " identify " + log.string() + " --agent 1 --axis z");
   ASSERT_EQ(z.status, 0) << z.out;
-  const std::string text = read(dir / "flight-vehicle-1.yaml");  // the default name, beside the log
+  const std::string text = swarm::test::read_file(dir / "flight-vehicle-1.yaml");  // the default name, beside the log
   EXPECT_NE(text.find("altitude:"), std::string::npos) << text;
   EXPECT_EQ(text.find("horizontal:"), std::string::npos) << text;
   // It is not replaced without --force, and stays as it was.
   const auto again = run_command(kGs + " identify " + log.string() + " --agent 1 --axis x");
   EXPECT_EQ(again.status, 2) << again.out;
   EXPECT_NE(again.out.find("exists"), std::string::npos) << again.out;
-  EXPECT_EQ(read(dir / "flight-vehicle-1.yaml"), text);
+  EXPECT_EQ(swarm::test::read_file(dir / "flight-vehicle-1.yaml"), text);
   const auto forced = run_command(kGs + " identify " + log.string() + " --agent 1 --axis x --force");
   ASSERT_EQ(forced.status, 0) << forced.out;
-  EXPECT_NE(read(dir / "flight-vehicle-1.yaml").find("horizontal:"), std::string::npos);
+  EXPECT_NE(swarm::test::read_file(dir / "flight-vehicle-1.yaml").find("horizontal:"), std::string::npos);
 }
 
 TEST(IdentifyFlight, BadInputIsNamed) {

@@ -38,11 +38,6 @@ fs::path temp_dir(const std::string& name) {
   return d;
 }
 
-std::string read(const fs::path& p) {
-  std::ifstream f(p);
-  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
-
 // The last row of a CSV as column -> value.
 std::map<std::string, std::string> last_row(const fs::path& csv) {
   std::ifstream f(csv);
@@ -59,7 +54,7 @@ std::map<std::string, std::string> last_row(const fs::path& csv) {
 // vehicle says it executed: arm, takeoff, two formations (a load and a start each), land, disarm.
 void fly_radio_mission(int slot, double loss, const std::string& name) {
   const fs::path dir = temp_dir(name);
-  std::string scenario = read(kConfigs + "/scenarios/radio.yaml");
+  std::string scenario = swarm::test::read_file(kConfigs + "/scenarios/radio.yaml");
   // The modules' own retries would hide the loss; without them every fifth frame is lost, and the
   // bridge's resends and the vehicle's duplicate suppression do the work.
   scenario = std::regex_replace(scenario, std::regex("\\n  loss: [0-9.]+"),
@@ -70,7 +65,7 @@ void fly_radio_mission(int slot, double loss, const std::string& name) {
   // And a longer failsafe.link_hold_s: four heartbeats a second, a fifth of them lost, lose three in
   // a row about once a minute per vehicle; two seconds' worth (eight) almost never.
   if (loss > 0) {
-    std::string vehicle = read(kConfigs + "/vehicles/tricopter-2015.yaml");
+    std::string vehicle = swarm::test::read_file(kConfigs + "/vehicles/tricopter-2015.yaml");
     vehicle = std::regex_replace(vehicle, std::regex("\\n  link_hold_s: 1 "), "\n  link_hold_s: 2 ");
     std::ofstream(dir / "tricopter-lossy.yaml") << vehicle;
     scenario = std::regex_replace(scenario, std::regex("\\nspeed:"), "\nvehicle: tricopter-lossy.yaml\nspeed:");
@@ -89,7 +84,7 @@ void fly_radio_mission(int slot, double loss, const std::string& name) {
     ASSERT_FALSE(status.empty()) << "no status of vehicle " << id;
     EXPECT_EQ(status.at("link"), "xbee") << id;
     // Exactly once each, however often the bridge had to send it: the vehicle's own count.
-    const std::string log = read(dir / "logs" / ("agent-" + std::to_string(id) + ".log"));
+    const std::string log = swarm::test::read_file(dir / "logs" / ("agent-" + std::to_string(id) + ".log"));
     EXPECT_NE(log.find("vehicle " + std::to_string(id) + ": 8 commands executed, 0 refused"), std::string::npos)
         << log;
     // Telemetry and link statistics reached DDS for the radio vehicle too.
@@ -106,7 +101,7 @@ void fly_radio_mission(int slot, double loss, const std::string& name) {
   if (loss > 0) {
     int resends = 0;
     for (int id = 1; id <= 3; ++id) {
-      const std::string log = read(dir / "logs" / ("agent-" + std::to_string(id) + ".log"));
+      const std::string log = swarm::test::read_file(dir / "logs" / ("agent-" + std::to_string(id) + ".log"));
       std::smatch m;
       ASSERT_TRUE(std::regex_search(log, m, std::regex("(\\d+) resends answered again"))) << log;
       resends += std::stoi(m[1]);
@@ -153,7 +148,7 @@ TEST(RadioFlight, TheBridgeAndTheVehicleSurviveTheRadioGoingAwayAndComingBack) {
                                    dir / "agent.log");
   std::pair<std::string, std::string> v;
   for (int i = 0; i < 5 && v.first != "OK"; ++i) v = seen(domain, 1);
-  EXPECT_EQ(v, std::make_pair(std::string("OK"), std::string("xbee"))) << read(dir / "bridge.log");
+  EXPECT_EQ(v, std::make_pair(std::string("OK"), std::string("xbee"))) << swarm::test::read_file(dir / "bridge.log");
   // The radio goes away (a USB module unplugged): the ground station no longer sees the vehicle as
   // OK, and neither the bridge nor the agent gives up.
   swarm::test::stop_process(radio);
@@ -164,12 +159,12 @@ TEST(RadioFlight, TheBridgeAndTheVehicleSurviveTheRadioGoingAwayAndComingBack) {
     v = seen(domain, 1);
     done = v.first == "OK";
   }
-  EXPECT_EQ(v, std::make_pair(std::string("OK"), std::string("xbee"))) << read(dir / "bridge.log") << read(dir / "agent.log");
+  EXPECT_EQ(v, std::make_pair(std::string("OK"), std::string("xbee"))) << swarm::test::read_file(dir / "bridge.log") << swarm::test::read_file(dir / "agent.log");
   swarm::test::stop_process(agent);
   swarm::test::stop_process(bridge);
   swarm::test::stop_process(radio);
-  EXPECT_NE(read(dir / "bridge.log").find("is back"), std::string::npos) << read(dir / "bridge.log");
-  EXPECT_NE(read(dir / "agent.log").find("is back"), std::string::npos) << read(dir / "agent.log");
+  EXPECT_NE(swarm::test::read_file(dir / "bridge.log").find("is back"), std::string::npos) << swarm::test::read_file(dir / "bridge.log");
+  EXPECT_NE(swarm::test::read_file(dir / "agent.log").find("is back"), std::string::npos) << swarm::test::read_file(dir / "agent.log");
 }
 
 }  // namespace

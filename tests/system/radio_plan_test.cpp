@@ -28,11 +28,6 @@ namespace fs = std::filesystem;
 using namespace swarm;
 using clock_type = std::chrono::steady_clock;
 
-std::string read(const fs::path& p) {
-  std::ifstream f(p);
-  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
-
 class RadioPlan : public ::testing::Test {
  protected:
   // The emulator with one vehicle's module and the bridge, on the test's own domain.
@@ -46,7 +41,7 @@ class RadioPlan : public ::testing::Test {
     for (int i = 0; i < 250 && !fs::exists(dir_ / "radio" / "vehicle-1"); ++i) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
-    ASSERT_TRUE(fs::exists(dir_ / "radio" / "coordinator")) << read(dir_ / "radio-sim.log");
+    ASSERT_TRUE(fs::exists(dir_ / "radio" / "coordinator")) << swarm::test::read_file(dir_ / "radio-sim.log");
     // One swarm clock for the bridge and every life of the vehicle, as a launch gives them.
     bridge_ = test::spawn_logged({bin_ + "/swarm-bridge", "--port", (dir_ / "radio" / "coordinator").string(), "--domain",
                                   std::to_string(domain_), "--epoch-ns", std::to_string(epoch_ns_)},
@@ -58,7 +53,7 @@ class RadioPlan : public ::testing::Test {
       if (p > 0) test::stop_process(p);
     }
     if (HasFailure()) {
-      for (const char* f : {"bridge.log", "agent-1.log", "agent-2.log"}) std::printf("---- %s\n%s\n", f, read(dir_ / f).c_str());
+      for (const char* f : {"bridge.log", "agent-1.log", "agent-2.log"}) std::printf("---- %s\n%s\n", f, swarm::test::read_file(dir_ / f).c_str());
     }
   }
 

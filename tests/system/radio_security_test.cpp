@@ -30,11 +30,6 @@ namespace {
 namespace fs = std::filesystem;
 using namespace swarm;
 
-std::string read(const fs::path& p) {
-  std::ifstream f(p);
-  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
-}
-
 using Ground = swarm::test::RadioGround;
 
 TEST(RadioSecurity, ForgedAndReplayedCommandsAreRefusedAndAResendIsNotExecutedAgain) {
@@ -46,7 +41,7 @@ TEST(RadioSecurity, ForgedAndReplayedCommandsAreRefusedAndAResendIsNotExecutedAg
   for (int i = 0; i < 250 && !fs::exists(dir / "radio" / "coordinator"); ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  ASSERT_TRUE(fs::exists(dir / "radio" / "vehicle-1")) << read(dir / "radio-sim.log");
+  ASSERT_TRUE(fs::exists(dir / "radio" / "vehicle-1")) << swarm::test::read_file(dir / "radio-sim.log");
   const pid_t agent = swarm::test::spawn_logged({bin + "/swarm-agent", "run", "--id", "1", "--link",
                                     "xbee:" + (dir / "radio" / "vehicle-1").string()},
                                    dir / "agent.log");
@@ -55,13 +50,13 @@ TEST(RadioSecurity, ForgedAndReplayedCommandsAreRefusedAndAResendIsNotExecutedAg
     Ground ground((dir / "radio" / "coordinator").string(), *radios.find(1));
     const std::uint32_t session = 1000;
     // A vehicle with no session asks for one first.
-    ASSERT_TRUE(ground.agree_session(session, 0, 5000)) << read(dir / "agent.log");
+    ASSERT_TRUE(ground.agree_session(session, 0, 5000)) << swarm::test::read_file(dir / "agent.log");
 
     // Authentic: executed and answered.
     const auto arm = ground.command(session, 1, fw::RadioCommandKind::kArm, ground.key());
     ground.send(arm);
     auto a = ground.ack(session, 1);
-    ASSERT_TRUE(a) << read(dir / "agent.log");
+    ASSERT_TRUE(a) << swarm::test::read_file(dir / "agent.log");
     EXPECT_TRUE(a->body.accepted);
     EXPECT_EQ(a->body.mode_after, fw::FlightMode::kArmed);
 
@@ -89,7 +84,7 @@ TEST(RadioSecurity, ForgedAndReplayedCommandsAreRefusedAndAResendIsNotExecutedAg
   }
   swarm::test::stop_process(agent);
   swarm::test::stop_process(sim);
-  const std::string log = read(dir / "agent.log");
+  const std::string log = swarm::test::read_file(dir / "agent.log");
   EXPECT_NE(log.find("refused a forged packet"), std::string::npos) << log;
   EXPECT_NE(log.find("refused a replayed packet"), std::string::npos) << log;
   EXPECT_NE(log.find("vehicle 1: 2 commands executed, 0 refused"), std::string::npos) << log;
@@ -112,7 +107,7 @@ TEST(RadioSecurity, ARestartedVehicleRefusesRecordedCommandsItExecutedBefore) {
   for (int i = 0; i < 250 && !fs::exists(dir / "radio" / "coordinator"); ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  ASSERT_TRUE(fs::exists(dir / "radio" / "vehicle-1")) << read(dir / "radio-sim.log");
+  ASSERT_TRUE(fs::exists(dir / "radio" / "vehicle-1")) << swarm::test::read_file(dir / "radio-sim.log");
   const idl::RadiosConfig radios = idl::load_radios(std::string(SWARM_SOURCE_DIR) + "/configs/radios.yaml");
   const auto vehicle = [&](bool keep_state) {
     std::vector<std::string> args = {bin + "/swarm-agent", "run", "--id", "1", "--link",
@@ -129,11 +124,11 @@ TEST(RadioSecurity, ARestartedVehicleRefusesRecordedCommandsItExecutedBefore) {
     const auto disarm = ground.command(session, 2, fw::RadioCommandKind::kDisarm, ground.key());
     pid_t agent = vehicle(keep_state);
     const auto first_nonce = ground.agree_session(session, 0, 5000);  // nothing kept yet: it asks either way
-    ASSERT_TRUE(first_nonce) << read(dir / "agent.log");
+    ASSERT_TRUE(first_nonce) << swarm::test::read_file(dir / "agent.log");
     const auto first_grant = ground.grant(*first_nonce, session, 0);
     ground.send(arm);
     auto a = ground.ack(session, 1);
-    ASSERT_TRUE(a) << read(dir / "agent.log");
+    ASSERT_TRUE(a) << swarm::test::read_file(dir / "agent.log");
     EXPECT_TRUE(a->body.accepted);
     ground.send(disarm);
     a = ground.ack(session, 2);
@@ -146,18 +141,18 @@ TEST(RadioSecurity, ARestartedVehicleRefusesRecordedCommandsItExecutedBefore) {
       std::this_thread::sleep_for(std::chrono::milliseconds(500));
     } else {
       const auto nonce = ground.session_request(5000);
-      ASSERT_TRUE(nonce) << read(dir / "agent.log");
+      ASSERT_TRUE(nonce) << swarm::test::read_file(dir / "agent.log");
       EXPECT_NE(*nonce, *first_nonce) << "a boot's nonce must be its own";
       ground.send(first_grant);  // the recording of the earlier boot's grant
       ground.send(arm);          // and of its first command
       EXPECT_FALSE(ground.ack(session, 1, 1000)) << "a command executed before the session was agreed";
       const auto granted = ground.agree_session(session, 2, 5000);  // what the bridge answers: up to 2 spent
-      ASSERT_TRUE(granted) << read(dir / "agent.log");
+      ASSERT_TRUE(granted) << swarm::test::read_file(dir / "agent.log");
       EXPECT_NE(*granted, *first_nonce);
     }
     ground.send(arm);  // the recording of the first command, played back
     a = ground.ack(session, 1);
-    ASSERT_TRUE(a) << read(dir / "agent.log");
+    ASSERT_TRUE(a) << swarm::test::read_file(dir / "agent.log");
     EXPECT_FALSE(a->body.accepted);
     EXPECT_EQ(a->body.reason, fw::AckReason::kAnswerLost);
     // Still disarmed, as it says on the radio; the bridge's next command executes.

@@ -55,6 +55,12 @@ inline void stop_process(pid_t pid) {
 // to tests/idl/participant_test.cpp, which only binds ports.
 inline int test_domain(int slot) { return 100 - slot; }
 
+// The whole of a text file (a log, a config); "" if it cannot be read.
+inline std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
 // A shell command line running in the background while a test watches the swarm, what it prints
 // collected as it comes; finish() waits for it and gives its exit status (-1 if it did not start
 // or did not exit normally).
