@@ -22,6 +22,7 @@ add_subdirectory(firmware)
 
 if(SWARM_HOST)
   enable_testing()
+  add_subdirectory(common)
   add_subdirectory(idl)
   add_subdirectory(agent)
   add_subdirectory(groundstation)

@@ -1,23 +1,3 @@
-find_package(yaml-cpp REQUIRED)
-find_package(fmt REQUIRED)
-
-# The strict YAML reader every host program loads its configuration with (vehicles, experiments,
-# scenarios). It lives beside the DDS helpers because it is the other thing all swarm processes
-# share; it knows nothing of DDS.
-add_library(swarm_config STATIC src/config_reader.cpp src/radios_config.cpp)
-target_include_directories(swarm_config PUBLIC include)
-target_link_libraries(swarm_config PUBLIC yaml-cpp PRIVATE fmt::fmt swarm_warnings)
-
-# Serial devices and pseudo-terminals of the radio path (swarm-agent --link xbee, swarm-bridge).
-add_library(swarm_serial STATIC src/serial_port.cpp)
-target_include_directories(swarm_serial PUBLIC include)
-target_link_libraries(swarm_serial PRIVATE swarm_warnings)
-
-# MCAP files (recordings, vehicle logs): no DDS here either.
-add_library(swarm_mcap STATIC src/mcap_writer.cpp src/mcap_reader.cpp)
-target_include_directories(swarm_mcap PUBLIC include)
-target_link_libraries(swarm_mcap PRIVATE swarm_firmware swarm_warnings)
-
 # DDS types: C++ generated from swarm_msgs.idl by fastddsgen at build time, never committed.
 find_package(fastcdr REQUIRED)
 find_package(fastrtps REQUIRED)

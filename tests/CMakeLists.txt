@@ -20,6 +20,7 @@ endfunction()
 
 add_subdirectory(firmware)
 add_subdirectory(agent)
+add_subdirectory(common)
 add_subdirectory(idl)
 add_subdirectory(groundstation)
 add_subdirectory(bridge)

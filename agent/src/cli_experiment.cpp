@@ -12,7 +12,7 @@
 #include "swarm/agent/experiment_report.hpp"
 #include "swarm/agent/sim_vehicle.hpp"
 #include "swarm/agent/vehicle_log.hpp"
-#include "swarm/idl/mcap_writer.hpp"
+#include "swarm/mcap/mcap_writer.hpp"
 
 namespace swarm::agent::cli {
 
@@ -88,7 +88,7 @@ int run(const Options& o) {
   std::vector<ExperimentSpec> specs;
   try {
     for (const std::string& f : files) specs.push_back(load_experiment(f));
-  } catch (const idl::ConfigError& e) {
+  } catch (const config::ConfigError& e) {
     spdlog::error("{}", e.what());
     return 2;
   }
@@ -119,11 +119,11 @@ int run(const Options& o) {
       }
     }
     // The onboard log of the one vehicle (id 1), stamped with the experiment's time.
-    std::unique_ptr<idl::McapWriter> log_file;
+    std::unique_ptr<mcap::McapWriter> log_file;
     std::unique_ptr<VehicleLogWriter> log;
     StepObserver observer;
     if (!o.log.empty()) {
-      log_file = std::make_unique<idl::McapWriter>(log_tmp.string());
+      log_file = std::make_unique<mcap::McapWriter>(log_tmp.string());
       log = std::make_unique<VehicleLogWriter>(*log_file, std::vector<std::uint16_t>{1});
       observer = [&log](double t_s, const fw::CoreOutput& out, const SimVehicle& vehicle) {
         log->append(1, static_cast<std::uint64_t>(std::llround(t_s * 1e9)), out, vehicle);
@@ -155,7 +155,7 @@ int run(const Options& o) {
       fs::rename(log_tmp, o.log);
       spdlog::info("log {}: {} control steps", o.log, log_file->message_count());
     }
-  } catch (const idl::ConfigError& e) {
+  } catch (const config::ConfigError& e) {
     discard_partial();
     spdlog::error("{}", e.what());
     return 2;

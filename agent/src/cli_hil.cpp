@@ -13,7 +13,7 @@
 
 #include "cli.hpp"
 #include "swarm/agent/hil_plant.hpp"
-#include "swarm/idl/serial_port.hpp"
+#include "swarm/serial/serial_port.hpp"
 #include "swarm/idl/dds.hpp"
 
 namespace swarm::agent::cli {
@@ -83,14 +83,14 @@ nlohmann::json report(const HilPlant& hil, double elapsed_s) {
 
 int run(const Options& o) {
   VehicleConfig vehicle;
-  std::unique_ptr<idl::SerialPort> port;
+  std::unique_ptr<serial::SerialPort> port;
   try {
     vehicle = load_vehicle(o.vehicle.empty() ? config_dir() + "/vehicles/tricopter-2015.yaml" : o.vehicle);
-    port = std::make_unique<idl::SerialPort>(o.serial, o.baud);
-  } catch (const idl::ConfigError& e) {
+    port = std::make_unique<serial::SerialPort>(o.serial, o.baud);
+  } catch (const config::ConfigError& e) {
     spdlog::error("{}", e.what());
     return 2;
-  } catch (const idl::SerialError& e) {
+  } catch (const serial::SerialError& e) {
     spdlog::error("{}", e.what());
     return 2;
   }
@@ -134,9 +134,9 @@ int run(const Options& o) {
     if (!port && clock::now() >= next_open) {
       next_open = clock::now() + std::chrono::milliseconds(500);
       try {
-        port = std::make_unique<idl::SerialPort>(o.serial, o.baud);
+        port = std::make_unique<serial::SerialPort>(o.serial, o.baud);
         spdlog::info("hil: {} is back", o.serial);
-      } catch (const idl::SerialError&) {
+      } catch (const serial::SerialError&) {
       }
     }
     out.clear();
@@ -146,7 +146,7 @@ int run(const Options& o) {
       }
       hil.step(t, out);
       if (port && !out.empty()) port->write(out.data(), out.size());
-    } catch (const idl::SerialError& e) {
+    } catch (const serial::SerialError& e) {
       if (!g_stop) spdlog::warn("hil: {}: {}; reopening it", o.serial, e.what());
       port.reset();
       ++port_lost;

@@ -12,8 +12,8 @@
 
 #include "cli.hpp"
 #include "swarm/firmware/provisioning.hpp"
-#include "swarm/idl/config_reader.hpp"
-#include "swarm/idl/radios_config.hpp"
+#include "swarm/config/config_reader.hpp"
+#include "swarm/config/radios_config.hpp"
 
 namespace swarm::agent::cli {
 
@@ -30,14 +30,14 @@ struct Options {
 
 int run(const Options& o) {
   const std::string path = o.radios.empty() ? config_dir() + "/radios.yaml" : o.radios;
-  idl::RadiosConfig radios;
+  config::RadiosConfig radios;
   try {
-    radios = idl::load_radios(path);
-  } catch (const idl::ConfigError& e) {
+    radios = config::load_radios(path);
+  } catch (const config::ConfigError& e) {
     spdlog::error("{}", e.what());
     return 2;
   }
-  const idl::RadioEntry* entry = radios.find(static_cast<std::uint16_t>(o.id));
+  const config::RadioEntry* entry = radios.find(static_cast<std::uint16_t>(o.id));
   if (!entry) {
     spdlog::error("--id {}: {} has no radio for that vehicle", o.id, path);
     return 2;

@@ -65,7 +65,7 @@ int run(const Options& o) {
     if (o.controller == "pid") vehicle.core.controller = fw::ControllerKind::kPid;
     if (o.controller == "mpc") vehicle.core.controller = fw::ControllerKind::kMpc;
     build_tables(vehicle, tables);
-  } catch (const idl::ConfigError& e) {
+  } catch (const config::ConfigError& e) {
     spdlog::error("{}", e.what());
     return 2;
   }
@@ -125,15 +125,15 @@ int run(const Options& o) {
                       "radio key (the bridge's identity speaks for it on DDS)");
         return 2;
       }
-      idl::RadiosConfig radios;
+      config::RadiosConfig radios;
       const std::string radios_path = o.radios.empty() ? config_dir() + "/radios.yaml" : o.radios;
       try {
-        radios = idl::load_radios(radios_path);
-      } catch (const idl::ConfigError& e) {
+        radios = config::load_radios(radios_path);
+      } catch (const config::ConfigError& e) {
         spdlog::error("{}", e.what());
         return 2;
       }
-      const idl::RadioEntry* entry = radios.find(ids.front());
+      const config::RadioEntry* entry = radios.find(ids.front());
       if (!entry) {
         spdlog::error("--link {}: {} has no radio for vehicle {}", o.link, radios_path, ids.front());
         return 2;
@@ -142,7 +142,7 @@ int run(const Options& o) {
         port = std::make_unique<XbeePort>(o.link.substr(5), o.baud,
                                           o.api_mode == 1 ? fw::XbeeApiMode::kUnescaped : fw::XbeeApiMode::kEscaped,
                                           ids.front());
-      } catch (const idl::SerialError& e) {
+      } catch (const serial::SerialError& e) {
         spdlog::error("--link: {}", e.what());
         return 2;
       }
@@ -174,7 +174,7 @@ int run(const Options& o) {
       spdlog::warn("vehicles {}: {} fault(s) injected (--inject)", idl::format_ids(ids), faults.size());
     }
     // The onboard log: flushed every half second, so a vehicle killed outright loses at most that.
-    std::unique_ptr<idl::McapWriter> log_file;
+    std::unique_ptr<mcap::McapWriter> log_file;
     std::unique_ptr<VehicleLogWriter> log;
     if (!o.log.empty()) {
       std::error_code ec;
@@ -183,9 +183,9 @@ int run(const Options& o) {
         return 2;
       }
       try {
-        log_file = std::make_unique<idl::McapWriter>(o.log);
+        log_file = std::make_unique<mcap::McapWriter>(o.log);
         log = std::make_unique<VehicleLogWriter>(*log_file, ids);
-      } catch (const idl::McapError& e) {
+      } catch (const mcap::McapError& e) {
         spdlog::error("--log: {}", e.what());
         return 1;
       }
@@ -258,7 +258,7 @@ int run(const Options& o) {
   } catch (const idl::DdsError& e) {
     spdlog::error("{}", e.what());
     return 1;
-  } catch (const idl::McapError& e) {
+  } catch (const mcap::McapError& e) {
     spdlog::error("--log: {}", e.what());  // what was logged before stays readable
     return 1;
   }

@@ -27,7 +27,7 @@ int run(const Options& o) {
       const std::string folder = o.dir.empty() ? config_dir() + "/experiments" : o.dir;
       specs.push_back(load_experiment(folder + "/" + name + ".yaml"));
     }
-  } catch (const idl::ConfigError& e) {
+  } catch (const config::ConfigError& e) {
     spdlog::error("{}", e.what());
     return 2;
   }

@@ -30,7 +30,7 @@ int run(const Options& o) {
     v = load_vehicle(o.file);
     fw::CoreTables tables;
     build_tables(v, tables);  // a vehicle whose MPC cannot be built is refused here, not at boot
-  } catch (const idl::ConfigError& e) {
+  } catch (const config::ConfigError& e) {
     spdlog::error("{}", e.what());
     return 2;
   }

@@ -13,7 +13,7 @@ namespace swarm::agent {
 
 namespace {
 
-Vec3 read_vec3(const idl::ConfigNode& n, const char* key, const Vec3& def, double lim) {
+Vec3 read_vec3(const config::ConfigNode& n, const char* key, const Vec3& def, double lim) {
   const std::vector<double> v = n.numbers(key, {def[0], def[1], def[2]}, 3, 3, -lim, lim);
   return {v[0], v[1], v[2]};
 }
@@ -118,7 +118,7 @@ void csv_header(std::ostream& out) {
 }  // namespace
 
 ExperimentSpec load_experiment(const std::string& path) {
-  const idl::ConfigNode root = idl::ConfigNode::load_file(path);
+  const config::ConfigNode root = config::ConfigNode::load_file(path);
   ExperimentSpec s;
   s.source = path;
   s.name = root.string("name", std::filesystem::path(path).stem().string());
@@ -130,7 +130,7 @@ ExperimentSpec load_experiment(const std::string& path) {
       std::filesystem::path(path).parent_path() / vehicle_rel;
   std::error_code ec;
   if (!std::filesystem::is_regular_file(vehicle_path, ec)) {
-    throw idl::ConfigError(root.file(), root.line(), "vehicle",
+    throw config::ConfigError(root.file(), root.line(), "vehicle",
                            "vehicle file " + vehicle_path.string() +
                                (ec ? ": " + ec.message() : " not found"));
   }
@@ -139,19 +139,19 @@ ExperimentSpec load_experiment(const std::string& path) {
   s.vehicle.sensors.noise_scale = root.number("noise_scale", 1.0, 0.0, 100.0);
   s.trajectory = read_trajectory(root.child("trajectory"));
 
-  const idl::ConfigNode w = root.child("wind");
+  const config::ConfigNode w = root.child("wind");
   s.wind.constant_m_s = read_vec3(w, "constant_m_s", {0, 0, 0}, 50);
   s.wind.turbulence_std_m_s = w.number("turbulence_std_m_s", 0.0, 0.0, 20.0);
   s.wind.turbulence_time_s = w.number("turbulence_time_s", 2.0, 0.01, 1e4);
   if (w.has("fan")) {
-    const idl::ConfigNode f = w.child("fan");
+    const config::ConfigNode f = w.child("fan");
     s.wind.fan = true;
     // The figures need 2 s before the fan, 15 s to settle and 5 s to take its final level.
     s.wind.fan_start_s = f.required_number("start_s", 2.0, s.duration_s - 20);
     s.wind.fan_stop_s = f.required_number("stop_s", s.wind.fan_start_s + 20, s.duration_s);
     s.wind.fan_wind_m_s = read_vec3(f, "wind_m_s", {0, 1, 0}, 50);
   }
-  for (const idl::ConfigNode& p : w.children("pushes")) {
+  for (const config::ConfigNode& p : w.children("pushes")) {
     Push push;
     push.start_s = p.required_number("start_s", 0.0, 1e6);
     push.duration_s = p.number("duration_s", 0.3, 0.0, 100.0);
@@ -159,7 +159,7 @@ ExperimentSpec load_experiment(const std::string& path) {
     s.wind.pushes.push_back(push);
   }
   if (root.has("pilot")) {
-    const idl::ConfigNode p = root.child("pilot");
+    const config::ConfigNode p = root.child("pilot");
     s.pilot.enabled = true;
     s.pilot.position_gain = read_vec3(p, "position_gain", s.pilot.position_gain, 100);
     s.pilot.velocity_gain = read_vec3(p, "velocity_gain", s.pilot.velocity_gain, 100);

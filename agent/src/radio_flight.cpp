@@ -11,7 +11,7 @@
 
 namespace swarm::agent {
 
-RadioFlight::RadioFlight(const VehicleConfig& config, const fw::CoreTables& tables, const idl::RadioEntry& radio,
+RadioFlight::RadioFlight(const VehicleConfig& config, const fw::CoreTables& tables, const config::RadioEntry& radio,
                          const Vec3& start, std::uint64_t seed, XbeePort& port, std::uint64_t epoch_ns,
                          std::string state_file)
     : id_(radio.vehicle_id),

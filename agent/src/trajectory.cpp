@@ -77,7 +77,7 @@ Vec3 Trajectory::at(double t) const {
   return p;
 }
 
-TrajectorySpec read_trajectory(const idl::ConfigNode& n) {
+TrajectorySpec read_trajectory(const config::ConfigNode& n) {
   TrajectorySpec s;
   const std::string kind =
       n.choice("kind", "hold", {"hold", "step", "sine", "circle", "waypoints"});
@@ -101,11 +101,11 @@ TrajectorySpec read_trajectory(const idl::ConfigNode& n) {
     s.kind = TrajectorySpec::Kind::kWaypoints;
     s.speed_m_s = n.number("speed_m_s", s.speed_m_s, 0.01, 10.0);
     if (!n.has("points_m")) {
-      throw idl::ConfigError(n.file(), n.line(), n.path() + ".points_m", "required key missing");
+      throw config::ConfigError(n.file(), n.line(), n.path() + ".points_m", "required key missing");
     }
     const std::vector<double> flat = n.numbers("points_m", {}, 3, 3000, -1e4, 1e4);
     if (flat.size() % 3 != 0) {
-      throw idl::ConfigError(n.file(), n.line(), n.path() + ".points_m",
+      throw config::ConfigError(n.file(), n.line(), n.path() + ".points_m",
                         "expected x, y, z triples, got " + std::to_string(flat.size()) + " numbers");
     }
     for (std::size_t i = 0; i < flat.size(); i += 3) s.waypoints.push_back({flat[i], flat[i + 1], flat[i + 2]});

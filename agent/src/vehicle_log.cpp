@@ -20,7 +20,7 @@ msg::Vec3 vec(const Vec3& v) {
 
 }  // namespace
 
-VehicleLogWriter::VehicleLogWriter(idl::McapWriter& file, const std::vector<std::uint16_t>& ids)
+VehicleLogWriter::VehicleLogWriter(mcap::McapWriter& file, const std::vector<std::uint16_t>& ids)
     : file_(file), payload_(type_.m_typeSize) {
   const std::uint16_t schema = file_.add_schema(type_.getName(), "omgidl", idl::kIdlText);
   for (std::uint16_t id : ids) {

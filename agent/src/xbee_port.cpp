@@ -7,7 +7,7 @@ namespace swarm::agent {
 
 XbeePort::XbeePort(std::string device, int baud, fw::XbeeApiMode mode, std::uint16_t vehicle_id)
     : device_(std::move(device)), baud_(baud), mode_(mode), vehicle_id_(vehicle_id), decoder_(mode) {
-  port_ = std::make_unique<idl::SerialPort>(device_, baud_);
+  port_ = std::make_unique<serial::SerialPort>(device_, baud_);
 }
 
 bool XbeePort::open() {
@@ -16,12 +16,12 @@ bool XbeePort::open() {
   if (now < next_open_) return false;
   next_open_ = now + std::chrono::milliseconds(500);
   try {
-    port_ = std::make_unique<idl::SerialPort>(device_, baud_);
+    port_ = std::make_unique<serial::SerialPort>(device_, baud_);
     decoder_.reset();
     ++counters_.reconnects;
     spdlog::info("vehicle {}: radio {} is back", vehicle_id_, device_);
     return true;
-  } catch (const idl::SerialError&) {
+  } catch (const serial::SerialError&) {
     return false;
   }
 }
@@ -40,7 +40,7 @@ void XbeePort::poll(const std::function<void(const std::uint8_t*, std::size_t)>&
         rf(rx.rf_data, rx.rf_length);
       }
     }
-  } catch (const idl::SerialError& e) {
+  } catch (const serial::SerialError& e) {
     spdlog::warn("vehicle {}: {}; reopening it", vehicle_id_, e.what());
     port_.reset();
   }
@@ -54,7 +54,7 @@ void XbeePort::transmit(const std::uint8_t* rf, std::size_t length) {
   try {
     port_->write(wire, w);
     counters_.bytes_sent += w;
-  } catch (const idl::SerialError& e) {
+  } catch (const serial::SerialError& e) {
     spdlog::warn("vehicle {}: {}; reopening it", vehicle_id_, e.what());
     port_.reset();
   }

@@ -14,9 +14,9 @@
 #include "cli.hpp"
 #include "swarm/bridge/radio_bridge.hpp"
 #include "swarm/firmware/xbee_frame.hpp"
-#include "swarm/idl/config_reader.hpp"
+#include "swarm/config/config_reader.hpp"
 #include "swarm/idl/dds.hpp"
-#include "swarm/idl/serial_port.hpp"
+#include "swarm/serial/serial_port.hpp"
 
 namespace swarm::bridge::cli {
 
@@ -33,10 +33,10 @@ int run(const BridgeCliOptions& options_in) {
     return 2;
   }
   const std::string radios_path = o.radios.empty() ? idl::config_dir() + "/radios.yaml" : o.radios;
-  idl::RadiosConfig radios;
+  config::RadiosConfig radios;
   try {
-    radios = idl::load_radios(radios_path);
-  } catch (const idl::ConfigError& e) {
+    radios = config::load_radios(radios_path);
+  } catch (const config::ConfigError& e) {
     spdlog::error("{}", e.what());
     return 2;
   }
@@ -62,10 +62,10 @@ int run(const BridgeCliOptions& options_in) {
     return 2;
   }
   const auto mode = o.api_mode == 1 ? fw::XbeeApiMode::kUnescaped : fw::XbeeApiMode::kEscaped;
-  std::unique_ptr<idl::SerialPort> port;
+  std::unique_ptr<serial::SerialPort> port;
   try {
-    port = std::make_unique<idl::SerialPort>(o.port, o.baud);
-  } catch (const idl::SerialError& e) {
+    port = std::make_unique<serial::SerialPort>(o.port, o.baud);
+  } catch (const serial::SerialError& e) {
     spdlog::error("--port: {}", e.what());
     return 2;
   }
@@ -89,10 +89,10 @@ int run(const BridgeCliOptions& options_in) {
       if (!port && now >= next_open) {
         next_open = now + std::chrono::milliseconds(500);
         try {
-          port = std::make_unique<idl::SerialPort>(o.port, o.baud);
+          port = std::make_unique<serial::SerialPort>(o.port, o.baud);
           decoder.reset();
           spdlog::info("bridge: {} is back", o.port);
-        } catch (const idl::SerialError&) {
+        } catch (const serial::SerialError&) {
         }
       }
       try {
@@ -132,7 +132,7 @@ int run(const BridgeCliOptions& options_in) {
           const std::size_t w = fw::xbee_encode(mode, tx, wire, sizeof wire);
           if (w) port->write(wire, w);
         }
-      } catch (const idl::SerialError& e) {
+      } catch (const serial::SerialError& e) {
         spdlog::warn("bridge: {}; reopening it every 0.5 s", e.what());
         port.reset();
       }

@@ -13,10 +13,10 @@
 
 #include "cli.hpp"
 #include "swarm/bridge/radio_air.hpp"
-#include "swarm/idl/config_reader.hpp"
+#include "swarm/config/config_reader.hpp"
 #include "swarm/idl/dds.hpp"
-#include "swarm/idl/radios_config.hpp"
-#include "swarm/idl/serial_port.hpp"
+#include "swarm/config/radios_config.hpp"
+#include "swarm/serial/serial_port.hpp"
 
 namespace swarm::bridge::cli {
 
@@ -46,10 +46,10 @@ std::int64_t now_ns() {
 
 int run(const Options& o) {
   const std::string radios_path = o.radios.empty() ? idl::config_dir() + "/radios.yaml" : o.radios;
-  idl::RadiosConfig radios;
+  config::RadiosConfig radios;
   try {
-    radios = idl::load_radios(radios_path);
-  } catch (const idl::ConfigError& e) {
+    radios = config::load_radios(radios_path);
+  } catch (const config::ConfigError& e) {
     spdlog::error("{}", e.what());
     return 2;
   }
@@ -75,22 +75,22 @@ int run(const Options& o) {
     return 2;
   }
   const auto mode = o.api_mode == 1 ? fw::XbeeApiMode::kUnescaped : fw::XbeeApiMode::kEscaped;
-  std::vector<idl::Pty> ptys;
+  std::vector<serial::Pty> ptys;
   std::vector<std::string> names;
   nlohmann::json out;
   try {
     air->add_module(radios.coordinator, true, "coordinator", mode);
     ptys.emplace_back();
     names.push_back("coordinator");
-    out["coordinator"] = {{"pty", ptys.back().path()}, {"address", idl::format_address(radios.coordinator)}};
+    out["coordinator"] = {{"pty", ptys.back().path()}, {"address", config::format_address(radios.coordinator)}};
     for (int id = 1; id <= o.vehicles; ++id) {
-      const idl::RadioEntry& r = *radios.find(static_cast<std::uint16_t>(id));
+      const config::RadioEntry& r = *radios.find(static_cast<std::uint16_t>(id));
       air->add_module(r.address, false, "vehicle-" + std::to_string(id), mode);
       ptys.emplace_back();
       names.push_back("vehicle-" + std::to_string(id));
-      out["vehicles"][std::to_string(id)] = {{"pty", ptys.back().path()}, {"address", idl::format_address(r.address)}};
+      out["vehicles"][std::to_string(id)] = {{"pty", ptys.back().path()}, {"address", config::format_address(r.address)}};
     }
-  } catch (const idl::SerialError& e) {
+  } catch (const serial::SerialError& e) {
     spdlog::error("radio-sim: {}", e.what());
     return 1;
   }
@@ -118,7 +118,7 @@ int run(const Options& o) {
   // API-frame bytes the users wrote to each module (framing included), for the link's load.
   std::vector<std::uint64_t> serial_in(ptys.size(), 0);
   std::vector<pollfd> fds;
-  for (const idl::Pty& p : ptys) fds.push_back({p.master(), POLLIN, 0});
+  for (const serial::Pty& p : ptys) fds.push_back({p.master(), POLLIN, 0});
   const std::int64_t start = now_ns();
   std::int64_t next_report = start + 10'000'000'000;
   std::uint8_t buf[4096];

@@ -71,7 +71,7 @@ std::vector<std::uint8_t> payload_of(fw::RadioPacketType type, const std::uint8_
 
 }  // namespace
 
-RadioBridge::RadioBridge(idl::Participant& participant, const idl::RadiosConfig& radios, BridgeOptions options)
+RadioBridge::RadioBridge(idl::Participant& participant, const config::RadiosConfig& radios, BridgeOptions options)
     : participant_(participant), options_(options), start_(Clock::now()) {
   // Sessions are epochs (radio_reliability.hpp): a restarted bridge starts above the last one.
   session_ = static_cast<std::uint32_t>(std::time(nullptr));

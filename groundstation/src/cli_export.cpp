@@ -11,7 +11,7 @@
 
 #include "cli.hpp"
 #include "swarm/groundstation/csv_export.hpp"
-#include "swarm/idl/mcap_reader.hpp"
+#include "swarm/mcap/mcap_reader.hpp"
 
 namespace swarm::gs::cli {
 
@@ -45,17 +45,17 @@ int run_export(const ExportOptions& o) {
     return 1;
   }
   try {
-    idl::McapReader reader(o.file);
+    mcap::McapReader reader(o.file);
     std::map<std::pair<std::uint16_t, std::uint16_t>, std::unique_ptr<std::ofstream>> out;  // (channel, vehicle)
     std::map<std::uint16_t, std::optional<CsvFormat>> format;                                // by channel
     std::map<std::string, std::uint64_t> rows;
     std::uint64_t undecodable = 0;
     std::vector<std::vector<std::string>> rows_of;
     reader.read(
-        [&](const idl::McapMessage& m) {
+        [&](const mcap::McapMessage& m) {
           auto f = format.find(m.channel_id);
           if (f == format.end()) {
-            const idl::McapChannel& c = reader.channels().at(m.channel_id);
+            const mcap::McapChannel& c = reader.channels().at(m.channel_id);
             const auto s = reader.schemas().find(c.schema_id);
             auto fmt_of = s == reader.schemas().end() ? std::nullopt : csv_format(s->second.name);
             if (!fmt_of) spdlog::warn("{}: no CSV for its type; left out", c.topic);
@@ -92,7 +92,7 @@ int run_export(const ExportOptions& o) {
     if (reader.truncated()) spdlog::warn("{}", reader.warning());
     if (undecodable) spdlog::warn("{} messages did not decode with their type and were left out", undecodable);
     for (const auto& [name, n] : rows) std::cout << fmt::format("{}/{}.csv: {} rows\n", o.dir, name, n);
-  } catch (const idl::McapReadError& e) {
+  } catch (const mcap::McapReadError& e) {
     spdlog::error("{}", e.what());
     return 2;
   } catch (const std::runtime_error& e) {

@@ -122,9 +122,9 @@ std::string fragment(const IdentifyCliOptions& o, const OnboardLog& log, const R
 int run_identify(const IdentifyCliOptions& o) {
   OnboardLog log;
   try {
-    idl::McapReader reader(o.file);
+    mcap::McapReader reader(o.file);
     log = read_onboard_log(reader, static_cast<std::uint16_t>(o.agent), o.min_altitude_m, read_progress(o.file));
-  } catch (const idl::McapReadError& e) {
+  } catch (const mcap::McapReadError& e) {
     spdlog::error("{}", e.what());
     return 2;
   } catch (const IdentifyError& e) {

@@ -24,8 +24,8 @@
 #include "swarm/groundstation/mission.hpp"
 #include "swarm/groundstation/scenario.hpp"
 #include "swarm/firmware/provisioning.hpp"
-#include "swarm/idl/config_reader.hpp"
-#include "swarm/idl/radios_config.hpp"
+#include "swarm/config/config_reader.hpp"
+#include "swarm/config/radios_config.hpp"
 
 namespace swarm::gs::cli {
 
@@ -101,8 +101,8 @@ std::string default_firmware_image() {
 void write_provisioning(const std::string& path, const ScenarioVehicle& v, const RadioSpec& radio) {
   const std::uint16_t id = v.id;
   const std::string radios_path = radio.radios.empty() ? idl::config_dir() + "/radios.yaml" : radio.radios;
-  const idl::RadiosConfig radios = idl::load_radios(radios_path);
-  const idl::RadioEntry* entry = radios.find(id);
+  const config::RadiosConfig radios = config::load_radios(radios_path);
+  const config::RadioEntry* entry = radios.find(id);
   if (!entry) throw std::runtime_error(fmt::format("{} has no radio for vehicle {}", radios_path, id));
   fw::Provisioning p;
   p.vehicle_id = id;
@@ -749,7 +749,7 @@ Command add_launch(CLI::App& app, const Common& common) {
             Scenario s;
             try {
               s = load_scenario(o->scenario);
-            } catch (const idl::ConfigError& e) {
+            } catch (const config::ConfigError& e) {
               spdlog::error("{}", e.what());
               return 2;
             }

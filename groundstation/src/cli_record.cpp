@@ -59,10 +59,10 @@ int record(const Common& common, const RecordOptions& o) {
     spdlog::error("{}: exists; give --force to replace it", o.file);
     return 2;
   }
-  std::unique_ptr<idl::McapWriter> file;
+  std::unique_ptr<mcap::McapWriter> file;
   try {
-    file = std::make_unique<idl::McapWriter>(o.file);
-  } catch (const idl::McapError& e) {
+    file = std::make_unique<mcap::McapWriter>(o.file);
+  } catch (const mcap::McapError& e) {
     spdlog::error("{}", e.what());
     return 1;
   }
@@ -110,7 +110,7 @@ int record(const Common& common, const RecordOptions& o) {
     const auto counts = recorder.counts();
     file->close();
     std::cout << fmt::format("{}: {} messages\n", o.file, file->message_count()) << summary(counts) << std::flush;
-  } catch (const idl::McapError& e) {
+  } catch (const mcap::McapError& e) {
     // The writer has left what it had written a readable file.
     spdlog::error("{}; what was recorded before stays readable", e.what());
     return 1;

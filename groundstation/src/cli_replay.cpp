@@ -13,7 +13,7 @@
 
 #include "cli.hpp"
 #include "swarm/groundstation/recorder.hpp"
-#include "swarm/idl/mcap_reader.hpp"
+#include "swarm/mcap/mcap_reader.hpp"
 #include "swarm/idl/raw_type.hpp"
 
 namespace swarm::gs::cli {
@@ -52,17 +52,17 @@ int replay(const Common& common, const ReplayOptions& o) {
   ::sigaction(SIGINT, &sa, nullptr);
   ::sigaction(SIGTERM, &sa, nullptr);
   try {
-    idl::McapReader reader(o.file);
+    mcap::McapReader reader(o.file);
     idl::Participant participant(common.domain, "swarm-gs replay");
     std::map<std::uint16_t, idl::dds::DataWriter*> writer_of;  // by channel; nullptr: not replayed
     std::uint64_t first_log = 0, sent = 0;
     const auto start = clock_type::now();
     idl::RawSample raw;
-    reader.read([&](const idl::McapMessage& m) {
+    reader.read([&](const mcap::McapMessage& m) {
       if (g_stop) throw std::runtime_error("stopped");
       auto w = writer_of.find(m.channel_id);
       if (w == writer_of.end()) {
-        const idl::McapChannel& c = reader.channels().at(m.channel_id);
+        const mcap::McapChannel& c = reader.channels().at(m.channel_id);
         idl::dds::DataWriter* writer = nullptr;
         for (const RecordedTopic& t : wanted) {
           if (t.topic != c.topic || c.message_encoding != "cdr") continue;
@@ -92,7 +92,7 @@ int replay(const Common& common, const ReplayOptions& o) {
     if (reader.truncated()) spdlog::warn("{}", reader.warning());
     spdlog::info("replayed {} messages of {} in {:.1f} s", sent, o.file,
                  std::chrono::duration<double>(clock_type::now() - start).count());
-  } catch (const idl::McapReadError& e) {
+  } catch (const mcap::McapReadError& e) {
     spdlog::error("{}", e.what());
     return 2;
   } catch (const std::runtime_error& e) {

@@ -89,7 +89,7 @@ std::string table(const FlightReport& r) {
 
 int run_report(const ReportOptions& o) {
   try {
-    idl::McapReader reader(o.file);
+    mcap::McapReader reader(o.file);
     const FlightReport r = flight_report(reader, read_progress(o.file));
     if (r.truncated) spdlog::warn("{}", r.warning);
     if (r.vehicles.empty()) {
@@ -112,7 +112,7 @@ int run_report(const ReportOptions& o) {
         return 1;
       }
     }
-  } catch (const idl::McapReadError& e) {
+  } catch (const mcap::McapReadError& e) {
     spdlog::error("{}", e.what());
     return 2;
   }

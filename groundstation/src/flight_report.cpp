@@ -63,7 +63,7 @@ Point3 at(const std::vector<Sample>& s, double t) {
 
 }  // namespace
 
-FlightReport flight_report(idl::McapReader& reader, const std::function<void(std::uint64_t, std::uint64_t)>& progress) {
+FlightReport flight_report(mcap::McapReader& reader, const std::function<void(std::uint64_t, std::uint64_t)>& progress) {
   struct Telem {
     std::uint64_t stamp;
     msg::FlightMode mode;
@@ -74,7 +74,7 @@ FlightReport flight_report(idl::McapReader& reader, const std::function<void(std
   std::map<std::uint16_t, msg::LinkStats> links;
   std::uint64_t first_log = 0, last_log = 0;
   reader.read(
-      [&](const idl::McapMessage& m) {
+      [&](const mcap::McapMessage& m) {
         if (!first_log) first_log = m.log_time_ns;
         last_log = std::max(last_log, m.log_time_ns);
         const auto& c = reader.channels().at(m.channel_id);

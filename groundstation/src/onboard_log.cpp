@@ -12,7 +12,7 @@
 
 namespace swarm::gs {
 
-OnboardLog read_onboard_log(idl::McapReader& reader, std::uint16_t vehicle_id, double min_altitude_m,
+OnboardLog read_onboard_log(mcap::McapReader& reader, std::uint16_t vehicle_id, double min_altitude_m,
                             const std::function<void(std::uint64_t, std::uint64_t)>& progress) {
   struct Step {
     std::uint64_t stamp_ns;
@@ -26,8 +26,8 @@ OnboardLog read_onboard_log(idl::McapReader& reader, std::uint16_t vehicle_id, d
   std::size_t undecodable = 0;
   const std::string topic = fmt::format("vehicle/{}/log", vehicle_id);
   reader.read(
-      [&](const idl::McapMessage& m) {
-        const idl::McapChannel& c = reader.channels().at(m.channel_id);
+      [&](const mcap::McapMessage& m) {
+        const mcap::McapChannel& c = reader.channels().at(m.channel_id);
         const auto s = reader.schemas().find(c.schema_id);
         if (s == reader.schemas().end() || s->second.name != "swarm::msg::VehicleLog") return;
         msg::VehicleLog l;

@@ -49,7 +49,7 @@ std::vector<RecordedTopic> select_topics(const std::vector<std::string>& names) 
   return out;
 }
 
-Recorder::Recorder(idl::Participant& participant, idl::McapWriter& file, const std::vector<RecordedTopic>& topics)
+Recorder::Recorder(idl::Participant& participant, mcap::McapWriter& file, const std::vector<RecordedTopic>& topics)
     : file_(file) {
   std::map<std::string, std::uint16_t> schema_of;
   for (const RecordedTopic& t : topics) {

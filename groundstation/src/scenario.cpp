@@ -7,14 +7,14 @@
 #include <filesystem>
 #include <map>
 
-#include "swarm/idl/config_reader.hpp"
+#include "swarm/config/config_reader.hpp"
 
 namespace swarm::gs {
 
 namespace {
 
-using idl::ConfigError;
-using idl::ConfigNode;
+using config::ConfigError;
+using config::ConfigNode;
 
 // Vehicles closer than this at the start would collide on takeoff.
 constexpr double kMinStartSpacing_m = 0.5;

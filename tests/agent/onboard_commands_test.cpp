@@ -68,7 +68,7 @@ TEST(VehicleFile, ATakeoffAltitudeTheVehicleWouldRefuseIsAnErrorNamingTheKey) {
   try {
     swarm::agent::load_vehicle(path.string());
     FAIL() << "accepted a takeoff altitude above its own volume";
-  } catch (const swarm::idl::ConfigError& e) {
+  } catch (const swarm::config::ConfigError& e) {
     EXPECT_EQ(e.key(), "flight.takeoff_altitude_m");
     EXPECT_NE(e.message().find("outside 0.30-3.50 m"), std::string::npos) << e.message();
   }

@@ -330,7 +330,7 @@ TEST(VehicleConfig, PlantDiffersFromIdentifiedModelByConfiguredScales) {
   // Against a vehicle with every plant key at its default (the identified model, scales 1): the
   // ratios are exactly the scales of the file.
   const VehicleConfig identified =
-      swarm::agent::read_vehicle(swarm::idl::ConfigNode::load_string("name: x\n", "identified.yaml"));
+      swarm::agent::read_vehicle(swarm::config::ConfigNode::load_string("name: x\n", "identified.yaml"));
   const PlantConfig& q = identified.plant;
   EXPECT_NEAR(q.attitude_time_constant_s, tau_att, 1e-6 * tau_att);
   EXPECT_NEAR(q.thrust_gain_m_s2_per_unit, thrust_gain, 1e-6 * thrust_gain);
@@ -342,7 +342,7 @@ TEST(VehicleConfig, PlantDiffersFromIdentifiedModelByConfiguredScales) {
   EXPECT_EQ(q.pitch_trim_rad, 0);
 
   // Other offsets are taken as given.
-  const VehicleConfig other = swarm::agent::read_vehicle(swarm::idl::ConfigNode::load_string(
+  const VehicleConfig other = swarm::agent::read_vehicle(swarm::config::ConfigNode::load_string(
       "plant:\n  attitude_time_constant_scale: 2.0\n  attitude_gain_scale: 0.5\n"
       "  thrust_time_constant_scale: 3.0\n  thrust_gain_scale: 1.25\n  gravity_m_s2: 9.5\n"
       "  roll_trim_deg: -2\n  pitch_trim_deg: 1.5\n",

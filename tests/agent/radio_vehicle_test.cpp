@@ -13,7 +13,7 @@
 
 #include "sim_test_support.hpp"
 #include "swarm/firmware/vehicle_report.hpp"
-#include "swarm/idl/radios_config.hpp"
+#include "swarm/config/radios_config.hpp"
 
 namespace {
 
@@ -26,8 +26,8 @@ class RadioVehicleTest : public ::testing::Test {
     sim_ = std::make_unique<SimVehicle>(vehicle_, tables_, Vec3{0, 0, 1}, fw::FlightMode::kHold, 3);
     const fw::Real here[3] = {0, 0, 1};
     idle_.fill_constant(here);
-    const swarm::idl::RadiosConfig radios =
-        swarm::idl::load_radios(std::string(SWARM_SOURCE_DIR) + "/configs/radios.yaml");
+    const swarm::config::RadiosConfig radios =
+        swarm::config::load_radios(std::string(SWARM_SOURCE_DIR) + "/configs/radios.yaml");
     std::memcpy(key_.bytes, radios.find(1)->key.data(), sizeof key_.bytes);
     boot();
     grant();

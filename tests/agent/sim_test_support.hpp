@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "swarm/idl/config_reader.hpp"
+#include "swarm/config/config_reader.hpp"
 #include "swarm/agent/plant.hpp"
 #include "swarm/agent/sensors.hpp"
 #include "swarm/agent/sim_vehicle.hpp"
@@ -22,7 +22,7 @@
 
 namespace sim_test {
 
-using swarm::idl::ConfigNode;
+using swarm::config::ConfigNode;
 using swarm::agent::Environment;
 using swarm::agent::Plant;
 using swarm::agent::PlantConfig;

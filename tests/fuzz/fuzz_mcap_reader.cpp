@@ -8,7 +8,7 @@
 #include <cstdio>
 #include <string>
 
-#include "swarm/idl/mcap_reader.hpp"
+#include "swarm/mcap/mcap_reader.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const std::string path = "/tmp/fuzz_mcap_reader_" + std::to_string(::getpid()) + ".mcap";
@@ -18,12 +18,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   for (const bool truncated : {false, true}) {
     try {
-      swarm::idl::McapReadOptions o;
+      swarm::mcap::McapReadOptions o;
       o.allow_truncated = truncated;
-      swarm::idl::McapReader reader(path, o);
+      swarm::mcap::McapReader reader(path, o);
       std::size_t bytes = 0;
-      reader.read([&](const swarm::idl::McapMessage& m) { bytes += m.data.size(); });
-    } catch (const swarm::idl::McapReadError&) {
+      reader.read([&](const swarm::mcap::McapMessage& m) { bytes += m.data.size(); });
+    } catch (const swarm::mcap::McapReadError&) {
     }
   }
   return 0;

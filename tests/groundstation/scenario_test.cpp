@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "swarm/idl/config_reader.hpp"
+#include "swarm/config/config_reader.hpp"
 
 namespace {
 
@@ -29,7 +29,7 @@ std::string write_scenario(const std::string& text) {
 std::string error_of(const std::string& text) {
   try {
     load_scenario(write_scenario(text));
-  } catch (const swarm::idl::ConfigError& e) {
+  } catch (const swarm::config::ConfigError& e) {
     return e.what();
   }
   return "no error";

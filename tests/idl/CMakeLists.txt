@@ -1,8 +1,3 @@
-swarm_test(config_reader_test unit config_reader_test.cpp LIBS swarm_config)
 swarm_test(ids_test unit ids_test.cpp LIBS swarm_dds)
 swarm_test(answer_memory_test unit answer_memory_test.cpp LIBS swarm_dds)
-swarm_test(mcap_writer_test unit mcap_writer_test.cpp LIBS swarm_mcap)
-swarm_test(mcap_reader_test unit mcap_reader_test.cpp LIBS swarm_mcap)
-swarm_test(serial_port_test unit serial_port_test.cpp LIBS swarm_serial)
-swarm_test(radios_config_test unit radios_config_test.cpp LIBS swarm_config)
 swarm_test(participant_test unit participant_test.cpp LIBS swarm_dds)

@@ -15,7 +15,7 @@
 
 #include "radio_endpoint.hpp"
 #include "run_command.hpp"
-#include "swarm/idl/radios_config.hpp"
+#include "swarm/config/radios_config.hpp"
 #include "system_test_support.hpp"
 
 namespace {
@@ -46,7 +46,7 @@ TEST(McuSession, ARestartedImageRefusesRecordedRadioBytesUntilAndAfterItAgreesAS
          image.string()},
         (dir / "qemu.log").string());
   };
-  const idl::RadiosConfig radios = idl::load_radios(std::string(SWARM_SOURCE_DIR) + "/configs/radios.yaml");
+  const config::RadiosConfig radios = config::load_radios(std::string(SWARM_SOURCE_DIR) + "/configs/radios.yaml");
   test::RadioGround ground((dir / "radio" / "coordinator").string(), *radios.find(1));
   constexpr std::uint32_t kSession = 4000;
   const auto arm = ground.command(kSession, 1, fw::RadioCommandKind::kArm, ground.key());

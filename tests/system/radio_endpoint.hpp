@@ -15,8 +15,8 @@
 #include "swarm/firmware/radio_packets.hpp"
 #include "swarm/firmware/vehicle_report.hpp"
 #include "swarm/firmware/xbee_frame.hpp"
-#include "swarm/idl/radios_config.hpp"
-#include "swarm/idl/serial_port.hpp"
+#include "swarm/config/radios_config.hpp"
+#include "swarm/serial/serial_port.hpp"
 
 namespace swarm::test {
 
@@ -56,7 +56,7 @@ class RadioEndpoint {
   }
 
  private:
-  idl::SerialPort port_;
+  serial::SerialPort port_;
   fw::XbeeDecoder decoder_{fw::XbeeApiMode::kEscaped};
   std::uint8_t buf_[256] = {};
   std::size_t length_ = 0, at_ = 0;  // bytes read and not yet decoded (a frame may end mid-read)
@@ -81,7 +81,7 @@ inline std::vector<std::uint8_t> signed_packet(fw::RadioPacketType type, const f
 // agreement a restarted vehicle asks for (radio_packets.hpp).
 class RadioGround {
  public:
-  RadioGround(const std::string& device, const idl::RadioEntry& radio) : radio_(device), entry_(radio) {
+  RadioGround(const std::string& device, const config::RadioEntry& radio) : radio_(device), entry_(radio) {
     std::memcpy(key_.bytes, radio.key.data(), sizeof key_.bytes);
   }
 
@@ -171,7 +171,7 @@ class RadioGround {
 
  private:
   RadioEndpoint radio_;
-  idl::RadioEntry entry_;
+  config::RadioEntry entry_;
   fw::MacKey key_;
 };
 

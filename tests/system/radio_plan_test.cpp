@@ -19,7 +19,7 @@
 #include "swarm/groundstation/commander.hpp"
 #include "swarm/groundstation/swarm_view.hpp"
 #include "radio_endpoint.hpp"
-#include "swarm/idl/radios_config.hpp"
+#include "swarm/config/radios_config.hpp"
 #include "system_test_support.hpp"
 
 namespace {
@@ -183,8 +183,8 @@ TEST_F(RadioPlan, AVehicleThatRestartedGetsThePlanAgainWithItsStart) {
 
 TEST_F(RadioPlan, APlanWhoseAnswerTheVehicleLostIsSentAgain) {
   ASSERT_NO_FATAL_FAILURE(start_radio(64));
-  const idl::RadiosConfig radios = idl::load_radios(std::string(SWARM_SOURCE_DIR) + "/configs/radios.yaml");
-  const idl::RadioEntry& me = *radios.find(1);
+  const config::RadiosConfig radios = config::load_radios(std::string(SWARM_SOURCE_DIR) + "/configs/radios.yaml");
+  const config::RadioEntry& me = *radios.find(1);
   fw::MacKey key;
   std::memcpy(key.bytes, me.key.data(), sizeof key.bytes);
   test::RadioEndpoint vehicle((dir_ / "radio" / "vehicle-1").string());

@@ -21,7 +21,7 @@
 
 #include "swarm/firmware/radio_packets.hpp"
 #include "swarm/firmware/xbee_frame.hpp"
-#include "swarm/idl/radios_config.hpp"
+#include "swarm/config/radios_config.hpp"
 #include "radio_endpoint.hpp"
 #include "system_test_support.hpp"
 
@@ -45,7 +45,7 @@ TEST(RadioSecurity, ForgedAndReplayedCommandsAreRefusedAndAResendIsNotExecutedAg
   const pid_t agent = swarm::test::spawn_logged({bin + "/swarm-agent", "run", "--id", "1", "--link",
                                     "xbee:" + (dir / "radio" / "vehicle-1").string()},
                                    dir / "agent.log");
-  const idl::RadiosConfig radios = idl::load_radios(std::string(SWARM_SOURCE_DIR) + "/configs/radios.yaml");
+  const config::RadiosConfig radios = config::load_radios(std::string(SWARM_SOURCE_DIR) + "/configs/radios.yaml");
   {
     Ground ground((dir / "radio" / "coordinator").string(), *radios.find(1));
     const std::uint32_t session = 1000;
@@ -108,7 +108,7 @@ TEST(RadioSecurity, ARestartedVehicleRefusesRecordedCommandsItExecutedBefore) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   ASSERT_TRUE(fs::exists(dir / "radio" / "vehicle-1")) << swarm::test::read_file(dir / "radio-sim.log");
-  const idl::RadiosConfig radios = idl::load_radios(std::string(SWARM_SOURCE_DIR) + "/configs/radios.yaml");
+  const config::RadiosConfig radios = config::load_radios(std::string(SWARM_SOURCE_DIR) + "/configs/radios.yaml");
   const auto vehicle = [&](bool keep_state) {
     std::vector<std::string> args = {bin + "/swarm-agent", "run", "--id", "1", "--link",
                                      "xbee:" + (dir / "radio" / "vehicle-1").string()};

@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "swarm/firmware/xbee_frame.hpp"
-#include "swarm/idl/serial_port.hpp"
+#include "swarm/serial/serial_port.hpp"
 
 extern char** environ;
 
@@ -69,7 +69,7 @@ struct Emulator {
   std::string coordinator() const { return devices["coordinator"]["pty"]; }
 };
 
-void send(idl::SerialPort& port, const std::uint8_t* data, std::size_t n, fw::XbeeApiMode mode) {
+void send(serial::SerialPort& port, const std::uint8_t* data, std::size_t n, fw::XbeeApiMode mode) {
   std::uint8_t wire[fw::kXbeeMaxEncodedFrame];
   const std::size_t len = fw::xbee_encode(mode, data, n, wire, sizeof wire);
   ASSERT_GT(len, 0u);
@@ -77,7 +77,7 @@ void send(idl::SerialPort& port, const std::uint8_t* data, std::size_t n, fw::Xb
 }
 
 // The next frame the port delivers within timeout_ms (its frame data), if any.
-std::optional<std::vector<std::uint8_t>> next_frame(idl::SerialPort& port, fw::XbeeDecoder& decoder,
+std::optional<std::vector<std::uint8_t>> next_frame(serial::SerialPort& port, fw::XbeeDecoder& decoder,
                                                      int timeout_ms = 3000) {
   const auto end = clock_type::now() + std::chrono::milliseconds(timeout_ms);
   std::uint8_t buf[256];
@@ -96,7 +96,7 @@ std::optional<std::vector<std::uint8_t>> next_frame(idl::SerialPort& port, fw::X
 TEST(RadioSim, CarriesFramesBetweenModulesWithTheLinksDelay) {
   Emulator sim({"--vehicles", "2", "--latency-ms", "150", "--jitter-ms", "10"});
   ASSERT_TRUE(sim.devices.contains("vehicles")) << sim.devices.dump();
-  idl::SerialPort ground(sim.coordinator(), 115200), air1(sim.vehicle(1), 115200);
+  serial::SerialPort ground(sim.coordinator(), 115200), air1(sim.vehicle(1), 115200);
   fw::XbeeDecoder ground_rx(fw::XbeeApiMode::kEscaped), air_rx(fw::XbeeApiMode::kEscaped);
 
   // AT NP: the largest RF payload.
@@ -148,7 +148,7 @@ TEST(RadioSim, DevicesGoAwayWithTheEmulatorAndComeBackUnderTheirLinks) {
   const fs::path links = fs::temp_directory_path() / ("radio_sim_links_" + std::to_string(::getpid()));
   auto sim = std::make_unique<Emulator>(std::vector<std::string>{"--vehicles", "1", "--links", links.string()});
   ASSERT_TRUE(fs::is_symlink(links / "coordinator"));
-  auto port = std::make_unique<idl::SerialPort>((links / "coordinator").string(), 115200);
+  auto port = std::make_unique<serial::SerialPort>((links / "coordinator").string(), 115200);
   sim->stop();
   std::uint8_t buf[16];
   EXPECT_THROW(
@@ -156,10 +156,10 @@ TEST(RadioSim, DevicesGoAwayWithTheEmulatorAndComeBackUnderTheirLinks) {
         port->wait_readable(200);
         port->read(buf, sizeof buf);
       },
-      idl::SerialError);
+      serial::SerialError);
   EXPECT_FALSE(fs::exists(links / "coordinator"));  // the emulator cleans up its links
   sim = std::make_unique<Emulator>(std::vector<std::string>{"--vehicles", "1", "--links", links.string()});
-  port = std::make_unique<idl::SerialPort>((links / "coordinator").string(), 115200);
+  port = std::make_unique<serial::SerialPort>((links / "coordinator").string(), 115200);
   fw::XbeeAtCommand sl{};
   sl.frame_id = 1;
   sl.command[0] = 'S';

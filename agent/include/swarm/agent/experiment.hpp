@@ -58,7 +58,7 @@ struct ExperimentSpec {
   VehicleConfig vehicle;
 };
 
-// Reads an experiment file (and the vehicle it names). Throws idl::ConfigError.
+// Reads an experiment file (and the vehicle it names). Throws config::ConfigError.
 ExperimentSpec load_experiment(const std::string& path);
 
 struct AxisStats {

@@ -13,7 +13,7 @@
 #include "swarm/agent/vehicle_log.hpp"
 #include "swarm/agent/xbee_port.hpp"
 #include "swarm/firmware/radio_vehicle.hpp"
-#include "swarm/idl/radios_config.hpp"
+#include "swarm/config/radios_config.hpp"
 
 namespace swarm::agent {
 
@@ -25,7 +25,7 @@ class RadioFlight {
   // before each command executes and read back at start, so that a restarted vehicle refuses the
   // commands it executed before (radio_reliability.hpp). Throws std::runtime_error naming the file
   // if it holds anything else.
-  RadioFlight(const VehicleConfig& config, const fw::CoreTables& tables, const idl::RadioEntry& radio,
+  RadioFlight(const VehicleConfig& config, const fw::CoreTables& tables, const config::RadioEntry& radio,
               const Vec3& start, std::uint64_t seed, XbeePort& port, std::uint64_t epoch_ns,
               std::string state_file = "");
 

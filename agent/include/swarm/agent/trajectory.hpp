@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "swarm/idl/config_reader.hpp"
+#include "swarm/config/config_reader.hpp"
 #include "swarm/agent/plant.hpp"
 #include "swarm/firmware/reference.hpp"
 
@@ -39,7 +39,7 @@ class Trajectory {
   std::vector<double> leg_end_s_;  // waypoints: cumulative time at the end of each leg
 };
 
-TrajectorySpec read_trajectory(const idl::ConfigNode& node);
+TrajectorySpec read_trajectory(const config::ConfigNode& node);
 
 // Keeps the reference window of the next kHorizon steps. The window moves by one step per call;
 // only the new far end is evaluated, so the cost does not grow with the horizon.

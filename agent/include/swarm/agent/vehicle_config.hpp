@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "swarm/idl/config_reader.hpp"
+#include "swarm/config/config_reader.hpp"
 #include "swarm/agent/plant.hpp"
 #include "swarm/agent/sensors.hpp"
 #include "swarm/firmware/flight_core.hpp"
@@ -20,12 +20,12 @@ struct VehicleConfig {
   SensorConfig sensors;
 };
 
-// Reads a vehicle file; throws idl::ConfigError naming file, line and key for anything wrong.
+// Reads a vehicle file; throws config::ConfigError naming file, line and key for anything wrong.
 VehicleConfig load_vehicle(const std::string& path);
 // Reads the vehicle keys from an already opened mapping (does not call finish()).
-VehicleConfig read_vehicle(const idl::ConfigNode& root);
+VehicleConfig read_vehicle(const config::ConfigNode& root);
 
-// The flight core tables for a vehicle; throws idl::ConfigError if the MPC cannot be built.
+// The flight core tables for a vehicle; throws config::ConfigError if the MPC cannot be built.
 void build_tables(const VehicleConfig& vehicle, fw::CoreTables& tables);
 
 }  // namespace swarm::agent

@@ -12,20 +12,20 @@
 
 #include "swarm/agent/sim_vehicle.hpp"
 #include "swarm/idl/dds.hpp"
-#include "swarm/idl/mcap_writer.hpp"
+#include "swarm/mcap/mcap_writer.hpp"
 
 namespace swarm::agent {
 
 class VehicleLogWriter {
  public:
   // file must outlive the writer.
-  VehicleLogWriter(idl::McapWriter& file, const std::vector<std::uint16_t>& ids);
+  VehicleLogWriter(mcap::McapWriter& file, const std::vector<std::uint16_t>& ids);
   // The step the vehicle has just flown; stamp_ns on the swarm clock, the step's time (its samples'
-  // and its input's start; the truth logged is the truth then). Throws idl::McapError.
+  // and its input's start; the truth logged is the truth then). Throws mcap::McapError.
   void append(std::uint16_t id, std::uint64_t stamp_ns, const fw::CoreOutput& out, const SimVehicle& vehicle);
 
  private:
-  idl::McapWriter& file_;
+  mcap::McapWriter& file_;
   std::map<std::uint16_t, std::uint16_t> channel_;
   std::map<std::uint16_t, std::uint32_t> sequence_;
   // Made once: append() runs every control step of every vehicle.

@@ -10,7 +10,7 @@
 #include <string>
 
 #include "swarm/firmware/xbee_frame.hpp"
-#include "swarm/idl/serial_port.hpp"
+#include "swarm/serial/serial_port.hpp"
 
 namespace swarm::agent {
 
@@ -23,7 +23,7 @@ struct XbeePortCounters {
 
 class XbeePort {
  public:
-  // Throws idl::SerialError for a device that is not there at all: a typo should stop the vehicle
+  // Throws serial::SerialError for a device that is not there at all: a typo should stop the vehicle
   // from starting.
   XbeePort(std::string device, int baud, fw::XbeeApiMode mode, std::uint16_t vehicle_id);
 
@@ -40,7 +40,7 @@ class XbeePort {
   int baud_;
   fw::XbeeApiMode mode_;
   std::uint16_t vehicle_id_;  // for the log
-  std::unique_ptr<idl::SerialPort> port_;
+  std::unique_ptr<serial::SerialPort> port_;
   std::chrono::steady_clock::time_point next_open_{};
   fw::XbeeDecoder decoder_;
   XbeePortCounters counters_;  // bytes and reconnects: the frames are the decoder's

@@ -24,7 +24,7 @@
 #include "swarm/firmware/radio_reliability.hpp"
 #include "swarm/idl/answer_memory.hpp"
 #include "swarm/idl/dds.hpp"
-#include "swarm/idl/radios_config.hpp"
+#include "swarm/config/radios_config.hpp"
 
 namespace swarm::bridge {
 
@@ -59,7 +59,7 @@ struct RadioOut {
 class RadioBridge {
  public:
   using Clock = std::chrono::steady_clock;
-  RadioBridge(idl::Participant& participant, const idl::RadiosConfig& radios, BridgeOptions options);
+  RadioBridge(idl::Participant& participant, const config::RadiosConfig& radios, BridgeOptions options);
 
   // Commands and trajectories from DDS, queued for the radio.
   void poll_dds();
@@ -114,7 +114,7 @@ class RadioBridge {
     Answer answer;
   };
   struct Vehicle {
-    idl::RadioEntry radio;
+    config::RadioEntry radio;
     fw::MacKey key;
     fw::RetryQueue queue;
     std::deque<Queued> backlog;  // waiting for room in the queue

@@ -15,7 +15,7 @@
 
 #include "swarm/groundstation/geometry.hpp"
 #include "swarm/idl/dds.hpp"
-#include "swarm/idl/mcap_reader.hpp"
+#include "swarm/mcap/mcap_reader.hpp"
 
 namespace swarm::gs {
 
@@ -55,8 +55,8 @@ struct FlightReport {
   std::string warning;
 };
 
-// Reads the recording and computes the report. Throws idl::McapReadError for a malformed file.
-FlightReport flight_report(idl::McapReader& reader,
+// Reads the recording and computes the report. Throws mcap::McapReadError for a malformed file.
+FlightReport flight_report(mcap::McapReader& reader,
                            const std::function<void(std::uint64_t, std::uint64_t)>& progress = nullptr);
 
 }  // namespace swarm::gs

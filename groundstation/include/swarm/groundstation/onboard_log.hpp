@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "swarm/groundstation/identify.hpp"
-#include "swarm/idl/mcap_reader.hpp"
+#include "swarm/mcap/mcap_reader.hpp"
 
 namespace swarm::gs {
 
@@ -25,8 +25,8 @@ struct OnboardLog {
 // Steps count as usable while the vehicle is airborne and its altitude estimate is at least
 // `min_altitude_m`: below it the ground and the sonar's blind zone break the model. Throws
 // IdentifyError when the file holds no onboard log of that vehicle (naming those it holds) and
-// idl::McapReadError for a malformed file.
-OnboardLog read_onboard_log(idl::McapReader& reader, std::uint16_t vehicle_id, double min_altitude_m,
+// mcap::McapReadError for a malformed file.
+OnboardLog read_onboard_log(mcap::McapReader& reader, std::uint16_t vehicle_id, double min_altitude_m,
                             const std::function<void(std::uint64_t, std::uint64_t)>& progress = nullptr);
 
 }  // namespace swarm::gs

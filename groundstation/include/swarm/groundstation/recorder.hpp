@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "swarm/idl/mcap_writer.hpp"
+#include "swarm/mcap/mcap_writer.hpp"
 #include "swarm/idl/dds.hpp"
 
 namespace swarm::gs {
@@ -39,7 +39,7 @@ struct TopicCounts {
 class Recorder {
  public:
   // participant must not use the swarm's generated types (the recorder registers raw ones).
-  Recorder(idl::Participant& participant, idl::McapWriter& file, const std::vector<RecordedTopic>& topics);
+  Recorder(idl::Participant& participant, mcap::McapWriter& file, const std::vector<RecordedTopic>& topics);
   // Writes every sample that has arrived; returns how many. Throws McapError if the file fails.
   std::size_t poll();
   // Per topic, with losses as DDS reports them now.
@@ -55,7 +55,7 @@ class Recorder {
     std::uint32_t sequence = 0;
     std::uint64_t messages = 0;
   };
-  idl::McapWriter& file_;
+  mcap::McapWriter& file_;
   std::vector<Channel> channels_;
   std::set<std::uint16_t> vehicles_;
 };

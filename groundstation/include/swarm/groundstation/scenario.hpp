@@ -91,7 +91,7 @@ struct Scenario {
   std::vector<std::uint16_t> qemu_ids() const;
 };
 
-// Throws idl::ConfigError naming file, line and key for anything wrong, including a vehicle file
+// Throws config::ConfigError naming file, line and key for anything wrong, including a vehicle file
 // that does not exist, ids used twice, vehicles starting closer than 0.5 m and mission steps naming
 // vehicles the scenario does not have.
 Scenario load_scenario(const std::string& path);

@@ -1,4 +1,4 @@
-#include "swarm/idl/config_reader.hpp"
+#include "swarm/config/config_reader.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,8 +10,8 @@
 
 namespace {
 
-using swarm::idl::ConfigError;
-using swarm::idl::ConfigNode;
+using swarm::config::ConfigError;
+using swarm::config::ConfigNode;
 
 ConfigNode load(const std::string& text) { return ConfigNode::load_string(text, "t.yaml"); }
 
@@ -348,7 +348,7 @@ TEST_F(ConfigFileTest, MissingFile) {
 TEST_F(ConfigFileTest, DevicesAndOversizedFilesAreRefusedBeforeTheyAreRead) {
   check_error([&] { ConfigNode::load_file("/dev/zero"); }, "/dev/zero", 0, "",
               "not a regular file (a device, a FIFO or a socket)");
-  const std::string big = write("big.yaml", "a: [" + std::string(swarm::idl::kMaxConfigFileBytes, '1') + "]\n");
+  const std::string big = write("big.yaml", "a: [" + std::string(swarm::config::kMaxConfigFileBytes, '1') + "]\n");
   try {
     ConfigNode::load_file(big);
     FAIL() << "an oversized file was read";
@@ -357,7 +357,7 @@ TEST_F(ConfigFileTest, DevicesAndOversizedFilesAreRefusedBeforeTheyAreRead) {
     EXPECT_NE(e.message().find("larger than the 1048576 bytes"), std::string::npos) << e.message();
   }
   // Exactly at the limit is read (and judged on its content).
-  const std::string edge = write("edge.yaml", "a: 1" + std::string(swarm::idl::kMaxConfigFileBytes - 5, ' ') + "\n");
+  const std::string edge = write("edge.yaml", "a: 1" + std::string(swarm::config::kMaxConfigFileBytes - 5, ' ') + "\n");
   EXPECT_NO_THROW(ConfigNode::load_file(edge).number("a", 0, 0, 2));
 }
 

@@ -26,7 +26,7 @@
 #include <utility>
 #include <vector>
 
-namespace swarm::idl {
+namespace swarm::config {
 
 namespace detail {
 struct ConfigState;  // a mapping: its yaml-cpp node, where it is, keys read, children given out
@@ -107,4 +107,4 @@ class ConfigNode {
   std::shared_ptr<detail::ConfigState> state_;
 };
 
-}  // namespace swarm::idl
+}  // namespace swarm::config

@@ -1,4 +1,4 @@
-#include "swarm/idl/mcap_writer.hpp"
+#include "swarm/mcap/mcap_writer.hpp"
 
 #include "mcap_format.hpp"
 
@@ -12,11 +12,11 @@
 #include <cstring>
 #include <limits>
 
-namespace swarm::idl {
+namespace swarm::mcap {
 
 namespace {
 
-using namespace mcap;  // the format's opcodes, magic and CRC
+using namespace format;  // the format's opcodes, magic and CRC
 
 using Bytes = std::vector<std::uint8_t>;
 
@@ -441,4 +441,4 @@ void McapWriter::recover() noexcept {
   }
 }
 
-}  // namespace swarm::idl
+}  // namespace swarm::mcap

@@ -9,7 +9,7 @@
 #include <optional>
 #include <string>
 
-namespace swarm::idl {
+namespace swarm::config {
 
 struct RadioEntry {
   std::uint16_t vehicle_id = 0;
@@ -31,4 +31,4 @@ RadiosConfig load_radios(const std::string& path);
 
 std::string format_address(std::uint64_t address);  // "0013A20040A10001"
 
-}  // namespace swarm::idl
+}  // namespace swarm::config

@@ -41,7 +41,7 @@
 #include <string>
 #include <vector>
 
-namespace swarm::idl {
+namespace swarm::mcap {
 
 class McapReadError : public std::runtime_error {
  public:
@@ -116,4 +116,4 @@ class McapReader {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace swarm::idl
+}  // namespace swarm::mcap

@@ -1,12 +1,12 @@
-#include "swarm/idl/radios_config.hpp"
+#include "swarm/config/radios_config.hpp"
 
 #include <fmt/format.h>
 
 #include <set>
 
-#include "swarm/idl/config_reader.hpp"
+#include "swarm/config/config_reader.hpp"
 
-namespace swarm::idl {
+namespace swarm::config {
 
 namespace {
 
@@ -86,4 +86,4 @@ RadiosConfig load_radios(const std::string& path) {
   return r;
 }
 
-}  // namespace swarm::idl
+}  // namespace swarm::config

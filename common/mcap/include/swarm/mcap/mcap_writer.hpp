@@ -47,7 +47,7 @@
 #include <utility>
 #include <vector>
 
-namespace swarm::idl {
+namespace swarm::mcap {
 
 class McapError : public std::runtime_error {
  public:
@@ -153,4 +153,4 @@ class McapWriter {
   std::uint32_t data_crc_ = 0;   // CRC-32 of bytes [0, committed_) while in the data section
 };
 
-}  // namespace swarm::idl
+}  // namespace swarm::mcap

@@ -1,4 +1,4 @@
-#include "swarm/idl/config_reader.hpp"
+#include "swarm/config/config_reader.hpp"
 
 #include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
@@ -14,7 +14,7 @@
 #include <string_view>
 #include <system_error>
 
-namespace swarm::idl {
+namespace swarm::config {
 
 namespace detail {
 struct ConfigState {
@@ -348,4 +348,4 @@ void ConfigNode::finish() const {
   }
 }
 
-}  // namespace swarm::idl
+}  // namespace swarm::config

@@ -5,7 +5,7 @@
 // chunk or file, undefined channels and schemas, a bad footer. Bad input must end in a
 // McapReadError naming the file, never in a crash, another exception or a huge allocation (run
 // this under -fsanitize=address,undefined too).
-#include "swarm/idl/mcap_reader.hpp"
+#include "swarm/mcap/mcap_reader.hpp"
 
 #include <gtest/gtest.h>
 #include <stdlib.h>
@@ -26,18 +26,18 @@
 #include <thread>
 #include <vector>
 
-#include "swarm/idl/mcap_writer.hpp"
+#include "swarm/mcap/mcap_writer.hpp"
 
 namespace {
 
-using swarm::idl::McapChannel;
-using swarm::idl::McapMessage;
-using swarm::idl::McapReader;
-using swarm::idl::McapReadError;
-using swarm::idl::McapReadOptions;
-using swarm::idl::McapSchema;
-using swarm::idl::McapWriter;
-using swarm::idl::McapWriterOptions;
+using swarm::mcap::McapChannel;
+using swarm::mcap::McapMessage;
+using swarm::mcap::McapReader;
+using swarm::mcap::McapReadError;
+using swarm::mcap::McapReadOptions;
+using swarm::mcap::McapSchema;
+using swarm::mcap::McapWriter;
+using swarm::mcap::McapWriterOptions;
 using Bytes = std::vector<std::uint8_t>;
 namespace fs = std::filesystem;
 

@@ -8,7 +8,7 @@
 
 #include "swarm/firmware/crc32.hpp"
 
-namespace swarm::idl::mcap {
+namespace swarm::mcap::format {
 
 constexpr std::uint8_t kHeader = 0x01;
 constexpr std::uint8_t kFooter = 0x02;
@@ -27,4 +27,4 @@ constexpr std::array<std::uint8_t, 8> kMagic = {0x89, 'M', 'C', 'A', 'P', 0x30, 
 // CRC-32 as the format has it (zlib's): the core's, the one implementation of it.
 using fw::crc32_update;
 
-}  // namespace swarm::idl::mcap
+}  // namespace swarm::mcap::format

@@ -1,4 +1,4 @@
-#include "swarm/idl/serial_port.hpp"
+#include "swarm/serial/serial_port.hpp"
 
 #include <fcntl.h>
 #include <poll.h>
@@ -9,7 +9,7 @@
 #include <cstring>
 #include <utility>
 
-namespace swarm::idl {
+namespace swarm::serial {
 
 namespace {
 
@@ -190,4 +190,4 @@ void Pty::write(const std::uint8_t* data, std::size_t size) {
   }
 }
 
-}  // namespace swarm::idl
+}  // namespace swarm::serial

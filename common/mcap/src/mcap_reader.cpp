@@ -1,4 +1,4 @@
-#include "swarm/idl/mcap_reader.hpp"
+#include "swarm/mcap/mcap_reader.hpp"
 
 #include "mcap_format.hpp"
 
@@ -17,11 +17,11 @@
 #include <new>
 #include <utility>
 
-namespace swarm::idl {
+namespace swarm::mcap {
 
 namespace {
 
-using namespace mcap;  // the format's opcodes, magic and CRC
+using namespace format;  // the format's opcodes, magic and CRC
 
 using Bytes = std::vector<std::uint8_t>;
 
@@ -774,4 +774,4 @@ const std::string& McapReader::warning() const { return impl_->warning; }
 const std::string& McapReader::profile() const { return impl_->profile; }
 const std::string& McapReader::library() const { return impl_->library; }
 
-}  // namespace swarm::idl
+}  // namespace swarm::mcap

@@ -1,5 +1,5 @@
 // Serial devices on pseudo-terminals: raw bytes both ways, a device that goes away, bad devices.
-#include "swarm/idl/serial_port.hpp"
+#include "swarm/serial/serial_port.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 #include <thread>
 #include <vector>
 
-namespace swarm::idl {
+namespace swarm::serial {
 namespace {
 
 std::vector<std::uint8_t> read_for(SerialPort& port, std::size_t want, int timeout_ms = 2000) {
@@ -79,4 +79,4 @@ TEST(SerialPort, BadDevicesAreNamed) {
 }
 
 }  // namespace
-}  // namespace swarm::idl
+}  // namespace swarm::serial

@@ -1,14 +1,14 @@
 // The radios file: the shipped one loads, and every mistake names its file, line and key.
-#include "swarm/idl/radios_config.hpp"
+#include "swarm/config/radios_config.hpp"
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 
-#include "swarm/idl/config_reader.hpp"
+#include "swarm/config/config_reader.hpp"
 
-namespace swarm::idl {
+namespace swarm::config {
 namespace {
 
 TEST(RadiosConfig, TheShippedFileHasTenVehiclesWithDistinctModulesAndKeys) {
@@ -57,4 +57,4 @@ TEST(RadiosConfig, MistakesAreNamed) {
 }
 
 }  // namespace
-}  // namespace swarm::idl
+}  // namespace swarm::config

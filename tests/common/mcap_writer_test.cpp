@@ -14,7 +14,7 @@
 // node_modules; else that test is skipped (MCAP_NODE_READER="" skips it too). MCAP_NODE names the
 // node binary (default: node on PATH). With MCAP_TEST_OUT set to a folder, the test files are kept
 // there (else they go to a temporary folder that is removed).
-#include "swarm/idl/mcap_writer.hpp"
+#include "swarm/mcap/mcap_writer.hpp"
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -42,9 +42,9 @@
 
 namespace {
 
-using swarm::idl::McapError;
-using swarm::idl::McapWriter;
-using swarm::idl::McapWriterOptions;
+using swarm::mcap::McapError;
+using swarm::mcap::McapWriter;
+using swarm::mcap::McapWriterOptions;
 using Bytes = std::vector<std::uint8_t>;
 
 constexpr std::array<std::uint8_t, 8> kMagic = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};

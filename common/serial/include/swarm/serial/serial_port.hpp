@@ -9,7 +9,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace swarm::idl {
+namespace swarm::serial {
 
 class SerialError : public std::runtime_error {
  public:
@@ -69,4 +69,4 @@ class Pty {
   std::string path_;
 };
 
-}  // namespace swarm::idl
+}  // namespace swarm::serial

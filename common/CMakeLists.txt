@@ -1,0 +1,19 @@
+# Host libraries every program shares, one folder each, none of them DDS.
+find_package(yaml-cpp REQUIRED)
+find_package(fmt REQUIRED)
+
+# The strict YAML reader every host program loads its configuration with (vehicles, experiments,
+# scenarios, the radios file).
+add_library(swarm_config STATIC config/src/config_reader.cpp config/src/radios_config.cpp)
+target_include_directories(swarm_config PUBLIC config/include)
+target_link_libraries(swarm_config PUBLIC yaml-cpp PRIVATE fmt::fmt swarm_warnings)
+
+# Serial devices and pseudo-terminals of the radio path (swarm-agent --link xbee, swarm-bridge).
+add_library(swarm_serial STATIC serial/src/serial_port.cpp)
+target_include_directories(swarm_serial PUBLIC serial/include)
+target_link_libraries(swarm_serial PRIVATE swarm_warnings)
+
+# MCAP files (recordings, vehicle logs).
+add_library(swarm_mcap STATIC mcap/src/mcap_writer.cpp mcap/src/mcap_reader.cpp)
+target_include_directories(swarm_mcap PUBLIC mcap/include)
+target_link_libraries(swarm_mcap PRIVATE swarm_firmware swarm_warnings)

@@ -1,0 +1,5 @@
+swarm_test(config_reader_test unit config_reader_test.cpp LIBS swarm_config)
+swarm_test(radios_config_test unit radios_config_test.cpp LIBS swarm_config)
+swarm_test(serial_port_test unit serial_port_test.cpp LIBS swarm_serial)
+swarm_test(mcap_writer_test unit mcap_writer_test.cpp LIBS swarm_mcap)
+swarm_test(mcap_reader_test unit mcap_reader_test.cpp LIBS swarm_mcap)
