@@ -27,4 +27,4 @@ target_link_libraries(swarm_agent_dds PUBLIC swarm_agent_lib swarm_dds swarm_mca
 
 add_executable(swarm-agent src/main.cpp src/cli_experiment.cpp src/cli_tune_pid.cpp src/cli_run.cpp
   src/cli_vehicle.cpp src/cli_hil.cpp src/cli_files.cpp src/cli_provision.cpp)
-target_link_libraries(swarm-agent PRIVATE swarm_agent_dds CLI11::CLI11 swarm_warnings)
+target_link_libraries(swarm-agent PRIVATE swarm_agent_dds swarm_cli swarm_warnings)

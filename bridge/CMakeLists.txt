@@ -8,5 +8,5 @@ target_include_directories(swarm_bridge_lib PUBLIC include)
 target_link_libraries(swarm_bridge_lib PUBLIC swarm_firmware swarm_dds swarm_config PRIVATE spdlog::spdlog swarm_warnings)
 
 add_executable(swarm-bridge src/main.cpp src/cli_radio_sim.cpp src/cli_bridge.cpp)
-target_link_libraries(swarm-bridge PRIVATE swarm_bridge_lib swarm_serial swarm_config swarm_dds CLI11::CLI11
+target_link_libraries(swarm-bridge PRIVATE swarm_bridge_lib swarm_serial swarm_config swarm_dds swarm_cli
   spdlog::spdlog nlohmann_json::nlohmann_json swarm_warnings)

@@ -17,3 +17,11 @@ target_link_libraries(swarm_serial PRIVATE swarm_warnings)
 add_library(swarm_mcap STATIC mcap/src/mcap_writer.cpp mcap/src/mcap_reader.cpp)
 target_include_directories(swarm_mcap PUBLIC mcap/include)
 target_link_libraries(swarm_mcap PRIVATE swarm_firmware swarm_warnings)
+
+# What the three programs share around their subcommands: stop signals, logging, the parse and
+# its exit status, the program's own path.
+find_package(CLI11 REQUIRED)
+find_package(spdlog REQUIRED)
+add_library(swarm_cli STATIC cli/src/signals.cpp cli/src/program.cpp)
+target_include_directories(swarm_cli PUBLIC cli/include)
+target_link_libraries(swarm_cli PUBLIC CLI11::CLI11 PRIVATE spdlog::spdlog swarm_warnings)

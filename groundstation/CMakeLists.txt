@@ -12,5 +12,5 @@ target_link_libraries(swarm_gs_lib PUBLIC swarm_dds swarm_config swarm_mcap swar
 
 add_executable(swarm-gs src/main.cpp src/cli_common.cpp src/cli_launch.cpp src/cli_plan.cpp src/cli_record.cpp src/cli_export.cpp src/cli_report.cpp src/cli_replay.cpp
   src/cli_identify.cpp)
-target_link_libraries(swarm-gs PRIVATE swarm_gs_lib CLI11::CLI11 spdlog::spdlog
+target_link_libraries(swarm-gs PRIVATE swarm_gs_lib swarm_cli spdlog::spdlog
   nlohmann_json::nlohmann_json swarm_warnings)

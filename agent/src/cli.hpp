@@ -8,14 +8,16 @@
 #include <functional>
 #include <string>
 
+#include "swarm/cli/program.hpp"
+#include "swarm/cli/signals.hpp"
 #include "swarm/idl/dds.hpp"
 
 namespace swarm::agent::cli {
 
-struct Command {
-  CLI::App* app;             // the subcommand
-  std::function<int()> run;  // its action
-};
+using swarm::cli::Command;
+// What the subcommands that run until stopped check (swarm/cli/signals.hpp).
+using swarm::cli::install_stop_signals;
+using swarm::cli::stop_requested;
 
 Command add_experiment(CLI::App& app);
 Command add_tune_pid(CLI::App& app);

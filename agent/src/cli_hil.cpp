@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "cli.hpp"
+#include "swarm/cli/signals.hpp"
 #include "swarm/agent/hil_plant.hpp"
 #include "swarm/serial/serial_port.hpp"
 #include "swarm/idl/dds.hpp"
@@ -20,8 +21,6 @@ namespace swarm::agent::cli {
 
 namespace {
 
-std::atomic<bool> g_stop{false};
-void on_signal(int) { g_stop = true; }
 
 struct Options {
   std::string serial;
@@ -111,8 +110,7 @@ int run(const Options& o) {
     spdlog::error("DDS: {}", e.what());
     return 1;
   }
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  cli::install_stop_signals();
   HilPlant hil(vehicle, {o.start[0], o.start[1], o.start[2]}, o.seed, o.faults);
   spdlog::info("hil: vehicle {} ({}) on {}", o.id, vehicle.name, o.serial);
 
@@ -127,7 +125,7 @@ int run(const Options& o) {
   // every half second until it is back; the plant flies on meanwhile with the pulses it had.
   auto next_open = started;
   std::uint64_t port_lost = 0;
-  for (std::uint64_t k = 0; !g_stop; ++k) {
+  for (std::uint64_t k = 0; !cli::stop_requested(); ++k) {
     t = static_cast<double>(k) * vehicle.core.period_s;
     if (o.duration_s > 0 && t >= o.duration_s) break;
     std::this_thread::sleep_until(started + std::chrono::duration_cast<clock::duration>(period * static_cast<double>(k)));
@@ -147,7 +145,7 @@ int run(const Options& o) {
       hil.step(t, out);
       if (port && !out.empty()) port->write(out.data(), out.size());
     } catch (const serial::SerialError& e) {
-      if (!g_stop) spdlog::warn("hil: {}: {}; reopening it", o.serial, e.what());
+      if (!cli::stop_requested()) spdlog::warn("hil: {}: {}; reopening it", o.serial, e.what());
       port.reset();
       ++port_lost;
     }

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "cli.hpp"
+#include "swarm/cli/signals.hpp"
 #include "swarm/agent/fleet.hpp"
 #include "swarm/agent/radio_flight.hpp"
 
@@ -18,8 +19,6 @@ namespace swarm::agent::cli {
 
 namespace {
 
-std::atomic<bool> g_stop{false};
-void on_signal(int) { g_stop = true; }
 
 struct Options {
   int id = 0;
@@ -46,8 +45,7 @@ struct Options {
 
 int run(const Options& o) {
   // First of all: a launcher may stop us while we are still starting, and that is a clean stop.
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  cli::install_stop_signals();
   std::vector<InjectedFault> faults;
   for (const std::string& f : o.inject) {
     try {
@@ -213,7 +211,7 @@ int run(const Options& o) {
     const auto telemetry_every = std::chrono::duration<double>(1.0 / o.telemetry_hz);
     const auto status_every = std::chrono::duration<double>(1.0 / o.status_hz);
     auto next_telemetry = t0, next_status = t0, next_flush = t0;
-    while (!g_stop) {
+    while (!cli::stop_requested()) {
       const auto now = clock::now();
       const double sim_t = sim_t0 + std::chrono::duration<double>(now - t0).count() * o.speed;
       if (o.duration_s > 0 && sim_t >= o.duration_s) break;

@@ -3,20 +3,15 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
-#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <string>
 
+#include "swarm/cli/program.hpp"
+
 namespace swarm::bridge::cli {
 
-struct Command {
-  CLI::App* app;
-  std::function<int()> run;
-};
-
-// Set by SIGINT, SIGTERM and SIGHUP.
-extern std::atomic<bool> g_stop;
+using swarm::cli::Command;
 
 Command add_radio_sim(CLI::App& app);
 

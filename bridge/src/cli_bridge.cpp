@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "cli.hpp"
+#include "swarm/cli/signals.hpp"
 #include "swarm/bridge/radio_bridge.hpp"
 #include "swarm/firmware/xbee_frame.hpp"
 #include "swarm/config/config_reader.hpp"
@@ -84,7 +85,7 @@ int run(const BridgeCliOptions& options_in) {
     fw::XbeeDecoder decoder(mode);
     auto next_open = std::chrono::steady_clock::now();
     std::uint8_t buf[1024];
-    while (!g_stop) {
+    while (!swarm::cli::stop_requested()) {
       const auto now = std::chrono::steady_clock::now();
       if (!port && now >= next_open) {
         next_open = now + std::chrono::milliseconds(500);

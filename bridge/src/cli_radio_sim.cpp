@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "cli.hpp"
+#include "swarm/cli/signals.hpp"
 #include "swarm/bridge/radio_air.hpp"
 #include "swarm/config/config_reader.hpp"
 #include "swarm/idl/dds.hpp"
@@ -122,7 +123,7 @@ int run(const Options& o) {
   const std::int64_t start = now_ns();
   std::int64_t next_report = start + 10'000'000'000;
   std::uint8_t buf[4096];
-  while (!g_stop) {
+  while (!swarm::cli::stop_requested()) {
     const std::int64_t now = now_ns();
     if (o.duration_s > 0 && static_cast<double>(now - start) * 1e-9 >= o.duration_s) break;
     const std::int64_t next = air->next_event_ns();

@@ -8,16 +8,18 @@
 #include <string>
 #include <vector>
 
+#include "swarm/cli/program.hpp"
+#include "swarm/cli/signals.hpp"
 #include "swarm/groundstation/swarm_view.hpp"
 
 namespace swarm::gs::cli {
 
 using clock_type = std::chrono::steady_clock;
 
-struct Command {
-  CLI::App* app;             // the subcommand
-  std::function<int()> run;  // its action: exit status 0, 1 (operation failed) or 2 (bad input)
-};
+using swarm::cli::Command;
+using swarm::cli::install_stop_signals;
+using swarm::cli::stop_requested;
+using swarm::cli::stop_signals;
 
 // Options every subcommand shares; `domain` is resolved (flag, $SWARM_DOMAIN, 0) before run().
 struct Common {

@@ -31,19 +31,6 @@ namespace swarm::gs::cli {
 
 namespace {
 
-std::atomic<int> g_signals{0};
-void on_signal(int) { g_signals.fetch_add(1); }
-
-void install_signal_handlers() {
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sa.sa_flags = SA_RESTART;  // an interrupted write to the terminal must not break the live view
-  sigemptyset(&sa.sa_mask);
-  for (int s : {SIGINT, SIGTERM, SIGHUP}) ::sigaction(s, &sa, nullptr);
-  // `swarm-gs launch ... | head` must still stop its vehicles when the reader goes away.
-  ::signal(SIGPIPE, SIG_IGN);
-}
-
 // A vehicle LOST this long (wall clock) is hung or gone, not just late: the launch has failed.
 constexpr double kLostFailure_s = 3.0;
 
@@ -67,13 +54,7 @@ struct Options {
 };
 
 // swarm-agent beside the running swarm-gs (both land in build/bin).
-// A program of the project beside this one (build/bin), else from PATH.
-std::string sibling_bin(const char* name) {
-  std::error_code ec;
-  const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
-  return ec ? name : (self.parent_path() / name).string();
-}
-std::string default_agent_bin() { return sibling_bin("swarm-agent"); }
+std::string default_agent_bin() { return swarm::cli::sibling_program("swarm-agent"); }
 
 // A program on PATH, by its full path ("" if there is none).
 std::string on_path(const std::string& name) {
@@ -90,9 +71,8 @@ std::string on_path(const std::string& name) {
 
 // The MCU image of the mcu build beside this program's build (build/bin -> build-mcu/bin).
 std::string default_firmware_image() {
-  std::error_code ec;
-  const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (ec) return "build-mcu/bin/swarm-fw.elf";
+  const std::filesystem::path self = swarm::cli::executable();
+  if (self.empty()) return "build-mcu/bin/swarm-fw.elf";
   return (self.parent_path().parent_path().parent_path() / "build-mcu" / "bin" / "swarm-fw.elf").string();
 }
 
@@ -287,7 +267,7 @@ void Launch::land_the_flying(int signals_seen) {
   commander_->begin(flying, msg::CMD_LAND, 0, std::chrono::milliseconds(s_.xbee ? 20000 : 5000));
   bool answered = false;
   std::vector<std::uint16_t> still = flying;
-  while (!still.empty() && clock_type::now() < deadline && g_signals.load() == signals_seen) {
+  while (!still.empty() && clock_type::now() < deadline && stop_signals() == signals_seen) {
     view_->poll();
     watch_children();
     if (!answered && commander_->poll()) {
@@ -305,7 +285,7 @@ void Launch::land_the_flying(int signals_seen) {
     draw(false);
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  if (g_signals.load() != signals_seen) {
+  if (stop_signals() != signals_seen) {
     events_.warn(fmt::format("landing skipped on a signal: {} still in the air", idl::format_ids(still)));
   } else if (!still.empty()) {
     fail(fmt::format("{} still in the air {:.0f} s after the landing command", idl::format_ids(still), timeout_s));
@@ -318,7 +298,7 @@ void Launch::spawn_radio() {
   // The emulated radio network first, then the bridge on its coordinator, then the vehicles.
   radio_links_ = log_dir_ + "/radio";
   const auto ids = s_.xbee_ids();
-  std::vector<std::string> sim = {sibling_bin("swarm-bridge"), "radio-sim", "--vehicles", std::to_string(ids.back()),
+  std::vector<std::string> sim = {swarm::cli::sibling_program("swarm-bridge"), "radio-sim", "--vehicles", std::to_string(ids.back()),
                                   "--latency-ms", fmt::format("{}", s_.radio.latency_ms), "--kbps",
                                   fmt::format("{}", s_.radio.kbps), "--loss", fmt::format("{}", s_.radio.loss),
                                   "--mac-retries", std::to_string(s_.radio.mac_retries),
@@ -336,7 +316,7 @@ void Launch::spawn_radio() {
   }
   // The bridge serves the scenario's radio vehicles only (a vehicle on DDS may have a radio in the
   // file too), and the MCU images keep their own clock (their steps count from their boot).
-  std::vector<std::string> bridge = {sibling_bin("swarm-bridge"), "--port", coordinator, "--domain",
+  std::vector<std::string> bridge = {swarm::cli::sibling_program("swarm-bridge"), "--port", coordinator, "--domain",
                                      std::to_string(domain_), "--epoch-ns", std::to_string(epoch_ns_), "--speed",
                                      fmt::format("{}", speed_), "--api-mode", std::to_string(s_.radio.api_mode),
                                      "--vehicles", idl::format_ids(ids)};
@@ -511,7 +491,7 @@ int Launch::run() {
     spdlog::error("log folder {}: {}", log_dir_, ec.message());
     return 1;
   }
-  install_signal_handlers();
+  install_stop_signals();
   started_ = clock_type::now();
   epoch_ns_ = static_cast<std::int64_t>(idl::wall_clock_ns());  // with started_: the shared clock
   if (!s_.one_process && s_.vehicles.size() > 60) {
@@ -542,14 +522,13 @@ int Launch::run() {
   // before the vehicles, so that it hears them from their first sample.
   try {
     if (!record_file_.empty()) {
-      std::error_code self_ec;
-      const auto self = std::filesystem::read_symlink("/proc/self/exe", self_ec);
+      const std::string self = swarm::cli::sibling_program("swarm-gs");
       std::string ids;
       for (std::uint16_t id : s_.ids()) ids += (ids.empty() ? "" : ",") + std::to_string(id);
       record_ready_ = log_dir_ + "/recorder.ready";
       recorder_ready_ = false;
       std::filesystem::remove(record_ready_, ec);
-      std::vector<std::string> recorder = {self_ec ? "swarm-gs" : self.string(), "--domain", std::to_string(domain_)};
+      std::vector<std::string> recorder = {self, "--domain", std::to_string(domain_)};
       if (credentials_) recorder.insert(recorder.end(), {"--secure", credentials_->ground_station()});
       recorder.insert(recorder.end(), {"record", record_file_, "--ready-file", record_ready_, "--ready-vehicles", ids});
       recorder_.spawn(recorder, log_dir_ + "/recorder.log", {});
@@ -580,7 +559,7 @@ int Launch::run() {
   std::string end_reason;
   int signals_seen = 0;  // signals that had arrived when the loop ended
   while (end_reason.empty()) {
-    signals_seen = g_signals.load();
+    signals_seen = stop_signals();
     if (signals_seen > 0) {
       end_reason = "stopped by a signal";
       break;
@@ -677,7 +656,7 @@ int Launch::run() {
   // A signal more than those that ended the loop means: do not wait for them.
   bool hurried = false;
   procs_.stop_all(std::chrono::milliseconds(static_cast<long>(o_.grace_s * 1000)), [&] {
-    return hurried = g_signals.load() > signals_seen;
+    return hurried = stop_signals() > signals_seen;
   });
   for (std::size_t i = 0; i < procs_.children().size(); ++i) {
     const ChildProcess& c = procs_.children()[i];
@@ -688,11 +667,11 @@ int Launch::run() {
     }
   }
   if (radio_.running() > 0) {
-    radio_.stop_all(std::chrono::seconds(5), [&] { return g_signals.load() > signals_seen + 1; });
+    radio_.stop_all(std::chrono::seconds(5), [&] { return stop_signals() > signals_seen + 1; });
   }
   // The recorder last, so that it has the vehicles' last samples.
   if (recorder_.running() > 0) {
-    recorder_.stop_all(std::chrono::seconds(20), [&] { return g_signals.load() > signals_seen + 1; });
+    recorder_.stop_all(std::chrono::seconds(20), [&] { return stop_signals() > signals_seen + 1; });
     const ChildProcess& r = recorder_.children().front();
     if (r.failed()) {
       fail(fmt::format("the recorder (pid {}) did not stop cleanly: {}; see {}", r.pid, r.describe(), r.log_path));

@@ -21,8 +21,6 @@ namespace swarm::gs::cli {
 
 namespace {
 
-std::atomic<bool> g_stop{false};
-void on_signal(int) { g_stop = true; }
 
 struct RecordOptions {
   std::string file;
@@ -66,13 +64,7 @@ int record(const Common& common, const RecordOptions& o) {
     spdlog::error("{}", e.what());
     return 1;
   }
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sa.sa_flags = SA_RESTART;
-  sigemptyset(&sa.sa_mask);
-  ::sigaction(SIGINT, &sa, nullptr);
-  ::sigaction(SIGTERM, &sa, nullptr);
-  ::signal(SIGPIPE, SIG_IGN);
+  install_stop_signals();
   idl::Participant participant(common.domain, "swarm-gs record");
   try {
     Recorder recorder(participant, *file, topics);
@@ -81,7 +73,7 @@ int record(const Common& common, const RecordOptions& o) {
     auto next_flush = start, next_report = start + std::chrono::seconds(1);
     const auto flush_every = std::chrono::duration_cast<clock_type::duration>(std::chrono::duration<double>(o.flush_s));
     bool ready = o.ready_file.empty();
-    while (!g_stop) {
+    while (!stop_requested()) {
       const auto now = clock_type::now();
       if (o.duration_s > 0 && now - start >= std::chrono::duration<double>(o.duration_s)) break;
       recorder.poll();

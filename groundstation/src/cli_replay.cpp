@@ -20,8 +20,6 @@ namespace swarm::gs::cli {
 
 namespace {
 
-std::atomic<bool> g_stop{false};
-void on_signal(int) { g_stop = true; }
 
 struct ReplayOptions {
   std::string file;
@@ -46,11 +44,7 @@ int replay(const Common& common, const ReplayOptions& o) {
     spdlog::error("--topics: {}", e.what());
     return 2;
   }
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  ::sigaction(SIGINT, &sa, nullptr);
-  ::sigaction(SIGTERM, &sa, nullptr);
+  install_stop_signals();
   try {
     mcap::McapReader reader(o.file);
     idl::Participant participant(common.domain, "swarm-gs replay");
@@ -59,7 +53,7 @@ int replay(const Common& common, const ReplayOptions& o) {
     const auto start = clock_type::now();
     idl::RawSample raw;
     reader.read([&](const mcap::McapMessage& m) {
-      if (g_stop) throw std::runtime_error("stopped");
+      if (stop_requested()) throw std::runtime_error("stopped");
       auto w = writer_of.find(m.channel_id);
       if (w == writer_of.end()) {
         const mcap::McapChannel& c = reader.channels().at(m.channel_id);
@@ -82,7 +76,7 @@ int replay(const Common& common, const ReplayOptions& o) {
       // As it was recorded: each message after the first at its log time, scaled by the rate.
       const auto due = start + std::chrono::nanoseconds(static_cast<std::int64_t>(
                                    static_cast<double>(m.log_time_ns - first_log) / o.rate));
-      while (!g_stop && clock_type::now() < due) {
+      while (!stop_requested() && clock_type::now() < due) {
         std::this_thread::sleep_for(std::min<clock_type::duration>(due - clock_type::now(), std::chrono::milliseconds(50)));
       }
       raw.bytes = m.data;
@@ -96,7 +90,7 @@ int replay(const Common& common, const ReplayOptions& o) {
     spdlog::error("{}", e.what());
     return 2;
   } catch (const std::runtime_error& e) {
-    if (!g_stop) throw;
+    if (!stop_requested()) throw;
     spdlog::info("replay stopped");
   }
   return 0;

@@ -41,20 +41,17 @@ void observe(gs::SwarmView& view, double wait_s, const std::function<bool()>& un
   }
 }
 
-std::atomic<bool> g_stop{false};
-void on_signal(int) { g_stop = true; }
 
 // A live view: redraws the table every refresh_s until Ctrl-C (or duration_s, if set). On a
 // terminal it redraws in place; otherwise each frame follows the last.
 int watch(const Common& c, double refresh_s, double duration_s) {
   idl::Participant participant(c.domain, "swarm-gs watch");
   gs::SwarmView view(participant);
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  gs::cli::install_stop_signals();
   const bool tty = ::isatty(STDOUT_FILENO);
   const auto start = clock_type::now();
   auto next = start;
-  while (!g_stop) {
+  while (!gs::cli::stop_requested()) {
     view.poll();
     const auto now = clock_type::now();
     if (duration_s > 0 && now - start >= std::chrono::duration<double>(duration_s)) break;
@@ -78,11 +75,10 @@ int watch(const Common& c, double refresh_s, double duration_s) {
 // flying between one-shot commands (failsafe.link_hold_s).
 int heartbeat(const Common& c, double duration_s) {
   idl::Participant participant(c.domain, "swarm-gs heartbeat");
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  gs::cli::install_stop_signals();
   gs::HeartbeatPublisher beat(participant);
   const auto start = clock_type::now();
-  while (!g_stop && (duration_s <= 0 || clock_type::now() - start < std::chrono::duration<double>(duration_s))) {
+  while (!gs::cli::stop_requested() && (duration_s <= 0 || clock_type::now() - start < std::chrono::duration<double>(duration_s))) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   return 0;
@@ -182,8 +178,7 @@ int command(const Common& c, const std::string& agents, msg::CommandKind kind, f
 }  // namespace
 
 int main(int argc, char** argv) {
-  spdlog::set_default_logger(spdlog::stderr_color_mt("swarm-gs"));
-  spdlog::set_pattern("[%H:%M:%S.%e] [%^%l%$] %v");
+  swarm::cli::init_logging("swarm-gs");
   CLI::App app{"swarm-gs: ground station of the MAV swarm"};
   app.require_subcommand(1);
   app.fallthrough();
@@ -249,15 +244,12 @@ int main(int argc, char** argv) {
     }
     command_apps.emplace_back(sub, cmd.kind);
   }
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
+  if (const int status = swarm::cli::parse(app, argc, argv); status >= 0) return status;
   if (const std::string e = idl::use_security_dir(c.secure); !e.empty()) {
     spdlog::error("--secure: {}", e);
     return 2;
   }
+  return swarm::cli::guarded([&] {
   try {
     idl::load_qos_profiles();
     if (c.domain < 0) c.domain = idl::default_domain();
@@ -281,4 +273,5 @@ int main(int argc, char** argv) {
     return 1;
   }
   return 2;
+  });
 }

@@ -1,0 +1,56 @@
+#include "swarm/cli/program.hpp"
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <exception>
+#include <new>
+
+namespace swarm::cli {
+
+void init_logging(const std::string& program) {
+  spdlog::set_default_logger(spdlog::stderr_color_mt(program));
+  spdlog::set_pattern("[%H:%M:%S.%e] [%^%l%$] %v");
+}
+
+void add_log_level(CLI::App& app) {
+  auto level = std::make_shared<std::string>("info");
+  app.add_option("--log-level", *level, "trace, debug, info, warn, error, off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));
+  app.parse_complete_callback([level] { spdlog::set_level(spdlog::level::from_str(*level)); });
+}
+
+int parse(CLI::App& app, int argc, char** argv) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  return -1;
+}
+
+int guarded(const std::function<int()>& action) {
+  try {
+    return action();
+  } catch (const std::bad_alloc&) {
+    spdlog::error("out of memory");
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+  } catch (...) {
+    spdlog::error("failed with an exception of unknown type");
+  }
+  return 1;
+}
+
+std::filesystem::path executable() {
+  std::error_code ec;
+  const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::filesystem::path() : self;
+}
+
+std::string sibling_program(const std::string& name) {
+  const std::filesystem::path self = executable();
+  return self.empty() ? name : (self.parent_path() / name).string();
+}
+
+}  // namespace swarm::cli
