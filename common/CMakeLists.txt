@@ -4,7 +4,8 @@ find_package(fmt REQUIRED)
 
 # The strict YAML reader every host program loads its configuration with (vehicles, experiments,
 # scenarios, the radios file).
-add_library(swarm_config STATIC config/src/config_reader.cpp config/src/radios_config.cpp)
+add_library(swarm_config STATIC config/src/config_reader.cpp config/src/radios_config.cpp config/src/config_dir.cpp
+  config/src/ids.cpp)
 target_include_directories(swarm_config PUBLIC config/include)
 target_link_libraries(swarm_config PUBLIC yaml-cpp PRIVATE fmt::fmt swarm_warnings)
 

@@ -11,6 +11,7 @@
 #include "swarm/cli/program.hpp"
 #include "swarm/cli/signals.hpp"
 #include "swarm/idl/dds.hpp"
+#include "swarm/config/config_dir.hpp"
 
 namespace swarm::agent::cli {
 
@@ -45,7 +46,7 @@ inline const CLI::Validator kFinite(
     },
     "FINITE");
 
-// The configs/ folder (see swarm::idl::config_dir).
-using idl::config_dir;
+// The configs/ folder (see swarm::config::config_dir).
+using config::config_dir;
 
 }  // namespace swarm::agent::cli

@@ -14,6 +14,7 @@
 #include "swarm/cli/signals.hpp"
 #include "swarm/agent/fleet.hpp"
 #include "swarm/agent/radio_flight.hpp"
+#include "swarm/config/ids.hpp"
 
 namespace swarm::agent::cli {
 
@@ -73,7 +74,7 @@ int run(const Options& o) {
     std::vector<std::uint16_t> ids;
     if (!o.ids.empty()) {
       try {
-        ids = idl::parse_ids(o.ids);
+        ids = config::parse_ids(o.ids);
       } catch (const std::invalid_argument& e) {
         spdlog::error("--ids: {}", e.what());
         return 2;
@@ -169,7 +170,7 @@ int run(const Options& o) {
     }
     if (!faults.empty()) {
       node ? node->set_faults(FaultSchedule(faults)) : radio->set_faults(FaultSchedule(faults));
-      spdlog::warn("vehicles {}: {} fault(s) injected (--inject)", idl::format_ids(ids), faults.size());
+      spdlog::warn("vehicles {}: {} fault(s) injected (--inject)", config::format_ids(ids), faults.size());
     }
     // The onboard log: flushed every half second, so a vehicle killed outright loses at most that.
     std::unique_ptr<mcap::McapWriter> log_file;
@@ -192,7 +193,7 @@ int run(const Options& o) {
     if (radio) {
       spdlog::info("vehicle {} ({}) on radio {}, speed {}x", ids.front(), vehicle.name, o.link.substr(5), o.speed);
     } else {
-      spdlog::info("vehicles {} ({}) on domain {}, speed {}x", idl::format_ids(ids), vehicle.name, domain, o.speed);
+      spdlog::info("vehicles {} ({}) on domain {}, speed {}x", config::format_ids(ids), vehicle.name, domain, o.speed);
     }
     if (o.speed != 1.0 && o.epoch_ns < 0) {
       spdlog::warn("at {}x without --epoch-ns the swarm clock is this process's own: vehicles of other "
@@ -234,7 +235,7 @@ int run(const Options& o) {
       }
       std::this_thread::sleep_until(now + std::chrono::duration_cast<clock::duration>(wall_period));
     }
-    spdlog::info("vehicles {} stopping", idl::format_ids(ids));
+    spdlog::info("vehicles {} stopping", config::format_ids(ids));
     if (node) {
       for (const std::string& c : node->counts()) spdlog::info("{}", c);
     }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <sstream>
+#include "swarm/config/ids.hpp"
 
 namespace swarm::agent {
 
@@ -13,7 +14,7 @@ PeerWatch::PeerWatch(std::vector<std::uint16_t> ids, std::uint64_t start_ns)
       start_ns_(start_ns) {}
 
 std::string PeerWatch::participant_name() const {
-  return "swarm-agent " + idl::format_ids(ids_) + " " + std::to_string(start_ns_);
+  return "swarm-agent " + config::format_ids(ids_) + " " + std::to_string(start_ns_);
 }
 
 bool PeerWatch::duplicate(std::uint16_t id) const {
@@ -31,7 +32,7 @@ void PeerWatch::on_participant_discovery(
   if (!(name >> tool >> ids >> start) || tool != "swarm-agent" || start >= start_ns_) return;
   std::vector<std::uint16_t> theirs;
   try {
-    theirs = idl::parse_ids(ids);
+    theirs = config::parse_ids(ids);
   } catch (const std::invalid_argument&) {
     return;  // not a vehicle process of ours
   }

@@ -18,6 +18,8 @@
 #include "swarm/config/config_reader.hpp"
 #include "swarm/idl/dds.hpp"
 #include "swarm/serial/serial_port.hpp"
+#include "swarm/config/ids.hpp"
+#include "swarm/config/config_dir.hpp"
 
 namespace swarm::bridge::cli {
 
@@ -33,7 +35,7 @@ int run(const BridgeCliOptions& options_in) {
     spdlog::error("--secure: {}", e);
     return 2;
   }
-  const std::string radios_path = o.radios.empty() ? idl::config_dir() + "/radios.yaml" : o.radios;
+  const std::string radios_path = o.radios.empty() ? config::config_dir() + "/radios.yaml" : o.radios;
   config::RadiosConfig radios;
   try {
     radios = config::load_radios(radios_path);
@@ -44,7 +46,7 @@ int run(const BridgeCliOptions& options_in) {
   std::set<std::uint16_t> own_clock;
   try {
     if (!o.vehicles.empty()) {
-      const std::vector<std::uint16_t> served = idl::parse_ids(o.vehicles);
+      const std::vector<std::uint16_t> served = config::parse_ids(o.vehicles);
       for (std::uint16_t id : served) {
         if (!radios.find(id)) {
           spdlog::error("--vehicles: {} has no radio for vehicle {}", radios_path, id);
@@ -56,7 +58,7 @@ int run(const BridgeCliOptions& options_in) {
       });
     }
     if (!o.own_clock.empty()) {
-      for (std::uint16_t id : idl::parse_ids(o.own_clock)) own_clock.insert(id);
+      for (std::uint16_t id : config::parse_ids(o.own_clock)) own_clock.insert(id);
     }
   } catch (const std::invalid_argument& e) {
     spdlog::error("--vehicles/--own-clock: {}", e.what());

@@ -18,6 +18,7 @@
 #include "swarm/idl/dds.hpp"
 #include "swarm/config/radios_config.hpp"
 #include "swarm/serial/serial_port.hpp"
+#include "swarm/config/config_dir.hpp"
 
 namespace swarm::bridge::cli {
 
@@ -46,7 +47,7 @@ std::int64_t now_ns() {
 }
 
 int run(const Options& o) {
-  const std::string radios_path = o.radios.empty() ? idl::config_dir() + "/radios.yaml" : o.radios;
+  const std::string radios_path = o.radios.empty() ? config::config_dir() + "/radios.yaml" : o.radios;
   config::RadiosConfig radios;
   try {
     radios = config::load_radios(radios_path);

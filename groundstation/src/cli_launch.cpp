@@ -26,6 +26,8 @@
 #include "swarm/firmware/provisioning.hpp"
 #include "swarm/config/config_reader.hpp"
 #include "swarm/config/radios_config.hpp"
+#include "swarm/config/ids.hpp"
+#include "swarm/config/config_dir.hpp"
 
 namespace swarm::gs::cli {
 
@@ -80,7 +82,7 @@ std::string default_firmware_image() {
 // into the image's flash. Throws std::runtime_error naming what is wrong.
 void write_provisioning(const std::string& path, const ScenarioVehicle& v, const RadioSpec& radio) {
   const std::uint16_t id = v.id;
-  const std::string radios_path = radio.radios.empty() ? idl::config_dir() + "/radios.yaml" : radio.radios;
+  const std::string radios_path = radio.radios.empty() ? config::config_dir() + "/radios.yaml" : radio.radios;
   const config::RadiosConfig radios = config::load_radios(radios_path);
   const config::RadioEntry* entry = radios.find(id);
   if (!entry) throw std::runtime_error(fmt::format("{} has no radio for vehicle {}", radios_path, id));
@@ -226,7 +228,7 @@ std::vector<std::string> Launch::agent_argv(const std::vector<const ScenarioVehi
   if (vs.size() == 1) {
     a.insert(a.end(), {"--id", std::to_string(ids[0])});
   } else {
-    a.insert(a.end(), {"--ids", idl::format_ids(ids)});
+    a.insert(a.end(), {"--ids", config::format_ids(ids)});
   }
   a.insert(a.end(), {"--start", starts});
   if (vs[0]->xbee) {
@@ -257,10 +259,10 @@ void Launch::land_the_flying(int signals_seen) {
   if (flying.empty()) return;
   if (o_.no_land) {
     events_.warn(fmt::format("not landing {} (--no-land): they drop when their processes stop",
-                             idl::format_ids(flying)));
+                             config::format_ids(flying)));
     return;
   }
-  events_.warn(fmt::format("landing {} before stopping them (another Ctrl-C skips it)", idl::format_ids(flying)));
+  events_.warn(fmt::format("landing {} before stopping them (another Ctrl-C skips it)", config::format_ids(flying)));
   // From the volume's top at the governor's vertical speed is well under a minute of the swarm clock.
   const double timeout_s = std::max(10.0, 60.0 / speed_) + (s_.xbee ? 20.0 : 5.0);
   const auto deadline = clock_type::now() + std::chrono::milliseconds(static_cast<long>(timeout_s * 1000));
@@ -286,11 +288,11 @@ void Launch::land_the_flying(int signals_seen) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   if (stop_signals() != signals_seen) {
-    events_.warn(fmt::format("landing skipped on a signal: {} still in the air", idl::format_ids(still)));
+    events_.warn(fmt::format("landing skipped on a signal: {} still in the air", config::format_ids(still)));
   } else if (!still.empty()) {
-    fail(fmt::format("{} still in the air {:.0f} s after the landing command", idl::format_ids(still), timeout_s));
+    fail(fmt::format("{} still in the air {:.0f} s after the landing command", config::format_ids(still), timeout_s));
   } else {
-    events_.info(fmt::format("landed {} before stopping them", idl::format_ids(flying)));
+    events_.info(fmt::format("landed {} before stopping them", config::format_ids(flying)));
   }
 }
 
@@ -319,8 +321,8 @@ void Launch::spawn_radio() {
   std::vector<std::string> bridge = {swarm::cli::sibling_program("swarm-bridge"), "--port", coordinator, "--domain",
                                      std::to_string(domain_), "--epoch-ns", std::to_string(epoch_ns_), "--speed",
                                      fmt::format("{}", speed_), "--api-mode", std::to_string(s_.radio.api_mode),
-                                     "--vehicles", idl::format_ids(ids)};
-  if (!s_.qemu_ids().empty()) bridge.insert(bridge.end(), {"--own-clock", idl::format_ids(s_.qemu_ids())});
+                                     "--vehicles", config::format_ids(ids)};
+  if (!s_.qemu_ids().empty()) bridge.insert(bridge.end(), {"--own-clock", config::format_ids(s_.qemu_ids())});
   if (!s_.radio.radios.empty()) bridge.insert(bridge.end(), {"--radios", s_.radio.radios});
   if (credentials_) bridge.insert(bridge.end(), {"--secure", credentials_->bridge()});
   radio_.spawn(bridge, log_dir_ + "/bridge.log", {});
@@ -409,7 +411,7 @@ void Launch::watch_children() {
       tail += fmt::format("\n    | {}", rest.substr(0, eol));
       rest.remove_prefix(std::min(eol + 1, rest.size()));
     }
-    fail(fmt::format("vehicle {} (pid {}) {}; the end of {}:{}", idl::format_ids(c.ids), c.pid,
+    fail(fmt::format("vehicle {} (pid {}) {}; the end of {}:{}", config::format_ids(c.ids), c.pid,
                      c.describe(), c.log_path, tail.empty() ? " (empty)" : tail));
   }
 }
@@ -542,12 +544,12 @@ int Launch::run() {
   events_.info(fmt::format("started {} vehicles in {} process(es) on domain {}{}; logs in {}",
                            s_.vehicles.size(), procs_.children().size(), domain_,
                            s_.xbee ? fmt::format(", {} over emulated XBee radios ({} kbit/s, {} ms, loss {}){}",
-                                                 idl::format_ids(s_.xbee_ids()), s_.radio.kbps, s_.radio.latency_ms,
+                                                 config::format_ids(s_.xbee_ids()), s_.radio.kbps, s_.radio.latency_ms,
                                                  s_.radio.loss,
                                                  s_.qemu_ids().empty()
                                                      ? ""
                                                      : fmt::format(", {} the MCU image under QEMU",
-                                                                   idl::format_ids(s_.qemu_ids())))
+                                                                   config::format_ids(s_.qemu_ids())))
                                    : "",
                            log_dir_));
   participant_ = std::make_unique<idl::Participant>(domain_, "swarm-gs launch");
@@ -661,7 +663,7 @@ int Launch::run() {
   for (std::size_t i = 0; i < procs_.children().size(); ++i) {
     const ChildProcess& c = procs_.children()[i];
     if (!already_failed.count(i) && c.failed()) {
-      fail(fmt::format("vehicle {} (pid {}) did not stop cleanly: {}{}", idl::format_ids(c.ids), c.pid,
+      fail(fmt::format("vehicle {} (pid {}) did not stop cleanly: {}{}", config::format_ids(c.ids), c.pid,
                        c.describe(),
                        !c.killed ? "" : hurried ? " (killed on a second signal)" : " after the grace period"));
     }

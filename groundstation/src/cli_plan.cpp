@@ -13,6 +13,7 @@
 #include "swarm/groundstation/commander.hpp"
 #include "swarm/groundstation/mission.hpp"
 #include "swarm/groundstation/plan_sender.hpp"
+#include "swarm/config/ids.hpp"
 
 namespace swarm::gs::cli {
 
@@ -73,7 +74,7 @@ std::string describe(const Plan& plan, const Positions& from) {
 int run_plan(const Common& common, PlanCli& c) {
   std::vector<std::uint16_t> targets;
   try {
-    targets = idl::parse_ids(c.agents);
+    targets = config::parse_ids(c.agents);
   } catch (const std::invalid_argument& e) {
     spdlog::error("--agents: {}", e.what());
     return 2;
@@ -130,7 +131,7 @@ int run_plan(const Common& common, PlanCli& c) {
     spdlog::error("refused: {}", e.what());
     return 1;
   }
-  std::cout << "plan for vehicles " << idl::format_ids(targets) << ":\n" << describe(plan, in.from) << std::flush;
+  std::cout << "plan for vehicles " << config::format_ids(targets) << ":\n" << describe(plan, in.from) << std::flush;
   if (c.dry_run) return 0;
 
   c.step.lead_s = c.lead_s;
@@ -166,7 +167,7 @@ int run_plan(const Common& common, PlanCli& c) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   if (!left.empty()) {
-    spdlog::error("vehicles {} did not finish the plan", idl::format_ids(left));
+    spdlog::error("vehicles {} did not finish the plan", config::format_ids(left));
     return 1;
   }
   std::cout << "done: every vehicle has flown its path and holds\n";

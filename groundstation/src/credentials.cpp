@@ -7,6 +7,7 @@
 
 #include "swarm/idl/dds.hpp"
 #include "swarm/idl/security.hpp"
+#include "swarm/config/ids.hpp"
 
 namespace swarm::gs {
 
@@ -45,7 +46,7 @@ std::string Credentials::vehicles(const std::vector<std::uint16_t>& ids) const {
       return idl::check_security_dir(e.path().string()).dir;
     }
   }
-  const std::string text = idl::format_ids(ids);
+  const std::string text = config::format_ids(ids);
   throw std::runtime_error("secure: no identity in " + root_ + " covers vehicles " + text +
                            " (scripts/make-certs.sh " + root_ + " --vehicles " + text + " makes one)");
 }

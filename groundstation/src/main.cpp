@@ -17,6 +17,7 @@
 #include "swarm/groundstation/commander.hpp"
 #include "swarm/groundstation/heartbeat.hpp"
 #include "swarm/groundstation/swarm_view.hpp"
+#include "swarm/config/ids.hpp"
 
 namespace {
 
@@ -135,7 +136,7 @@ int command(const Common& c, const std::string& agents, msg::CommandKind kind, f
             double timeout_s) {
   std::vector<std::uint16_t> targets;
   try {
-    targets = idl::parse_ids(agents);
+    targets = config::parse_ids(agents);
   } catch (const std::invalid_argument& e) {
     spdlog::error("--agents: {}", e.what());
     return 2;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include "swarm/config/ids.hpp"
 
 namespace swarm::gs {
 
@@ -220,7 +221,7 @@ MissionRunner::State MissionRunner::tick(double sim_s, std::uint64_t swarm_now_n
       } else if (sim_s >= deadline_s_) {
         std::string modes;
         for (std::uint16_t id : left) modes += fmt::format("{}{}: {}", modes.empty() ? "" : "; ", id, describe(id));
-        fail(fmt::format("vehicles {} did not finish the plan in time ({})", idl::format_ids(left), modes));
+        fail(fmt::format("vehicles {} did not finish the plan in time ({})", config::format_ids(left), modes));
       }
       return state_;
     }
@@ -261,7 +262,7 @@ MissionRunner::State MissionRunner::tick(double sim_s, std::uint64_t swarm_now_n
         for (std::uint16_t id : left) {
           modes += fmt::format("{}{}: {}", modes.empty() ? "" : "; ", id, describe(id));
         }
-        fail(fmt::format("vehicles {} did not {} within {} s (modes: {})", idl::format_ids(left),
+        fail(fmt::format("vehicles {} did not {} within {} s (modes: {})", config::format_ids(left),
                          settle_goal(s.action), s.settle_timeout_s, modes));
       }
       return state_;
@@ -278,10 +279,10 @@ std::string MissionRunner::progress() const {
   switch (phase_) {
     case Phase::kAcks: return what + ": waiting for acknowledgements";
     case Phase::kSettle:
-      return what + fmt::format(": waiting for {} to {}", idl::format_ids(unsettled()), settle_goal(s.action));
+      return what + fmt::format(": waiting for {} to {}", config::format_ids(unsettled()), settle_goal(s.action));
     case Phase::kWait: return what;
     case Phase::kSend: return what + ": waiting for every vehicle to be ready";
-    case Phase::kFly: return what + ": flying (" + idl::format_ids(unfinished(view_, sender_)) + ")";
+    case Phase::kFly: return what + ": flying (" + config::format_ids(unfinished(view_, sender_)) + ")";
     case Phase::kStart: break;
   }
   return what;

@@ -8,6 +8,7 @@
 #include <map>
 
 #include "swarm/config/config_reader.hpp"
+#include "swarm/config/ids.hpp"
 
 namespace swarm::gs {
 
@@ -150,7 +151,7 @@ void read_plan_step(const ConfigNode& n, MissionStep& s, const std::string& path
       f.offsets_m = points(n, "offsets_m");
       if (f.offsets_m.empty()) throw error_at(n, "offsets_m", "custom: give the slots' offsets");
     }
-    s.text = fmt::format("formation {} ({})", shape, idl::format_ids(s.agents));
+    s.text = fmt::format("formation {} ({})", shape, config::format_ids(s.agents));
     return;
   }
   PathSpec& p = s.path;
@@ -158,7 +159,7 @@ void read_plan_step(const ConfigNode& n, MissionStep& s, const std::string& path
     if (!n.has("position_m")) throw error_at(n, "position_m", "required key missing");
     p.kind = PathSpec::Kind::kGoto;
     p.to_m = point(n, "position_m", {});
-    s.text = fmt::format("goto ({}, {}, {}) ({})", p.to_m.x, p.to_m.y, p.to_m.z, idl::format_ids(s.agents));
+    s.text = fmt::format("goto ({}, {}, {}) ({})", p.to_m.x, p.to_m.y, p.to_m.z, config::format_ids(s.agents));
     return;
   }
   const std::string kind =
@@ -206,7 +207,7 @@ void read_plan_step(const ConfigNode& n, MissionStep& s, const std::string& path
     case PathSpec::Kind::kGoto:
       break;
   }
-  s.text = fmt::format("trajectory {} ({})", kind, idl::format_ids(s.agents));
+  s.text = fmt::format("trajectory {} ({})", kind, config::format_ids(s.agents));
 }
 
 MissionStep read_step(const ConfigNode& n, const std::vector<std::uint16_t>& ids, const std::string& path,
@@ -231,7 +232,7 @@ MissionStep read_step(const ConfigNode& n, const std::vector<std::uint16_t>& ids
   }
   const std::string agents = n.string("agents", "all");
   try {
-    s.agents = idl::parse_ids(agents);
+    s.agents = config::parse_ids(agents);
   } catch (const std::invalid_argument& e) {
     throw error_at(n, "agents", e.what());
   }
@@ -258,7 +259,7 @@ MissionStep read_step(const ConfigNode& n, const std::vector<std::uint16_t>& ids
   }
   s.text = action;
   if (s.altitude_m > 0) s.text += fmt::format(" {} m", s.altitude_m);
-  s.text += " (" + idl::format_ids(s.agents) + ")";
+  s.text += " (" + config::format_ids(s.agents) + ")";
   return s;
 }
 

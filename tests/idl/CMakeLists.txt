@@ -1,3 +1,2 @@
-swarm_test(ids_test unit ids_test.cpp LIBS swarm_dds)
 swarm_test(answer_memory_test unit answer_memory_test.cpp LIBS swarm_dds)
 swarm_test(participant_test unit participant_test.cpp LIBS swarm_dds)

@@ -42,11 +42,7 @@ class DdsError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// The project's configs/ folder: $SWARM_CONFIG_DIR, else the one beside the build tree the running
-// binary came from (build/bin/..), else ./configs.
-std::string config_dir();
-
-// Loads the QoS profiles once per process: $SWARM_QOS_FILE, else config_dir()/dds/swarm_qos.xml.
+// Loads the QoS profiles once per process: $SWARM_QOS_FILE, else config::config_dir()/dds/swarm_qos.xml.
 // Throws DdsError naming the file if it is missing or Fast DDS rejects it.
 void load_qos_profiles();
 
@@ -58,11 +54,6 @@ std::uint64_t wall_clock_ns();
 // A random 64-bit id for this process (Status.instance, Command.issuer).
 std::uint64_t random_instance();
 
-// Vehicle ids as people write them: "all" (an empty list) or ids and ranges like "1,3-5".
-// Throws std::invalid_argument naming the bad part.
-std::vector<std::uint16_t> parse_ids(const std::string& text);
-// The inverse for a sorted list: {1,2,3,7} -> "1-3,7".
-std::string format_ids(const std::vector<std::uint16_t>& ids);
 
 // The partition a vehicle's own samples go in ("vehicle/7"), and the pattern that reaches every
 // vehicle's. Under DDS Security a vehicle's permissions name its partitions, so its identity can

@@ -3,10 +3,10 @@
 
 #include <stdexcept>
 
-#include "swarm/idl/dds.hpp"
+#include "swarm/config/ids.hpp"
 
-using swarm::idl::format_ids;
-using swarm::idl::parse_ids;
+using swarm::config::format_ids;
+using swarm::config::parse_ids;
 
 TEST(Ids, ParsesIdsAndRanges) {
   EXPECT_TRUE(parse_ids("all").empty());
