@@ -1,17 +1,12 @@
 #include "swarm/firmware/radio_auth.hpp"
 
+#include "swarm/firmware/bytes.hpp"
+
 namespace swarm::fw {
 namespace {
 
 constexpr std::uint64_t rotl(std::uint64_t x, int b) { return (x << b) | (x >> (64 - b)); }
 
-// Words are little-endian by definition of SipHash, whatever the CPU; assembling them byte by byte
-// also avoids unaligned loads, which fault on some Cortex-M configurations.
-std::uint64_t load_le64(const std::uint8_t* p) {
-  std::uint64_t v = 0;
-  for (int i = 7; i >= 0; --i) v = (v << 8) | p[i];
-  return v;
-}
 
 void sip_round(std::uint64_t& v0, std::uint64_t& v1, std::uint64_t& v2, std::uint64_t& v3) {
   v0 += v1;
@@ -47,8 +42,9 @@ int hex_value(char c) {
 }  // namespace
 
 SipHash24::SipHash24(const MacKey& key) {
-  const std::uint64_t k0 = load_le64(key.bytes);
-  const std::uint64_t k1 = load_le64(key.bytes + 8);
+  // SipHash's words are little-endian, whatever the CPU.
+  const std::uint64_t k0 = le::u64(key.bytes);
+  const std::uint64_t k1 = le::u64(key.bytes + 8);
   // "somepseudorandomlygeneratedbytes", from the paper.
   v0_ = k0 ^ 0x736f6d6570736575ULL;
   v1_ = k1 ^ 0x646f72616e646f6dULL;
@@ -74,7 +70,7 @@ void SipHash24::update(const std::uint8_t* data, std::size_t length) {
       tail_bytes_ = 0;
     }
   }
-  for (; i + 8 <= length; i += 8) compress(load_le64(data + i));
+  for (; i + 8 <= length; i += 8) compress(le::u64(data + i));
   for (; i < length; ++i) {
     tail_ |= static_cast<std::uint64_t>(data[i]) << (8 * tail_bytes_);
     ++tail_bytes_;

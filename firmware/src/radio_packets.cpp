@@ -1,5 +1,7 @@
 #include "swarm/firmware/radio_packets.hpp"
 
+#include "swarm/firmware/bytes.hpp"
+
 #include <limits>
 
 namespace swarm::fw {
@@ -25,53 +27,8 @@ constexpr std::uint8_t kAckFlagAnswerStep = 1u << 1;
 constexpr std::uint8_t kAckReservedFlags = static_cast<std::uint8_t>(~(kAckFlagAccepted | kAckFlagAnswerStep));
 constexpr std::uint8_t kReplacementChar = '?';
 
-// Little-endian writer over a buffer the caller has sized for the whole packet.
-struct Writer {
-  std::uint8_t* out;
-  std::size_t pos = 0;
-
-  void u8(std::uint8_t v) { out[pos++] = v; }
-  void u16(std::uint16_t v) {
-    u8(static_cast<std::uint8_t>(v & 0xFFu));
-    u8(static_cast<std::uint8_t>(v >> 8));
-  }
-  void u32(std::uint32_t v) {
-    u16(static_cast<std::uint16_t>(v & 0xFFFFu));
-    u16(static_cast<std::uint16_t>(v >> 16));
-  }
-  // Two's complement of a code already inside the field's range.
-  void i8(std::int64_t code) { u8(static_cast<std::uint8_t>(code & 0xFF)); }
-  void i16(std::int64_t code) { u16(static_cast<std::uint16_t>(code & 0xFFFF)); }
-  void bytes(const std::uint8_t* data, std::size_t length) {
-    for (std::size_t i = 0; i < length; ++i) u8(data[i]);
-  }
-};
-
-// Little-endian reader over bytes whose length the caller has already checked.
-struct Reader {
-  const std::uint8_t* in;
-  std::size_t pos = 0;
-
-  std::uint8_t u8() { return in[pos++]; }
-  std::uint16_t u16() {
-    const unsigned lo = u8();
-    const unsigned hi = u8();
-    return static_cast<std::uint16_t>(lo | (hi << 8));
-  }
-  std::uint32_t u32() {
-    const std::uint32_t lo = u16();
-    const std::uint32_t hi = u16();
-    return lo | (hi << 16);
-  }
-  std::int64_t i8() {
-    const std::int64_t v = u8();
-    return v >= 0x80 ? v - 0x100 : v;
-  }
-  std::int64_t i16() {
-    const std::int64_t v = u16();
-    return v >= 0x8000 ? v - 0x10000 : v;
-  }
-};
+using le::Reader;
+using le::Writer;
 
 bool valid_mode(FlightMode m) { return static_cast<int>(m) < kFlightModeCount; }
 bool valid_mode_code(std::uint32_t code) { return code < static_cast<std::uint32_t>(kFlightModeCount); }

@@ -1,6 +1,7 @@
 #include "swarm/mcap/mcap_reader.hpp"
 
 #include "mcap_format.hpp"
+#include "swarm/firmware/bytes.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -32,11 +33,7 @@ constexpr std::uint64_t kSmallestFile = 8 + kRecordHead + 8 + kRecordHead + kFoo
 constexpr std::size_t kBufferSize = 1 << 20;
 constexpr auto kProgressInterval = std::chrono::milliseconds(100);
 
-std::uint64_t le(const std::uint8_t* p, int bytes) {
-  std::uint64_t v = 0;
-  for (int i = bytes - 1; i >= 0; --i) v = (v << 8) | p[i];
-  return v;
-}
+std::uint64_t le(const std::uint8_t* p, int bytes) { return fw::le::uint(p, bytes); }
 
 std::string hex(std::uint64_t v, int digits) {
   static constexpr char kDigits[] = "0123456789abcdef";

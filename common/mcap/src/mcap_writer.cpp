@@ -1,6 +1,7 @@
 #include "swarm/mcap/mcap_writer.hpp"
 
 #include "mcap_format.hpp"
+#include "swarm/firmware/bytes.hpp"
 
 #include <fcntl.h>
 #include <sys/types.h>
@@ -31,21 +32,19 @@ constexpr std::size_t kMaxIndexEntries = std::numeric_limits<std::uint32_t>::max
 // Little-endian serialization (spec "Serialization").
 void put_u8(Bytes& out, std::uint8_t v) { out.push_back(v); }
 void put_u16(Bytes& out, std::uint16_t v) {
-  out.push_back(static_cast<std::uint8_t>(v));
-  out.push_back(static_cast<std::uint8_t>(v >> 8));
+  out.resize(out.size() + 2);
+  fw::le::put_u16(out.data() + out.size() - 2, v);
 }
 void put_u32(Bytes& out, std::uint32_t v) {
-  for (int i = 0; i < 4; ++i) out.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+  out.resize(out.size() + 4);
+  fw::le::put_u32(out.data() + out.size() - 4, v);
 }
 void put_u64(Bytes& out, std::uint64_t v) {
-  for (int i = 0; i < 8; ++i) out.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+  out.resize(out.size() + 8);
+  fw::le::put_u64(out.data() + out.size() - 8, v);
 }
-void set_u32(Bytes& out, std::size_t at, std::uint32_t v) {
-  for (int i = 0; i < 4; ++i) out[at + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(v >> (8 * i));
-}
-void set_u64(Bytes& out, std::size_t at, std::uint64_t v) {
-  for (int i = 0; i < 8; ++i) out[at + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(v >> (8 * i));
-}
+void set_u32(Bytes& out, std::size_t at, std::uint32_t v) { fw::le::put_u32(out.data() + at, v); }
+void set_u64(Bytes& out, std::size_t at, std::uint64_t v) { fw::le::put_u64(out.data() + at, v); }
 void put_raw(Bytes& out, const void* data, std::size_t size) {
   const auto* p = static_cast<const std::uint8_t*>(data);
   out.insert(out.end(), p, p + size);
