@@ -3,12 +3,19 @@ find_package(spdlog REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(fmt REQUIRED)
 
+# Identification (swarm-gs identify): pure computation, no DDS and no flight core, so its
+# least-squares solves may use Eigen's dynamic matrices (the core's EIGEN_NO_MALLOC is not here).
+add_library(swarm_gs_identify STATIC identify/src/identify.cpp)
+target_include_directories(swarm_gs_identify PUBLIC identify/include)
+target_include_directories(swarm_gs_identify SYSTEM PRIVATE ${EIGEN3_INCLUDE_DIR})
+target_link_libraries(swarm_gs_identify PRIVATE fmt::fmt swarm_warnings)
+
 add_library(swarm_gs_lib STATIC src/swarm_view.cpp src/commander.cpp src/heartbeat.cpp src/scenario.cpp src/mission.cpp
   src/agent_processes.cpp src/assignment.cpp src/path.cpp src/formation.cpp src/plan.cpp
   src/path_kinds.cpp src/plan_sender.cpp src/recorder.cpp src/csv_export.cpp src/flight_report.cpp src/flight_plots.cpp
-  src/identify.cpp src/onboard_log.cpp src/credentials.cpp)
+  src/onboard_log.cpp src/credentials.cpp)
 target_include_directories(swarm_gs_lib PUBLIC include)
-target_link_libraries(swarm_gs_lib PUBLIC swarm_dds swarm_config swarm_mcap swarm_firmware PRIVATE fmt::fmt swarm_warnings)
+target_link_libraries(swarm_gs_lib PUBLIC swarm_gs_identify swarm_dds swarm_config swarm_mcap swarm_firmware PRIVATE fmt::fmt swarm_warnings)
 
 add_executable(swarm-gs src/main.cpp src/cli_common.cpp src/cli_launch.cpp src/cli_plan.cpp src/cli_record.cpp src/cli_export.cpp src/cli_report.cpp src/cli_replay.cpp
   src/cli_identify.cpp)

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Dense>
+
 #include <algorithm>
 #include <array>
 #include <limits>
@@ -15,49 +17,22 @@ namespace {
 
 constexpr int kMaxDegree = 3;
 
-// Solves the small dense system m x = b in place (Gaussian elimination, partial pivoting). False
-// when it is singular to working precision.
-bool solve(std::vector<std::vector<double>>& m, std::vector<double>& b) {
-  const std::size_t n = b.size();
-  for (std::size_t c = 0; c < n; ++c) {
-    std::size_t p = c;
-    for (std::size_t r = c + 1; r < n; ++r) {
-      if (std::fabs(m[r][c]) > std::fabs(m[p][c])) p = r;
-    }
-    if (std::fabs(m[p][c]) < 1e-12) return false;
-    std::swap(m[p], m[c]);
-    std::swap(b[p], b[c]);
-    for (std::size_t r = c + 1; r < n; ++r) {
-      const double f = m[r][c] / m[c][c];
-      for (std::size_t k = c; k < n; ++k) m[r][k] -= f * m[c][k];
-      b[r] -= f * b[c];
-    }
-  }
-  for (std::size_t c = n; c-- > 0;) {
-    for (std::size_t k = c + 1; k < n; ++k) b[c] -= m[c][k] * b[k];
-    b[c] /= m[c][c];
-  }
-  return true;
-}
+Eigen::Index ix(std::size_t i) { return static_cast<Eigen::Index>(i); }
 
 // Least squares from its normal equations, Jacobi-scaled: the columns differ by orders of magnitude
-// (the lagged input is ~1e4 input units). An empty column (e.g. drag off) is pinned to 0.
-bool solve_normal_equations(std::vector<std::vector<double>> normal, std::vector<double> rhs,
-                            std::vector<double>& p) {
-  const std::size_t cols = rhs.size();
-  for (std::size_t i = 0; i < cols; ++i) {
-    if (normal[i][i] == 0) normal[i][i] = 1;
+// (the lagged input is ~1e4 input units). An empty column (e.g. drag off) is pinned to 0. A
+// rank-revealing QR (column pivoting) of the scaled system: false when it is rank deficient.
+bool solve_normal_equations(Eigen::MatrixXd normal, Eigen::VectorXd rhs, Eigen::VectorXd& p) {
+  for (Eigen::Index i = 0; i < normal.rows(); ++i) {
+    if (normal(i, i) == 0) normal(i, i) = 1;
   }
-  std::vector<double> scale(cols);
-  for (std::size_t i = 0; i < cols; ++i) scale[i] = 1 / std::sqrt(normal[i][i]);
-  for (std::size_t i = 0; i < cols; ++i) {
-    for (std::size_t j = 0; j < cols; ++j) normal[i][j] *= scale[i] * scale[j];
-    rhs[i] *= scale[i];
-  }
-  if (!solve(normal, rhs)) return false;
-  for (std::size_t i = 0; i < cols; ++i) rhs[i] *= scale[i];
-  p = std::move(rhs);
-  return true;
+  const Eigen::VectorXd scale = normal.diagonal().cwiseSqrt().cwiseInverse();
+  normal = scale.asDiagonal() * normal * scale.asDiagonal();
+  rhs = scale.asDiagonal() * rhs;
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(normal);
+  if (qr.rank() < normal.cols()) return false;
+  p = scale.asDiagonal() * qr.solve(rhs);
+  return p.allFinite();
 }
 
 // The smoothed signals of one control step.
@@ -173,19 +148,22 @@ std::vector<Smoothed> smooth(const AxisSeries& series, Measured measured, const 
         after += j > i;
       }
       if (count < 2 * (degree + 1) || before < degree || after < degree) continue;
-      std::vector<std::vector<double>> m1(static_cast<std::size_t>(degree + 1)),
-          m2(static_cast<std::size_t>(degree + 1));
-      std::vector<double> yc(static_cast<std::size_t>(degree + 1)), uc(yc.size());
-      for (int r = 0; r <= degree; ++r) {
-        for (int c = 0; c <= degree; ++c) m1[r].push_back(mm[r][c]);
-        yc[static_cast<std::size_t>(r)] = ym[r];
-        uc[static_cast<std::size_t>(r)] = um[r];
+      // One factorisation of the fit, three right-hand sides: the measurement, the input, and the
+      // unit vector whose solution is row `order` of the fit's inverse.
+      const Eigen::Index size = degree + 1;
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxDegree + 1, kMaxDegree + 1> fit_m(size, size);
+      Eigen::Matrix<double, Eigen::Dynamic, 3, 0, kMaxDegree + 1, 3> fit_rhs(size, 3);
+      fit_rhs.setZero();
+      for (Eigen::Index r = 0; r < size; ++r) {
+        for (Eigen::Index c = 0; c < size; ++c) fit_m(r, c) = mm[r][c];
+        fit_rhs(r, 0) = ym[r];
+        fit_rhs(r, 1) = um[r];
       }
-      m2 = m1;
-      std::vector<std::vector<double>> m3 = m1;
-      std::vector<double> unit(yc.size(), 0);
-      unit[static_cast<std::size_t>(order)] = 1;
-      if (!solve(m1, yc) || !solve(m2, uc) || !solve(m3, unit)) continue;
+      fit_rhs(order, 2) = 1;
+      const Eigen::FullPivLU<decltype(fit_m)> lu(fit_m);
+      if (!lu.isInvertible()) continue;
+      const decltype(fit_rhs) fit_x = lu.solve(fit_rhs);
+      const auto yc = fit_x.col(0), uc = fit_x.col(1), unit = fit_x.col(2);
       Smoothed& sm = out[static_cast<std::size_t>(i)];
       const double fact = order == 1 ? 1 : 2;
       sm.valid = true;
@@ -193,17 +171,17 @@ std::vector<Smoothed> smooth(const AxisSeries& series, Measured measured, const 
       for (Tap& t : taps) {
         const double tau = t.tj / width_s;
         double phi = 1, dot = 0;
-        for (int k = 0; k <= degree; ++k, phi *= tau) dot += phi * unit[static_cast<std::size_t>(k)];
+        for (Eigen::Index k = 0; k < size; ++k, phi *= tau) dot += phi * unit(k);
         t.weight *= dot * fact / std::pow(width_s, order);
       }
       sm.taps = std::move(taps);
-      sm.accel = fact * yc[static_cast<std::size_t>(order)] / std::pow(width_s, order);
-      sm.input = fact * uc[static_cast<std::size_t>(order)] / std::pow(width_s, order);
+      sm.accel = fact * yc(order) / std::pow(width_s, order);
+      sm.input = fact * uc(order) / std::pow(width_s, order);
       if (measured == Measured::kVelocity) {
-        sm.velocity = yc[0];
+        sm.velocity = yc(0);
       } else {
-        sm.position = yc[0];
-        sm.velocity = yc[1] / width_s;
+        sm.position = yc(0);
+        sm.velocity = yc(1) / width_s;
       }
     }
     seg_begin = seg_end;
@@ -317,8 +295,8 @@ OutputErrorFit fit_output_error(const std::vector<const AxisSeries*>& series,
                                 double pole, bool with_drag, int order, double dt) {
   const std::size_t ns = sm.size();
   const std::size_t c_const = 3, c_ic = 3 + ns, cols = 3 + ns + runs.size();
-  std::vector<std::vector<double>> normal(cols, std::vector<double>(cols, 0));
-  std::vector<double> rhs(cols, 0);
+  Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(cols), static_cast<Eigen::Index>(cols));
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(cols));
   double yy = 0, ysum = 0;
   std::size_t count = 0;
   std::vector<std::vector<double>> lagged(ns);
@@ -346,8 +324,8 @@ OutputErrorFit fit_output_error(const std::vector<const AxisSeries*>& series,
                            ic[n]};
       const double y = v[n].accel;
       for (int i = 0; i < 5; ++i) {
-        for (int j = 0; j < 5; ++j) normal[idx[i]][idx[j]] += x[i] * x[j];
-        rhs[idx[i]] += x[i] * y;
+        for (int j = 0; j < 5; ++j) normal(ix(idx[i]), ix(idx[j])) += x[i] * x[j];
+        rhs(ix(idx[i])) += x[i] * y;
       }
       yy += y * y;
       ysum += y;
@@ -355,17 +333,15 @@ OutputErrorFit fit_output_error(const std::vector<const AxisSeries*>& series,
     }
   }
   OutputErrorFit f;
-  std::vector<double> p;
+  Eigen::VectorXd p;
   if (!solve_normal_equations(normal, rhs, p)) return f;
-  double fit = 0;
-  for (std::size_t i = 0; i < cols; ++i) fit += p[i] * rhs[i];
-  f.sse = std::max(0.0, yy - fit);
+  f.sse = std::max(0.0, yy - p.dot(rhs));
   f.count = count;
   f.sst = yy - ysum * ysum / static_cast<double>(count);
   f.input_gain = p[0];
   f.drag = with_drag ? p[1] : 0;
   f.quadratic_drag = with_drag ? p[2] : 0;
-  for (std::size_t k = 0; k < ns; ++k) f.constants.push_back(p[c_const + k]);
+  for (std::size_t k = 0; k < ns; ++k) f.constants.push_back(p(ix(c_const + k)));
   return f;
 }
 
@@ -373,8 +349,8 @@ OutputErrorFit fit_output_error(const std::vector<const AxisSeries*>& series,
 // Noise in the regressor A[n-1] pulls it far off on noisy flow data, so it is only reported.
 std::pair<double, double> one_step_fit(const std::vector<std::vector<Smoothed>>& sm) {
   const std::size_t ns = sm.size(), cols = 2 + ns;
-  std::vector<std::vector<double>> normal(cols, std::vector<double>(cols, 0));
-  std::vector<double> rhs(cols, 0);
+  Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(cols), static_cast<Eigen::Index>(cols));
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(cols));
   for (std::size_t k = 0; k < ns; ++k) {
     const auto& v = sm[k];
     for (std::size_t n = 1; n < v.size(); ++n) {
@@ -382,14 +358,14 @@ std::pair<double, double> one_step_fit(const std::vector<std::vector<Smoothed>>&
       const std::size_t idx[3] = {0, 1, 2 + k};
       const double x[3] = {v[n - 1].accel, (v[n - 1].input + v[n].input) / 2, 1};
       for (int i = 0; i < 3; ++i) {
-        for (int j = 0; j < 3; ++j) normal[idx[i]][idx[j]] += x[i] * x[j];
-        rhs[idx[i]] += x[i] * v[n].accel;
+        for (int j = 0; j < 3; ++j) normal(ix(idx[i]), ix(idx[j])) += x[i] * x[j];
+        rhs(ix(idx[i])) += x[i] * v[n].accel;
       }
     }
   }
-  std::vector<double> p;
+  Eigen::VectorXd p;
   if (!solve_normal_equations(normal, rhs, p)) return {std::nan(""), std::nan("")};
-  return {p[0], p[1]};
+  return {p(0), p(1)};
 }
 
 // Minimises f over log(tau) in [lo, hi]: a grid, then golden section around its best point. False
