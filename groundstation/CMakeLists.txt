@@ -3,6 +3,9 @@ find_package(spdlog REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(fmt REQUIRED)
 
+# swarm-gs, grouped by capability; each room is a library with its public headers in
+# ROOM/include/swarm/groundstation/. The pure computations (plan, identify) need no DDS.
+
 # Identification (swarm-gs identify): pure computation, no DDS and no flight core, so its
 # least-squares solves may use Eigen's dynamic matrices (the core's EIGEN_NO_MALLOC is not here).
 add_library(swarm_gs_identify STATIC identify/src/identify.cpp)
@@ -10,20 +13,35 @@ target_include_directories(swarm_gs_identify PUBLIC identify/include)
 target_include_directories(swarm_gs_identify SYSTEM PRIVATE ${EIGEN3_INCLUDE_DIR})
 target_link_libraries(swarm_gs_identify PRIVATE fmt::fmt swarm_warnings)
 
-# Planning (formations, assignment, path kinds, sampled plans): pure computation, no DDS. The plan
-# sender, which puts plans on DDS, is in this room too but in swarm_gs_lib.
+# Planning (formations, assignment, path kinds, sampled plans): pure computation, no DDS.
 add_library(swarm_gs_plan STATIC plan/src/assignment.cpp plan/src/path.cpp plan/src/formation.cpp plan/src/plan.cpp
   plan/src/path_kinds.cpp)
 target_include_directories(swarm_gs_plan PUBLIC plan/include)
 target_link_libraries(swarm_gs_plan PRIVATE swarm_firmware fmt::fmt swarm_warnings)
 
-add_library(swarm_gs_lib STATIC src/swarm_view.cpp src/commander.cpp src/heartbeat.cpp src/scenario.cpp src/mission.cpp
-  src/agent_processes.cpp plan/src/plan_sender.cpp src/recorder.cpp src/csv_export.cpp src/flight_report.cpp
-  src/flight_plots.cpp src/onboard_log.cpp src/credentials.cpp)
-target_include_directories(swarm_gs_lib PUBLIC include)
-target_link_libraries(swarm_gs_lib PUBLIC swarm_gs_plan swarm_gs_identify swarm_dds swarm_config swarm_mcap swarm_firmware PRIVATE fmt::fmt swarm_warnings)
+# The ground station's link to the swarm on DDS: the swarm as it is seen, commands and their
+# answers, the heartbeat vehicles hold on; and the plan sender, which puts planning's plans on DDS.
+add_library(swarm_gs_link STATIC link/src/swarm_view.cpp link/src/commander.cpp link/src/heartbeat.cpp
+  plan/src/plan_sender.cpp)
+target_include_directories(swarm_gs_link PUBLIC link/include)
+target_link_libraries(swarm_gs_link PUBLIC swarm_gs_plan swarm_dds swarm_firmware PRIVATE fmt::fmt swarm_warnings)
 
-add_executable(swarm-gs src/main.cpp src/cli_common.cpp src/cli_launch.cpp src/cli_plan.cpp src/cli_record.cpp src/cli_export.cpp src/cli_report.cpp src/cli_replay.cpp
-  src/cli_identify.cpp)
-target_link_libraries(swarm-gs PRIVATE swarm_gs_lib swarm_cli spdlog::spdlog
+# Launch: scenarios, missions, the processes of a simulated swarm, its DDS Security identities.
+add_library(swarm_gs_launch STATIC launch/src/scenario.cpp launch/src/mission.cpp launch/src/agent_processes.cpp
+  launch/src/credentials.cpp launch/src/launch.cpp launch/src/launch_report.cpp)
+target_include_directories(swarm_gs_launch PUBLIC launch/include)
+target_link_libraries(swarm_gs_launch PUBLIC swarm_gs_link swarm_config PRIVATE swarm_cli spdlog::spdlog
+  nlohmann_json::nlohmann_json fmt::fmt swarm_warnings)
+
+# Recording: the recorder, its export, report and plots, onboard logs, replay.
+add_library(swarm_gs_record STATIC record/src/recorder.cpp record/src/csv_export.cpp record/src/flight_report.cpp
+  record/src/flight_plots.cpp record/src/onboard_log.cpp record/src/replay.cpp)
+target_include_directories(swarm_gs_record PUBLIC record/include)
+target_link_libraries(swarm_gs_record PUBLIC swarm_gs_link swarm_gs_identify swarm_mcap PRIVATE spdlog::spdlog
+  fmt::fmt swarm_warnings)
+
+# The command line: one file per subcommand group.
+add_executable(swarm-gs cli/main.cpp cli/cli_common.cpp cli/cli_launch.cpp cli/cli_plan.cpp cli/cli_record.cpp
+  cli/cli_export.cpp cli/cli_report.cpp cli/cli_replay.cpp cli/cli_identify.cpp)
+target_link_libraries(swarm-gs PRIVATE swarm_gs_launch swarm_gs_record swarm_cli spdlog::spdlog
   nlohmann_json::nlohmann_json swarm_warnings)

@@ -6,7 +6,9 @@
 #include <chrono>
 #include <csignal>
 #include <filesystem>
+#include <iostream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
 
@@ -42,218 +44,310 @@ struct Options {
   std::vector<std::string> inject;  // faults.hpp
   std::string radio_state;          // with --link xbee: RadioFlight's state file
   std::string secure;               // DDS Security identity folder
+  bool json = false;                // a summary on stdout at the end
 };
 
-int run(const Options& o) {
-  // First of all: a launcher may stop us while we are still starting, and that is a clean stop.
-  cli::install_stop_signals();
-  std::vector<InjectedFault> faults;
-  for (const std::string& f : o.inject) {
+// One `swarm-agent run`, in the order it happens: what the command line asks for, the link (an
+// XBee radio, or DDS), the onboard log, the flight in real time, and what the vehicles did.
+class Run {
+ public:
+  explicit Run(const Options& o) : o_(o) {}
+  int run();
+
+ private:
+  int read_inputs();
+  int read_ids();
+  int read_starts();
+  int open_radio(const Fleet::Clock& clock);
+  int open_dds(const Fleet::Clock& clock);
+  int open_log();
+  void fly(const Fleet::Clock& clock);
+  void summarise();
+
+  const Options& o_;
+  std::vector<InjectedFault> faults_;
+  VehicleConfig vehicle_;
+  fw::CoreTables tables_;
+  int domain_ = 0;
+  std::vector<std::uint16_t> ids_;
+  std::vector<Vec3> starts_;
+  std::unique_ptr<PeerWatch> peers_;
+  std::unique_ptr<idl::Participant> participant_;
+  std::unique_ptr<FleetLink> link_;
+  std::unique_ptr<XbeePort> port_;
+  std::unique_ptr<RadioFlight> radio_;
+  std::unique_ptr<Fleet> node_;
+  std::unique_ptr<mcap::McapWriter> log_file_;
+  std::unique_ptr<VehicleLogWriter> log_;
+  double simulated_s_ = 0;
+  nlohmann::json summary_;
+};
+
+int Run::read_inputs() {
+  for (const std::string& f : o_.inject) {
     try {
-      faults.push_back(parse_fault(f));
+      faults_.push_back(parse_fault(f));
     } catch (const std::invalid_argument& e) {
       spdlog::error("--inject {}", e.what());
       return 2;
     }
   }
-  VehicleConfig vehicle;
-  fw::CoreTables tables;
   try {
-    vehicle = load_vehicle(o.vehicle.empty() ? config_dir() + "/vehicles/tricopter-2015.yaml"
-                                             : o.vehicle);
-    if (o.controller == "pid") vehicle.core.controller = fw::ControllerKind::kPid;
-    if (o.controller == "mpc") vehicle.core.controller = fw::ControllerKind::kMpc;
-    build_tables(vehicle, tables);
+    vehicle_ = load_vehicle(o_.vehicle.empty() ? config_dir() + "/vehicles/tricopter-2015.yaml" : o_.vehicle);
+    if (o_.controller == "pid") vehicle_.core.controller = fw::ControllerKind::kPid;
+    if (o_.controller == "mpc") vehicle_.core.controller = fw::ControllerKind::kMpc;
+    build_tables(vehicle_, tables_);
   } catch (const config::ConfigError& e) {
     spdlog::error("{}", e.what());
     return 2;
   }
-  try {
-    idl::load_qos_profiles();
-    const int domain = o.domain >= 0 ? o.domain : idl::default_domain();
-    std::vector<std::uint16_t> ids;
-    if (!o.ids.empty()) {
-      try {
-        ids = config::parse_ids(o.ids);
-      } catch (const std::invalid_argument& e) {
-        spdlog::error("--ids: {}", e.what());
-        return 2;
-      }
-      if (ids.empty()) {
-        spdlog::error("--ids: give ids or ranges such as 1-100, not 'all'");
-        return 2;
-      }
-    } else {
-      ids.push_back(static_cast<std::uint16_t>(o.id));
-    }
-    // One start for each vehicle, or several vehicles on a grid with 1 m spacing from --start.
-    std::vector<Vec3> starts;
-    if (o.start.size() == 3 * ids.size()) {
-      for (std::size_t k = 0; k < ids.size(); ++k) {
-        starts.push_back({o.start[3 * k], o.start[3 * k + 1], o.start[3 * k + 2]});
-      }
-    } else if (o.start.size() == 3) {
-      const auto side = static_cast<std::size_t>(std::ceil(std::sqrt(static_cast<double>(ids.size()))));
-      for (std::size_t k = 0; k < ids.size(); ++k) {
-        starts.push_back({o.start[0] + static_cast<double>(k % side),
-                          o.start[1] + static_cast<double>(k / side), o.start[2]});
-      }
-    } else {
-      spdlog::error("--start: give x,y,z, or x,y,z for each of the {} vehicles ({} values given)",
-                    ids.size(), o.start.size());
-      return 2;
-    }
-    // Without a launch's epoch the process's own start is the epoch: at speed 1 the swarm clock is
-    // then the wall clock, shared by every agent on synchronised hosts.
-    const std::uint64_t wall_t0 = idl::wall_clock_ns();
-    const Fleet::Clock swarm_clock{o.epoch_ns < 0 ? wall_t0 : static_cast<std::uint64_t>(o.epoch_ns), o.speed};
-    // The vehicles' link: a DDS participant of their own, or an XBee radio and nothing else.
-    std::unique_ptr<PeerWatch> peers;
-    std::unique_ptr<idl::Participant> participant;
-    std::unique_ptr<FleetLink> link;
-    std::unique_ptr<XbeePort> port;
-    std::unique_ptr<RadioFlight> radio;
-    std::unique_ptr<Fleet> node;
-    if (o.link.rfind("xbee:", 0) == 0) {
-      if (ids.size() != 1) {
-        spdlog::error("--link xbee: one vehicle per radio: give --id, not --ids");
-        return 2;
-      }
-      if (!o.secure.empty()) {
-        spdlog::error("--secure is DDS Security, for a vehicle on DDS; a radio vehicle's link is secured by its "
-                      "radio key (the bridge's identity speaks for it on DDS)");
-        return 2;
-      }
-      config::RadiosConfig radios;
-      const std::string radios_path = o.radios.empty() ? config_dir() + "/radios.yaml" : o.radios;
-      try {
-        radios = config::load_radios(radios_path);
-      } catch (const config::ConfigError& e) {
-        spdlog::error("{}", e.what());
-        return 2;
-      }
-      const config::RadioEntry* entry = radios.find(ids.front());
-      if (!entry) {
-        spdlog::error("--link {}: {} has no radio for vehicle {}", o.link, radios_path, ids.front());
-        return 2;
-      }
-      try {
-        port = std::make_unique<XbeePort>(o.link.substr(5), o.baud,
-                                          o.api_mode == 1 ? fw::XbeeApiMode::kUnescaped : fw::XbeeApiMode::kEscaped,
-                                          ids.front());
-      } catch (const serial::SerialError& e) {
-        spdlog::error("--link: {}", e.what());
-        return 2;
-      }
-      try {
-        radio = std::make_unique<RadioFlight>(vehicle, tables, *entry, starts.front(), o.seed ? o.seed : ids.front(),
-                                              *port, swarm_clock.epoch_ns, o.radio_state);
-      } catch (const std::runtime_error& e) {
-        spdlog::error("--radio-state {}", e.what());
-        return 2;
-      }
-    } else if (!o.radio_state.empty()) {
-      spdlog::error("--radio-state is for a vehicle on a radio (--link xbee:DEVICE)");
-      return 2;
-    } else if (!o.link.empty() && o.link != "dds") {
-      spdlog::error("--link {}: give dds or xbee:DEVICE", o.link);
-      return 2;
-    } else {
-      if (const std::string e = idl::use_security_dir(o.secure); !e.empty()) {
-        spdlog::error("--secure: {}", e);
-        return 2;
-      }
-      peers = std::make_unique<PeerWatch>(ids, idl::wall_clock_ns());
-      participant = std::make_unique<idl::Participant>(domain, peers->participant_name(), peers.get());
-      link = std::make_unique<DdsLink>(*participant, *peers);
-      node = std::make_unique<Fleet>(*link, vehicle, tables, ids, starts, o.seed ? o.seed : ids.front(), swarm_clock);
-    }
-    if (!faults.empty()) {
-      node ? node->set_faults(FaultSchedule(faults)) : radio->set_faults(FaultSchedule(faults));
-      spdlog::warn("vehicles {}: {} fault(s) injected (--inject)", config::format_ids(ids), faults.size());
-    }
-    // The onboard log: flushed every half second, so a vehicle killed outright loses at most that.
-    std::unique_ptr<mcap::McapWriter> log_file;
-    std::unique_ptr<VehicleLogWriter> log;
-    if (!o.log.empty()) {
-      std::error_code ec;
-      if (std::filesystem::exists(o.log, ec)) {
-        spdlog::error("--log {}: exists; the vehicle does not replace a log", o.log);
-        return 2;
-      }
-      try {
-        log_file = std::make_unique<mcap::McapWriter>(o.log);
-        log = std::make_unique<VehicleLogWriter>(*log_file, ids);
-      } catch (const mcap::McapError& e) {
-        spdlog::error("--log: {}", e.what());
-        return 1;
-      }
-      node ? node->set_log(log.get()) : radio->set_log(log.get());
-    }
-    if (radio) {
-      spdlog::info("vehicle {} ({}) on radio {}, speed {}x", ids.front(), vehicle.name, o.link.substr(5), o.speed);
-    } else {
-      spdlog::info("vehicles {} ({}) on domain {}, speed {}x", config::format_ids(ids), vehicle.name, domain, o.speed);
-    }
-    if (o.speed != 1.0 && o.epoch_ns < 0) {
-      spdlog::warn("at {}x without --epoch-ns the swarm clock is this process's own: vehicles of other "
-                   "processes cannot start plans with these (swarm-gs launch gives them one epoch)", o.speed);
-    }
+  if (const int bad = read_ids()) return bad;
+  return read_starts();
+}
 
-    using clock = std::chrono::steady_clock;
-    const auto t0 = clock::now();
-    // Simulated time at t0: how far the swarm clock has run since its epoch.
-    const double sim_t0 = (static_cast<double>(idl::wall_clock_ns()) -
-                           static_cast<double>(swarm_clock.epoch_ns)) * 1e-9 * o.speed;
-    // At low speeds a control period is long in wall time; the loop still turns at least every
-    // 50 ms so that status (and with it liveliness, 1 s lease) keeps flowing.
-    const auto wall_period =
-        std::chrono::duration<double>(std::min(vehicle.core.period_s / o.speed, 0.05));
-    const auto telemetry_every = std::chrono::duration<double>(1.0 / o.telemetry_hz);
-    const auto status_every = std::chrono::duration<double>(1.0 / o.status_hz);
-    auto next_telemetry = t0, next_status = t0, next_flush = t0;
-    while (!cli::stop_requested()) {
-      const auto now = clock::now();
-      const double sim_t = sim_t0 + std::chrono::duration<double>(now - t0).count() * o.speed;
-      if (o.duration_s > 0 && sim_t >= o.duration_s) break;
-      if (radio) {
-        radio->advance_to(sim_t);  // telemetry and status after each step, within the radio's budget
-      } else {
-        node->advance_to(sim_t);
-      }
-      if (node && now >= next_telemetry) {
-        node->publish_telemetry();
-        next_telemetry += std::chrono::duration_cast<clock::duration>(telemetry_every);
-      }
-      if (log_file && now >= next_flush) {
-        log_file->flush();
-        next_flush = now + std::chrono::milliseconds(500);
-      }
-      if (node && now >= next_status) {
-        node->publish_status();
-        next_status += std::chrono::duration_cast<clock::duration>(status_every);
-      }
-      std::this_thread::sleep_until(now + std::chrono::duration_cast<clock::duration>(wall_period));
+int Run::read_ids() {
+  if (o_.ids.empty()) {
+    ids_.push_back(static_cast<std::uint16_t>(o_.id));
+    return 0;
+  }
+  try {
+    ids_ = config::parse_ids(o_.ids);
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("--ids: {}", e.what());
+    return 2;
+  }
+  if (ids_.empty()) {
+    spdlog::error("--ids: give ids or ranges such as 1-100, not 'all'");
+    return 2;
+  }
+  return 0;
+}
+
+// One start for each vehicle, or several vehicles on a grid with 1 m spacing from --start.
+int Run::read_starts() {
+  if (o_.start.size() == 3 * ids_.size()) {
+    for (std::size_t k = 0; k < ids_.size(); ++k) {
+      starts_.push_back({o_.start[3 * k], o_.start[3 * k + 1], o_.start[3 * k + 2]});
     }
-    spdlog::info("vehicles {} stopping", config::format_ids(ids));
-    if (node) {
-      for (const std::string& c : node->counts()) spdlog::info("{}", c);
+  } else if (o_.start.size() == 3) {
+    const auto side = static_cast<std::size_t>(std::ceil(std::sqrt(static_cast<double>(ids_.size()))));
+    for (std::size_t k = 0; k < ids_.size(); ++k) {
+      starts_.push_back({o_.start[0] + static_cast<double>(k % side), o_.start[1] + static_cast<double>(k / side),
+                         o_.start[2]});
     }
-    if (radio) {
-      const fw::RadioVehicleCounters& c = radio->vehicle().counters();
-      const fw::RadioEndpointCounters& e = radio->vehicle().endpoint().counters();
-      const XbeePortCounters p = port->counters();
-      spdlog::info("vehicle {}: {} commands executed, {} refused", radio->id(), c.commands_executed, c.commands_refused);
-      spdlog::info("radio: {} packets executed, {} resends answered again, {} forged and {} replayed refused; "
-                   "telemetry {} sent, {} left out for the budget; {} bytes written, {} bad frames",
-                   radio->vehicle().endpoint().gate_counters().executed, e.duplicates, e.forged, e.replayed,
-                   c.telemetry_sent, radio->vehicle().budget().skipped_telemetry(), p.bytes_sent, p.frames_bad);
+  } else {
+    spdlog::error("--start: give x,y,z, or x,y,z for each of the {} vehicles ({} values given)", ids_.size(),
+                  o_.start.size());
+    return 2;
+  }
+  return 0;
+}
+
+// An XBee radio and nothing else: the vehicle as the MCU is.
+int Run::open_radio(const Fleet::Clock& clock) {
+  if (ids_.size() != 1) {
+    spdlog::error("--link xbee: one vehicle per radio: give --id, not --ids");
+    return 2;
+  }
+  if (!o_.secure.empty()) {
+    spdlog::error("--secure is DDS Security, for a vehicle on DDS; a radio vehicle's link is secured by its "
+                  "radio key (the bridge's identity speaks for it on DDS)");
+    return 2;
+  }
+  config::RadiosConfig radios;
+  const std::string radios_path = o_.radios.empty() ? config_dir() + "/radios.yaml" : o_.radios;
+  try {
+    radios = config::load_radios(radios_path);
+  } catch (const config::ConfigError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  }
+  const config::RadioEntry* entry = radios.find(ids_.front());
+  if (!entry) {
+    spdlog::error("--link {}: {} has no radio for vehicle {}", o_.link, radios_path, ids_.front());
+    return 2;
+  }
+  try {
+    port_ = std::make_unique<XbeePort>(o_.link.substr(5), o_.baud,
+                                       o_.api_mode == 1 ? fw::XbeeApiMode::kUnescaped : fw::XbeeApiMode::kEscaped,
+                                       ids_.front());
+  } catch (const serial::SerialError& e) {
+    spdlog::error("--link: {}", e.what());
+    return 2;
+  }
+  try {
+    radio_ = std::make_unique<RadioFlight>(vehicle_, tables_, *entry, starts_.front(), o_.seed ? o_.seed : ids_.front(),
+                                           *port_, clock.epoch_ns, o_.radio_state);
+  } catch (const std::runtime_error& e) {
+    spdlog::error("--radio-state {}", e.what());
+    return 2;
+  }
+  return 0;
+}
+
+// A DDS participant of the vehicles' own.
+int Run::open_dds(const Fleet::Clock& clock) {
+  if (!o_.radio_state.empty()) {
+    spdlog::error("--radio-state is for a vehicle on a radio (--link xbee:DEVICE)");
+    return 2;
+  }
+  if (!o_.link.empty() && o_.link != "dds") {
+    spdlog::error("--link {}: give dds or xbee:DEVICE", o_.link);
+    return 2;
+  }
+  if (const std::string e = idl::use_security_dir(o_.secure); !e.empty()) {
+    spdlog::error("--secure: {}", e);
+    return 2;
+  }
+  peers_ = std::make_unique<PeerWatch>(ids_, idl::wall_clock_ns());
+  participant_ = std::make_unique<idl::Participant>(domain_, peers_->participant_name(), peers_.get());
+  link_ = std::make_unique<DdsLink>(*participant_, *peers_);
+  node_ = std::make_unique<Fleet>(*link_, vehicle_, tables_, ids_, starts_, o_.seed ? o_.seed : ids_.front(), clock);
+  return 0;
+}
+
+// The onboard log: flushed every half second, so a vehicle killed outright loses at most that.
+int Run::open_log() {
+  if (o_.log.empty()) return 0;
+  std::error_code ec;
+  if (std::filesystem::exists(o_.log, ec)) {
+    spdlog::error("--log {}: exists; the vehicle does not replace a log", o_.log);
+    return 2;
+  }
+  try {
+    log_file_ = std::make_unique<mcap::McapWriter>(o_.log);
+    log_ = std::make_unique<VehicleLogWriter>(*log_file_, ids_);
+  } catch (const mcap::McapError& e) {
+    spdlog::error("--log: {}", e.what());
+    return 1;
+  }
+  node_ ? node_->set_log(log_.get()) : radio_->set_log(log_.get());
+  return 0;
+}
+
+void Run::fly(const Fleet::Clock& clock) {
+  using steady = std::chrono::steady_clock;
+  const auto t0 = steady::now();
+  // Simulated time at t0: how far the swarm clock has run since its epoch.
+  const double sim_t0 =
+      (static_cast<double>(idl::wall_clock_ns()) - static_cast<double>(clock.epoch_ns)) * 1e-9 * o_.speed;
+  // At low speeds a control period is long in wall time; the loop still turns at least every
+  // 50 ms so that status (and with it liveliness, 1 s lease) keeps flowing.
+  const auto wall_period = std::chrono::duration<double>(std::min(vehicle_.core.period_s / o_.speed, 0.05));
+  const auto telemetry_every = std::chrono::duration<double>(1.0 / o_.telemetry_hz);
+  const auto status_every = std::chrono::duration<double>(1.0 / o_.status_hz);
+  auto next_telemetry = t0, next_status = t0, next_flush = t0;
+  while (!cli::stop_requested()) {
+    const auto now = steady::now();
+    const double sim_t = sim_t0 + std::chrono::duration<double>(now - t0).count() * o_.speed;
+    if (o_.duration_s > 0 && sim_t >= o_.duration_s) break;
+    simulated_s_ = sim_t;
+    if (radio_) {
+      radio_->advance_to(sim_t);  // telemetry and status after each step, within the radio's budget
+    } else {
+      node_->advance_to(sim_t);
     }
-    if (log_file) {
-      node ? node->set_log(nullptr) : radio->set_log(nullptr);
-      log_file->close();
-      spdlog::info("log {}: {} control steps", o.log, log_file->message_count());
+    if (node_ && now >= next_telemetry) {
+      node_->publish_telemetry();
+      next_telemetry += std::chrono::duration_cast<steady::duration>(telemetry_every);
     }
+    if (log_file_ && now >= next_flush) {
+      log_file_->flush();
+      next_flush = now + std::chrono::milliseconds(500);
+    }
+    if (node_ && now >= next_status) {
+      node_->publish_status();
+      next_status += std::chrono::duration_cast<steady::duration>(status_every);
+    }
+    std::this_thread::sleep_until(now + std::chrono::duration_cast<steady::duration>(wall_period));
+  }
+}
+
+// What the vehicles did, in the log and (for --json) as data.
+void Run::summarise() {
+  spdlog::info("vehicles {} stopping", config::format_ids(ids_));
+  nlohmann::json vehicles = nlohmann::json::array();
+  summary_ = {{"link", radio_ ? "xbee" : "dds"}, {"simulated_s", simulated_s_}};
+  if (node_) {
+    summary_["domain"] = domain_;
+    for (const Fleet::CommandCounts& c : node_->command_counts()) {
+      spdlog::info("vehicle {}: {} commands executed, {} refused", c.id, c.executed, c.refused);
+      vehicles.push_back({{"id", c.id},
+                          {"commands_executed", c.executed},
+                          {"commands_refused", c.refused},
+                          {"resends_answered", c.resends_answered}});
+    }
+  }
+  if (radio_) {
+    const fw::RadioVehicleCounters& c = radio_->vehicle().counters();
+    const fw::RadioEndpointCounters& e = radio_->vehicle().endpoint().counters();
+    const XbeePortCounters p = port_->counters();
+    const std::uint32_t packets = radio_->vehicle().endpoint().gate_counters().executed;
+    spdlog::info("vehicle {}: {} commands executed, {} refused", radio_->id(), c.commands_executed, c.commands_refused);
+    spdlog::info("radio: {} packets executed, {} resends answered again, {} forged and {} replayed refused; "
+                 "telemetry {} sent, {} left out for the budget; {} bytes written, {} bad frames",
+                 packets, e.duplicates, e.forged, e.replayed, c.telemetry_sent,
+                 radio_->vehicle().budget().skipped_telemetry(), p.bytes_sent, p.frames_bad);
+    vehicles.push_back({{"id", radio_->id()},
+                        {"commands_executed", c.commands_executed},
+                        {"commands_refused", c.commands_refused},
+                        {"resends_answered", e.duplicates}});
+    summary_["radio"] = {{"packets_executed", packets},
+                         {"forged_refused", e.forged},
+                         {"replayed_refused", e.replayed},
+                         {"no_session_refused", e.no_session},
+                         {"malformed", e.malformed},
+                         {"sessions_agreed", e.sessions_agreed},
+                         {"telemetry_sent", c.telemetry_sent},
+                         {"telemetry_left_out", radio_->vehicle().budget().skipped_telemetry()},
+                         {"bytes_written", p.bytes_sent},
+                         {"frames_bad", p.frames_bad},
+                         {"reconnects", p.reconnects}};
+  }
+  summary_["vehicles"] = vehicles;
+  if (log_file_) {
+    node_ ? node_->set_log(nullptr) : radio_->set_log(nullptr);
+    log_file_->close();
+    spdlog::info("log {}: {} control steps", o_.log, log_file_->message_count());
+    summary_["log"] = {{"file", o_.log}, {"control_steps", log_file_->message_count()}};
+  }
+}
+
+int Run::run() {
+  // First of all: a launcher may stop us while we are still starting, and that is a clean stop.
+  cli::install_stop_signals();
+  if (const int bad = read_inputs()) return bad;
+  idl::load_qos_profiles();
+  domain_ = o_.domain >= 0 ? o_.domain : idl::default_domain();
+  // Without a launch's epoch the process's own start is the epoch: at speed 1 the swarm clock is
+  // then the wall clock, shared by every agent on synchronised hosts.
+  const std::uint64_t wall_t0 = idl::wall_clock_ns();
+  const Fleet::Clock clock{o_.epoch_ns < 0 ? wall_t0 : static_cast<std::uint64_t>(o_.epoch_ns), o_.speed};
+  if (const int bad = o_.link.rfind("xbee:", 0) == 0 ? open_radio(clock) : open_dds(clock)) return bad;
+  if (!faults_.empty()) {
+    node_ ? node_->set_faults(FaultSchedule(faults_)) : radio_->set_faults(FaultSchedule(faults_));
+    spdlog::warn("vehicles {}: {} fault(s) injected (--inject)", config::format_ids(ids_), faults_.size());
+  }
+  if (const int bad = open_log()) return bad;
+  if (radio_) {
+    spdlog::info("vehicle {} ({}) on radio {}, speed {}x", ids_.front(), vehicle_.name, o_.link.substr(5), o_.speed);
+  } else {
+    spdlog::info("vehicles {} ({}) on domain {}, speed {}x", config::format_ids(ids_), vehicle_.name, domain_,
+                 o_.speed);
+  }
+  if (o_.speed != 1.0 && o_.epoch_ns < 0) {
+    spdlog::warn("at {}x without --epoch-ns the swarm clock is this process's own: vehicles of other "
+                 "processes cannot start plans with these (swarm-gs launch gives them one epoch)", o_.speed);
+  }
+  fly(clock);
+  summarise();
+  if (o_.json) std::cout << summary_.dump(2) << std::endl;
+  return 0;
+}
+
+int run(const Options& o) {
+  try {
+    return Run(o).run();
   } catch (const idl::DdsError& e) {
     spdlog::error("{}", e.what());
     return 1;
@@ -261,7 +355,6 @@ int run(const Options& o) {
     spdlog::error("--log: {}", e.what());  // what was logged before stays readable
     return 1;
   }
-  return 0;
 }
 
 }  // namespace
@@ -308,6 +401,9 @@ Command add_run(CLI::App& app) {
   sub->add_option("--inject", o->inject,
                   "Inject a fault, KIND@START[+DURATION][:X,Y,Z] in simulated seconds: flow@12 (the flow "
                   "stops), sonar@12+3 (silent for 3 s), gust@20+1.5:1,0,0 (a push [m/s^2]); repeatable");
+  sub->add_flag("--json", o->json,
+                "At the end, print what the vehicles did as JSON on stdout (commands executed and refused, "
+                "resends answered, the radio's counters, the log)");
   sub->add_option("--epoch-ns", o->epoch_ns,
                   "Shared clock of a launch: wall-clock time [ns since 1970] at which simulated time "
                   "is 0 (default: this process's start)")

@@ -64,7 +64,10 @@ Fleet::Fleet(FleetLink& link, const VehicleConfig& config, const fw::CoreTables&
 }
 
 void Fleet::take_trajectory(Member& m, const msg::Trajectory& t) {
-  if (answer_repeat(m.plan_answers, m.id, t.issuer(), t.sequence_number(), t.start_stamp_ns())) return;
+  if (answer_repeat(m.plan_answers, m.id, t.issuer(), t.sequence_number(), t.start_stamp_ns())) {
+    ++m.resends_answered;
+    return;
+  }
   msg::CommandAck ack;
   ack.vehicle_id(m.id);
   ack.issuer(t.issuer());
@@ -136,7 +139,10 @@ std::string Fleet::load(Member& m, const msg::Trajectory& t) {
 void Fleet::execute(Member& m, const msg::Command& c) {
   // A command repeated (by the ground station, or redelivered) is executed once; the repeat gets
   // the same acknowledgement again.
-  if (answer_repeat(m.command_answers, m.id, c.issuer(), c.sequence_number(), 0)) return;
+  if (answer_repeat(m.command_answers, m.id, c.issuer(), c.sequence_number(), 0)) {
+    ++m.resends_answered;
+    return;
+  }
   msg::CommandAck ack;
   ack.vehicle_id(m.id);
   ack.issuer(c.issuer());
@@ -195,12 +201,9 @@ void Fleet::advance_to(double t_s) {
   }
 }
 
-std::vector<std::string> Fleet::counts() const {
-  std::vector<std::string> out;
-  for (const Member& m : members_) {
-    out.push_back("vehicle " + std::to_string(m.id) + ": " + std::to_string(m.executed) + " commands executed, " +
-                  std::to_string(m.refused) + " refused");
-  }
+std::vector<Fleet::CommandCounts> Fleet::command_counts() const {
+  std::vector<CommandCounts> out;
+  for (const Member& m : members_) out.push_back({m.id, m.executed, m.refused, m.resends_answered});
   return out;
 }
 

@@ -1,5 +1,5 @@
-swarm_test(scenario_test unit scenario_test.cpp LIBS swarm_gs_lib)
-swarm_test(agent_processes_test unit agent_processes_test.cpp LIBS swarm_gs_lib)
+swarm_test(scenario_test unit scenario_test.cpp LIBS swarm_gs_launch)
+swarm_test(agent_processes_test unit agent_processes_test.cpp LIBS swarm_gs_launch)
 swarm_test(assignment_test unit assignment_test.cpp LIBS swarm_gs_plan)
 swarm_test(path_test unit path_test.cpp LIBS swarm_gs_plan)
 swarm_test(formation_test unit formation_test.cpp LIBS swarm_gs_plan)

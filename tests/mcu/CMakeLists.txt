@@ -32,7 +32,7 @@ swarm_mcu_test(mcu_hil mcu_hil_test mcu_hil_test.cpp 180 LIBS swarm_agent_lib sw
 # The radio port: XBee API frames on USART2, decoded and answered on the MCU.
 swarm_mcu_test(mcu_radio_port mcu_radio_test mcu_radio_test.cpp 300 LIBS swarm_firmware)
 # The MCU vehicles in the swarm: configs/scenarios/mcu.yaml launched, formations watched on DDS.
-swarm_mcu_test(mcu_swarm mcu_swarm_test mcu_swarm_test.cpp 300 LIBS swarm_gs_lib DEPENDS swarm-gs swarm-agent swarm-bridge)
+swarm_mcu_test(mcu_swarm mcu_swarm_test mcu_swarm_test.cpp 300 LIBS swarm_gs_link DEPENDS swarm-gs swarm-agent swarm-bridge)
 # The radio session across a restart of the image: recorded radio bytes refused, a new one agreed.
 swarm_mcu_test(mcu_session mcu_session_test mcu_session_test.cpp 120 LIBS swarm_firmware swarm_serial swarm_config
   DEPENDS swarm-agent swarm-bridge)

@@ -18,14 +18,18 @@
 #include <thread>
 #include <tuple>
 
+#include <nlohmann/json.hpp>
+
 #include "system_test_support.hpp"
 
 extern char** environ;
 
 namespace {
 
+using nlohmann::json;
 using swarm::test::processes_on_domain;
 using swarm::test::run_command;
+using swarm::test::run_json;
 using swarm::test::test_domain;
 
 const std::string kGs = std::string(SWARM_BIN_DIR) + "/swarm-gs";
@@ -37,6 +41,27 @@ bool eventually(double timeout_s, const std::function<bool()>& pred) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   return pred();
+}
+
+// The failures of a launch's report of this kind, "" if there are none.
+std::vector<json> failures_of(const json& report, const std::string& kind) {
+  std::vector<json> out;
+  for (const json& f : report.value("failures", json::array())) {
+    if (f.value("kind", "") == kind) out.push_back(f);
+  }
+  return out;
+}
+
+// Every step of the report done, in order, each ended after it started.
+void expect_every_step_done(const json& report) {
+  double last_end = -1;
+  for (const json& step : report.at("steps")) {
+    EXPECT_EQ(step.value("outcome", ""), "done") << step.dump();
+    ASSERT_TRUE(step.at("started_s").is_number() && step.at("ended_s").is_number()) << step.dump();
+    EXPECT_GE(step.at("started_s").get<double>(), last_end) << step.dump();
+    EXPECT_GE(step.at("ended_s").get<double>(), step.at("started_s").get<double>()) << step.dump();
+    last_end = step.at("ended_s").get<double>();
+  }
 }
 
 std::string agents_left(int domain) {
@@ -57,11 +82,13 @@ class Launch : public ::testing::Test {
     return path.string();
   }
 
-  // Starts the launcher in the background; its output goes to a file read by output().
+  // Starts the launcher in the background; its log goes to a file read by output(), its --json
+  // report to one read by report().
   void start_launcher(int domain, const std::vector<std::string>& extra) {
     domain_ = domain;
     out_path_ = (dir_ / ("launcher-" + std::to_string(domain) + ".out")).string();
-    std::vector<std::string> args = {kGs, "--domain", std::to_string(domain), "launch"};
+    json_path_ = (dir_ / ("launcher-" + std::to_string(domain) + ".json")).string();
+    std::vector<std::string> args = {kGs, "--domain", std::to_string(domain), "launch", "--json"};
     args.insert(args.end(), extra.begin(), extra.end());
     args.insert(args.end(), {"--log-dir", (dir_ / ("logs-" + std::to_string(domain))).string()});
     std::vector<char*> argv;
@@ -69,15 +96,17 @@ class Launch : public ::testing::Test {
     argv.push_back(nullptr);
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, out_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&fa, STDOUT_FILENO, STDERR_FILENO);
+    posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, json_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, out_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     ASSERT_EQ(::posix_spawn(&launcher_, kGs.c_str(), &fa, nullptr, argv.data(), environ), 0);
     posix_spawn_file_actions_destroy(&fa);
   }
 
-  std::string output() const {
-    std::ifstream in(out_path_);
-    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::string output() const { return swarm::test::read_file(out_path_); }
+  // The launcher's report once it has exited (null if it printed none).
+  json report() const {
+    json j = json::parse(swarm::test::read_file(json_path_), nullptr, false);
+    return j.is_discarded() ? json() : j;
   }
 
   // Exit status of the launcher (waiting up to timeout_s), -1 if it did not exit normally in time.
@@ -110,6 +139,7 @@ class Launch : public ::testing::Test {
 
   std::filesystem::path dir_;
   std::string out_path_;
+  std::string json_path_;
   pid_t launcher_ = -1;
   int domain_ = 0;
 };
@@ -122,14 +152,20 @@ const char* kIdleThree =
 
 TEST_F(Launch, ThreeVehicleScenarioFliesItsMissionAndLeavesNothingBehind) {
   domain_ = test_domain(20);
-  const auto r = run_command(kGs + " --domain " + std::to_string(domain_) + " launch " +
-                             SWARM_SOURCE_DIR + "/configs/scenarios/three.yaml --speed 4");
-  EXPECT_EQ(r.status, 0) << r.out;
-  EXPECT_NE(r.out.find("all 3 vehicles discovered"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("step 2/5 takeoff 1.2 m (1-3): done"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("step 5/5 disarm (1-3): done"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("stopping: the mission is complete"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("no failures"), std::string::npos) << r.out;
+  const auto r = run_json(kGs + " --domain " + std::to_string(domain_) + " launch --json " +
+                          SWARM_SOURCE_DIR + "/configs/scenarios/three.yaml --speed 4");
+  EXPECT_EQ(r.status, 0) << r.log;
+  ASSERT_TRUE(r.json.is_object()) << r.log;
+  EXPECT_EQ(r.json["vehicles"], json({1, 2, 3}));
+  EXPECT_EQ(r.json["processes"], 3);
+  EXPECT_TRUE(r.json["discovered_s"].is_number()) << r.json.dump(2);
+  ASSERT_EQ(r.json["steps"].size(), 5u) << r.json.dump(2);
+  EXPECT_EQ(r.json["steps"][1]["text"], "takeoff 1.2 m (1-3)");
+  expect_every_step_done(r.json);
+  EXPECT_EQ(r.json["end"], "mission_complete");
+  EXPECT_EQ(r.json["failures"], json::array()) << r.json.dump(2);
+  EXPECT_EQ(r.json["landing"]["outcome"], "none_flying");
+  EXPECT_EQ(r.json["exit_code"], 0);
   EXPECT_EQ(agents_left(domain_), "");
 }
 
@@ -143,8 +179,8 @@ TEST_F(Launch, SigtermStopsEveryVehicleProcessAndExitsCleanly) {
   EXPECT_EQ(wait_launcher(15), 0) << output();
   // The launcher waits for its children: none is left once it has exited.
   EXPECT_EQ(agents_left(domain_), "");
-  EXPECT_NE(output().find("stopping: stopped by a signal"), std::string::npos) << output();
-  EXPECT_NE(output().find("no failures"), std::string::npos) << output();
+  EXPECT_EQ(report()["end"], "signal") << output();
+  EXPECT_EQ(report()["failures"], json::array()) << output();
 }
 
 // Ctrl-C (SIGINT) while the vehicles are still starting: a clean stop, not a vehicle failure.
@@ -156,7 +192,8 @@ TEST_F(Launch, CtrlCWhileStartingIsACleanStop) {
   ::kill(launcher_, SIGINT);
   EXPECT_EQ(wait_launcher(15), 0) << output();
   EXPECT_EQ(agents_left(domain_), "");
-  EXPECT_EQ(output().find("did not stop cleanly"), std::string::npos) << output();
+  EXPECT_EQ(report()["end"], "signal") << output();
+  EXPECT_EQ(report()["failures"], json::array()) << output();
 }
 
 TEST_F(Launch, ALauncherKilledOutrightLeavesNoOrphans) {
@@ -178,14 +215,13 @@ TEST_F(Launch, TheDurationCountsFromDiscoveryOnTheScaledClock) {
   start_launcher(test_domain(23), {s, "--duration", "4", "--speed", "2"});
   EXPECT_EQ(wait_launcher(30), 0) << output();
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const std::string out = output();
-  EXPECT_NE(out.find("stopping: the duration (4 s) has passed"), std::string::npos) << out;
+  const json r = report();
+  EXPECT_EQ(r["end"], "duration") << output();
   // 4 simulated seconds of flight after discovery at 2x: at least 2 s of wall clock.
-  const std::size_t at = out.find(" s after discovery);");  // in the summary line
-  ASSERT_NE(at, std::string::npos) << out;
-  const double flown_s = std::stod(out.substr(out.rfind('(', at) + 1));
-  EXPECT_GE(flown_s, 4.0) << out;
-  EXPECT_LT(flown_s, 4.5) << out;
+  ASSERT_TRUE(r["flown_s"].is_number()) << output();
+  EXPECT_GE(r["flown_s"].get<double>(), 4.0) << r.dump(2);
+  EXPECT_LT(r["flown_s"].get<double>(), 4.5) << r.dump(2);
+  EXPECT_EQ(r["speed"], 2.0);
   EXPECT_GE(wall_s, 2.0);
   EXPECT_EQ(agents_left(domain_), "");
 }
@@ -196,8 +232,10 @@ TEST_F(Launch, ADurationThatEndsTheMissionEarlyIsAFailure) {
                                               "  - {do: wait, seconds: 60}\n");
   start_launcher(test_domain(28), {s, "--duration", "1", "--speed", "2"});
   EXPECT_EQ(wait_launcher(30), 1) << output();
-  EXPECT_NE(output().find("the duration ended the mission at step 1/1 wait 60 s"), std::string::npos)
-      << output();
+  const json r = report();
+  EXPECT_EQ(r["end"], "duration") << output();
+  ASSERT_EQ(failures_of(r, "duration_ended").size(), 1u) << r.dump(2);
+  EXPECT_EQ(r["steps"][0]["outcome"], "running") << r.dump(2);
 }
 
 TEST_F(Launch, AVehicleThatDiesFailsTheLaunchAndIsNamed) {
@@ -209,12 +247,13 @@ TEST_F(Launch, AVehicleThatDiesFailsTheLaunchAndIsNamed) {
   ASSERT_GT(victim, 0);
   ::kill(victim, SIGKILL);
   EXPECT_EQ(wait_launcher(30), 1) << output();
-  const std::string out = output();
-  EXPECT_NE(out.find("vehicle 2 (pid " + std::to_string(victim) + ") killed by signal 9"), std::string::npos)
-      << out;
-  EXPECT_NE(out.find("stopping: a vehicle process ended"), std::string::npos) << out;
-  EXPECT_EQ(out.find("vehicle 1 (pid"), std::string::npos) << out;  // the others stopped cleanly
-  EXPECT_NE(out.find("1 failure(s)"), std::string::npos) << out;
+  const json r = report();
+  EXPECT_EQ(r["end"], "process_ended") << output();
+  // One failure, the victim's; the others stopped cleanly.
+  ASSERT_EQ(r["failures"].size(), 1u) << r.dump(2);
+  EXPECT_EQ(r["failures"][0]["kind"], "process_ended");
+  EXPECT_EQ(r["failures"][0]["vehicles"], json({2}));
+  EXPECT_NE(r["failures"][0]["reason"].get<std::string>().find("pid " + std::to_string(victim)), std::string::npos);
   EXPECT_EQ(agents_left(domain_), "");
 }
 
@@ -231,9 +270,10 @@ TEST_F(Launch, AVehicleHungMidMissionFailsTheLaunch) {
   ASSERT_GT(victim, 0);
   ::kill(victim, SIGSTOP);
   EXPECT_EQ(wait_launcher(30), 1) << output();
-  const std::string out = output();
-  EXPECT_NE(out.find("vehicle 3 is LOST"), std::string::npos) << out;
-  EXPECT_NE(out.find("vehicle 3 has been LOST for 3 s: hung or gone"), std::string::npos) << out;
+  const json r = report();
+  EXPECT_EQ(r["end"], "vehicle_failed") << output();
+  ASSERT_EQ(failures_of(r, "lost").size(), 1u) << r.dump(2);
+  EXPECT_EQ(failures_of(r, "lost")[0]["vehicles"], json({3}));
   EXPECT_EQ(agents_left(domain_), "");  // the stopped one too: the launcher continues it to stop it
 }
 
@@ -256,6 +296,10 @@ TEST_F(Launch, AFailedLaunchLandsTheVehiclesStillFlying) {
   ::kill(victim, SIGSTOP);
   EXPECT_EQ(wait_launcher(90), 1) << output();
   EXPECT_EQ(agents_left(domain_), "");
+  const json r = report();
+  EXPECT_EQ(r["landing"]["outcome"], "landed") << r.dump(2);
+  EXPECT_EQ(r["landing"]["flying"], json({1, 2})) << r.dump(2);
+  EXPECT_EQ(r["landing"]["still_flying"], json::array()) << r.dump(2);
   const std::string csv = (dir_ / "land-on-failure-csv").string();
   ASSERT_EQ(run_command(kGs + " export " + file + " --csv " + csv).status, 0);
   for (int id : {1, 2}) {
@@ -290,11 +334,14 @@ TEST_F(Launch, ShippedFiveTenAndFormationScenariosFly) {
   for (const auto& [file, slot, count] :
        {std::tuple{"five", 30, 5}, std::tuple{"ten", 31, 10}, std::tuple{"formations", 32, 6}}) {
     domain_ = test_domain(slot);
-    const auto r = run_command(kGs + " --domain " + std::to_string(domain_) + " launch " +
-                               SWARM_SOURCE_DIR + "/configs/scenarios/" + file + ".yaml --speed 3");
-    EXPECT_EQ(r.status, 0) << r.out;
-    EXPECT_NE(r.out.find("all " + std::to_string(count) + " vehicles discovered"), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find("stopping: the mission is complete"), std::string::npos) << r.out;
+    const auto r = run_json(kGs + " --domain " + std::to_string(domain_) + " launch --json " +
+                            SWARM_SOURCE_DIR + "/configs/scenarios/" + file + ".yaml --speed 3");
+    EXPECT_EQ(r.status, 0) << r.log;
+    ASSERT_TRUE(r.json.is_object()) << r.log;
+    EXPECT_EQ(r.json["vehicles"].size(), static_cast<std::size_t>(count)) << file;
+    EXPECT_TRUE(r.json["discovered_s"].is_number()) << file;
+    EXPECT_EQ(r.json["end"], "mission_complete") << r.log;
+    expect_every_step_done(r.json);
     EXPECT_EQ(agents_left(domain_), "");
   }
 }
@@ -306,21 +353,33 @@ TEST_F(Launch, ARefusedMissionStepFailsWithTheVehiclesReason) {
                                                 "  - {do: takeoff, altitude_m: 1.0}\n");
   start_launcher(test_domain(25), {s, "--speed", "4"});
   EXPECT_EQ(wait_launcher(30), 1) << output();
-  const std::string out = output();
-  EXPECT_NE(out.find("mission step 2/2 'takeoff 1 m (1-3)' (line 8) failed: vehicle 3 refused: "
-                     "takeoff refused: vehicle is disarmed; arm it first"),
-            std::string::npos)
-      << out;
-  EXPECT_NE(out.find("stopping: the mission failed"), std::string::npos) << out;
+  const json r = report();
+  EXPECT_EQ(r["end"], "mission_failed") << output();
+  ASSERT_EQ(r["steps"].size(), 2u) << r.dump(2);
+  EXPECT_EQ(r["steps"][0]["outcome"], "done");
+  const json& step = r["steps"][1];
+  EXPECT_EQ(step["outcome"], "failed");
+  EXPECT_EQ(step["line"], 8);
+  ASSERT_EQ(step["problems"].size(), 1u) << step.dump(2);
+  EXPECT_EQ(step["problems"][0]["vehicle"], 3);
+  EXPECT_EQ(step["problems"][0]["problem"], "refused");
+  // The vehicle's own reason, as it gave it.
+  EXPECT_EQ(step["problems"][0]["reason"], "takeoff refused: vehicle is disarmed; arm it first");
+  ASSERT_EQ(failures_of(r, "mission").size(), 1u) << r.dump(2);
+  EXPECT_EQ(failures_of(r, "mission")[0]["vehicles"], json({3}));
   EXPECT_EQ(agents_left(domain_), "");
 }
 
 TEST_F(Launch, ABadScenarioIsRefusedBeforeAnythingStarts) {
   const std::string s = scenario("bad", "vehicles:\n  - {id: 1}\n  - {id: 2}\n");
   domain_ = test_domain(26);
-  const auto r = run_command(kGs + " --domain " + std::to_string(domain_) + " launch " + s);
-  EXPECT_EQ(r.status, 2) << r.out;
-  EXPECT_NE(r.out.find(s + ":4: vehicles[1].start_m: 0.00 m from vehicle 1"), std::string::npos) << r.out;
+  const auto r = run_json(kGs + " --domain " + std::to_string(domain_) + " launch --json " + s);
+  EXPECT_EQ(r.status, 2) << r.log;
+  ASSERT_EQ(failures_of(r.json, "setup").size(), 1u) << r.log;
+  // The error names the file, the line and the key.
+  const std::string reason = failures_of(r.json, "setup")[0]["reason"];
+  EXPECT_EQ(reason.rfind(s + ":4: vehicles[1].start_m: 0.00 m from vehicle 1", 0), 0u) << reason;
+  EXPECT_EQ(r.json["end"], "not_started");
   EXPECT_EQ(agents_left(domain_), "");
 }
 

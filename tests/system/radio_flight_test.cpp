@@ -71,22 +71,24 @@ void fly_radio_mission(int slot, double loss, const std::string& name) {
     scenario = std::regex_replace(scenario, std::regex("\\nspeed:"), "\nvehicle: tricopter-lossy.yaml\nspeed:");
   }
   std::ofstream(dir / "radio.yaml") << scenario;
-  const auto r = run_command(kGs + " --domain " + std::to_string(test_domain(slot)) + " launch " +
-                                 (dir / "radio.yaml").string() + " --log-dir " + (dir / "logs").string() +
-                                 " --record " + (dir / "flight.mcap").string(),
-                             240);
-  ASSERT_EQ(r.status, 0) << r.out;
-  EXPECT_NE(r.out.find("over emulated XBee radios"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("no failures"), std::string::npos) << r.out;
+  const auto r = swarm::test::run_json(kGs + " --domain " + std::to_string(test_domain(slot)) + " launch --json " +
+                                           (dir / "radio.yaml").string() + " --log-dir " + (dir / "logs").string() +
+                                           " --record " + (dir / "flight.mcap").string(),
+                                       240);
+  ASSERT_EQ(r.status, 0) << r.log;
+  EXPECT_EQ(r.json["failures"], nlohmann::json::array()) << r.log;
+  EXPECT_EQ(r.json["end"], "mission_complete") << r.log;
+  std::map<int, nlohmann::json> commands;
+  for (const nlohmann::json& c : r.json["commands"]) commands[c["vehicle"].get<int>()] = c;
   ASSERT_EQ(run_command(kGs + " export " + (dir / "flight.mcap").string() + " --csv " + (dir / "csv").string()).status, 0);
   for (int id = 1; id <= 3; ++id) {
     const auto status = last_row(dir / "csv" / ("status_" + std::to_string(id) + ".csv"));
     ASSERT_FALSE(status.empty()) << "no status of vehicle " << id;
     EXPECT_EQ(status.at("link"), "xbee") << id;
     // Exactly once each, however often the bridge had to send it: the vehicle's own count.
-    const std::string log = swarm::test::read_file(dir / "logs" / ("agent-" + std::to_string(id) + ".log"));
-    EXPECT_NE(log.find("vehicle " + std::to_string(id) + ": 8 commands executed, 0 refused"), std::string::npos)
-        << log;
+    ASSERT_TRUE(commands.count(id)) << r.json.dump(2);
+    EXPECT_EQ(commands[id]["executed"], 8) << r.json.dump(2);
+    EXPECT_EQ(commands[id]["refused"], 0) << r.json.dump(2);
     // Telemetry and link statistics reached DDS for the radio vehicle too.
     EXPECT_TRUE(fs::exists(dir / "csv" / ("telemetry_" + std::to_string(id) + ".csv"))) << id;
     const auto link = last_row(dir / "csv" / ("link_stats_" + std::to_string(id) + ".csv"));
@@ -143,9 +145,9 @@ TEST(RadioFlight, TheBridgeAndTheVehicleSurviveTheRadioGoingAwayAndComingBack) {
   const pid_t bridge = swarm::test::spawn_logged({bin + "/swarm-bridge", "--port", (links / "coordinator").string(), "--domain",
                                      std::to_string(domain)},
                                     dir / "bridge.log");
-  const pid_t agent = swarm::test::spawn_logged({bin + "/swarm-agent", "run", "--id", "1", "--link",
+  const pid_t agent = swarm::test::spawn_logged({bin + "/swarm-agent", "run", "--json", "--id", "1", "--link",
                                     "xbee:" + (links / "vehicle-1").string()},
-                                   dir / "agent.log");
+                                   dir / "agent.log", dir / "agent.json");
   std::pair<std::string, std::string> v;
   for (int i = 0; i < 5 && v.first != "OK"; ++i) v = seen(domain, 1);
   EXPECT_EQ(v, std::make_pair(std::string("OK"), std::string("xbee"))) << swarm::test::read_file(dir / "bridge.log");
@@ -164,7 +166,10 @@ TEST(RadioFlight, TheBridgeAndTheVehicleSurviveTheRadioGoingAwayAndComingBack) {
   swarm::test::stop_process(bridge);
   swarm::test::stop_process(radio);
   EXPECT_NE(swarm::test::read_file(dir / "bridge.log").find("is back"), std::string::npos) << swarm::test::read_file(dir / "bridge.log");
-  EXPECT_NE(swarm::test::read_file(dir / "agent.log").find("is back"), std::string::npos) << swarm::test::read_file(dir / "agent.log");
+  // The vehicle found its radio again (its own count).
+  const nlohmann::json summary = swarm::test::read_json(dir / "agent.json");
+  ASSERT_TRUE(summary.is_object()) << swarm::test::read_file(dir / "agent.log");
+  EXPECT_GE(summary["radio"]["reconnects"].get<int>(), 1) << summary.dump(2);
 }
 
 }  // namespace

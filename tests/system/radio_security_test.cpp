@@ -42,9 +42,9 @@ TEST(RadioSecurity, ForgedAndReplayedCommandsAreRefusedAndAResendIsNotExecutedAg
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   ASSERT_TRUE(fs::exists(dir / "radio" / "vehicle-1")) << swarm::test::read_file(dir / "radio-sim.log");
-  const pid_t agent = swarm::test::spawn_logged({bin + "/swarm-agent", "run", "--id", "1", "--link",
+  const pid_t agent = swarm::test::spawn_logged({bin + "/swarm-agent", "run", "--json", "--id", "1", "--link",
                                     "xbee:" + (dir / "radio" / "vehicle-1").string()},
-                                   dir / "agent.log");
+                                   dir / "agent.log", dir / "agent.json");
   const config::RadiosConfig radios = config::load_radios(std::string(SWARM_SOURCE_DIR) + "/configs/radios.yaml");
   {
     Ground ground((dir / "radio" / "coordinator").string(), *radios.find(1));
@@ -84,11 +84,17 @@ TEST(RadioSecurity, ForgedAndReplayedCommandsAreRefusedAndAResendIsNotExecutedAg
   }
   swarm::test::stop_process(agent);
   swarm::test::stop_process(sim);
-  const std::string log = swarm::test::read_file(dir / "agent.log");
-  EXPECT_NE(log.find("refused a forged packet"), std::string::npos) << log;
-  EXPECT_NE(log.find("refused a replayed packet"), std::string::npos) << log;
-  EXPECT_NE(log.find("vehicle 1: 2 commands executed, 0 refused"), std::string::npos) << log;
-  EXPECT_NE(log.find("1 resends answered again, 1 forged and 1 replayed refused"), std::string::npos) << log;
+  // The vehicle's own count: two executed, the resend answered again, the forgery and the replay
+  // refused.
+  const nlohmann::json summary = swarm::test::read_json(dir / "agent.json");
+  ASSERT_TRUE(summary.is_object()) << swarm::test::read_file(dir / "agent.log");
+  ASSERT_EQ(summary["vehicles"].size(), 1u) << summary.dump(2);
+  EXPECT_EQ(summary["vehicles"][0]["id"], 1);
+  EXPECT_EQ(summary["vehicles"][0]["commands_executed"], 2) << summary.dump(2);
+  EXPECT_EQ(summary["vehicles"][0]["commands_refused"], 0) << summary.dump(2);
+  EXPECT_EQ(summary["vehicles"][0]["resends_answered"], 1) << summary.dump(2);
+  EXPECT_EQ(summary["radio"]["forged_refused"], 1) << summary.dump(2);
+  EXPECT_EQ(summary["radio"]["replayed_refused"], 1) << summary.dump(2);
   fs::remove_all(dir);
 }
 

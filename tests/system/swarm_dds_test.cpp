@@ -12,12 +12,15 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <map>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "swarm/groundstation/heartbeat.hpp"
 #include "swarm/groundstation/swarm_view.hpp"
+#include <nlohmann/json.hpp>
+
 #include "system_test_support.hpp"
 
 extern char** environ;
@@ -33,6 +36,22 @@ int unique_domain(int slot) { return test::test_domain(slot); }
 CommandResult gs(int domain, const std::string& args) {
   return test::run_command(std::string(SWARM_BIN_DIR) + "/swarm-gs --domain " +
                            std::to_string(domain) + " " + args);
+}
+
+// A command with --json: each vehicle's answer by its id.
+struct Answers {
+  int status;
+  std::map<int, nlohmann::json> of;
+  std::string log;
+};
+Answers gs_json(int domain, const std::string& args) {
+  const test::JsonResult r = test::run_json(std::string(SWARM_BIN_DIR) + "/swarm-gs --domain " +
+                                            std::to_string(domain) + " " + args + " --json");
+  Answers a{r.status, {}, r.log + r.json.dump(2)};
+  if (r.json.is_array()) {
+    for (const nlohmann::json& v : r.json) a.of[v["vehicle"].get<int>()] = v;
+  }
+  return a;
 }
 
 class Swarm : public ::testing::Test {
@@ -115,9 +134,11 @@ TEST_F(Swarm, TakeoffHoldAndLandThreeVehicles) {
   idl::load_qos_profiles();
   start(unique_domain(0), 3, 4.0);
   ASSERT_EQ(gs(domain_, "arm").status, 0);
-  const CommandResult takeoff = gs(domain_, "takeoff --altitude 1.2");
-  ASSERT_EQ(takeoff.status, 0) << takeoff.out;
-  EXPECT_NE(takeoff.out.find("vehicle 3: accepted (takeoff)"), std::string::npos) << takeoff.out;
+  Answers takeoff = gs_json(domain_, "takeoff --altitude 1.2");
+  ASSERT_EQ(takeoff.status, 0) << takeoff.log;
+  ASSERT_EQ(takeoff.of.size(), 3u) << takeoff.log;
+  EXPECT_EQ(takeoff.of[3]["result"], "accepted") << takeoff.log;
+  EXPECT_EQ(takeoff.of[3]["mode_after"], "takeoff") << takeoff.log;
   // Every vehicle reaches the altitude within 5 cm and completes its takeoff (hold).
   const bool up = wait_for(20, [&] {
     return all_of(view_->vehicles(), [](const gs::VehicleView& v) {
@@ -144,16 +165,18 @@ TEST_F(Swarm, TakeoffHoldAndLandThreeVehicles) {
 TEST_F(Swarm, RefusedCommandReturnsItsReason) {
   idl::load_qos_profiles();
   start(unique_domain(1), 2, 2.0);
-  const CommandResult r = gs(domain_, "takeoff --agents 1,2");
+  Answers r = gs_json(domain_, "takeoff --agents 1,2");
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.out.find("vehicle 1: refused: takeoff refused: vehicle is disarmed; arm it first"),
-            std::string::npos)
-      << r.out;
+  EXPECT_EQ(r.of[1]["result"], "refused") << r.log;
+  // The vehicle's own reason.
+  EXPECT_EQ(r.of[1]["reason"], "takeoff refused: vehicle is disarmed; arm it first") << r.log;
+  EXPECT_EQ(r.of[1]["mode_after"], "disarmed") << r.log;
   // A vehicle that does not exist does not answer, and is named.
-  const CommandResult missing = gs(domain_, "arm --agents 2,9 --timeout 3");
+  Answers missing = gs_json(domain_, "arm --agents 2,9 --timeout 3");
   EXPECT_EQ(missing.status, 1);
-  EXPECT_NE(missing.out.find("vehicle 2: accepted (armed)"), std::string::npos) << missing.out;
-  EXPECT_NE(missing.out.find("vehicle 9: no answer"), std::string::npos) << missing.out;
+  EXPECT_EQ(missing.of[2]["result"], "accepted") << missing.log;
+  EXPECT_EQ(missing.of[2]["mode_after"], "armed") << missing.log;
+  EXPECT_EQ(missing.of[9]["result"], "no_answer") << missing.log;
   EXPECT_EQ(gs(domain_, "arm --agents 1-x").status, 2);
 }
 
@@ -227,9 +250,10 @@ TEST_F(Swarm, ManyVehiclesShareOneProcess) {
   view_ = std::make_unique<gs::SwarmView>(*participant_);
   ASSERT_TRUE(wait_for(10, [&] { return view_->with_status() == 20; }));
   ASSERT_TRUE(wait_for(3, [&] { return vehicle(6).telemetry.has_value(); }));
-  const CommandResult arm = gs(domain_, "arm --agents 1-20");
-  EXPECT_EQ(arm.status, 0) << arm.out;
-  EXPECT_NE(arm.out.find("vehicle 20: accepted (armed)"), std::string::npos) << arm.out;
+  Answers arm = gs_json(domain_, "arm --agents 1-20");
+  EXPECT_EQ(arm.status, 0) << arm.log;
+  EXPECT_EQ(arm.of.size(), 20u) << arm.log;
+  EXPECT_EQ(arm.of[20]["result"], "accepted") << arm.log;
   // On a grid from the start position, 1 m apart.
   EXPECT_NEAR(vehicle(6).telemetry->position_m().x(), 0.0, 0.05);
   EXPECT_NEAR(vehicle(6).telemetry->position_m().y(), 1.0, 0.05);
@@ -260,8 +284,11 @@ TEST_F(Swarm, SecondVehicleWithAnIdInUseRefusesToFly) {
   EXPECT_TRUE(wait_for(5, [&] {
     return vehicle(1).status && (vehicle(1).status->health() & msg::kHealthDuplicateId);
   })) << "the newcomer never flagged the duplicate";
-  const CommandResult status = gs(domain_, "status");
-  EXPECT_NE(status.out.find("CONFLICT"), std::string::npos) << status.out;
+  const test::JsonResult status = test::run_json(std::string(SWARM_BIN_DIR) + "/swarm-gs --domain " +
+                                                 std::to_string(domain_) + " status --json");
+  ASSERT_TRUE(status.json.is_array()) << status.log;
+  ASSERT_EQ(status.json.size(), 1u) << status.json.dump(2);
+  EXPECT_EQ(status.json[0]["state"], "CONFLICT") << status.json.dump(2);
 }
 
 }  // namespace

@@ -8,12 +8,15 @@
 #include <spawn.h>
 #include <sys/types.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iterator>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
 #include <vector>
@@ -22,12 +25,17 @@ extern "C" char** environ;
 
 namespace swarm::test {
 
-// Starts args[0] (a path) in the background, stdout and stderr appended to `log`; -1 if it cannot.
-inline pid_t spawn_logged(std::vector<std::string> args, const std::string& log) {
+// Starts args[0] (a path) in the background, stdout and stderr appended to `log`, or stdout into
+// `stdout_file` (what a --json prints, replaced); -1 if it cannot.
+inline pid_t spawn_logged(std::vector<std::string> args, const std::string& log, const std::string& stdout_file = "") {
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  posix_spawn_file_actions_addopen(&actions, 2, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  if (stdout_file.empty()) {
+    posix_spawn_file_actions_adddup2(&actions, 2, 1);
+  } else {
+    posix_spawn_file_actions_addopen(&actions, 1, stdout_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  }
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -35,6 +43,13 @@ inline pid_t spawn_logged(std::vector<std::string> args, const std::string& log)
   if (::posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ) != 0) pid = -1;
   posix_spawn_file_actions_destroy(&actions);
   return pid;
+}
+
+// A JSON document in a file (what a --json wrote); null if there is none.
+inline nlohmann::json read_json(const std::string& path) {
+  std::ifstream in(path);
+  nlohmann::json j = nlohmann::json::parse(std::string(std::istreambuf_iterator<char>(in), {}), nullptr, false);
+  return j.is_discarded() ? nlohmann::json() : j;
 }
 
 // SIGTERM, then waits for it to end.
@@ -109,18 +124,50 @@ struct CommandResult {
   std::string out;  // stdout and stderr
 };
 
-// Runs a shell command line and collects what it printed. A command still running after
-// timeout_s gets SIGTERM (then SIGKILL 5 s later) and an exit status of 124 or 137.
-inline CommandResult run_command(const std::string& command_line, int timeout_s = 120) {
+// Runs a shell line and collects what it wrote on stdout.
+inline CommandResult run_shell(const std::string& shell_line) {
   CommandResult r{-1, ""};
-  const std::string limited = "timeout -k 5 " + std::to_string(timeout_s) + " " + command_line + " 2>&1";
-  FILE* p = ::popen(limited.c_str(), "r");
+  FILE* p = ::popen(shell_line.c_str(), "r");
   if (!p) return r;
   std::array<char, 4096> buf{};
   while (std::size_t n = std::fread(buf.data(), 1, buf.size(), p)) r.out.append(buf.data(), n);
   const int raw = ::pclose(p);
   r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
   return r;
+}
+
+// The command line, sent SIGTERM after timeout_s (then SIGKILL 5 s later), which gives an exit
+// status of 124 or 137.
+inline std::string time_limited(const std::string& command_line, int timeout_s) {
+  return "timeout -k 5 " + std::to_string(timeout_s) + " " + command_line;
+}
+
+// Runs a shell command line and collects what it printed (stdout and stderr), within timeout_s.
+inline CommandResult run_command(const std::string& command_line, int timeout_s = 120) {
+  return run_shell(time_limited(command_line, timeout_s) + " 2>&1");
+}
+
+// What a program's --json printed on stdout (null if it printed no JSON document) and what it
+// logged on stderr.
+struct JsonResult {
+  int status;  // exit status, -1 if it did not exit normally
+  nlohmann::json json;
+  std::string log;
+};
+
+// Runs a shell command line that prints one JSON document on stdout (give it --json). A command
+// still running after timeout_s gets SIGTERM (then SIGKILL 5 s later).
+inline JsonResult run_json(const std::string& command_line, int timeout_s = 120) {
+  char path[] = "/tmp/swarm_json_XXXXXX";
+  const int fd = ::mkstemp(path);
+  if (fd < 0) return {-1, nullptr, "mkstemp failed"};
+  ::close(fd);
+  // stderr into the pipe, then stdout into the file.
+  const CommandResult r = run_shell(time_limited(command_line, timeout_s) + " 2>&1 >" + path);
+  JsonResult out{r.status, nlohmann::json::parse(read_file(path), nullptr, false), r.out};
+  if (out.json.is_discarded()) out.json = nullptr;
+  ::unlink(path);
+  return out;
 }
 
 // Every live process (not a zombie) whose command line has `program` and "--domain D".

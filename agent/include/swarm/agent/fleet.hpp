@@ -48,8 +48,14 @@ class Fleet {
   void publish_status();
 
   std::size_t size() const { return members_.size(); }
-  // Commands and plan answers each vehicle has executed and refused: "vehicle 3: 8 executed, 0 refused".
-  std::vector<std::string> counts() const;
+  // What each vehicle did with the commands and plans it was sent.
+  struct CommandCounts {
+    std::uint16_t id;
+    std::uint32_t executed;          // commands executed and plan answers accepted
+    std::uint32_t refused;           // ... refused
+    std::uint32_t resends_answered;  // repeats answered again from memory, not executed again
+  };
+  std::vector<CommandCounts> command_counts() const;
   // Every control step from now on also goes into this log (nullptr: none); it must outlive the
   // fleet or be unset first.
   void set_log(VehicleLogWriter* log) { log_ = log; }
@@ -75,6 +81,7 @@ class Fleet {
     const fw::CoreOutput* last = nullptr;
     std::uint32_t executed = 0;
     std::uint32_t refused = 0;
+    std::uint32_t resends_answered = 0;
     bool duplicate_reported = false;
     // Every command executed and every plan answered (by its start stamp: loading and starting one
     // are two answers), for their repeats: answered again, never executed again (bounded).

@@ -5,7 +5,7 @@
 #include <cstring>
 
 #include "swarm/firmware/failsafe.hpp"
-#include "swarm/groundstation/cdr_decode.hpp"
+#include "cdr_decode.hpp"
 #include "swarm/groundstation/swarm_view.hpp"
 #include "swarm/idl/dds.hpp"
 

@@ -23,7 +23,7 @@ namespace {
 
 using namespace swarm;
 using swarm::gs::cli::clock_type;
-using swarm::gs::cli::status_table;
+using swarm::gs::status_table;
 
 struct Common : gs::cli::Common {
   double wait_s = 2.0;
@@ -132,8 +132,17 @@ int status(const Common& c, bool json) {
   return 0;
 }
 
+const char* result_name(gs::CommandOutcome::Result r) {
+  switch (r) {
+    case gs::CommandOutcome::Result::kAccepted: return "accepted";
+    case gs::CommandOutcome::Result::kRefused: return "refused";
+    case gs::CommandOutcome::Result::kNoAnswer: return "no_answer";
+  }
+  return "?";
+}
+
 int command(const Common& c, const std::string& agents, msg::CommandKind kind, float altitude,
-            double timeout_s) {
+            double timeout_s, bool json) {
   std::vector<std::uint16_t> targets;
   try {
     targets = config::parse_ids(agents);
@@ -158,21 +167,31 @@ int command(const Common& c, const std::string& agents, msg::CommandKind kind, f
       targets, kind, altitude,
       std::chrono::milliseconds(static_cast<long>(timeout_s * 1000)));
   int failed = 0;
+  nlohmann::json answers = nlohmann::json::array();
   for (const auto& o : outcomes) {
+    if (o.result != gs::CommandOutcome::Result::kAccepted) ++failed;
+    if (json) {
+      answers.push_back({{"vehicle", o.id},
+                         {"result", result_name(o.result)},
+                         {"reason", o.reason},
+                         {"mode_after", o.result == gs::CommandOutcome::Result::kNoAnswer
+                                            ? nlohmann::json()
+                                            : nlohmann::json(gs::to_string(o.mode_after))}});
+      continue;
+    }
     switch (o.result) {
       case gs::CommandOutcome::Result::kAccepted:
         std::cout << fmt::format("vehicle {}: accepted ({})\n", o.id, gs::to_string(o.mode_after));
         break;
       case gs::CommandOutcome::Result::kRefused:
         std::cout << fmt::format("vehicle {}: refused: {}\n", o.id, o.reason);
-        ++failed;
         break;
       case gs::CommandOutcome::Result::kNoAnswer:
         std::cout << fmt::format("vehicle {}: no answer within {} s\n", o.id, timeout_s);
-        ++failed;
         break;
     }
   }
+  if (json) std::cout << answers.dump(2) << std::endl;
   return failed ? 1 : 0;
 }
 
@@ -231,6 +250,7 @@ int main(int argc, char** argv) {
   std::string agents = "all";
   float altitude = 0;
   double timeout_s = 5;
+  bool command_json = false;
   std::vector<std::pair<CLI::App*, msg::CommandKind>> command_apps;
   for (const Cmd& cmd : cmds) {
     CLI::App* sub = app.add_subcommand(cmd.name, cmd.help);
@@ -239,6 +259,7 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(0.1, 600.0));
     sub->add_option("--wait", c.wait_s, "With --agents all: listen this long for vehicles [s]")
         ->check(CLI::Range(0.0, 600.0));
+    sub->add_flag("--json", command_json, "Print the answers as one JSON array (vehicle, result, reason, mode_after)");
     if (cmd.kind == msg::CMD_TAKEOFF) {
       sub->add_option("--altitude", altitude, "Target altitude [m] (default: the vehicle's)")
           ->check(CLI::Range(0.3, 4.0));
@@ -267,7 +288,7 @@ int main(int argc, char** argv) {
       if (p.app->parsed()) return p.run();
     }
     for (const auto& [sub, kind] : command_apps) {
-      if (sub->parsed()) return command(c, agents, kind, altitude, timeout_s);
+      if (sub->parsed()) return command(c, agents, kind, altitude, timeout_s, command_json);
     }
   } catch (const idl::DdsError& e) {
     spdlog::error("{}", e.what());

@@ -35,6 +35,29 @@ SendOptions send_options(const MissionStep& step, const PlanInputs& in, const Pl
 // The vehicles of a started plan that have not yet flown it to its end (as their status says).
 std::vector<std::uint16_t> unfinished(const SwarmView& view, const PlanSender& sender);
 
+// A vehicle that kept a step from completing, and how.
+struct StepProblem {
+  enum class Kind { kRefused, kNoAnswer, kNotSettled, kNotFinished };
+  Kind kind;
+  std::uint16_t vehicle = 0;
+  std::string reason;  // the vehicle's reason (refused), or its mode and state
+};
+const char* to_string(StepProblem::Kind kind);
+
+// What became of one mission step.
+struct StepRecord {
+  enum class Outcome { kPending, kRunning, kDone, kFailed };
+  std::size_t number = 0;  // 1-based, of steps().size()
+  std::string text;        // "takeoff 1.2 m (1-3)"
+  int line = 0;            // in the scenario file
+  Outcome outcome = Outcome::kPending;
+  double started_s = -1;  // swarm clock from the launch; -1: not started
+  double ended_s = -1;
+  std::string failure;                // why it failed, in words ("" unless kFailed)
+  std::vector<StepProblem> problems;  // the vehicles it failed on (empty for a plan that failed)
+};
+const char* to_string(StepRecord::Outcome outcome);
+
 class MissionRunner {
  public:
   enum class State { kRunning, kDone, kFailed };
@@ -54,10 +77,12 @@ class MissionRunner {
   const std::string& failure() const { return failure_; }
   // Lines describing finished steps, taken by the caller to show or log.
   std::vector<std::string> take_events();
+  // Every step, as far as the mission has come.
+  const std::vector<StepRecord>& records() const { return records_; }
 
  private:
   enum class Phase { kStart, kAcks, kSettle, kWait, kSend, kFly };
-  void fail(const std::string& why);
+  void fail(const std::string& why, std::vector<StepProblem> problems = {});
   void next_step(double sim_s);
   // The targets of the current step that are not yet where it sends them (or not alive).
   std::vector<std::uint16_t> unsettled() const;
@@ -77,8 +102,10 @@ class MissionRunner {
   State state_ = State::kRunning;
   double step_started_s_ = 0;
   double deadline_s_ = 0;
+  double now_s_ = 0;  // the latest tick's swarm clock
   std::string failure_;
   std::vector<std::string> events_;
+  std::vector<StepRecord> records_;
 };
 
 }  // namespace swarm::gs

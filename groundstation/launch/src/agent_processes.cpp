@@ -52,13 +52,17 @@ AgentProcesses::~AgentProcesses() { stop_all(std::chrono::milliseconds(3000)); }
 
 const ChildProcess& AgentProcesses::spawn(const std::vector<std::string>& argv,
                                           const std::string& log_path,
-                                          std::vector<std::uint16_t> ids) {
+                                          std::vector<std::uint16_t> ids, const std::string& stdout_path) {
   if (argv.empty()) throw std::runtime_error("spawn: no program given");
   if (::access(argv[0].c_str(), X_OK) != 0) {
     throw std::runtime_error(fmt::format("{}: {}", argv[0], std::strerror(errno)));
   }
   Fd log{::open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644)};
   if (log.fd < 0) throw std::runtime_error(fmt::format("{}: {}", log_path, std::strerror(errno)));
+  Fd out{stdout_path.empty() ? ::fcntl(log.fd, F_DUPFD_CLOEXEC, 0) : ::open(stdout_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644)};
+  if (out.fd < 0) {
+    throw std::runtime_error(fmt::format("{}: {}", stdout_path.empty() ? log_path : stdout_path, std::strerror(errno)));
+  }
   Fd null_in{::open("/dev/null", O_RDONLY | O_CLOEXEC)};
   // The child reports a failed exec through this pipe; a successful exec closes it.
   int p[2];
@@ -91,7 +95,7 @@ const ChildProcess& AgentProcesses::spawn(const std::vector<std::string>& argv,
     sigemptyset(&none);
     ::sigprocmask(SIG_SETMASK, &none, nullptr);
     ::dup2(null_in.fd, STDIN_FILENO);
-    ::dup2(log.fd, STDOUT_FILENO);
+    ::dup2(out.fd, STDOUT_FILENO);
     ::dup2(log.fd, STDERR_FILENO);
     ::execv(cargv[0], cargv.data());
     const int err = errno;
@@ -112,6 +116,7 @@ const ChildProcess& AgentProcesses::spawn(const std::vector<std::string>& argv,
   c.ids = std::move(ids);
   c.pid = pid;
   c.log_path = log_path;
+  c.stdout_path = stdout_path;
   if (n == static_cast<ssize_t>(sizeof err)) {
     wait_one(c, 0);
     throw std::runtime_error(fmt::format("cannot run {}: {}", argv[0], std::strerror(err)));

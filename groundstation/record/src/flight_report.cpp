@@ -9,7 +9,7 @@
 #include <optional>
 
 #include "swarm/groundstation/geometry.hpp"
-#include "swarm/groundstation/cdr_decode.hpp"
+#include "cdr_decode.hpp"
 #include "swarm/groundstation/swarm_view.hpp"
 
 namespace swarm::gs {

@@ -27,9 +27,6 @@ struct Common {
   std::string secure;  // --secure: DDS Security identity folder ("": none); the process's once parsed
 };
 
-// The swarm as a table: one row per vehicle (id, mode, state, link, position, disturbance, age).
-std::string status_table(const SwarmView& view, clock_type::time_point now);
-
 // How far a long read of `what` has come, for McapReader::read: every 10 % of a large file, and
 // when it is done.
 std::function<void(std::uint64_t, std::uint64_t)> read_progress(const std::string& what);

@@ -20,6 +20,7 @@ struct ChildProcess {
   std::vector<std::uint16_t> ids;  // the vehicles it flies
   pid_t pid = -1;
   std::string log_path;
+  std::string stdout_path;  // where its stdout went, if not into the log
   bool running = true;
   bool stopping = false;  // the launcher asked it to stop
   bool killed = false;    // it did not stop within the grace period and was killed
@@ -43,10 +44,11 @@ class AgentProcesses {
   // Stops whatever is still running (SIGTERM, then SIGKILL after a short grace).
   ~AgentProcesses();
 
-  // Starts argv[0] (a path) with argv. Throws std::runtime_error naming the program or the log
-  // file if either cannot be used (a failed exec is reported here, not as a child that dies).
+  // Starts argv[0] (a path) with argv, its stderr into log_path and its stdout there too, or into
+  // stdout_path (what a --json prints). Throws std::runtime_error naming the program or the file
+  // that cannot be used (a failed exec is reported here, not as a child that dies).
   const ChildProcess& spawn(const std::vector<std::string>& argv, const std::string& log_path,
-                            std::vector<std::uint16_t> ids);
+                            std::vector<std::uint16_t> ids, const std::string& stdout_path = "");
 
   // Collects children that have ended; returns the indices of those that ended since the last call.
   std::vector<std::size_t> reap();

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+
 #include "swarm/config/ids.hpp"
 
 namespace swarm::gs {
@@ -25,10 +26,33 @@ const char* settle_goal(MissionStep::Action a) {
 
 }  // namespace
 
+const char* to_string(StepProblem::Kind kind) {
+  switch (kind) {
+    case StepProblem::Kind::kRefused: return "refused";
+    case StepProblem::Kind::kNoAnswer: return "no_answer";
+    case StepProblem::Kind::kNotSettled: return "not_settled";
+    case StepProblem::Kind::kNotFinished: return "not_finished";
+  }
+  return "?";
+}
+
+const char* to_string(StepRecord::Outcome outcome) {
+  switch (outcome) {
+    case StepRecord::Outcome::kPending: return "pending";
+    case StepRecord::Outcome::kRunning: return "running";
+    case StepRecord::Outcome::kDone: return "done";
+    case StepRecord::Outcome::kFailed: return "failed";
+  }
+  return "?";
+}
+
 MissionRunner::MissionRunner(const std::vector<MissionStep>& steps, const SeparationSpec& separation,
                              Commander& commander, PlanSender& sender, const SwarmView& view)
     : steps_(steps), separation_(separation), commander_(commander), sender_(sender), view_(view) {
   if (steps_.empty()) state_ = State::kDone;
+  for (std::size_t k = 0; k < steps_.size(); ++k) {
+    records_.push_back({k + 1, steps_[k].text, steps_[k].line, StepRecord::Outcome::kPending, -1, -1, "", {}});
+  }
 }
 
 std::vector<std::string> MissionRunner::take_events() {
@@ -37,14 +61,21 @@ std::vector<std::string> MissionRunner::take_events() {
   return out;
 }
 
-void MissionRunner::fail(const std::string& why) {
+void MissionRunner::fail(const std::string& why, std::vector<StepProblem> problems) {
   state_ = State::kFailed;
   const MissionStep& s = steps_[index_];
   failure_ = fmt::format("mission step {}/{} '{}' (line {}) failed: {}", index_ + 1, steps_.size(),
                          s.text, s.line, why);
+  StepRecord& r = records_[index_];
+  r.outcome = StepRecord::Outcome::kFailed;
+  r.ended_s = now_s_;
+  r.failure = why;
+  r.problems = std::move(problems);
 }
 
 void MissionRunner::next_step(double sim_s) {
+  records_[index_].outcome = StepRecord::Outcome::kDone;
+  records_[index_].ended_s = sim_s;
   events_.push_back(fmt::format("step {}/{} {}: done after {:.1f} s", index_ + 1, steps_.size(),
                                 steps_[index_].text, sim_s - step_started_s_));
   ++index_;
@@ -177,10 +208,13 @@ bool MissionRunner::make_plan(const MissionStep& s) {
 
 MissionRunner::State MissionRunner::tick(double sim_s, std::uint64_t swarm_now_ns) {
   if (state_ != State::kRunning) return state_;
+  now_s_ = sim_s;
   const MissionStep& s = steps_[index_];
   switch (phase_) {
     case Phase::kStart:
       step_started_s_ = sim_s;
+      records_[index_].outcome = StepRecord::Outcome::kRunning;
+      records_[index_].started_s = sim_s;
       events_.push_back(fmt::format("step {}/{} {}", index_ + 1, steps_.size(), s.text));
       if (s.action == MissionStep::Action::kWait) {
         deadline_s_ = sim_s + s.seconds;
@@ -220,8 +254,13 @@ MissionRunner::State MissionRunner::tick(double sim_s, std::uint64_t swarm_now_n
         next_step(sim_s);
       } else if (sim_s >= deadline_s_) {
         std::string modes;
-        for (std::uint16_t id : left) modes += fmt::format("{}{}: {}", modes.empty() ? "" : "; ", id, describe(id));
-        fail(fmt::format("vehicles {} did not finish the plan in time ({})", config::format_ids(left), modes));
+        std::vector<StepProblem> problems;
+        for (std::uint16_t id : left) {
+          modes += fmt::format("{}{}: {}", modes.empty() ? "" : "; ", id, describe(id));
+          problems.push_back({StepProblem::Kind::kNotFinished, id, describe(id)});
+        }
+        fail(fmt::format("vehicles {} did not finish the plan in time ({})", config::format_ids(left), modes),
+             std::move(problems));
       }
       return state_;
     }
@@ -231,16 +270,19 @@ MissionRunner::State MissionRunner::tick(double sim_s, std::uint64_t swarm_now_n
     case Phase::kAcks: {
       if (!commander_.poll()) return state_;
       std::string problems;
+      std::vector<StepProblem> who;
       for (const CommandOutcome& o : commander_.outcomes()) {
         if (o.result == CommandOutcome::Result::kRefused) {
           problems += fmt::format("{}vehicle {} refused: {}", problems.empty() ? "" : "; ", o.id, o.reason);
+          who.push_back({StepProblem::Kind::kRefused, o.id, o.reason});
         } else if (o.result == CommandOutcome::Result::kNoAnswer) {
           problems += fmt::format("{}vehicle {} did not answer within {} s ({})",
                                   problems.empty() ? "" : "; ", o.id, s.ack_timeout_s, describe(o.id));
+          who.push_back({StepProblem::Kind::kNoAnswer, o.id, describe(o.id)});
         }
       }
       if (!problems.empty()) {
-        fail(problems);
+        fail(problems, std::move(who));
         return state_;
       }
       if (!settles(s.action)) {
@@ -259,11 +301,14 @@ MissionRunner::State MissionRunner::tick(double sim_s, std::uint64_t swarm_now_n
       }
       if (sim_s >= deadline_s_) {
         std::string modes;
+        std::vector<StepProblem> problems;
         for (std::uint16_t id : left) {
           modes += fmt::format("{}{}: {}", modes.empty() ? "" : "; ", id, describe(id));
+          problems.push_back({StepProblem::Kind::kNotSettled, id, describe(id)});
         }
         fail(fmt::format("vehicles {} did not {} within {} s (modes: {})", config::format_ids(left),
-                         settle_goal(s.action), s.settle_timeout_s, modes));
+                         settle_goal(s.action), s.settle_timeout_s, modes),
+             std::move(problems));
       }
       return state_;
     }

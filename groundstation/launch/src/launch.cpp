@@ -1,37 +1,38 @@
-// swarm-gs launch: starts a scenario's simulated vehicles, waits until all are discovered, flies the
-// mission, shows the swarm live and stops every child cleanly at the end, on Ctrl-C or on SIGTERM.
+#include "swarm/groundstation/launch.hpp"
+
 #include <fmt/format.h>
-#include <signal.h>
+#include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
-#include <atomic>
 #include <cctype>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
-#include <optional>
 #include <set>
 #include <string_view>
 #include <thread>
 
-#include "cli.hpp"
+#include "swarm/cli/program.hpp"
+#include "swarm/cli/signals.hpp"
+#include "swarm/config/config_dir.hpp"
+#include "swarm/config/ids.hpp"
+#include "swarm/config/radios_config.hpp"
+#include "swarm/firmware/provisioning.hpp"
 #include "swarm/groundstation/agent_processes.hpp"
 #include "swarm/groundstation/commander.hpp"
 #include "swarm/groundstation/credentials.hpp"
 #include "swarm/groundstation/mission.hpp"
-#include "swarm/groundstation/scenario.hpp"
-#include "swarm/firmware/provisioning.hpp"
-#include "swarm/config/config_reader.hpp"
-#include "swarm/config/radios_config.hpp"
-#include "swarm/config/ids.hpp"
-#include "swarm/config/config_dir.hpp"
 
-namespace swarm::gs::cli {
+namespace swarm::gs {
 
 namespace {
+
+using clock_type = std::chrono::steady_clock;
+using swarm::cli::install_stop_signals;
+using swarm::cli::stop_signals;
 
 // A vehicle LOST this long (wall clock) is hung or gone, not just late: the launch has failed.
 constexpr double kLostFailure_s = 3.0;
@@ -43,17 +44,6 @@ std::string file_name_part(const std::string& name) {
   return out.empty() ? "scenario" : out;
 }
 
-struct Options {
-  std::string scenario;
-  double duration_s = -1;  // -1: the scenario's
-  double speed = -1;
-  std::string agent_bin;
-  std::string log_dir;
-  double refresh_s = 0.5;
-  double grace_s = 5;
-  std::string record;  // overrides the scenario's record:
-  bool no_land = false;  // stop the vehicles' processes without landing those in the air
-};
 
 // swarm-agent beside the running swarm-gs (both land in build/bin).
 std::string default_agent_bin() { return swarm::cli::sibling_program("swarm-agent"); }
@@ -98,11 +88,16 @@ void write_provisioning(const std::string& path, const ScenarioVehicle& v, const
   if (n == 0 || !out.flush()) throw std::runtime_error("cannot write the provisioning record " + path);
 }
 
+// The whole of a small text file, "" if it cannot be read.
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
 // The pty QEMU made for its first serial port, from what it printed into its log: "char device
 // redirected to /dev/pts/N (label serial0)"; "" if it has not printed it (yet).
 std::string qemu_pty(const std::string& log) {
-  std::ifstream in(log);
-  const std::string text{std::istreambuf_iterator<char>(in), {}};
+  const std::string text = read_text(log);
   const std::size_t at = text.find("redirected to /dev/pts/");
   if (at == std::string::npos) return "";
   const std::size_t from = at + std::string("redirected to ").size();
@@ -137,15 +132,44 @@ class Events {
   std::vector<std::string> recent_;
 };
 
+std::string end_text(LaunchEnd end, double duration_s) {
+  switch (end) {
+    case LaunchEnd::kNotStarted: return "it did not start";
+    case LaunchEnd::kMissionComplete: return "the mission is complete";
+    case LaunchEnd::kDuration: return fmt::format("the duration ({} s) has passed", duration_s);
+    case LaunchEnd::kSignal: return "stopped by a signal";
+    case LaunchEnd::kProcessEnded: return "a vehicle process ended";
+    case LaunchEnd::kRadioEnded: return "the radio link ended";
+    case LaunchEnd::kRecorderEnded: return "the recorder ended";
+    case LaunchEnd::kDiscoveryFailed: return "discovery failed";
+    case LaunchEnd::kVehicleFailed: return "a vehicle failed";
+    case LaunchEnd::kMissionFailed: return "the mission failed";
+  }
+  return "?";
+}
+
 class Launch {
  public:
-  Launch(const Options& o, const Scenario& s, int domain)
-      : o_(o), s_(s), domain_(domain), tty_(::isatty(STDOUT_FILENO)), events_(tty_) {}
+  Launch(const LaunchOptions& o, const Scenario& s, int domain)
+      : o_(o), s_(s), domain_(domain), tty_(!o.quiet_stdout && ::isatty(STDOUT_FILENO)), events_(tty_) {}
 
-  int run();
+  LaunchReport run();
 
  private:
+  // The steps of run(), in order. Each returns an exit status (0: go on).
+  int prepare();
+  int start_children();
+  LaunchEnd fly(int& signals_seen);
+  void stop_children(int signals_seen);
+  void summarise();
+  void collect_commands();
+  // What fly() checks each turn; an end, or nullopt to go on.
+  std::optional<LaunchEnd> check_children();
+  std::optional<LaunchEnd> check_discovery(double wall_s);
+  std::optional<LaunchEnd> tick_mission();
+
   std::vector<std::string> agent_argv(const std::vector<const ScenarioVehicle*>& vs) const;
+  void spawn_recorder();
   void spawn_all();
   void spawn_radio();
   void spawn_mcu(const ScenarioVehicle& v);
@@ -157,6 +181,7 @@ class Launch {
   double sim_now() const {
     return std::chrono::duration<double>(clock_type::now() - started_).count() * speed_;
   }
+  double wall_now() const { return std::chrono::duration<double>(clock_type::now() - started_).count(); }
   void watch_children();
   void watch_vehicles();
   // Lands the vehicles still in the air before their processes are stopped (a process stopped in
@@ -164,16 +189,23 @@ class Launch {
   void land_the_flying(int signals_seen);
   // The live view; once the children are stopped it shows the swarm as it was before.
   void draw(bool force);
-  void fail(const std::string& why) {
-    failures_.push_back(why);
+  void fail(LaunchFailure::Kind kind, std::vector<std::uint16_t> vehicles, const std::string& why) {
+    report_.failures.push_back({kind, std::move(vehicles), why});
     events_.error(why);
   }
+  // Refused before anything started: said, and in the report.
+  int refuse(int exit_code, const std::string& why) {
+    spdlog::error("{}", why);
+    report_.failures.push_back({LaunchFailure::Kind::kSetup, {}, why});
+    return exit_code;
+  }
 
-  const Options& o_;
+  const LaunchOptions& o_;
   const Scenario& s_;
   int domain_;
   bool tty_;
   Events events_;
+  LaunchReport report_;
   double speed_ = 1;
   double duration_s_ = 0;
   std::string agent_bin_;
@@ -205,9 +237,7 @@ class Launch {
   std::map<std::uint16_t, clock_type::time_point> lost_since_;
   double flight_started_s_ = 0;  // shared clock when every vehicle had been discovered
   std::set<std::uint16_t> ended_;  // vehicles whose process has ended
-  std::vector<std::string> failures_;
   std::map<std::uint16_t, std::string> last_failsafe_;  // VehicleView::failsafe_text() last seen
-  std::vector<std::string> failsafes_;                  // every failsafe that acted, in order
   clock_type::time_point started_{};
   clock_type::time_point next_draw_{};
   bool stopped_ = false;
@@ -215,7 +245,7 @@ class Launch {
 };
 
 std::vector<std::string> Launch::agent_argv(const std::vector<const ScenarioVehicle*>& vs) const {
-  std::vector<std::string> a = {agent_bin_, "run", "--domain", std::to_string(domain_), "--speed",
+  std::vector<std::string> a = {agent_bin_, "run", "--json", "--domain", std::to_string(domain_), "--speed",
                                 fmt::format("{}", speed_), "--epoch-ns", std::to_string(epoch_ns_)};
   std::vector<std::uint16_t> ids;
   std::string starts;
@@ -256,8 +286,11 @@ void Launch::land_the_flying(int signals_seen) {
     return ids;
   };
   const std::vector<std::uint16_t> flying = in_the_air();
+  report_.landing.flying = flying;
   if (flying.empty()) return;
   if (o_.no_land) {
+    report_.landing.outcome = LaunchLanding::Outcome::kSkippedNoLand;
+    report_.landing.still_flying = flying;
     events_.warn(fmt::format("not landing {} (--no-land): they drop when their processes stop",
                              config::format_ids(flying)));
     return;
@@ -278,7 +311,8 @@ void Launch::land_the_flying(int signals_seen) {
         // Refused because it has landed meanwhile is no failure.
         if (c.result != CommandOutcome::Result::kAccepted &&
             !(c.result == CommandOutcome::Result::kRefused && !airborne(c.mode_after))) {
-          fail(fmt::format("vehicle {} did not accept the landing before the stop: {}", c.id,
+          fail(LaunchFailure::Kind::kNotLanded, {c.id},
+               fmt::format("vehicle {} did not accept the landing before the stop: {}", c.id,
                            c.result == CommandOutcome::Result::kNoAnswer ? "no answer" : c.reason));
         }
       }
@@ -287,11 +321,16 @@ void Launch::land_the_flying(int signals_seen) {
     draw(false);
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+  report_.landing.still_flying = still;
   if (stop_signals() != signals_seen) {
+    report_.landing.outcome = LaunchLanding::Outcome::kSkippedSignal;
     events_.warn(fmt::format("landing skipped on a signal: {} still in the air", config::format_ids(still)));
   } else if (!still.empty()) {
-    fail(fmt::format("{} still in the air {:.0f} s after the landing command", config::format_ids(still), timeout_s));
+    report_.landing.outcome = LaunchLanding::Outcome::kTimedOut;
+    fail(LaunchFailure::Kind::kNotLanded, still,
+         fmt::format("{} still in the air {:.0f} s after the landing command", config::format_ids(still), timeout_s));
   } else {
+    report_.landing.outcome = LaunchLanding::Outcome::kLanded;
     events_.info(fmt::format("landed {} before stopping them", config::format_ids(flying)));
   }
 }
@@ -375,7 +414,7 @@ bool Launch::secure_identities() {
     }
     if (s_.xbee) credentials_->bridge();
   } catch (const std::runtime_error& e) {
-    spdlog::error("{}: {}", s_.source, e.what());
+    refuse(2, fmt::format("{}: {}", s_.source, e.what()));
     return false;
   }
   events_.info(fmt::format("secured with DDS Security: identities from {}", root));
@@ -387,14 +426,15 @@ void Launch::spawn_all() {
   if (s_.one_process) {
     std::vector<const ScenarioVehicle*> all;
     for (const ScenarioVehicle& v : s_.vehicles) all.push_back(&v);
-    procs_.spawn(agent_argv(all), log_dir_ + "/agents.log", s_.ids());
+    procs_.spawn(agent_argv(all), log_dir_ + "/agents.log", s_.ids(), log_dir_ + "/agents.json");
     return;
   }
   for (const ScenarioVehicle& v : s_.vehicles) {
     if (v.qemu) {
       spawn_mcu(v);
     } else {
-      procs_.spawn(agent_argv({&v}), fmt::format("{}/agent-{}.log", log_dir_, v.id), {v.id});
+      procs_.spawn(agent_argv({&v}), fmt::format("{}/agent-{}.log", log_dir_, v.id), {v.id},
+                   fmt::format("{}/agent-{}.json", log_dir_, v.id));
     }
   }
 }
@@ -411,7 +451,8 @@ void Launch::watch_children() {
       tail += fmt::format("\n    | {}", rest.substr(0, eol));
       rest.remove_prefix(std::min(eol + 1, rest.size()));
     }
-    fail(fmt::format("vehicle {} (pid {}) {}; the end of {}:{}", config::format_ids(c.ids), c.pid,
+    fail(LaunchFailure::Kind::kProcessEnded, c.ids,
+         fmt::format("vehicle {} (pid {}) {}; the end of {}:{}", config::format_ids(c.ids), c.pid,
                      c.describe(), c.log_path, tail.empty() ? " (empty)" : tail));
   }
 }
@@ -426,9 +467,8 @@ void Launch::watch_vehicles() {
     if (auto& last = last_failsafe_[id]; failsafe != last) {
       last = failsafe;
       if (failsafe != "-") {
-        const std::string line = fmt::format("vehicle {}: failsafe: {} (t = {:.1f} s)", id, failsafe, sim_now());
-        events_.warn(line);
-        failsafes_.push_back(line);
+        report_.failsafes.push_back({id, failsafe, sim_now()});
+        events_.warn(fmt::format("vehicle {}: failsafe: {} (t = {:.1f} s)", id, failsafe, sim_now()));
       }
     }
     const VehicleState state = v.state();
@@ -436,7 +476,7 @@ void Launch::watch_vehicles() {
     const VehicleState before = fresh ? VehicleState::kOk : it->second;
     it->second = state;
     if (state == VehicleState::kConflict && before != VehicleState::kConflict) {
-      fail(fmt::format("vehicle {}: another process flies this id (CONFLICT)", id));
+      fail(LaunchFailure::Kind::kConflict, {id}, fmt::format("vehicle {}: another process flies this id (CONFLICT)", id));
     } else if (state == VehicleState::kLost && before != VehicleState::kLost) {
       events_.warn(fmt::format("vehicle {} is LOST: its liveliness lapsed", id));
       lost_since_[id] = now;
@@ -447,7 +487,8 @@ void Launch::watch_vehicles() {
   }
   for (auto it = lost_since_.begin(); it != lost_since_.end();) {
     if (std::chrono::duration<double>(now - it->second).count() > kLostFailure_s) {
-      fail(fmt::format("vehicle {} has been LOST for {} s: hung or gone", it->first, kLostFailure_s));
+      fail(LaunchFailure::Kind::kLost, {it->first},
+           fmt::format("vehicle {} has been LOST for {} s: hung or gone", it->first, kLostFailure_s));
       it = lost_since_.erase(it);
     } else {
       ++it;
@@ -475,11 +516,11 @@ void Launch::draw(bool force) {
   if (tty_) {
     std::cout << "\x1b[H\x1b[2J" << head << last_table_ << '\n' << events_.recent() << std::flush;
   } else if (!stopped_) {
-    std::cout << head << last_table_ << std::flush;
+    (o_.quiet_stdout ? std::cerr : std::cout) << head << last_table_ << std::flush;
   }
 }
 
-int Launch::run() {
+int Launch::prepare() {
   speed_ = o_.speed > 0 ? o_.speed : s_.speed;
   duration_s_ = o_.duration_s >= 0 ? o_.duration_s : s_.duration_s;
   agent_bin_ = o_.agent_bin.empty() ? default_agent_bin() : o_.agent_bin;
@@ -487,60 +528,59 @@ int Launch::run() {
   log_dir_ = !o_.log_dir.empty() ? o_.log_dir
                                  : fmt::format("{}/swarm-launch/{}-{}", tmp && *tmp ? tmp : "/tmp",
                                                file_name_part(s_.name), ::getpid());
+  report_.log_dir = log_dir_;
+  report_.speed = speed_;
   std::error_code ec;
   std::filesystem::create_directories(log_dir_, ec);
-  if (ec) {
-    spdlog::error("log folder {}: {}", log_dir_, ec.message());
-    return 1;
-  }
-  install_stop_signals();
-  started_ = clock_type::now();
-  epoch_ns_ = static_cast<std::int64_t>(idl::wall_clock_ns());  // with started_: the shared clock
-  if (!s_.one_process && s_.vehicles.size() > 60) {
-    events_.warn(fmt::format("{} vehicle processes on {} cores: if they cannot keep up, use "
-                             "processes: one", s_.vehicles.size(), std::thread::hardware_concurrency()));
-  }
+  if (ec) return refuse(1, fmt::format("log folder {}: {}", log_dir_, ec.message()));
   if (!s_.qemu_ids().empty()) {
     qemu_bin_ = on_path("qemu-system-arm");
     if (qemu_bin_.empty()) {
-      spdlog::error("{}: firmware: qemu needs qemu-system-arm on PATH (Debian's qemu-system-arm; scripts/setup.sh "
-                    "installs it)", s_.source);
-      return 2;
+      return refuse(2, fmt::format("{}: firmware: qemu needs qemu-system-arm on PATH (Debian's qemu-system-arm; "
+                                   "scripts/setup.sh installs it)", s_.source));
     }
     firmware_image_ = s_.firmware_image.empty() ? default_firmware_image() : s_.firmware_image;
     if (!std::filesystem::is_regular_file(firmware_image_, ec)) {
-      spdlog::error("{}: firmware: qemu needs the MCU image {}: not found (build it: SWARM_WERROR=ON cmake "
-                    "--preset mcu && cmake --build build-mcu, or give firmware_image:)", s_.source, firmware_image_);
-      return 2;
+      return refuse(2, fmt::format("{}: firmware: qemu needs the MCU image {}: not found (build it: SWARM_WERROR=ON "
+                                   "cmake --preset mcu && cmake --build build-mcu, or give firmware_image:)",
+                                   s_.source, firmware_image_));
     }
   }
   if (!secure_identities()) return 2;
   record_file_ = !o_.record.empty() ? o_.record : s_.record;
+  report_.record = record_file_;
   if (!record_file_.empty() && std::filesystem::exists(record_file_, ec)) {
-    spdlog::error("{}: exists; the launch does not replace a recording (choose another record: file)", record_file_);
-    return 2;
+    return refuse(2, fmt::format("{}: exists; the launch does not replace a recording (choose another record: file)",
+                                 record_file_));
   }
+  return 0;
+}
+
+void Launch::spawn_recorder() {
+  std::error_code ec;
+  const std::string self = swarm::cli::sibling_program("swarm-gs");
+  record_ready_ = log_dir_ + "/recorder.ready";
+  recorder_ready_ = false;
+  std::filesystem::remove(record_ready_, ec);
+  std::vector<std::string> recorder = {self, "--domain", std::to_string(domain_)};
+  if (credentials_) recorder.insert(recorder.end(), {"--secure", credentials_->ground_station()});
+  std::string ids;  // --ready-vehicles takes a plain list
+  for (std::uint16_t id : s_.ids()) ids += (ids.empty() ? "" : ",") + std::to_string(id);
+  recorder.insert(recorder.end(), {"record", record_file_, "--ready-file", record_ready_, "--ready-vehicles", ids});
+  recorder_.spawn(recorder, log_dir_ + "/recorder.log", {});
+  events_.info(fmt::format("recording into {}", record_file_));
+}
+
+int Launch::start_children() {
   // Children first: they must not inherit anything of this process's participant. The recorder
   // before the vehicles, so that it hears them from their first sample.
   try {
-    if (!record_file_.empty()) {
-      const std::string self = swarm::cli::sibling_program("swarm-gs");
-      std::string ids;
-      for (std::uint16_t id : s_.ids()) ids += (ids.empty() ? "" : ",") + std::to_string(id);
-      record_ready_ = log_dir_ + "/recorder.ready";
-      recorder_ready_ = false;
-      std::filesystem::remove(record_ready_, ec);
-      std::vector<std::string> recorder = {self, "--domain", std::to_string(domain_)};
-      if (credentials_) recorder.insert(recorder.end(), {"--secure", credentials_->ground_station()});
-      recorder.insert(recorder.end(), {"record", record_file_, "--ready-file", record_ready_, "--ready-vehicles", ids});
-      recorder_.spawn(recorder, log_dir_ + "/recorder.log", {});
-      events_.info(fmt::format("recording into {}", record_file_));
-    }
+    if (!record_file_.empty()) spawn_recorder();
     spawn_all();
   } catch (const std::runtime_error& e) {
-    spdlog::error("{}", e.what());
-    return 1;
+    return refuse(1, e.what());
   }
+  report_.processes = procs_.children().size();
   events_.info(fmt::format("started {} vehicles in {} process(es) on domain {}{}; logs in {}",
                            s_.vehicles.size(), procs_.children().size(), domain_,
                            s_.xbee ? fmt::format(", {} over emulated XBee radios ({} kbit/s, {} ms, loss {}){}",
@@ -556,100 +596,107 @@ int Launch::run() {
   view_ = std::make_unique<SwarmView>(*participant_);
   commander_ = std::make_unique<Commander>(*participant_);
   sender_ = std::make_unique<PlanSender>(*participant_);
+  return 0;
+}
 
+std::optional<LaunchEnd> Launch::check_children() {
+  watch_children();
+  if (!ended_.empty()) return LaunchEnd::kProcessEnded;
+  if (!radio_.reap().empty()) {
+    for (const ChildProcess& r : radio_.children()) {
+      if (r.running) continue;
+      fail(LaunchFailure::Kind::kRadioEnded, {},
+           fmt::format("the radio {} (pid {}) {}; the end of {}:\n    | {}",
+                       r.log_path.find("bridge") != std::string::npos ? "bridge" : "emulator", r.pid, r.describe(),
+                       r.log_path, tail_of_file(r.log_path, 1)));
+    }
+    return LaunchEnd::kRadioEnded;
+  }
+  if (!recorder_.reap().empty()) {
+    const ChildProcess& r = recorder_.children().front();
+    fail(LaunchFailure::Kind::kRecorderEnded, {},
+         fmt::format("the recorder (pid {}) {}; the end of {}:\n    | {}", r.pid, r.describe(), r.log_path,
+                     tail_of_file(r.log_path, 1)));
+    return LaunchEnd::kRecorderEnded;
+  }
+  return std::nullopt;
+}
+
+std::optional<LaunchEnd> Launch::check_discovery(double wall_s) {
   const std::vector<std::uint16_t> ids = s_.ids();
-  std::string end_reason;
-  int signals_seen = 0;  // signals that had arrived when the loop ended
-  while (end_reason.empty()) {
+  std::vector<std::uint16_t> missing;
+  std::string why;
+  for (std::uint16_t id : ids) {
+    const auto it = view_->vehicles().find(id);
+    if (it != view_->vehicles().end() && it->second.status && it->second.state() == VehicleState::kOk) continue;
+    missing.push_back(id);
+    why += fmt::format("{}{} ({})", why.empty() ? "" : ", ", id,
+                       it == view_->vehicles().end() || !it->second.status ? "never seen"
+                                                                           : to_string(it->second.state()));
+  }
+  // A recorded mission waits for the recording to hold every vehicle too.
+  if (missing.empty() && recorder_ready()) {
+    discovered_ = true;
+    report_.discovered_s = wall_s;
+    events_.info(fmt::format("all {} vehicles discovered after {:.2f} s", ids.size(), wall_s));
+    flight_started_s_ = sim_now();
+    mission_ = std::make_unique<MissionRunner>(s_.mission, s_.separation, *commander_, *sender_, *view_);
+    return std::nullopt;
+  }
+  if (wall_s <= s_.discovery_timeout_s) return std::nullopt;
+  fail(LaunchFailure::Kind::kNotDiscovered, missing,
+       missing.empty() ? fmt::format("the recorder had not heard every vehicle within {} s (see {}/recorder.log)",
+                                     s_.discovery_timeout_s, log_dir_)
+                       : fmt::format("not every vehicle was discovered within {} s: {}", s_.discovery_timeout_s, why));
+  return LaunchEnd::kDiscoveryFailed;
+}
+
+std::optional<LaunchEnd> Launch::tick_mission() {
+  watch_vehicles();
+  const double t = sim_now();
+  const auto swarm_now_ns = static_cast<std::uint64_t>(epoch_ns_) + static_cast<std::uint64_t>(t * 1e9);
+  const MissionRunner::State st = mission_->tick(t, swarm_now_ns);
+  for (const std::string& e : mission_->take_events()) events_.info(e);
+  if (!report_.failures.empty()) return LaunchEnd::kVehicleFailed;
+  if (st == MissionRunner::State::kFailed) {
+    std::vector<std::uint16_t> who;
+    for (const StepRecord& r : mission_->records()) {
+      for (const StepProblem& p : r.problems) who.push_back(p.vehicle);
+    }
+    fail(LaunchFailure::Kind::kMission, who, mission_->failure());
+    return LaunchEnd::kMissionFailed;
+  }
+  if (duration_s_ > 0 && t - flight_started_s_ >= duration_s_) {
+    if (st == MissionRunner::State::kRunning) {
+      fail(LaunchFailure::Kind::kDurationEnded, {},
+           fmt::format("the duration ended the mission at {}", mission_->progress()));
+    }
+    return LaunchEnd::kDuration;
+  }
+  if (duration_s_ == 0 && st == MissionRunner::State::kDone && !s_.mission.empty()) {
+    return LaunchEnd::kMissionComplete;
+  }
+  return std::nullopt;
+}
+
+LaunchEnd Launch::fly(int& signals_seen) {
+  for (;;) {
     signals_seen = stop_signals();
-    if (signals_seen > 0) {
-      end_reason = "stopped by a signal";
-      break;
-    }
+    if (signals_seen > 0) return LaunchEnd::kSignal;
     view_->poll();
-    watch_children();
-    if (!ended_.empty()) {
-      end_reason = "a vehicle process ended";
-      break;
-    }
-    if (!radio_.reap().empty()) {
-      for (const ChildProcess& r : radio_.children()) {
-        if (r.running) continue;
-        fail(fmt::format("the radio {} (pid {}) {}; the end of {}:\n    | {}",
-                         r.log_path.find("bridge") != std::string::npos ? "bridge" : "emulator", r.pid, r.describe(),
-                         r.log_path, tail_of_file(r.log_path, 1)));
-      }
-      end_reason = "the radio link ended";
-      break;
-    }
-    if (!recorder_.reap().empty()) {
-      const ChildProcess& r = recorder_.children().front();
-      fail(fmt::format("the recorder (pid {}) {}; the end of {}:\n    | {}", r.pid, r.describe(), r.log_path,
-                       tail_of_file(r.log_path, 1)));
-      end_reason = "the recorder ended";
-      break;
-    }
-    const double wall_s = std::chrono::duration<double>(clock_type::now() - started_).count();
+    if (auto end = check_children()) return *end;
     if (!discovered_) {
-      bool all = true;
-      for (std::uint16_t id : ids) {
-        const auto it = view_->vehicles().find(id);
-        all = all && it != view_->vehicles().end() && it->second.status &&
-              it->second.state() == VehicleState::kOk;
-      }
-      // A recorded mission waits for the recording to hold every vehicle too.
-      if (all && recorder_ready()) {
-        discovered_ = true;
-        events_.info(fmt::format("all {} vehicles discovered after {:.2f} s", ids.size(), wall_s));
-        flight_started_s_ = sim_now();
-        mission_ = std::make_unique<MissionRunner>(s_.mission, s_.separation, *commander_, *sender_, *view_);
-      } else if (wall_s > s_.discovery_timeout_s) {
-        std::string missing;
-        for (std::uint16_t id : ids) {
-          const auto it = view_->vehicles().find(id);
-          const bool ok = it != view_->vehicles().end() && it->second.status &&
-                          it->second.state() == VehicleState::kOk;
-          if (!ok) {
-            missing += fmt::format("{}{} ({})", missing.empty() ? "" : ", ", id,
-                                   it == view_->vehicles().end() || !it->second.status
-                                       ? "never seen"
-                                       : to_string(it->second.state()));
-          }
-        }
-        fail(missing.empty() ? fmt::format("the recorder had not heard every vehicle within {} s (see {}/recorder.log)",
-                                           s_.discovery_timeout_s, log_dir_)
-                             : fmt::format("not every vehicle was discovered within {} s: {}", s_.discovery_timeout_s,
-                                           missing));
-        end_reason = "discovery failed";
-        break;
-      }
+      if (auto end = check_discovery(wall_now())) return *end;
     }
     if (discovered_) {
-      watch_vehicles();
-      const double t = sim_now();
-      const auto swarm_now_ns = static_cast<std::uint64_t>(epoch_ns_) + static_cast<std::uint64_t>(t * 1e9);
-      const MissionRunner::State st = mission_->tick(t, swarm_now_ns);
-      for (const std::string& e : mission_->take_events()) events_.info(e);
-      if (!failures_.empty()) {
-        end_reason = "a vehicle failed";
-      } else if (st == MissionRunner::State::kFailed) {
-        fail(mission_->failure());
-        end_reason = "the mission failed";
-      } else if (duration_s_ > 0 && t - flight_started_s_ >= duration_s_) {
-        end_reason = fmt::format("the duration ({} s) has passed", duration_s_);
-        if (st == MissionRunner::State::kRunning) {
-          fail(fmt::format("the duration ended the mission at {}", mission_->progress()));
-        }
-      } else if (duration_s_ == 0 && st == MissionRunner::State::kDone && !s_.mission.empty()) {
-        end_reason = "the mission is complete";
-      }
+      if (auto end = tick_mission()) return *end;
     }
     draw(false);
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  draw(true);
-  events_.info(fmt::format("stopping: {}", end_reason));
-  land_the_flying(signals_seen);
+}
+
+void Launch::stop_children(int signals_seen) {
   // Children first, then the view: the ground station would otherwise see them go LOST.
   std::set<std::size_t> already_failed;
   for (std::size_t i = 0; i < procs_.children().size(); ++i) {
@@ -663,9 +710,9 @@ int Launch::run() {
   for (std::size_t i = 0; i < procs_.children().size(); ++i) {
     const ChildProcess& c = procs_.children()[i];
     if (!already_failed.count(i) && c.failed()) {
-      fail(fmt::format("vehicle {} (pid {}) did not stop cleanly: {}{}", config::format_ids(c.ids), c.pid,
-                       c.describe(),
-                       !c.killed ? "" : hurried ? " (killed on a second signal)" : " after the grace period"));
+      fail(LaunchFailure::Kind::kUncleanStop, c.ids,
+           fmt::format("vehicle {} (pid {}) did not stop cleanly: {}{}", config::format_ids(c.ids), c.pid,
+                       c.describe(), !c.killed ? "" : hurried ? " (killed on a second signal)" : " after the grace period"));
     }
   }
   if (radio_.running() > 0) {
@@ -676,66 +723,137 @@ int Launch::run() {
     recorder_.stop_all(std::chrono::seconds(20), [&] { return stop_signals() > signals_seen + 1; });
     const ChildProcess& r = recorder_.children().front();
     if (r.failed()) {
-      fail(fmt::format("the recorder (pid {}) did not stop cleanly: {}; see {}", r.pid, r.describe(), r.log_path));
+      fail(LaunchFailure::Kind::kUncleanStop, {},
+           fmt::format("the recorder (pid {}) did not stop cleanly: {}; see {}", r.pid, r.describe(), r.log_path));
     } else {
       events_.info(fmt::format("recorded into {} (messages per topic: {})", record_file_, r.log_path));
     }
   }
-  const double wall_s = std::chrono::duration<double>(clock_type::now() - started_).count();
+}
+
+// Each vehicle process's own count of the commands it executed (its --json summary).
+void Launch::collect_commands() {
+  for (const ChildProcess& c : procs_.children()) {
+    if (c.stdout_path.empty() || c.failed()) continue;
+    const nlohmann::json j = nlohmann::json::parse(read_text(c.stdout_path), nullptr, false);
+    if (j.is_discarded() || !j.contains("vehicles")) {
+      events_.warn(fmt::format("vehicle {}: no summary in {}", config::format_ids(c.ids), c.stdout_path));
+      continue;
+    }
+    for (const nlohmann::json& v : j["vehicles"]) {
+      report_.commands.push_back({v.value<std::uint16_t>("id", 0), v.value<std::uint32_t>("commands_executed", 0),
+                                  v.value<std::uint32_t>("commands_refused", 0),
+                                  v.value<std::uint32_t>("resends_answered", 0)});
+    }
+  }
+}
+
+void Launch::summarise() {
+  collect_commands();
+  report_.simulated_s = sim_now();
+  report_.wall_s = wall_now();
+  report_.flown_s = discovered_ ? sim_now() - flight_started_s_ : 0.0;
+  if (mission_) report_.steps = mission_->records();
+  const auto& failures = report_.failures;
   const std::string summary = fmt::format(
       "launch {}: {} vehicles, {:.1f} s simulated in {:.1f} s ({:.1f} s after discovery); {}", s_.name,
-      ids.size(), sim_now(), wall_s, discovered_ ? sim_now() - flight_started_s_ : 0.0,
-                  failures_.empty() ? "no failures" : fmt::format("{} failure(s)", failures_.size()));
+      s_.vehicles.size(), report_.simulated_s, report_.wall_s, report_.flown_s,
+      failures.empty() ? "no failures" : fmt::format("{} failure(s)", failures.size()));
   stopped_ = true;
   draw(true);
-  const std::string failsafes =
-      failsafes_.empty() ? std::string() : fmt::format("; {} failsafe(s) acted", failsafes_.size());
-  if (failures_.empty()) {
+  const std::string failsafes = report_.failsafes.empty()
+                                    ? std::string()
+                                    : fmt::format("; {} failsafe(s) acted", report_.failsafes.size());
+  report_.exit_code = failures.empty() ? 0 : bad_input_ ? 2 : 1;
+  if (failures.empty()) {
     spdlog::info("{}{}", summary, failsafes);
-    for (const std::string& f : failsafes_) spdlog::warn("  {}", f);
-    return 0;
+  } else {
+    spdlog::error("{}{}", summary, failsafes);
+    for (const LaunchFailure& f : failures) spdlog::error("  {}", f.reason);
   }
-  spdlog::error("{}{}", summary, failsafes);
-  for (const std::string& f : failures_) spdlog::error("  {}", f);
-  for (const std::string& f : failsafes_) spdlog::warn("  {}", f);
-  return bad_input_ ? 2 : 1;
+  for (const LaunchFailsafe& f : report_.failsafes) {
+    spdlog::warn("  vehicle {}: failsafe: {} (t = {:.1f} s)", f.vehicle, f.failsafe, f.t_s);
+  }
+}
+
+LaunchReport Launch::run() {
+  report_.scenario = s_.name;
+  report_.domain = domain_;
+  report_.vehicles = s_.ids();
+  install_stop_signals();
+  started_ = clock_type::now();
+  epoch_ns_ = static_cast<std::int64_t>(idl::wall_clock_ns());  // with started_: the shared clock
+  if (!s_.one_process && s_.vehicles.size() > 60) {
+    events_.warn(fmt::format("{} vehicle processes on {} cores: if they cannot keep up, use "
+                             "processes: one", s_.vehicles.size(), std::thread::hardware_concurrency()));
+  }
+  if (const int refused = prepare(); refused != 0) {
+    report_.exit_code = refused;
+    return report_;
+  }
+  if (const int failed = start_children(); failed != 0) {
+    report_.exit_code = failed;
+    return report_;
+  }
+  int signals_seen = 0;  // signals that had arrived when the flight ended
+  report_.end = fly(signals_seen);
+  report_.end_text = end_text(report_.end, duration_s_);
+  draw(true);
+  events_.info(fmt::format("stopping: {}", report_.end_text));
+  land_the_flying(signals_seen);
+  stop_children(signals_seen);
+  summarise();
+  return report_;
 }
 
 }  // namespace
 
-Command add_launch(CLI::App& app, const Common& common) {
-  auto o = std::make_shared<Options>();
-  CLI::App* sub = app.add_subcommand(
-      "launch", "Start a scenario's simulated swarm, fly its mission, stop it cleanly");
-  sub->add_option("scenario", o->scenario, "Scenario file (see configs/scenarios/)")->required();
-  sub->add_option("--duration", o->duration_s,
-                  "Stop after this much simulated time [s] (0: with the mission, or on Ctrl-C; "
-                  "default: the scenario's)")
-      ->check(CLI::NonNegativeNumber);
-  sub->add_option("--speed", o->speed, "Run K times faster than real time (default: the scenario's)")
-      ->check(CLI::Range(0.01, 100.0));
-  sub->add_option("--agent-bin", o->agent_bin, "swarm-agent to start (default: the one beside swarm-gs)");
-  sub->add_option("--log-dir", o->log_dir,
-                  "Folder for the vehicles' logs (default $TMPDIR/swarm-launch/NAME-PID)");
-  sub->add_option("--refresh", o->refresh_s, "Redraw the live view every this many seconds")
-      ->check(CLI::Range(0.05, 60.0));
-  sub->add_option("--record", o->record, "Record the swarm into this MCAP file (overrides the scenario's record:)");
-  sub->add_flag("--no-land", o->no_land,
-                "At the end (a failure, a signal, the duration), stop vehicles in the air without landing them "
-                "first (by default they are landed; a second Ctrl-C skips it too)");
-  sub->add_option("--grace", o->grace_s,
-                  "Seconds a vehicle process gets to stop after SIGTERM before it is killed")
-      ->check(CLI::Range(0.1, 60.0));
-  return {sub, [o, &common] {
-            Scenario s;
-            try {
-              s = load_scenario(o->scenario);
-            } catch (const config::ConfigError& e) {
-              spdlog::error("{}", e.what());
-              return 2;
-            }
-            return Launch(*o, s, common.domain).run();
-          }};
+const char* to_string(LaunchEnd end) {
+  switch (end) {
+    case LaunchEnd::kNotStarted: return "not_started";
+    case LaunchEnd::kMissionComplete: return "mission_complete";
+    case LaunchEnd::kDuration: return "duration";
+    case LaunchEnd::kSignal: return "signal";
+    case LaunchEnd::kProcessEnded: return "process_ended";
+    case LaunchEnd::kRadioEnded: return "radio_ended";
+    case LaunchEnd::kRecorderEnded: return "recorder_ended";
+    case LaunchEnd::kDiscoveryFailed: return "discovery_failed";
+    case LaunchEnd::kVehicleFailed: return "vehicle_failed";
+    case LaunchEnd::kMissionFailed: return "mission_failed";
+  }
+  return "?";
 }
 
-}  // namespace swarm::gs::cli
+const char* to_string(LaunchFailure::Kind kind) {
+  switch (kind) {
+    case LaunchFailure::Kind::kSetup: return "setup";
+    case LaunchFailure::Kind::kProcessEnded: return "process_ended";
+    case LaunchFailure::Kind::kNotDiscovered: return "not_discovered";
+    case LaunchFailure::Kind::kConflict: return "conflict";
+    case LaunchFailure::Kind::kLost: return "lost";
+    case LaunchFailure::Kind::kMission: return "mission";
+    case LaunchFailure::Kind::kDurationEnded: return "duration_ended";
+    case LaunchFailure::Kind::kRadioEnded: return "radio_ended";
+    case LaunchFailure::Kind::kRecorderEnded: return "recorder_ended";
+    case LaunchFailure::Kind::kNotLanded: return "not_landed";
+    case LaunchFailure::Kind::kUncleanStop: return "unclean_stop";
+  }
+  return "?";
+}
+
+const char* to_string(LaunchLanding::Outcome outcome) {
+  switch (outcome) {
+    case LaunchLanding::Outcome::kNoneFlying: return "none_flying";
+    case LaunchLanding::Outcome::kLanded: return "landed";
+    case LaunchLanding::Outcome::kSkippedNoLand: return "skipped_no_land";
+    case LaunchLanding::Outcome::kSkippedSignal: return "skipped_signal";
+    case LaunchLanding::Outcome::kTimedOut: return "timed_out";
+  }
+  return "?";
+}
+
+LaunchReport run_launch(const LaunchOptions& options, const Scenario& scenario, int domain) {
+  return Launch(options, scenario, domain).run();
+}
+
+}  // namespace swarm::gs

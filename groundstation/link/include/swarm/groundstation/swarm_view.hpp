@@ -80,4 +80,8 @@ class SwarmView {
   std::map<std::uint16_t, VehicleView> vehicles_;
 };
 
+// The swarm as a table: one row per vehicle (id, mode, state, link, position, disturbance, age,
+// failsafe), ages counted to `now`.
+std::string status_table(const SwarmView& view, std::chrono::steady_clock::time_point now);
+
 }  // namespace swarm::gs
