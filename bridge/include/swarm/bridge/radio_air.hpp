@@ -1,42 +1,6 @@
-// Emulated XBee ZigBee modules and the air between them, for `swarm-bridge radio-sim`: one
-// coordinator (the ground bridge's) and one module per vehicle, each seen by its user as a serial
-// port speaking API frames (/work/shared/reference/xbee-api-frames.md). This is the pure logic: no
-// I/O, no threads, no clock. The driver feeds what a user wrote, advances time, collects what each
-// module writes back, and sleeps until next_event_ns().
-//
-// Timing model (all times in ns on the driver's monotonic clock):
-// - Serial line: each module's UART runs at uart_bps, 10 bits a byte (8N1), in both directions, so
-//   a frame exists for the module only once its last byte has crossed the line, and a frame the
-//   module emits can be read only once it has crossed back. uart_bps = 0 makes the line ideal.
-// - Air: one collision domain. A transmission occupies the channel for
-//   (rf bytes + overhead_bytes) * 8 / bandwidth_bps, one at a time; modules whose frame is ready
-//   get the channel in the order they became ready (FIFO across modules). overhead_bytes (default
-//   30) stands for the PHY preamble/header and the MAC, NWK and APS headers and footers of one
-//   ZigBee data frame, with the MAC ACK folded in; bandwidth_bps is the effective rate the link
-//   delivers (the reference design measured ~20 kbit/s), not the 250 kbit/s PHY rate.
-// - Delay: latency_ms is the mean one-way delay seen on the serial ports at an idle channel, from
-//   the last byte of a Transmit Request written to the last byte of the Receive Packet read. The
-//   serial and air times of the packet are part of it; the rest (stack processing, forwarding) is
-//   added after the air, with uniform jitter of +-jitter_ms. Only queueing (for the channel, for a
-//   busy serial line), retries and route discovery make a packet later than that.
-// - Unicast: each over-the-air attempt is lost with probability `loss`; a lost attempt is retried
-//   up to mac_retries times after the MAC ACK wait and a random backoff, each retry costing airtime
-//   again. The module sends its transmit buffer one frame at a time (the head waits for its retries
-//   and route discovery), and with probability route_discovery a unicast first spends 500-800 ms
-//   discovering its route (the channel stays free for others meanwhile).
-// - Broadcast: sent once, no ACK and no retries; each receiver loses it independently with `loss`.
-//   The sender always gets success (a real module cannot know either).
-// - Transmit Status (when the request's frame id is not 0) comes when the destination emits the
-//   Receive Packet, or as late as that would have been when every attempt was lost: a ZigBee
-//   module reports the network-level outcome, not the first MAC ACK.
-//
-// Refusals (Transmit Status at once, nothing on the air): RF data above max_rf_payload (unicast)
-// or max_broadcast_rf_payload: 0x74; transmit buffer full: 0x32 (Digi's "resource error", what a
-// module reports when it runs out of buffers). A 64-bit destination no other module has (its own
-// included) costs one discovery broadcast and ends in 0x24 after address_discovery_timeout_ms.
-// AT commands: NP, SH, SL, MY, AP, NI, AI are answered, AC and WR accepted as no-ops; AP (1 or 2)
-// and NI can be set; any other command gets 0x02, a parameter a register does not take 0x03. As
-// on a real module, frame id 0 asks for no response.
+// Emulated XBee ZigBee modules and the air between them, for `swarm-bridge radio-sim`: the pure
+// logic, no I/O, no threads, no clock.
+// The timing model, refusals and AT commands: bridge/docs/radio-air.md.
 #pragma once
 
 #include <cstddef>

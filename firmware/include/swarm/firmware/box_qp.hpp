@@ -1,39 +1,7 @@
 // Box-constrained strictly convex QP:  min 0.5 x'Hx + c'x  s.t.  lo <= x <= hi.
-//
-// Dual active-set method (Goldfarb-Idnani; the scheme of DAQP: a primal active-set method applied
-// to the dual). H is fixed for the life of the solver (it depends only on the configuration), so
-// M = H^-1 is computed once (and refined in twice the working precision, see refine_inverse).
-// With W the bounds held active and mu their signed multipliers (H x + c = E_W mu), the minimiser
-// on W can be had from either block:
-//     dual side:  x = x_u + M_{:,W} mu,   M_WW mu = b_W - x_u_W,   x_u = -M c;
-//     free side:  x_W = b_W,   H_FF x_F = -(c_F + H_FW b_W),   mu = (H x + c)_W.
-// The solver keeps the Cholesky factor of the smaller block (M_WW while at most about half the
-// bounds are active, H_FF when most are, as in saturated flight) and updates it when one bound
-// enters or leaves: a new row (O(n^2)) or a deleted row with the triangle restored by Givens
-// rotations (O(n^2)), n <= N/2 + 2. It is factorised afresh only when the working set crosses
-// to the other side.
-//
-// The iterates are dual feasible (every multiplier >= 0). Each iteration either adds the bound
-// the current x violates most, or, when the new subproblem would make a multiplier negative,
-// steps the multipliers as far as they stay >= 0 and drops the bound whose multiplier reaches 0.
-// Anti-cycling: a bound is added only when it is violated by more than rounding, and adding it
-// raises the dual objective strictly; between two additions only drops happen (at most |W|), so
-// no working set repeats and the method terminates (ties go to the lowest index). At a degenerate
-// vertex rounding can give the bound just added a negative target; it is then kept with a zero
-// multiplier rather than dropped and re-added. The cap passed to solve() is a backstop chosen
-// from the measured distribution (see the README).
-//
-// The answer carries a certificate computed afresh from H and c. With r the KKT violation at x
-// (the gradient g = Hx + c on the free components, a wrong-signed multiplier on a bound, 0 where
-// the conditions hold; x exactly feasible), strong convexity gives f(x) - f* <= r'M r / 2 and so
-//     |x_i - x*_i| <= sqrt(M_ii) * sqrt(r'M r)   for every i,
-// a bound on the distance from the exact optimum in the variables' own units, whatever H's
-// conditioning and however small the gradient of a short move block. kOptimal means that bound
-// (QpStats::residual) is within the tolerance given to init(); before giving up on it the solver
-// refines x on the working set and, if the fresh multipliers or bounds say so, iterates on.
-//
-// Warm start: the caller passes the previous solution in x. Components lying on a bound start in
-// the working set, so when the active set does not change, one iteration suffices.
+// Dual active-set method (Goldfarb-Idnani; the scheme of DAQP), warm-started from the previous
+// solution; the answer carries a certificate of its distance from the optimum.
+// The method, termination, the certificate and the warm start: firmware/docs/box-qp.md.
 #pragma once
 
 #include <Eigen/Core>

@@ -1,60 +1,8 @@
 // Radio packets: the bytes a vehicle on an XBee link exchanges with the ground bridge, carried as
-// the RF data of XBee 0x10 (Transmit Request) and 0x90 (Receive Packet) frames (xbee_frame.hpp).
-// The bridge converts them to and from the DDS types of idl/swarm_msgs.idl; the vehicle side never
-// sees DDS. The link is ~20 kbit/s shared by up to ten vehicles and carries at most
-// kMaxRfPayloadBytes (84) per frame, so every field is a small fixed-point integer, laid out
-// little-endian byte by byte (no struct is ever copied onto the wire, so neither host endianness
-// nor alignment nor padding can leak into the format).
-//
-// C++ values are SI floats (Real); the conversion happens here and only here (quantise/dequantise
-// below), always round-to-nearest and saturating, so one quantum's worth of error is the whole
-// story. Each quantised field reserves its most negative code (signed) or its largest code
-// (unsigned) for "not a number": a vehicle whose estimator diverged reports NaN, not a plausible
-// number. Infinity is out of range, not NaN: it saturates.
-//
-// Two policies for values that do not fit, by direction:
-//  - vehicle -> bridge (telemetry, status, ack): encode saturates, substitutes the NaN code, and
-//    counts what it did in EncodeReport. A report must go out even when a value is odd; the bridge
-//    sees the extreme code, which means "at or beyond this".
-//  - bridge -> vehicle (command, trajectory chunk): encode refuses (returns 0) when any value is out
-//    of range or not finite, and the report says how many. A vehicle must never fly a plan that was
-//    silently moved to the edge of the representable range; decode likewise refuses the NaN codes.
-//
-// Every packet starts with the same 4 bytes:
-//   [0] protocol version (kRadioProtocolVersion)  [1] packet type  [2..3] vehicle id (u16 LE)
-// For vehicle -> bridge packets the id is the sender, for bridge -> vehicle the addressee. Id 0
-// ("every vehicle" in DDS) is never valid on the radio: the bridge sends one unicast per vehicle,
-// because each command's MAC, session and sequence belong to one vehicle.
-//
-// Reliable packets (command, trajectory chunk, command ack) continue with
-//   [4..7] session (u32 LE)  [8..11] sequence (u32 LE)  [12..n-9] body  [n-8..n-1] tag (8 bytes)
-// which is the frame radio_reliability.hpp describes (kCommandOverheadBytes = 20). The body is the
-// "payload" the bridge's RetryQueue stores (<= kMaxCommandPayloadBytes). The tag covers every byte
-// before it: the MAC input handed to compute_tag()/CommandGate::check() as "payload" is bytes
-// [0, n-8) of the packet (mac_span()), not just the body, so that the version and the packet type
-// are authenticated too. Were only the body covered, anyone could re-type an authentic command as
-// a trajectory chunk (or the reverse) and the tag would still verify. The vehicle id, session and
-// sequence end up in the MAC input twice (compute_tag takes them as fields as well); that is
-// harmless. The ack's tag is compute_tag(key, MacDomain::kAck, id, session, sequence, mac_span of
-// the ack): it covers the verdict, so unlike CommandGate::ack_tag() (empty payload) it cannot be
-// lifted onto a forged "refused" ack; the vehicle computes it with compute_tag directly.
-//
-// Time. The vehicle has no swarm clock: it counts control steps since boot (the same counter in
-// telemetry, status, trajectory start and ack). The bridge keeps the mapping step <-> swarm clock
-// (from the stamps of what it receives and the link delay), converts every stamp it publishes and
-// every start time it sends, and rounds start times to the nearest step, so a plan still starts
-// on a control step.
-//
-// Link budget, counting ~18 bytes of XBee API framing per packet (0x10: delimiter 1, length 2,
-// frame header 14, checksum 1; 0x90 is 16, plus AP=2 escapes) at 20 kbit/s:
-//   telemetry     32 + 18 =  50 B =  400 bit  -> 50 packets/s for the whole link: 5 vehicles at
-//                 10 Hz fill it completely. Ten vehicles need <= 3 Hz each (12 kbit/s) to leave
-//                 room for the rest.
-//   status        51 + name (<= 32) + 18 = 69..101 B (~83 B for a 14-char name = 664 bit): ten
-//                 vehicles at 0.5 Hz ~3.3 kbit/s, at 1 Hz ~6.6 kbit/s.
-//   command       23 + 18 = 41 B; ack 28 + text (<= 56) + 18 = 46..102 B.
-//   chunk         83 + 18 = 101 B per 5 points: a 100-point plan is 20 chunks, ~0.8 s of the whole
-//                 link; the 4096-point maximum is 820 chunks, ~33 s.
+// the RF data of XBee 0x10 (Transmit Request) and 0x90 (Receive Packet) frames (xbee_frame.hpp):
+// the layout of each packet type, the fixed-point quantisers, and encode/decode for every type.
+// The wire format, quantisation and NaN codes, the two policies for values that do not fit, the
+// header and reliable framing, time and the link budget: firmware/docs/radio-packets.md.
 #pragma once
 
 #include <cstddef>

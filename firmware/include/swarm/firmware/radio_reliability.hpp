@@ -1,48 +1,7 @@
-// Exactly-once command delivery over the XBee link (~150 ms one-way delay, ~20 kbit/s, frames lost
-// and reordered). The bridge keeps every command in a RetryQueue and resends it with exponential
-// backoff until the vehicle acks it; the vehicle passes every received command through a
-// CommandGate, which executes each authenticated command once and answers resends with the ack
-// again, so a lost ack costs a retransmission and never a second execution.
-//
-// Both halves are in the core so that the bridge and the vehicle run the same tested code and the
-// simulated-link test can exercise the whole protocol in one process.
-//
-// Frames (the layout is the caller's; these are the fields the two sides need):
-//   command  bridge -> vehicle: session u32, sequence u32, payload (<= kMaxCommandPayloadBytes),
-//            tag = compute_tag(key, kCommand, vehicle_id, session, sequence, payload)
-//   ack      vehicle -> bridge: session u32, sequence u32,
-//            tag = compute_tag(key, kAck, vehicle_id, session, sequence, empty)
-// The bridge verifies an ack's tag with its own current session before calling RetryQueue::ack(),
-// so acks from an earlier bridge session, or forged ones, never complete a command.
-//
-// Sessions. The bridge (the only issuer for a vehicle's key) starts a new session every time it
-// starts, and its sequence numbers restart with it. The session id is an epoch: it must be greater
-// than every session id the bridge used before with this key. The bridge takes max(Unix time in
-// seconds, last session + 1), persisting the last one so that a restart within a second or a clock
-// that went back still moves forward (u32 seconds last until 2106). The vehicle accepts a higher
-// session only with a valid MAC, which then resets its replay window, and refuses every lower one.
-// A random session id would need the vehicle to remember all earlier ids to refuse their replay;
-// any fixed-size list of them forgets the oldest, after which recorded commands from that session
-// execute again. The epoch needs one u32 and refuses all of them. Recorded traffic only ever holds
-// sessions up to the bridge's current one, and a higher session needs a tag, so an attacker cannot
-// move the vehicle past the bridge and lock the bridge out.
-//
-// A vehicle that reboots forgets its session and window. With nothing persisted it takes the first
-// authentic session it hears, which may be recorded traffic, until the bridge's next command moves
-// it up again. Persisting (session(), highest()) before each command executes and handing them to
-// restore() after init() closes that: older sessions are refused, and in the persisted session
-// every sequence up to the highest counts as executed (a resend is answered "answer lost", never
-// executed again), so recorded traffic played to a restarted vehicle does nothing. The simulated
-// radio vehicle can keep them in a file (swarm-agent run --radio-state). Without them a vehicle
-// agrees on a session with the bridge before it executes anything (radio_endpoint.hpp): the MCU
-// image, whose flash sector erase would stall the control loop for about a second, always does.
-//
-// Time is uint32 milliseconds from any monotonic clock, compared modulo 2^32, so it may wrap
-// (every 49.7 days) as long as no single timeout approaches 2^31 ms.
-//
-// Scheduling: the caller sends what RetryQueue::due() returns before any telemetry that shares the
-// radio, because a command waiting behind a telemetry burst is latency the backoff then treats as
-// loss.
+// Exactly-once command delivery over the XBee link: CommandGate and AnswerCache (vehicle side),
+// RetryQueue (bridge side).
+// Frames, sessions (epochs), the reboot note, time (uint32 ms, wrapping) and scheduling:
+// firmware/docs/radio-reliability.md.
 #pragma once
 
 #include <cstddef>

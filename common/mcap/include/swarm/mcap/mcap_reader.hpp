@@ -1,36 +1,6 @@
-// Reads an MCAP file (https://mcap.dev/spec, major version 0) from start to end: the ground
-// station's `export`, `report` and `replay` read recordings of `swarm-gs record` (McapWriter) with
-// it, and files of other MCAP writers whose chunks are uncompressed.
-// Pure C++ and POSIX (open/pread/fstat on a file descriptor), no other library.
-//
-// What it reads: the leading magic and Header; the data section record by record, into every
-// Chunk (loaded whole, one at a time, through a 1 MiB read buffer: a multi-GB file is never in
-// memory at once); Schema, Channel and Message records in and outside chunks; Data End; the
-// summary (Schema, Channel and Statistics records are read, the rest skipped); the Footer and the
-// trailing magic. Records with an unknown opcode, and known records it has no use for (Message
-// Index, Attachment, Metadata, Chunk Index, ...), are skipped, as the spec says. Unknown fields at
-// the end of a record (the spec lets records grow) are ignored.
-//
-// What it checks (each failure throws McapReadError "PATH: WHAT, at byte OFFSET ..."):
-//  - the magic at both ends, a Header first, a Footer of 20 bytes last, nothing after the magic;
-//  - every record length fits the file (or its chunk), every string, byte array and map inside a
-//    record fits the record: no allocation larger than what the file holds;
-//  - with check_crcs: every chunk's uncompressed_crc, the Data End record's data section CRC and
-//    the Footer's summary CRC, each when it is not 0 (0 means "not available");
-//  - compressed chunks ("lz4", "zstd", ...) are an error naming the compression;
-//  - a Message refers to a Channel, and a Channel to a Schema, defined earlier; records sharing an
-//    id are identical; a summary Statistics record counts the messages the data section holds;
-//    the Footer's summary offsets point where the summary is.
-// Messages are handed to on_message as they are read, so on_message may have seen messages of a
-// file whose later part then fails (e.g. the data section CRC, known only at its end).
-//
-// Truncation: a file cut short (the recorder crashed or was killed: it has no Footer, or ends
-// inside a record) is read up to its last complete record when allow_truncated; truncated() and
-// warning() then say so. A chunk cut in the middle is not read at all (its CRC cannot be checked).
-// A file that ends with the MCAP magic is taken to be complete: a record running past its end is
-// then an error, not a truncation. Without allow_truncated a truncated file throws.
-//
-// Not thread-safe: one reader belongs to one thread.
+// Reads an MCAP file (https://mcap.dev/spec, major version 0) from start to end: recordings of
+// `swarm-gs record` and files of other MCAP writers whose chunks are uncompressed. Not thread-safe.
+// What it reads, what it checks, truncation: common/mcap/docs/mcap-reader.md.
 #pragma once
 
 #include <cstdint>

@@ -1,42 +1,7 @@
 // Writes an MCAP file (https://mcap.dev/spec, major version 0): the ground station's flight log.
-// Pure C++ and POSIX (open/write/fsync/ftruncate on a file descriptor), no other library.
-//
-// Layout of a closed file:
-//   Magic Header
-//   { Chunk(compression "", records: [Schema] [Channel] Message...) MessageIndex... }   <- data section
-//   [Schema Channel records never used by a message, outside chunks]
-//   DataEnd(CRC-32 of every byte from the start of the file up to DataEnd)
-//   Schema... Channel... Statistics ChunkIndex...                                       <- summary
-//   SummaryOffset (one per group: Schema, Channel, Statistics, ChunkIndex)
-//   Footer(summary_start, summary_offset_start, summary CRC) Magic
-// A Schema and a Channel record are written into the chunk that holds the channel's first message,
-// just before it, so the data section describes itself even without the summary. Every chunk is
-// followed by one MessageIndex record per channel it holds (ordered by channel id); every Chunk has
-// its uncompressed_crc set. Channel ids start at 0, schema ids at 1 (0 means "no schema").
-//
-// Flush and crash safety:
-//  - Messages are gathered in memory in the open chunk; nothing of that chunk is in the file until
-//    the chunk is closed, which write() does when the chunk's records reach chunk_bytes, and flush()
-//    and close() do always. A closed chunk and its MessageIndex records go to the file in one
-//    write(2) loop (EINTR retried, short writes continued).
-//  - After flush() returns, every message written before it is in the file as complete records:
-//    a crash or kill -9 of this process afterwards loses nothing of it (the data is in the kernel's
-//    page cache). The file then has no DataEnd, summary or footer; readers that scan it from the
-//    start (e.g. @mcap/core's McapStreamReader) read every complete chunk. Messages written after the
-//    last flush, still in the open chunk, are lost in a crash. Surviving a power loss or kernel crash
-//    needs fsync, which only close() does.
-//  - A process killed in the middle of a chunk's write(2) leaves a cut record at the end of the
-//    file; everything before it is still complete records.
-//
-// Errors: a failed write(2) (EIO, ENOSPC, EFBIG, EBADF, ...) throws McapError "PATH: write: REASON".
-// Before throwing, the writer cuts the file (ftruncate) back to the end of the last record it knows
-// was fully written and tries once to append DataEnd(CRC of what is left) + Footer(0, 0, 0) + Magic,
-// so that what is on disk stays a readable MCAP file: a data section without summary (this fails
-// silently where the file cannot be truncated, e.g. /dev/full). It then closes the file; is_open()
-// is false, every later add_schema/add_channel/write/flush throws McapError at once, and close()
-// returns without throwing. An fsync or close failure in close() throws McapError as well.
-//
-// Not thread-safe: one writer belongs to one thread (or its owner locks around it).
+// Not thread-safe.
+// File layout, flush and crash safety, and Errors (what a failed write leaves on disk):
+// common/mcap/docs/mcap-writer.md.
 #pragma once
 
 #include <cstddef>
