@@ -1,19 +1,23 @@
-// McapWriter: the files it writes are checked by a minimal MCAP parser written here from the spec
-// (https://mcap.dev/spec), independent of the writer: magic at both ends, the record sequence, chunk
-// and data section and summary CRCs (a bitwise CRC-32, not the writer's table), message index
-// entries landing on their messages, chunk indexes, summary offsets, statistics. Then the crash
-// cases: a file after flush() without close() (a copy of its bytes, and a child killed with
-// SIGKILL) holds every flushed message as complete records; a write that fails (the file size limit
-// RLIMIT_FSIZE in a child: EFBIG) throws, and leaves a readable file cut back to its last complete
-// record and ended with DataEnd + Footer(0, 0, 0) + magic; /dev/full (ENOSPC) and an unwritable path
-// throw McapError naming the file.
+// McapWriter: the files it writes are read back by two readers that share none of its code. The
+// project's McapReader (swarm/mcap/mcap_reader.hpp) checks the magic at both ends, the records'
+// bounds, the chunk, data section and summary CRCs, the summary offsets in the Footer and the
+// Statistics' message count, and gives the header, schemas, channels, messages and whether the file
+// was cut. The official TypeScript library @mcap/core, run by node (tests/tools/mcap-reader/read.mjs),
+// reads it again with its stream and indexed readers (CRCs validated) and checks and reports its
+// layout: the record sequence, each chunk and its message indexes (every entry landing on its
+// message), the chunk indexes, the summary offsets and the statistics. Then the crash cases: a file
+// after flush() without close() (a copy of its bytes, and a child killed with SIGKILL) holds every
+// flushed message as complete records; a write that fails (the file size limit RLIMIT_FSIZE in a
+// child: EFBIG) throws, and leaves a readable file cut back to its last complete record and ended
+// with DataEnd + Footer(0, 0, 0) + magic; /dev/full (ENOSPC) and an unwritable path throw McapError
+// naming the file.
 //
-// The files are also read by tests/tools/mcap-reader/read.mjs (node, @mcap/core), which must decode
-// every message with the same bytes, CRC validation on: the script named by MCAP_NODE_READER, or,
-// in the CMake build (SWARM_SOURCE_DIR), the tree's own once `npm ci` has installed its
-// node_modules; else that test is skipped (MCAP_NODE_READER="" skips it too). MCAP_NODE names the
-// node binary (default: node on PATH). With MCAP_TEST_OUT set to a folder, the test files are kept
-// there (else they go to a temporary folder that is removed).
+// The node reader is the script named by MCAP_NODE_READER, or, in the CMake build (SWARM_SOURCE_DIR),
+// the tree's own once `npm ci` has installed its node_modules. Without it (MCAP_NODE_READER="" too)
+// the two tests that use it are skipped: ItsIndexesAndSummaryDescribeTheFile and
+// NodeReaderDecodesEveryMessage (which reads the crash cases' files too); the others use McapReader
+// alone. MCAP_NODE names the node binary (default: node on PATH). With MCAP_TEST_OUT set to a
+// folder, the test files are kept there (else they go to a temporary folder that is removed).
 #include "swarm/mcap/mcap_writer.hpp"
 
 #include <gtest/gtest.h>
@@ -34,78 +38,28 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
-#include <set>
-#include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "swarm/mcap/mcap_reader.hpp"
 
 namespace {
 
 using swarm::mcap::McapError;
+using swarm::mcap::McapMessage;
+using swarm::mcap::McapReader;
+using swarm::mcap::McapReadError;
 using swarm::mcap::McapWriter;
 using swarm::mcap::McapWriterOptions;
 using Bytes = std::vector<std::uint8_t>;
+using Json = nlohmann::json;
 
 constexpr std::array<std::uint8_t, 8> kMagic = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
-constexpr std::uint8_t kHeader = 0x01, kFooter = 0x02, kSchema = 0x03, kChannel = 0x04, kMessage = 0x05,
-                       kChunk = 0x06, kMessageIndex = 0x07, kChunkIndex = 0x08, kStatistics = 0x0B,
-                       kSummaryOffset = 0x0E, kDataEnd = 0x0F;
+constexpr int kStatisticsOpcode = 0x0B;
 
-// ---------------------------------------------------------------------------------------------
-// A minimal MCAP parser, from the spec. Throws std::runtime_error naming what is wrong.
-
-std::uint32_t crc32_bitwise(const std::uint8_t* p, std::size_t n) {
-  std::uint32_t c = 0xFFFFFFFFU;
-  for (std::size_t i = 0; i < n; ++i) {
-    c ^= p[i];
-    for (int k = 0; k < 8; ++k) c = (c >> 1) ^ (0xEDB88320U & (0U - (c & 1U)));
-  }
-  return ~c;
-}
-
-std::uint64_t le(const std::uint8_t* p, int bytes) {
-  std::uint64_t v = 0;
-  for (int i = bytes - 1; i >= 0; --i) v = (v << 8) | p[i];
-  return v;
-}
-
-[[noreturn]] void malformed(const std::string& what) { throw std::runtime_error(what); }
-
-class Cursor {
- public:
-  Cursor(const std::uint8_t* p, std::size_t n) : p_(p), n_(n) {}
-  std::uint8_t u8() { return static_cast<std::uint8_t>(take(1)); }
-  std::uint16_t u16() { return static_cast<std::uint16_t>(take(2)); }
-  std::uint32_t u32() { return static_cast<std::uint32_t>(take(4)); }
-  std::uint64_t u64() { return take(8); }
-  std::string raw(std::size_t len) {
-    need(len);
-    std::string s(reinterpret_cast<const char*>(p_ + pos_), len);
-    pos_ += len;
-    return s;
-  }
-  std::string str() { return raw(u32()); }
-  std::size_t left() const { return n_ - pos_; }
-  void expect_end(const char* record) const {
-    if (pos_ != n_) malformed(std::string(record) + " record has " + std::to_string(n_ - pos_) + " extra bytes");
-  }
-
- private:
-  void need(std::size_t k) const {
-    if (n_ - pos_ < k) malformed("record content too short");
-  }
-  std::uint64_t take(int bytes) {
-    need(static_cast<std::size_t>(bytes));
-    const std::uint64_t v = le(p_ + pos_, bytes);
-    pos_ += static_cast<std::size_t>(bytes);
-    return v;
-  }
-  const std::uint8_t* p_;
-  std::size_t n_;
-  std::size_t pos_ = 0;
-};
-
+// What a file should hold, and what a reader found in it, in one form to compare.
 struct SchemaRec {
   std::uint16_t id = 0;
   std::string name, encoding, data;
@@ -124,352 +78,6 @@ struct MsgRec {
   std::string data;
   bool operator==(const MsgRec&) const = default;
 };
-struct ChunkInfo {
-  std::uint64_t offset = 0, length = 0, start_time = 0, end_time = 0, records_size = 0;
-  std::map<std::uint16_t, std::uint64_t> message_index_offsets;
-  std::uint64_t message_index_length = 0;
-  std::size_t messages = 0;
-  bool operator==(const ChunkInfo&) const = default;
-};
-struct Stats {
-  std::uint64_t message_count = 0;
-  std::uint16_t schema_count = 0;
-  std::uint32_t channel_count = 0, attachment_count = 0, metadata_count = 0, chunk_count = 0;
-  std::uint64_t start_time = 0, end_time = 0;
-  std::map<std::uint16_t, std::uint64_t> channel_counts;
-};
-
-struct Parsed {
-  std::string profile, library;
-  std::vector<std::uint8_t> opcodes;  // the top-level records, in order
-  std::map<std::uint16_t, SchemaRec> schemas;
-  std::map<std::uint16_t, ChannelRec> channels;
-  std::size_t definitions_outside_chunks = 0;  // Schema/Channel records at the top level
-  std::vector<MsgRec> messages;               // in file order
-  std::vector<ChunkInfo> chunks;
-  bool cut = false;  // the file ends inside a record
-  std::uint64_t complete_end = 0;  // end of the last complete top-level record
-  bool has_data_end = false, has_footer = false, has_summary = false;
-  std::uint64_t data_end_offset = 0;
-  std::vector<SchemaRec> summary_schemas;
-  std::vector<ChannelRec> summary_channels;
-  std::optional<Stats> stats;
-  std::vector<ChunkInfo> chunk_indexes;
-  std::map<std::uint8_t, std::pair<std::uint64_t, std::uint64_t>> summary_offsets;  // opcode -> (start, length)
-};
-
-SchemaRec parse_schema(Cursor c) {
-  SchemaRec s;
-  s.id = c.u16();
-  s.name = c.str();
-  s.encoding = c.str();
-  s.data = c.str();
-  c.expect_end("Schema");
-  if (s.id == 0) malformed("Schema record with id 0");
-  return s;
-}
-
-ChannelRec parse_channel(Cursor c) {
-  ChannelRec ch;
-  ch.id = c.u16();
-  ch.schema_id = c.u16();
-  ch.topic = c.str();
-  ch.encoding = c.str();
-  const std::uint32_t map_len = c.u32();
-  if (map_len > c.left()) malformed("Channel metadata map longer than its record");
-  const std::string map_bytes = c.raw(map_len);
-  Cursor mc(reinterpret_cast<const std::uint8_t*>(map_bytes.data()), map_bytes.size());
-  while (mc.left() > 0) {
-    std::string k = mc.str();
-    std::string v = mc.str();
-    if (!ch.metadata.emplace(std::move(k), std::move(v)).second) malformed("duplicate Channel metadata key");
-  }
-  c.expect_end("Channel");
-  return ch;
-}
-
-template <typename Rec>
-void define(std::map<std::uint16_t, Rec>& known, const Rec& rec, const char* what) {
-  auto [it, inserted] = known.emplace(rec.id, rec);
-  if (!inserted && !(it->second == rec)) malformed(std::string(what) + " " + std::to_string(rec.id) + " redefined");
-}
-
-struct Top {
-  std::uint8_t op;
-  std::size_t offset, body, length;  // length of the content
-};
-
-// Parses a whole file. A file without a footer (crash-cut) parses up to its last complete record.
-Parsed parse_mcap(const Bytes& f) {
-  Parsed out;
-  if (f.size() < 8 || !std::equal(kMagic.begin(), kMagic.end(), f.begin())) malformed("no leading magic");
-
-  std::vector<Top> tops;
-  std::size_t pos = 8;
-  while (pos < f.size()) {
-    if (f.size() - pos < 9) {
-      out.cut = true;
-      break;
-    }
-    const std::uint64_t len = le(&f[pos + 1], 8);
-    if (len > f.size() - pos - 9) {
-      out.cut = true;
-      break;
-    }
-    tops.push_back(Top{f[pos], pos, pos + 9, static_cast<std::size_t>(len)});
-    out.opcodes.push_back(f[pos]);
-    pos += 9 + static_cast<std::size_t>(len);
-    if (tops.back().op == kFooter) break;
-  }
-  out.complete_end = pos;
-  auto body = [&](const Top& t) { return Cursor(&f[t.body], t.length); };
-
-  if (tops.empty() || tops[0].op != kHeader) malformed("the first record is not a Header");
-  {
-    Cursor c = body(tops[0]);
-    out.profile = c.str();
-    out.library = c.str();
-    c.expect_end("Header");
-  }
-
-  std::size_t i = 1;
-  for (; i < tops.size() && tops[i].op != kDataEnd; ++i) {
-    const Top& t = tops[i];
-    if (t.op == kSchema) {
-      define(out.schemas, parse_schema(body(t)), "schema");
-      ++out.definitions_outside_chunks;
-    } else if (t.op == kChannel) {
-      const ChannelRec ch = parse_channel(body(t));
-      if (ch.schema_id != 0 && out.schemas.count(ch.schema_id) == 0) malformed("channel before its schema");
-      define(out.channels, ch, "channel");
-      ++out.definitions_outside_chunks;
-    } else if (t.op == kChunk) {
-      Cursor c = body(t);
-      ChunkInfo info;
-      info.offset = t.offset;
-      info.length = 9 + t.length;
-      info.start_time = c.u64();
-      info.end_time = c.u64();
-      const std::uint64_t uncompressed_size = c.u64();
-      const std::uint32_t crc = c.u32();
-      if (!c.str().empty()) malformed("compressed chunk");
-      const std::uint64_t records_len = c.u64();
-      if (records_len != uncompressed_size || records_len > c.left()) malformed("chunk sizes disagree");
-      info.records_size = records_len;
-      const std::string records = c.raw(static_cast<std::size_t>(records_len));
-      c.expect_end("Chunk");
-      const auto* r = reinterpret_cast<const std::uint8_t*>(records.data());
-      if (crc == 0 || crc != crc32_bitwise(r, records.size())) malformed("chunk CRC mismatch at " + std::to_string(t.offset));
-
-      std::map<std::uint64_t, std::size_t> message_at;  // offset in the chunk -> index in out.messages
-      std::uint64_t lo = UINT64_MAX, hi = 0;
-      std::size_t p = 0;
-      while (p < records.size()) {
-        if (records.size() - p < 9) malformed("cut record inside a chunk");
-        const std::uint8_t op = r[p];
-        const std::uint64_t len = le(r + p + 1, 8);
-        if (len > records.size() - p - 9) malformed("record overruns its chunk");
-        Cursor rc(r + p + 9, static_cast<std::size_t>(len));
-        if (op == kSchema) {
-          define(out.schemas, parse_schema(rc), "schema");
-        } else if (op == kChannel) {
-          const ChannelRec ch = parse_channel(rc);
-          if (ch.schema_id != 0 && out.schemas.count(ch.schema_id) == 0) malformed("channel before its schema");
-          define(out.channels, ch, "channel");
-        } else if (op == kMessage) {
-          MsgRec m;
-          m.channel = rc.u16();
-          m.sequence = rc.u32();
-          m.log_time = rc.u64();
-          m.publish_time = rc.u64();
-          m.data = rc.raw(rc.left());
-          if (out.channels.count(m.channel) == 0) malformed("message before its channel");
-          lo = std::min(lo, m.log_time);
-          hi = std::max(hi, m.log_time);
-          message_at[p] = out.messages.size();
-          out.messages.push_back(std::move(m));
-        } else {
-          malformed("record " + std::to_string(op) + " inside a chunk");
-        }
-        p += 9 + static_cast<std::size_t>(len);
-      }
-      info.messages = message_at.size();
-      if (message_at.empty() ? (info.start_time != 0 || info.end_time != 0)
-                             : (info.start_time != lo || info.end_time != hi)) {
-        malformed("chunk start/end times are not its messages' log times");
-      }
-
-      // The MessageIndex records right after the chunk: each entry must land on a message record of
-      // its channel with its log time, and every message must be indexed exactly once.
-      std::set<std::uint64_t> covered;
-      std::set<std::uint16_t> channels_in_chunk;
-      for (const auto& [off, k] : message_at) channels_in_chunk.insert(out.messages[k].channel);
-      std::size_t j = i + 1;
-      for (; j < tops.size() && tops[j].op == kMessageIndex; ++j) {
-        Cursor mc = body(tops[j]);
-        const std::uint16_t channel = mc.u16();
-        const std::uint32_t array_len = mc.u32();
-        if (array_len % 16 != 0 || array_len != mc.left()) malformed("MessageIndex array length");
-        if (!info.message_index_offsets.emplace(channel, tops[j].offset).second) malformed("two MessageIndex for a channel");
-        info.message_index_length += 9 + tops[j].length;
-        for (std::uint32_t e = 0; e < array_len / 16; ++e) {
-          const std::uint64_t log_time = mc.u64();
-          const std::uint64_t offset = mc.u64();
-          const auto it = message_at.find(offset);
-          if (it == message_at.end()) malformed("message index offset does not land on a message record");
-          const MsgRec& m = out.messages[it->second];
-          if (m.channel != channel || m.log_time != log_time) malformed("message index entry does not match its message");
-          if (!covered.insert(offset).second) malformed("message indexed twice");
-        }
-      }
-      const bool indexes_cut = j == tops.size() && out.cut;  // killed while writing them
-      if (!indexes_cut) {
-        if (covered.size() != message_at.size()) malformed("messages missing from the message index");
-        std::set<std::uint16_t> indexed;
-        for (const auto& [ch, off] : info.message_index_offsets) indexed.insert(ch);
-        if (indexed != channels_in_chunk) malformed("MessageIndex records are not one per channel in the chunk");
-      }
-      out.chunks.push_back(info);
-      i = j - 1;
-    } else {
-      malformed("record " + std::to_string(t.op) + " not expected in the data section at " + std::to_string(t.offset));
-    }
-  }
-  if (i == tops.size()) return out;  // no DataEnd: a crash-cut file
-
-  const Top& data_end = tops[i];
-  {
-    Cursor c = body(data_end);
-    const std::uint32_t crc = c.u32();
-    c.expect_end("DataEnd");
-    if (crc == 0 || crc != crc32_bitwise(f.data(), data_end.offset)) malformed("data section CRC mismatch");
-  }
-  out.has_data_end = true;
-  out.data_end_offset = data_end.offset;
-
-  const std::size_t summary_begin = ++i;
-  std::size_t first_summary_offset = 0;
-  std::vector<std::uint8_t> group_order;
-  std::map<std::uint8_t, std::pair<std::uint64_t, std::uint64_t>> groups;  // opcode -> (start, length)
-  for (; i < tops.size() && tops[i].op != kFooter; ++i) {
-    const Top& t = tops[i];
-    if (t.op == kSummaryOffset) {
-      if (first_summary_offset == 0) first_summary_offset = i;
-      Cursor c = body(t);
-      const std::uint8_t op = c.u8();
-      const std::uint64_t start = c.u64();
-      const std::uint64_t length = c.u64();
-      c.expect_end("SummaryOffset");
-      out.summary_offsets[op] = {start, length};
-      continue;
-    }
-    if (first_summary_offset != 0) malformed("summary record after the summary offsets");
-    if (group_order.empty() || group_order.back() != t.op) {
-      if (std::find(group_order.begin(), group_order.end(), t.op) != group_order.end()) {
-        malformed("summary records not grouped by opcode");
-      }
-      group_order.push_back(t.op);
-      groups[t.op] = {t.offset, 0};
-    }
-    groups[t.op].second += 9 + t.length;
-    Cursor c = body(t);
-    if (t.op == kSchema) {
-      out.summary_schemas.push_back(parse_schema(c));
-    } else if (t.op == kChannel) {
-      out.summary_channels.push_back(parse_channel(c));
-    } else if (t.op == kStatistics) {
-      if (out.stats) malformed("two Statistics records");
-      Stats s;
-      s.message_count = c.u64();
-      s.schema_count = c.u16();
-      s.channel_count = c.u32();
-      s.attachment_count = c.u32();
-      s.metadata_count = c.u32();
-      s.chunk_count = c.u32();
-      s.start_time = c.u64();
-      s.end_time = c.u64();
-      const std::uint32_t map_len = c.u32();
-      if (map_len % 10 != 0 || map_len != c.left()) malformed("Statistics channel_message_counts length");
-      for (std::uint32_t e = 0; e < map_len / 10; ++e) {
-        const std::uint16_t ch = c.u16();
-        s.channel_counts[ch] = c.u64();
-      }
-      c.expect_end("Statistics");
-      out.stats = s;
-    } else if (t.op == kChunkIndex) {
-      ChunkInfo ci;
-      ci.start_time = c.u64();
-      ci.end_time = c.u64();
-      ci.offset = c.u64();
-      ci.length = c.u64();
-      const std::uint32_t map_len = c.u32();
-      if (map_len % 10 != 0 || map_len > c.left()) malformed("ChunkIndex message_index_offsets length");
-      for (std::uint32_t e = 0; e < map_len / 10; ++e) {
-        const std::uint16_t ch = c.u16();
-        ci.message_index_offsets[ch] = c.u64();
-      }
-      ci.message_index_length = c.u64();
-      if (!c.str().empty()) malformed("ChunkIndex compression");
-      const std::uint64_t compressed = c.u64();
-      ci.records_size = c.u64();
-      if (compressed != ci.records_size) malformed("ChunkIndex sizes of an uncompressed chunk differ");
-      c.expect_end("ChunkIndex");
-      out.chunk_indexes.push_back(ci);
-    } else {
-      malformed("record " + std::to_string(t.op) + " not expected in the summary");
-    }
-  }
-  if (i == tops.size()) malformed("no Footer after DataEnd");
-  const Top& footer = tops[i];
-  out.has_footer = true;
-  if (f.size() - out.complete_end != 8 || !std::equal(kMagic.begin(), kMagic.end(), f.begin() + static_cast<long>(out.complete_end))) {
-    malformed("the Footer is not followed by the trailing magic and the end of the file");
-  }
-  Cursor c = body(footer);
-  const std::uint64_t summary_start = c.u64();
-  const std::uint64_t summary_offset_start = c.u64();
-  const std::uint32_t summary_crc = c.u32();
-  c.expect_end("Footer");
-
-  if (summary_begin == i) {
-    if (summary_start != 0 || summary_offset_start != 0 || summary_crc != 0) malformed("Footer of an empty summary");
-    return out;
-  }
-  out.has_summary = true;
-  if (summary_start != tops[summary_begin].offset) malformed("Footer summary_start is not the first summary record");
-  if (summary_offset_start != (first_summary_offset == 0 ? 0 : tops[first_summary_offset].offset)) {
-    malformed("Footer summary_offset_start is not the first SummaryOffset record");
-  }
-  if (summary_crc == 0 || summary_crc != crc32_bitwise(&f[summary_start], footer.offset + 9 + 16 - summary_start)) {
-    malformed("summary CRC mismatch");
-  }
-  if (out.summary_offsets != groups) malformed("SummaryOffset records do not match the summary's groups");
-
-  // Every summary definition duplicates the data section's; every chunk has its index.
-  for (const SchemaRec& s : out.summary_schemas) {
-    if (out.schemas.count(s.id) == 0 || !(out.schemas.at(s.id) == s)) malformed("summary schema not in the data section");
-  }
-  for (const ChannelRec& ch : out.summary_channels) {
-    if (out.channels.count(ch.id) == 0 || !(out.channels.at(ch.id) == ch)) malformed("summary channel not in the data section");
-  }
-  if (out.chunk_indexes.size() != out.chunks.size()) malformed("not one ChunkIndex per chunk");
-  for (std::size_t k = 0; k < out.chunks.size(); ++k) {
-    ChunkInfo expected = out.chunks[k];
-    expected.messages = 0;
-    if (!(out.chunk_indexes[k] == expected)) malformed("ChunkIndex " + std::to_string(k) + " does not describe its chunk");
-  }
-  return out;
-}
-
-// Parses, or fails the test with the parser's reason.
-std::optional<Parsed> parse_or_fail(const Bytes& f) {
-  try {
-    return parse_mcap(f);
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "malformed MCAP: " << e.what();
-    return std::nullopt;
-  }
-}
 
 // ---------------------------------------------------------------------------------------------
 // Deterministic test data.
@@ -542,6 +150,14 @@ Bytes read_file(const std::string& path) {
   return Bytes(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
+// Writes `bytes` to a file of their own (for a reader, which reads files), returns its path.
+std::string write_copy(const std::string& path, const Bytes& bytes, std::size_t size) {
+  std::ofstream(path, std::ios::binary)
+      .write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(size));
+  return path;
+}
+std::string write_copy(const std::string& path, const Bytes& bytes) { return write_copy(path, bytes, bytes.size()); }
+
 std::uint64_t file_size(const std::string& path) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) return 0;
@@ -554,6 +170,228 @@ McapWriterOptions small_chunks() {
   o.profile = "x-mav-swarm";
   return o;
 }
+
+// Where a chunk ends in the file, after its message indexes, as the writer says: write() puts a chunk
+// in the file when it closes it, so bytes_written() grows then. `messages`: in the file by then.
+struct ChunkEnd {
+  std::uint64_t offset = 0;
+  std::size_t messages = 0;
+};
+
+// The reference file: 2 schemas, 3 channels, every message of `ms`, small chunks, closed. `ends`
+// (optional) gets where each chunk closed by write() ends (not the last one, closed by close()).
+void write_reference(const std::string& p, const std::vector<MsgRec>& ms, std::vector<ChunkEnd>* ends = nullptr) {
+  McapWriter w(p, small_chunks());
+  define_standard(w);
+  std::uint64_t written = w.bytes_written();
+  for (std::size_t i = 0; i < ms.size(); ++i) {
+    write_range(w, ms, i, i + 1);
+    if (w.bytes_written() != written) {
+      written = w.bytes_written();
+      if (ends != nullptr) ends->push_back(ChunkEnd{written, i + 1});
+    }
+  }
+  w.close();
+}
+
+// No definitions, no messages, closed.
+void write_empty(const std::string& p) {
+  McapWriter w(p);
+  w.close();
+}
+
+// A channel without schema (id 0) with two messages; a schema and a channel never used: those two
+// go into the data section at close, outside chunks.
+struct UnusedIds {
+  std::uint16_t schema = 0, raw = 0, unused = 0;
+};
+
+UnusedIds write_unused(const std::string& p) {
+  UnusedIds ids;
+  McapWriter w(p);
+  ids.schema = w.add_schema("unused", "jsonschema", "{}");
+  ids.raw = w.add_channel(0, "/raw", "x-bytes");
+  ids.unused = w.add_channel(ids.schema, "/never", "json");
+  EXPECT_THROW(w.add_channel(7, "/bad", "json"), McapError);
+  EXPECT_THROW(w.write(9, 1, 1, 1, "x", 1), McapError);
+  w.write(ids.raw, 1, 10, 10, "abc", 3);
+  w.write(ids.raw, 2, 20, 20, nullptr, 0);
+  w.close();
+  return ids;
+}
+
+// A child writes ms[0, flushed), flushes, writes a few more (unflushed) and is killed with SIGKILL.
+// False (with a test failure) when it did not go so.
+bool write_flush_and_get_killed(const std::string& p, const std::vector<MsgRec>& ms, std::size_t flushed) {
+  int ready[2];
+  if (::pipe(ready) != 0) {
+    ADD_FAILURE() << "pipe: " << std::strerror(errno);
+    return false;
+  }
+  const pid_t child = ::fork();
+  if (child < 0) {
+    ADD_FAILURE() << "fork: " << std::strerror(errno);
+    return false;
+  }
+  if (child == 0) {
+    ::close(ready[0]);
+    try {
+      McapWriter w(p, small_chunks());
+      define_standard(w);
+      write_range(w, ms, 0, flushed);
+      w.flush();
+      write_range(w, ms, flushed, flushed + 10);
+      const char byte = 'k';
+      if (::write(ready[1], &byte, 1) != 1) ::_exit(3);
+      for (;;) ::pause();
+    } catch (...) {
+      ::_exit(2);
+    }
+  }
+  ::close(ready[1]);
+  char byte = 0;
+  const ssize_t got = ::read(ready[0], &byte, 1);
+  ::close(ready[0]);
+  ::kill(child, SIGKILL);
+  int status = 0;
+  if (::waitpid(child, &status, 0) != child || !WIFSIGNALED(status) || WTERMSIG(status) != SIGKILL || got != 1) {
+    ADD_FAILURE() << "child status " << status << ", its report " << got;
+    return false;
+  }
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The project's reader: swarm::mcap::McapReader, CRCs checked, a truncated file read up to its cut.
+
+struct ReadBack {
+  std::string profile, library;
+  std::map<std::uint16_t, SchemaRec> schemas;
+  std::map<std::uint16_t, ChannelRec> channels;
+  std::vector<MsgRec> messages;  // in file order
+  bool truncated = false, has_summary = false;
+  std::string warning;
+};
+
+// Reads the file, or fails the test with the reader's reason.
+std::optional<ReadBack> read_back(const std::string& path) {
+  try {
+    McapReader reader(path);
+    ReadBack out;
+    reader.read([&out](const McapMessage& m) {
+      out.messages.push_back(MsgRec{m.channel_id, m.sequence, m.log_time_ns, m.publish_time_ns,
+                                    std::string(m.data.begin(), m.data.end())});
+    });
+    out.profile = reader.profile();
+    out.library = reader.library();
+    for (const auto& [id, s] : reader.schemas()) out.schemas[id] = SchemaRec{s.id, s.name, s.encoding, s.data};
+    for (const auto& [id, c] : reader.channels()) {
+      out.channels[id] = ChannelRec{c.id, c.schema_id, c.topic, c.message_encoding, c.metadata};
+    }
+    out.truncated = reader.truncated();
+    out.has_summary = reader.has_summary();
+    out.warning = reader.warning();
+    return out;
+  } catch (const McapReadError& e) {
+    ADD_FAILURE() << "McapReader: " << e.what();
+    return std::nullopt;
+  }
+}
+
+// Why McapReader refuses the file; "" when it reads it.
+std::string read_error(const std::string& path) {
+  try {
+    McapReader reader(path);
+    reader.read(nullptr);
+    return "";
+  } catch (const McapReadError& e) {
+    return e.what();
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The independent reader: node tests/tools/mcap-reader/read.mjs FILE (@mcap/core); its JSON is
+// described at the top of read.mjs.
+
+constexpr const char* kNoNode =
+    "no node reader: set MCAP_NODE_READER to tests/tools/mcap-reader/read.mjs "
+    "(after npm ci --prefix tests/tools/mcap-reader)";
+
+struct NodeResult {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+NodeResult run_reader(const std::string& script, const std::string& file, const std::string& err_path) {
+  const char* node_env = std::getenv("MCAP_NODE");
+  const std::string node = node_env != nullptr && *node_env != '\0' ? node_env : "node";
+  const std::string cmd = "'" + node + "' '" + script + "' '" + file + "' 2>'" + err_path + "'";
+  NodeResult r;
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (pipe == nullptr) return r;
+  char buf[65536];
+  for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, pipe)) > 0;) r.out.append(buf, n);
+  const int status = ::pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const Bytes err = read_file(err_path);
+  r.err.assign(err.begin(), err.end());
+  return r;
+}
+
+std::string node_reader_script() {
+  if (const char* script = std::getenv("MCAP_NODE_READER"); script != nullptr) return script;
+#ifdef SWARM_SOURCE_DIR
+  const std::string dir = std::string(SWARM_SOURCE_DIR) + "/tests/tools/mcap-reader";
+  if (std::filesystem::exists(dir + "/node_modules/@mcap/core/package.json")) return dir + "/read.mjs";
+#endif
+  return "";
+}
+
+// read.mjs's JSON for a file it must accept, or fails the test with its reason.
+std::optional<Json> node_read(const std::string& script, const std::string& file) {
+  const NodeResult r = run_reader(script, file, file + ".stderr");
+  if (r.exit_code != 0) {
+    ADD_FAILURE() << "read.mjs " << file << ": exit " << r.exit_code << ": " << r.err;
+    return std::nullopt;
+  }
+  try {
+    return Json::parse(r.out);
+  } catch (const Json::exception& e) {
+    ADD_FAILURE() << "read.mjs " << file << ": not JSON (" << e.what() << "): " << r.out.substr(0, 600);
+    return std::nullopt;
+  }
+}
+
+// A 64-bit value in read.mjs's JSON: a decimal string, since a JSON number loses digits past 2^53
+// (get<std::string> throws, failing the test, when it is not one).
+std::uint64_t u64(const Json& v) { return std::stoull(v.get<std::string>()); }
+
+std::string from_hex(const std::string& hex) {
+  std::string out;
+  for (std::size_t i = 0; i + 1 < hex.size(); i += 2) {
+    out.push_back(static_cast<char>(std::stoi(hex.substr(i, 2), nullptr, 16)));
+  }
+  return out;
+}
+
+std::vector<MsgRec> node_messages(const Json& j) {
+  std::vector<MsgRec> out;
+  for (const Json& m : j.at("messages")) {
+    out.push_back(MsgRec{m.at("channel_id").get<std::uint16_t>(), m.at("sequence").get<std::uint32_t>(),
+                         u64(m.at("log_time")), u64(m.at("publish_time")),
+                         from_hex(m.at("data_hex").get<std::string>())});
+  }
+  return out;
+}
+
+// The top-level records' types, in file order.
+std::vector<std::string> record_types(const Json& j) {
+  std::vector<std::string> out;
+  for (const Json& r : j.at("records")) out.push_back(r.at("type").get<std::string>());
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
 
 constexpr std::size_t kMessages = 3000;
 
@@ -581,26 +419,18 @@ class McapWriterTest : public ::testing::Test {
     return dir_ + "/" + info->name() + "." + name;
   }
 
-  // The reference file: 2 schemas, 3 channels, kMessages messages, small chunks, closed.
-  std::string write_full(const std::string& name) {
+  // The reference file (see write_reference), at path(name).
+  std::string write_full(const std::string& name, std::vector<ChunkEnd>* ends = nullptr) {
     const std::string p = path(name);
-    McapWriter w(p, small_chunks());
-    define_standard(w);
-    write_range(w, messages_, 0, messages_.size());
-    w.close();
+    write_reference(p, messages_, ends);
     return p;
   }
 
   std::string dir_;
   bool keep_ = false;
   const std::vector<MsgRec> messages_ = make_messages(kMessages);
+  const std::string node_ = node_reader_script();  // "": the checks that need it are skipped
 };
-
-TEST(McapCrcTest, TheTestParsersCrcIsCrc32Ieee) {
-  const std::string check = "123456789";
-  EXPECT_EQ(crc32_bitwise(reinterpret_cast<const std::uint8_t*>(check.data()), check.size()), 0xCBF43926U);
-  EXPECT_EQ(crc32_bitwise(nullptr, 0), 0U);
-}
 
 TEST_F(McapWriterTest, WritesAValidIndexedFile) {
   const std::string p = path("full.mcap");
@@ -625,70 +455,130 @@ TEST_F(McapWriterTest, WritesAValidIndexedFile) {
   EXPECT_TRUE(std::equal(kMagic.begin(), kMagic.end(), f.begin()));
   EXPECT_TRUE(std::equal(kMagic.begin(), kMagic.end(), f.end() - 8));
 
-  const auto parsed = parse_or_fail(f);
-  ASSERT_TRUE(parsed);
-  const Parsed& m = *parsed;
-  EXPECT_EQ(m.profile, "x-mav-swarm");
-  EXPECT_EQ(m.library, "mav-swarm");
-  EXPECT_FALSE(m.cut);
-  EXPECT_TRUE(m.has_data_end);
-  EXPECT_TRUE(m.has_footer);
-  EXPECT_TRUE(m.has_summary);
+  // Complete (every CRC checked), with a summary; the summary's definitions are the data section's
+  // (McapReader refuses a file where records sharing an id differ).
+  const auto m = read_back(p);
+  ASSERT_TRUE(m);
+  EXPECT_EQ(m->profile, "x-mav-swarm");
+  EXPECT_EQ(m->library, "mav-swarm");
+  EXPECT_FALSE(m->truncated);
+  EXPECT_EQ(m->warning, "");
+  EXPECT_TRUE(m->has_summary);
+  EXPECT_EQ(m->schemas, defs.schemas);
+  EXPECT_EQ(m->channels, defs.channels);
+  EXPECT_EQ(m->messages.size(), messages_.size());
+  EXPECT_TRUE(m->messages == messages_);
+}
 
-  // Several chunks, every schema and channel inside a chunk before its first message.
-  EXPECT_GE(m.chunks.size(), 10U);
-  EXPECT_EQ(m.definitions_outside_chunks, 0U);
-  EXPECT_EQ(m.schemas, defs.schemas);
-  EXPECT_EQ(m.channels, defs.channels);
-  EXPECT_EQ(m.messages.size(), messages_.size());
-  EXPECT_TRUE(m.messages == messages_);
-  // Each chunk but the last reached chunk_bytes; none is much larger than that.
-  for (std::size_t k = 0; k < m.chunks.size(); ++k) {
-    if (k + 1 < m.chunks.size()) {
-      EXPECT_GE(m.chunks[k].records_size, small_chunks().chunk_bytes);
+// The layout, as @mcap/core reads it: what only a reader that looks at the indexes can tell.
+TEST_F(McapWriterTest, ItsIndexesAndSummaryDescribeTheFile) {
+  if (node_.empty()) GTEST_SKIP() << kNoNode;
+  const auto j = node_read(node_, write_full("full.mcap"));
+  ASSERT_TRUE(j);
+  EXPECT_TRUE(j->at("indexed").get<bool>());
+  EXPECT_TRUE(node_messages(*j) == messages_);
+
+  // Every CRC set (0 would mean "not available") and so checked; every record as @mcap/core's own
+  // writer would encode its fields (no stray bytes); every chunk in the chunk indexes.
+  const Json& chunks = j->at("chunks");
+  EXPECT_EQ(j->at("crcs").at("chunks"), chunks.size());
+  EXPECT_TRUE(j->at("crcs").at("data_section").get<bool>());
+  EXPECT_TRUE(j->at("crcs").at("summary").get<bool>());
+  EXPECT_EQ(j->at("inexact_records"), 0);
+  EXPECT_EQ(j->at("chunk_indexes"), chunks.size());
+
+  // Several uncompressed chunks; each but the last reached chunk_bytes, none is much larger than that.
+  // After each, one Message Index record per channel it holds, which index all its messages (each
+  // entry lands on its message: read.mjs checks it).
+  EXPECT_GE(chunks.size(), 10U);
+  for (std::size_t k = 0; k < chunks.size(); ++k) {
+    const Json& c = chunks[k];
+    EXPECT_EQ(c.at("compression"), "");
+    const std::uint64_t records_size = u64(c.at("uncompressed_size"));
+    if (k + 1 < chunks.size()) {
+      EXPECT_GE(records_size, small_chunks().chunk_bytes);
     }
-    EXPECT_LT(m.chunks[k].records_size, small_chunks().chunk_bytes + 400);
+    EXPECT_LT(records_size, small_chunks().chunk_bytes + 400);
+    std::vector<int> indexed_channels;
+    for (const auto& [channel, offset] : c.at("message_index_offsets").items()) {
+      indexed_channels.push_back(std::stoi(channel));
+    }
+    std::sort(indexed_channels.begin(), indexed_channels.end());
+    EXPECT_EQ(indexed_channels, c.at("channels").get<std::vector<int>>()) << "chunk " << k;
+    EXPECT_EQ(c.at("indexed_messages"), c.at("message_count")) << "chunk " << k;
   }
 
   // Record sequence: Header, (Chunk MessageIndex+)*, DataEnd, Schema*2, Channel*3, Statistics,
-  // ChunkIndex*n, SummaryOffset*4, Footer.
-  std::vector<std::uint8_t> expected = {kHeader};
-  for (const ChunkInfo& c : m.chunks) {
-    expected.push_back(kChunk);
-    expected.insert(expected.end(), c.message_index_offsets.size(), kMessageIndex);
+  // ChunkIndex*n, SummaryOffset*4, Footer. No Schema or Channel outside a chunk in the data section:
+  // each is in the chunk of its first message, before it (both readers refuse it after).
+  std::vector<std::string> expected = {"Header"};
+  for (const Json& c : chunks) {
+    expected.push_back("Chunk");
+    expected.insert(expected.end(), c.at("message_index_offsets").size(), "MessageIndex");
   }
-  expected.insert(expected.end(), {kDataEnd, kSchema, kSchema, kChannel, kChannel, kChannel, kStatistics});
-  expected.insert(expected.end(), m.chunks.size(), kChunkIndex);
-  expected.insert(expected.end(), {kSummaryOffset, kSummaryOffset, kSummaryOffset, kSummaryOffset, kFooter});
-  EXPECT_EQ(m.opcodes, expected);
+  expected.insert(expected.end(), {"DataEnd", "Schema", "Schema", "Channel", "Channel", "Channel", "Statistics"});
+  expected.insert(expected.end(), chunks.size(), "ChunkIndex");
+  expected.insert(expected.end(), {"SummaryOffset", "SummaryOffset", "SummaryOffset", "SummaryOffset", "Footer"});
+  EXPECT_EQ(record_types(*j), expected);
+  // One Summary Offset per group, each giving its group's place (read.mjs checks them, and the
+  // Footer's summary_start and summary_offset_start).
+  std::vector<int> groups;
+  for (const Json& g : j->at("summary_offsets")) groups.push_back(g.at("group_opcode").get<int>());
+  EXPECT_EQ(groups, (std::vector<int>{0x03, 0x04, kStatisticsOpcode, 0x08}));
 
-  std::vector<SchemaRec> schemas;
-  for (const auto& [id, s] : defs.schemas) schemas.push_back(s);
-  std::vector<ChannelRec> channels;
-  for (const auto& [id, c] : defs.channels) channels.push_back(c);
-  EXPECT_EQ(m.summary_schemas, schemas);
-  EXPECT_EQ(m.summary_channels, channels);
-  EXPECT_EQ(m.summary_offsets.size(), 4U);
-
-  ASSERT_TRUE(m.stats);
-  const Stats& st = *m.stats;
-  EXPECT_EQ(st.message_count, kMessages);
-  EXPECT_EQ(st.schema_count, 2);
-  EXPECT_EQ(st.channel_count, 3U);
-  EXPECT_EQ(st.attachment_count, 0U);
-  EXPECT_EQ(st.metadata_count, 0U);
-  EXPECT_EQ(st.chunk_count, m.chunks.size());
-  std::map<std::uint16_t, std::uint64_t> counts;
+  const Json& st = j->at("statistics");
+  ASSERT_TRUE(st.is_object());
+  EXPECT_EQ(u64(st.at("message_count")), kMessages);
+  EXPECT_EQ(st.at("schema_count"), 2);
+  EXPECT_EQ(st.at("channel_count"), 3);
+  EXPECT_EQ(st.at("attachment_count"), 0);
+  EXPECT_EQ(st.at("metadata_count"), 0);
+  EXPECT_EQ(st.at("chunk_count"), chunks.size());
+  std::map<std::string, std::uint64_t> counts;
   std::uint64_t lo = UINT64_MAX, hi = 0;
   for (const MsgRec& msg : messages_) {
-    ++counts[msg.channel];
+    ++counts[std::to_string(msg.channel)];
     lo = std::min(lo, msg.log_time);
     hi = std::max(hi, msg.log_time);
   }
-  EXPECT_EQ(st.channel_counts, counts);
-  EXPECT_EQ(st.start_time, lo);
-  EXPECT_EQ(st.end_time, hi);
   EXPECT_EQ(counts.size(), 3U);
+  std::map<std::string, std::uint64_t> stat_counts;
+  for (const auto& [channel, n] : st.at("channel_message_counts").items()) stat_counts[channel] = u64(n);
+  EXPECT_EQ(stat_counts, counts);
+  EXPECT_EQ(u64(st.at("message_start_time")), lo);
+  EXPECT_EQ(u64(st.at("message_end_time")), hi);
+
+  // An empty file: a summary of Statistics alone.
+  const std::string empty = path("empty.mcap");
+  write_empty(empty);
+  const auto je = node_read(node_, empty);
+  ASSERT_TRUE(je);
+  EXPECT_TRUE(je->at("indexed").get<bool>());
+  EXPECT_TRUE(je->at("chunks").empty());
+  EXPECT_EQ(record_types(*je),
+            (std::vector<std::string>{"Header", "DataEnd", "Statistics", "SummaryOffset", "Footer"}));
+  ASSERT_TRUE(je->at("statistics").is_object());
+  EXPECT_EQ(u64(je->at("statistics").at("message_count")), 0U);
+  EXPECT_EQ(u64(je->at("statistics").at("message_start_time")), 0U);
+  EXPECT_EQ(je->at("inexact_records"), 0);
+
+  // Unused definitions: in the data section, outside the one chunk.
+  const std::string unused_file = path("unused.mcap");
+  const UnusedIds ids = write_unused(unused_file);
+  const auto ju = node_read(node_, unused_file);
+  ASSERT_TRUE(ju);
+  EXPECT_EQ(ju->at("chunks").size(), 1U);
+  std::vector<std::string> outside_chunks;  // Schema and Channel records of the data section's top level
+  for (const std::string& type : record_types(*ju)) {
+    if (type == "DataEnd") break;
+    if (type == "Schema" || type == "Channel") outside_chunks.push_back(type);
+  }
+  EXPECT_EQ(outside_chunks, (std::vector<std::string>{"Schema", "Channel"}));
+  const Json& ust = ju->at("statistics");
+  ASSERT_TRUE(ust.is_object());
+  EXPECT_EQ(ust.at("channel_message_counts"), Json::parse("{\"" + std::to_string(ids.raw) + "\":\"2\"}"));
+  EXPECT_EQ(ust.at("chunk_count"), 1);
+  EXPECT_EQ(ju->at("inexact_records"), 0);
 }
 
 TEST_F(McapWriterTest, TheSameInputGivesTheSameBytes) {
@@ -699,44 +589,29 @@ TEST_F(McapWriterTest, TheSameInputGivesTheSameBytes) {
 }
 
 TEST_F(McapWriterTest, EmptyFileAndUnusedDefinitions) {
-  {
-    const std::string p = path("empty.mcap");
-    McapWriter w(p);
-    w.close();
-    const auto m = parse_or_fail(read_file(p));
-    ASSERT_TRUE(m);
-    EXPECT_TRUE(m->has_summary);  // Statistics alone
-    EXPECT_TRUE(m->chunks.empty());
-    ASSERT_TRUE(m->stats);
-    EXPECT_EQ(m->stats->message_count, 0U);
-    EXPECT_EQ(m->stats->start_time, 0U);
-    EXPECT_EQ(m->opcodes, (std::vector<std::uint8_t>{kHeader, kDataEnd, kStatistics, kSummaryOffset, kFooter}));
-  }
-  {
-    // A channel without schema (id 0) with messages; a schema and a channel never used: those two
-    // go into the data section at close, outside chunks.
-    const std::string p = path("unused.mcap");
-    McapWriter w(p);
-    const std::uint16_t unused_schema = w.add_schema("unused", "jsonschema", "{}");
-    const std::uint16_t raw = w.add_channel(0, "/raw", "x-bytes");
-    const std::uint16_t unused = w.add_channel(unused_schema, "/never", "json");
-    EXPECT_THROW(w.add_channel(7, "/bad", "json"), McapError);
-    EXPECT_THROW(w.write(9, 1, 1, 1, "x", 1), McapError);
-    w.write(raw, 1, 10, 10, "abc", 3);
-    w.write(raw, 2, 20, 20, nullptr, 0);
-    w.close();
-    const auto m = parse_or_fail(read_file(p));
-    ASSERT_TRUE(m);
-    EXPECT_EQ(m->definitions_outside_chunks, 2U);
-    EXPECT_EQ(m->channels.at(unused).schema_id, unused_schema);
-    EXPECT_EQ(m->channels.at(raw).schema_id, 0);
-    ASSERT_EQ(m->messages.size(), 2U);
-    EXPECT_EQ(m->messages[0].data, "abc");
-    EXPECT_EQ(m->messages[1].data, "");
-    ASSERT_TRUE(m->stats);
-    EXPECT_EQ(m->stats->channel_counts, (std::map<std::uint16_t, std::uint64_t>{{raw, 2}}));
-    EXPECT_EQ(m->stats->chunk_count, 1U);
-  }
+  const std::string empty = path("empty.mcap");
+  write_empty(empty);
+  const auto e = read_back(empty);
+  ASSERT_TRUE(e);
+  EXPECT_FALSE(e->truncated);
+  EXPECT_TRUE(e->has_summary);  // Statistics alone
+  EXPECT_TRUE(e->schemas.empty());
+  EXPECT_TRUE(e->channels.empty());
+  EXPECT_TRUE(e->messages.empty());
+
+  const std::string unused_file = path("unused.mcap");
+  const UnusedIds ids = write_unused(unused_file);
+  const auto m = read_back(unused_file);
+  ASSERT_TRUE(m);
+  EXPECT_FALSE(m->truncated);
+  EXPECT_EQ(m->schemas, (std::map<std::uint16_t, SchemaRec>{{ids.schema, {ids.schema, "unused", "jsonschema", "{}"}}}));
+  ASSERT_EQ(m->channels.size(), 2U);
+  EXPECT_EQ(m->channels.at(ids.unused).schema_id, ids.schema);
+  EXPECT_EQ(m->channels.at(ids.raw).schema_id, 0);
+  ASSERT_EQ(m->messages.size(), 2U);
+  EXPECT_EQ(m->messages[0].data, "abc");
+  EXPECT_EQ(m->messages[1].data, "");
+  // Where these two definitions are, and the statistics: ItsIndexesAndSummaryDescribeTheFile.
 }
 
 // A copy of the bytes on disk after flush(), before close(): what a crash right then would leave.
@@ -755,61 +630,39 @@ TEST_F(McapWriterTest, FlushedMessagesAreCompleteRecordsBeforeClose) {
   write_range(w, messages_, 1240, messages_.size());
   w.close();
 
-  for (const auto& [bytes, count] : {std::pair{after_flush, std::size_t{1234}}, std::pair{after_second_flush, std::size_t{1240}}}) {
-    const auto m = parse_or_fail(bytes);
+  // Each copy: every message flushed so far, the file ending after a complete record (no Data End
+  // or Footer yet).
+  const std::vector<std::pair<std::string, std::size_t>> copies = {
+      {write_copy(path("flushed-copy.mcap"), after_flush), 1234},
+      {write_copy(path("flushed-again-copy.mcap"), after_second_flush), 1240}};
+  for (const auto& [copy, count] : copies) {
+    const auto m = read_back(copy);
     ASSERT_TRUE(m);
-    EXPECT_FALSE(m->cut);
-    EXPECT_FALSE(m->has_data_end);
-    EXPECT_EQ(m->complete_end, bytes.size());
+    EXPECT_TRUE(m->truncated);
+    EXPECT_NE(m->warning.find("after the last complete record, with no Data End or Footer record"), std::string::npos)
+        << m->warning;
     ASSERT_EQ(m->messages.size(), count);
     EXPECT_TRUE(std::equal(m->messages.begin(), m->messages.end(), messages_.begin()));
   }
-  std::ofstream(path("flushed-copy.mcap"), std::ios::binary)
-      .write(reinterpret_cast<const char*>(after_flush.data()), static_cast<std::streamsize>(after_flush.size()));
-  const auto full = parse_or_fail(read_file(p));
+  const auto full = read_back(p);
   ASSERT_TRUE(full);
+  EXPECT_FALSE(full->truncated);
   EXPECT_TRUE(full->messages == messages_);
+
+  // As @mcap/core's stream reader reads such a file: NodeReaderDecodesEveryMessage.
 }
 
-// A child writes, flushes, writes a few more (unflushed) and is killed with SIGKILL.
 TEST_F(McapWriterTest, FlushedMessagesSurviveSigkill) {
   const std::string p = path("killed.mcap");
   constexpr std::size_t kFlushed = 2000;
-  int ready[2];
-  ASSERT_EQ(::pipe(ready), 0);
-  const pid_t child = ::fork();
-  ASSERT_GE(child, 0);
-  if (child == 0) {
-    ::close(ready[0]);
-    try {
-      McapWriter w(p, small_chunks());
-      define_standard(w);
-      write_range(w, messages_, 0, kFlushed);
-      w.flush();
-      write_range(w, messages_, kFlushed, kFlushed + 10);
-      const char byte = 'k';
-      if (::write(ready[1], &byte, 1) != 1) ::_exit(3);
-      for (;;) ::pause();
-    } catch (...) {
-      ::_exit(2);
-    }
-  }
-  ::close(ready[1]);
-  char byte = 0;
-  const ssize_t got = ::read(ready[0], &byte, 1);
-  ::close(ready[0]);
-  EXPECT_EQ(got, 1);
-  ::kill(child, SIGKILL);
-  int status = 0;
-  ASSERT_EQ(::waitpid(child, &status, 0), child);
-  ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) << "child status " << status;
+  ASSERT_TRUE(write_flush_and_get_killed(p, messages_, kFlushed));
 
-  const Bytes f = read_file(p);
-  const auto m = parse_or_fail(f);
+  // Every flushed message, the file ending after a complete record (no Data End or Footer).
+  const auto m = read_back(p);
   ASSERT_TRUE(m);
-  EXPECT_FALSE(m->cut);
-  EXPECT_FALSE(m->has_data_end);
-  EXPECT_EQ(m->complete_end, f.size());
+  EXPECT_TRUE(m->truncated);
+  EXPECT_NE(m->warning.find("after the last complete record, with no Data End or Footer record"), std::string::npos)
+      << m->warning;
   ASSERT_EQ(m->messages.size(), kFlushed);
   EXPECT_TRUE(std::equal(m->messages.begin(), m->messages.end(), messages_.begin()));
 }
@@ -841,27 +694,29 @@ TEST_F(McapWriterTest, DevFullThrowsEnospc) {
 }
 
 // The failed-write recovery, deterministically: a child whose file size limit (RLIMIT_FSIZE) falls
-// 200 bytes into the 4th chunk. Its write fails with EFBIG after a short write; the writer must cut
-// the file back to the end of the 3rd chunk's message indexes and end it with DataEnd + Footer +
-// magic. Returns the path and the file size the child's writer reported.
+// 200 bytes into the 4th chunk (`ends`: the reference file's, as write_reference found them). Its
+// write fails with EFBIG after a short write; the writer must cut the file back to the end of the
+// 3rd chunk's message indexes and end it with DataEnd + Footer + magic. Returns the path and the file
+// size the child's writer reported.
 struct Recovered {
   std::string path;
   std::string error;
   std::uint64_t bytes_written = 0;
+  std::uint64_t cut_at = 0;  // the end of the 3rd chunk's message indexes
   std::size_t messages = 0;  // in the first three chunks
 };
 
-std::optional<Recovered> write_until_efbig(const std::string& reference, const std::string& p,
+std::optional<Recovered> write_until_efbig(const std::vector<ChunkEnd>& ends, const std::string& p,
                                            const std::vector<MsgRec>& messages) {
-  const auto ref = parse_or_fail(read_file(reference));
-  if (!ref || ref->chunks.size() < 5) {
-    ADD_FAILURE() << "reference file unusable";
+  if (ends.size() < 4) {
+    ADD_FAILURE() << "reference file unusable: " << ends.size() << " chunks closed by write()";
     return std::nullopt;
   }
   Recovered out;
   out.path = p;
-  for (std::size_t k = 0; k < 3; ++k) out.messages += ref->chunks[k].messages;
-  const std::uint64_t limit = ref->chunks[3].offset + 200;
+  out.cut_at = ends[2].offset;
+  out.messages = ends[2].messages;
+  const std::uint64_t limit = ends[2].offset + 200;
 
   int pipefd[2];
   if (::pipe(pipefd) != 0) return std::nullopt;
@@ -922,112 +777,57 @@ std::optional<Recovered> write_until_efbig(const std::string& reference, const s
 }
 
 TEST_F(McapWriterTest, FailedWriteThrowsAndLeavesAReadableFile) {
-  const std::string reference = write_full("reference.mcap");
-  const auto r = write_until_efbig(reference, path("recovered.mcap"), messages_);
+  std::vector<ChunkEnd> ends;
+  const std::string reference = write_full("reference.mcap", &ends);
+  const auto r = write_until_efbig(ends, path("recovered.mcap"), messages_);
   ASSERT_TRUE(r);
   EXPECT_EQ(r->error, r->path + ": write: " + std::strerror(EFBIG));
 
-  const auto ref = parse_or_fail(read_file(reference));
-  ASSERT_TRUE(ref);
-  const Bytes f = read_file(r->path);
-  EXPECT_EQ(f.size(), r->bytes_written);
+  const std::uint64_t size = file_size(r->path);
+  EXPECT_EQ(size, r->bytes_written);
   // Cut back to the end of the 3rd chunk's indexes, then DataEnd (13) + Footer (29) + magic (8).
-  EXPECT_EQ(f.size(), ref->chunks[3].offset + 13 + 29 + 8);
-  const auto m = parse_or_fail(f);
+  EXPECT_EQ(size, r->cut_at + 13 + 29 + 8);
+  // Complete (McapReader checks the data section CRC the writer computed anew), without summary.
+  const auto m = read_back(r->path);
   ASSERT_TRUE(m);
-  EXPECT_FALSE(m->cut);
-  EXPECT_TRUE(m->has_data_end);
-  EXPECT_TRUE(m->has_footer);
+  EXPECT_FALSE(m->truncated);
   EXPECT_FALSE(m->has_summary);
-  EXPECT_EQ(m->chunks.size(), 3U);
   ASSERT_EQ(m->messages.size(), r->messages);
   EXPECT_TRUE(std::equal(m->messages.begin(), m->messages.end(), messages_.begin()));
+
+  // The chunks where the writer said, and the records at the end: NodeReaderDecodesEveryMessage.
 }
 
-// ---------------------------------------------------------------------------------------------
-// The independent reader: node tests/tools/mcap-reader/read.mjs FILE (@mcap/core).
-
-std::string hex(const std::string& s) {
-  static const char* digits = "0123456789abcdef";
-  std::string out;
-  for (unsigned char ch : s) {
-    out.push_back(digits[ch >> 4]);
-    out.push_back(digits[ch & 15]);
-  }
-  return out;
-}
-
-std::string messages_json(const std::vector<MsgRec>& ms, std::size_t count) {
-  std::string out = "\"messages\":[";
-  for (std::size_t i = 0; i < count; ++i) {
-    const MsgRec& m = ms[i];
-    if (i > 0) out += ",";
-    out += "{\"channel_id\":" + std::to_string(m.channel) + ",\"sequence\":" + std::to_string(m.sequence) +
-           ",\"log_time\":\"" + std::to_string(m.log_time) + "\",\"publish_time\":\"" +
-           std::to_string(m.publish_time) + "\",\"data_hex\":\"" + hex(m.data) + "\"}";
-  }
-  return out + "]";
-}
-
-struct NodeResult {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-NodeResult run_reader(const std::string& script, const std::string& file, const std::string& err_path) {
-  const char* node_env = std::getenv("MCAP_NODE");
-  const std::string node = node_env != nullptr && *node_env != '\0' ? node_env : "node";
-  const std::string cmd = "'" + node + "' '" + script + "' '" + file + "' 2>'" + err_path + "'";
-  NodeResult r;
-  FILE* pipe = ::popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return r;
-  char buf[65536];
-  for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, pipe)) > 0;) r.out.append(buf, n);
-  const int status = ::pclose(pipe);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  const Bytes err = read_file(err_path);
-  r.err.assign(err.begin(), err.end());
-  return r;
-}
-
-std::string node_reader_script() {
-  if (const char* script = std::getenv("MCAP_NODE_READER"); script != nullptr) return script;
-#ifdef SWARM_SOURCE_DIR
-  const std::string dir = std::string(SWARM_SOURCE_DIR) + "/tests/tools/mcap-reader";
-  if (std::filesystem::exists(dir + "/node_modules/@mcap/core/package.json")) return dir + "/read.mjs";
-#endif
-  return "";
-}
-
+// The official reader decodes every message of every kind of file the writer leaves, and refuses a
+// flipped bit.
 TEST_F(McapWriterTest, NodeReaderDecodesEveryMessage) {
-  const std::string script = node_reader_script();
-  if (script.empty()) {
-    GTEST_SKIP() << "no node reader: set MCAP_NODE_READER to tests/tools/mcap-reader/read.mjs "
-                    "(after npm ci --prefix tests/tools/mcap-reader)";
-  }
-  const std::string err = path("node.stderr");
+  if (node_.empty()) GTEST_SKIP() << kNoNode;
 
   // Closed, indexed.
-  const std::string full = write_full("full.mcap");
-  NodeResult r = run_reader(script, full, err);
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(r.out.rfind("{\"indexed\":true,\"schemas\":[{\"id\":1,\"name\":\"swarm.VehicleStatus\","
-                        "\"encoding\":\"jsonschema\",\"data_length\":" + std::to_string(kJsonSchema.size()) +
-                            "},{\"id\":2,\"name\":\"swarm.Plan\",\"encoding\":\"protobuf\",\"data_length\":" +
-                            std::to_string(kProtoSchema.size()) + "}],\"channels\":[{\"id\":0,\"topic\":"
-                        "\"/vehicle/1/status\",\"schema_id\":1,\"message_encoding\":\"json\",\"metadata\":"
-                        "{\"rate_hz\":\"50\",\"vehicle\":\"1\"}},{\"id\":1,\"topic\":\"/vehicle/2/status\","
-                        "\"schema_id\":1,\"message_encoding\":\"json\",\"metadata\":{\"vehicle\":\"2\"}},"
-                        "{\"id\":2,\"topic\":\"/swarm/plan\",\"schema_id\":2,\"message_encoding\":\"protobuf\","
-                        "\"metadata\":{}}],",
-                        0),
-            0U)
-      << r.out.substr(0, 600);
-  EXPECT_NE(r.out.find(messages_json(messages_, messages_.size()) + ",\"statistics\":{\"message_count\":\"3000\","
-                                                                     "\"schema_count\":2,\"channel_count\":3,"),
-            std::string::npos);
+  std::vector<ChunkEnd> ends;
+  const std::string full = write_full("full.mcap", &ends);
+  const auto j = node_read(node_, full);
+  ASSERT_TRUE(j);
+  EXPECT_TRUE(j->at("indexed").get<bool>());
+  EXPECT_EQ(j->at("schemas"), Json::parse(R"([{"id":1,"name":"swarm.VehicleStatus","encoding":"jsonschema",)"
+                                          R"("data_length":)" + std::to_string(kJsonSchema.size()) +
+                                          R"(},{"id":2,"name":"swarm.Plan","encoding":"protobuf","data_length":)" +
+                                          std::to_string(kProtoSchema.size()) + "}]"));
+  EXPECT_EQ(j->at("channels"),
+            Json::parse(R"([{"id":0,"topic":"/vehicle/1/status","schema_id":1,"message_encoding":"json",)"
+                        R"("metadata":{"rate_hz":"50","vehicle":"1"}},)"
+                        R"({"id":1,"topic":"/vehicle/2/status","schema_id":1,"message_encoding":"json",)"
+                        R"("metadata":{"vehicle":"2"}},)"
+                        R"({"id":2,"topic":"/swarm/plan","schema_id":2,"message_encoding":"protobuf",)"
+                        R"("metadata":{}}])"));
+  EXPECT_TRUE(node_messages(*j) == messages_);
+  ASSERT_TRUE(j->at("statistics").is_object());
+  EXPECT_EQ(j->at("statistics").at("message_count"), "3000");
+  EXPECT_EQ(j->at("statistics").at("schema_count"), 2);
+  EXPECT_EQ(j->at("statistics").at("channel_count"), 3);
 
-  // Flushed, never closed (a crash): the stream reader alone, every flushed message.
+  // Flushed, never closed (a crash): the stream reader alone, every flushed message, the file ending
+  // after a complete record (no Data End or Footer).
   const std::string open_file = path("open.mcap");
   {
     McapWriter w(open_file, small_chunks());
@@ -1035,59 +835,106 @@ TEST_F(McapWriterTest, NodeReaderDecodesEveryMessage) {
     write_range(w, messages_, 0, 1500);
     w.flush();
     const Bytes copy = read_file(open_file);
-    const std::string cut = path("crashed.mcap");
-    std::ofstream(cut, std::ios::binary)
-        .write(reinterpret_cast<const char*>(copy.data()), static_cast<std::streamsize>(copy.size()));
-    // ... and one cut in the middle of a chunk: the messages of the chunks before it.
-    const auto m = parse_or_fail(copy);
-    ASSERT_TRUE(m);
-    const std::size_t chunk = m->chunks.size() - 1;
+    const std::string cut = write_copy(path("crashed.mcap"), copy);
+    const auto c = node_read(node_, cut);
+    ASSERT_TRUE(c);
+    EXPECT_FALSE(c->at("indexed").get<bool>());
+    EXPECT_TRUE(c->at("statistics").is_null());
+    EXPECT_TRUE(c->at("footer").is_null());
+    EXPECT_EQ(c->at("cut_bytes"), 0);
+    const std::vector<std::string> types = record_types(*c);
+    EXPECT_EQ(std::count(types.begin(), types.end(), "DataEnd"), 0);
+    const std::vector<MsgRec> ms = node_messages(*c);
+    ASSERT_EQ(ms.size(), 1500U);
+    EXPECT_TRUE(std::equal(ms.begin(), ms.end(), messages_.begin()));
+
+    // ... and one cut in the middle of its last chunk: the messages of the chunks before it (both
+    // readers).
+    const Json& chunks = c->at("chunks");
+    ASSERT_GE(chunks.size(), 2U);
     std::size_t before = 0;
-    for (std::size_t k = 0; k < chunk; ++k) before += m->chunks[k].messages;
-    const std::string mid = path("cut-mid-chunk.mcap");
-    std::ofstream(mid, std::ios::binary)
-        .write(reinterpret_cast<const char*>(copy.data()), static_cast<std::streamsize>(m->chunks[chunk].offset + 100));
-
-    r = run_reader(script, cut, err);
-    ASSERT_EQ(r.exit_code, 0) << r.err;
-    EXPECT_EQ(r.out.rfind("{\"indexed\":false,", 0), 0U);
-    EXPECT_NE(r.out.find(messages_json(messages_, 1500) + ",\"statistics\":null}"), std::string::npos);
-
-    r = run_reader(script, mid, err);
-    ASSERT_EQ(r.exit_code, 0) << r.err;
-    EXPECT_NE(r.out.find(messages_json(messages_, before) + ",\"statistics\":null}"), std::string::npos);
+    for (std::size_t k = 0; k + 1 < chunks.size(); ++k) before += chunks[k].at("message_count").get<std::size_t>();
+    const std::string mid = write_copy(path("cut-mid-chunk.mcap"), copy, u64(chunks.back().at("offset")) + 100);
+    const auto cm = node_read(node_, mid);
+    ASSERT_TRUE(cm);
+    EXPECT_EQ(cm->at("cut_bytes"), 100);
+    const std::vector<MsgRec> cut_ms = node_messages(*cm);
+    ASSERT_EQ(cut_ms.size(), before);
+    EXPECT_TRUE(std::equal(cut_ms.begin(), cut_ms.end(), messages_.begin()));
+    const auto rm = read_back(mid);
+    ASSERT_TRUE(rm);
+    EXPECT_TRUE(rm->truncated);
+    EXPECT_NE(rm->warning.find("inside a Chunk record"), std::string::npos) << rm->warning;
+    EXPECT_TRUE(rm->messages == cut_ms);
   }
 
-  // After a failed write: a data section without summary.
-  const auto rec = write_until_efbig(full, path("recovered.mcap"), messages_);
-  ASSERT_TRUE(rec);
-  r = run_reader(script, rec->path, err);
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(r.out.rfind("{\"indexed\":false,", 0), 0U);
-  EXPECT_NE(r.out.find(messages_json(messages_, rec->messages) + ",\"statistics\":null}"), std::string::npos);
+  // Killed with SIGKILL after a flush: the same.
+  const std::string killed = path("killed.mcap");
+  ASSERT_TRUE(write_flush_and_get_killed(killed, messages_, 2000));
+  const auto k = node_read(node_, killed);
+  ASSERT_TRUE(k);
+  EXPECT_TRUE(k->at("footer").is_null());
+  EXPECT_EQ(k->at("cut_bytes"), 0);
+  const std::vector<MsgRec> killed_ms = node_messages(*k);
+  ASSERT_EQ(killed_ms.size(), 2000U);
+  EXPECT_TRUE(std::equal(killed_ms.begin(), killed_ms.end(), messages_.begin()));
 
-  // CRC validation is on: one flipped payload bit in a chunk, or in the summary, is refused.
-  Bytes f = read_file(full);
-  const auto m = parse_or_fail(f);
-  ASSERT_TRUE(m);
+  // After a failed write: a data section without summary. Its chunks end where the writer said (what
+  // the cut relies on): where the next chunk of the full file starts.
+  const Json& full_chunks = j->at("chunks");
+  ASSERT_GT(full_chunks.size(), ends.size());
+  std::size_t in_chunks = 0;
+  for (std::size_t c = 0; c < ends.size(); ++c) {
+    in_chunks += full_chunks[c].at("message_count").get<std::size_t>();
+    EXPECT_EQ(u64(full_chunks[c + 1].at("offset")), ends[c].offset) << "chunk " << c + 1;
+    EXPECT_EQ(in_chunks, ends[c].messages) << "chunk " << c;
+  }
+  const auto rec = write_until_efbig(ends, path("recovered.mcap"), messages_);
+  ASSERT_TRUE(rec);
+  const auto rj = node_read(node_, rec->path);
+  ASSERT_TRUE(rj);
+  EXPECT_FALSE(rj->at("indexed").get<bool>());
+  EXPECT_TRUE(rj->at("statistics").is_null());
+  const std::vector<MsgRec> rec_ms = node_messages(*rj);
+  ASSERT_EQ(rec_ms.size(), rec->messages);
+  EXPECT_TRUE(std::equal(rec_ms.begin(), rec_ms.end(), messages_.begin()));
+  // Three chunks with their indexes, DataEnd with the CRC of what is left, Footer(0, 0, 0), magic.
+  EXPECT_EQ(rj->at("chunks").size(), 3U);
+  const std::vector<std::string> rec_types = record_types(*rj);
+  ASSERT_GE(rec_types.size(), 3U);
+  EXPECT_EQ(rec_types[rec_types.size() - 3], "MessageIndex");
+  EXPECT_EQ(rec_types[rec_types.size() - 2], "DataEnd");
+  EXPECT_EQ(rec_types.back(), "Footer");
+  EXPECT_EQ(rj->at("footer"), Json::parse(R"({"summary_start":"0","summary_offset_start":"0","summary_crc":0})"));
+  EXPECT_TRUE(rj->at("crcs").at("data_section").get<bool>());
+  EXPECT_EQ(rj->at("crcs").at("chunks"), 3);
+  EXPECT_EQ(rj->at("cut_bytes"), 0);
+  EXPECT_EQ(rj->at("inexact_records"), 0);
+
+  // CRC validation is on: one flipped payload bit in a chunk, or in the summary, is refused (by
+  // McapReader too).
+  const Bytes f = read_file(full);
+  const std::string err = path("node.stderr");
   Bytes bad = f;
-  bad[m->chunks[2].offset + 49 + 200] ^= 0x01;
-  const std::string bad_chunk = path("bad-chunk.mcap");
-  std::ofstream(bad_chunk, std::ios::binary)
-      .write(reinterpret_cast<const char*>(bad.data()), static_cast<std::streamsize>(bad.size()));
-  r = run_reader(script, bad_chunk, err);
+  bad[u64(j->at("chunks")[2].at("offset")) + 49 + 200] ^= 0x01;  // 49: the Chunk record up to its records
+  const std::string bad_chunk = write_copy(path("bad-chunk.mcap"), bad);
+  NodeResult r = run_reader(node_, bad_chunk, err);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("CRC"), std::string::npos) << r.err;
+  EXPECT_NE(read_error(bad_chunk).find("CRC"), std::string::npos) << read_error(bad_chunk);
 
   bad = f;
-  ASSERT_EQ(m->summary_offsets.count(kStatistics), 1U);
-  bad[m->summary_offsets.at(kStatistics).first + 9 + 1] ^= 0x01;  // the summary's Statistics.message_count
-  const std::string bad_summary = path("bad-summary.mcap");
-  std::ofstream(bad_summary, std::ios::binary)
-      .write(reinterpret_cast<const char*>(bad.data()), static_cast<std::streamsize>(bad.size()));
-  r = run_reader(script, bad_summary, err);
+  std::uint64_t statistics_at = 0;
+  for (const Json& g : j->at("summary_offsets")) {
+    if (g.at("group_opcode") == kStatisticsOpcode) statistics_at = u64(g.at("group_start"));
+  }
+  ASSERT_NE(statistics_at, 0U);
+  bad[statistics_at + 9 + 1] ^= 0x01;  // the summary's Statistics.message_count
+  const std::string bad_summary = write_copy(path("bad-summary.mcap"), bad);
+  r = run_reader(node_, bad_summary, err);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("CRC"), std::string::npos) << r.err;
+  EXPECT_NE(read_error(bad_summary), "");
 }
 
 }  // namespace
