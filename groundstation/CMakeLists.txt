@@ -24,7 +24,7 @@ target_link_libraries(swarm_gs_plan PRIVATE swarm_firmware fmt::fmt swarm_warnin
 add_library(swarm_gs_link STATIC link/src/swarm_view.cpp link/src/commander.cpp link/src/heartbeat.cpp
   plan/src/plan_sender.cpp)
 target_include_directories(swarm_gs_link PUBLIC link/include)
-target_link_libraries(swarm_gs_link PUBLIC swarm_gs_plan swarm_dds swarm_firmware PRIVATE fmt::fmt swarm_warnings)
+target_link_libraries(swarm_gs_link PUBLIC swarm_gs_plan swarm_dds swarm_core_msgs swarm_firmware PRIVATE fmt::fmt swarm_warnings)
 
 # Launch: scenarios, missions, the processes of a simulated swarm, its DDS Security identities.
 add_library(swarm_gs_launch STATIC launch/src/scenario.cpp launch/src/mission.cpp launch/src/agent_processes.cpp

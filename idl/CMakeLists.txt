@@ -31,3 +31,8 @@ find_package(OpenSSL REQUIRED)
 add_library(swarm_dds STATIC src/dds.cpp src/raw_type.cpp src/security.cpp ${gen_dir}/idl_text.cpp)
 target_include_directories(swarm_dds PUBLIC include)
 target_link_libraries(swarm_dds PUBLIC swarm_idl PRIVATE swarm_config OpenSSL::Crypto swarm_warnings)
+
+# Between the flight core's types and the DDS types (the agent's fleet and the bridge).
+add_library(swarm_core_msgs STATIC src/core_msgs.cpp)
+target_include_directories(swarm_core_msgs PUBLIC include)
+target_link_libraries(swarm_core_msgs PUBLIC swarm_idl swarm_firmware PRIVATE swarm_warnings)

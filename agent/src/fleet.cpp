@@ -3,40 +3,15 @@
 #include <spdlog/spdlog.h>
 
 #include "swarm/firmware/vehicle_report.hpp"
+#include "swarm/idl/core_msgs.hpp"
 
 #include <cmath>
 #include <string>
 
 namespace swarm::agent {
 
-namespace {
-
-msg::Vec3 vec(fw::Real x, fw::Real y, fw::Real z) {
-  msg::Vec3 v;
-  v.x(x);
-  v.y(y);
-  v.z(z);
-  return v;
-}
-
-msg::FlightMode to_msg(fw::FlightMode m) { return static_cast<msg::FlightMode>(m); }
-
-static_assert(fw::kHealthEstimatorDegraded == msg::kHealthEstimatorDegraded &&
-                  fw::kHealthQpNotConverged == msg::kHealthQpNotConverged &&
-                  fw::kHealthDuplicateId == msg::kHealthDuplicateId &&
-                  fw::kHealthLinkDegraded == msg::kHealthLinkDegraded && fw::kHealthQpRefused == msg::kHealthQpRefused &&
-                  fw::kHealthSensorStale == msg::kHealthSensorStale &&
-                  fw::kHealthSensorMalformed == msg::kHealthSensorMalformed &&
-                  fw::kHealthRebootedAfterFault == msg::kHealthRebootedAfterFault &&
-                  fw::kHealthRadioSessionPending == msg::kHealthRadioSessionPending,
-              "the core's health bits are the IDL's (the bridge copies a radio vehicle's as they are)");
-static_assert(static_cast<int>(fw::FailsafeCause::kPredictedBreach) == msg::FAILSAFE_PREDICTED_BREACH &&
-                  static_cast<int>(fw::FailsafeCause::kLinkLost) == msg::FAILSAFE_LINK_LOST &&
-                  static_cast<int>(fw::FailsafeAction::kEmergencyLand) == msg::FAILSAFE_ACTION_EMERGENCY_LAND &&
-                  static_cast<int>(fw::FailsafeAction::kDescend) == msg::FAILSAFE_ACTION_DESCEND,
-              "the core's failsafe causes and actions are numbered as the IDL's");
-
-}  // namespace
+using idl::to_msg;
+using idl::vec3;
 
 Fleet::Plans::Plans(const fw::CoreConfig& config) : blocks(new fw::PlanBlock[fw::kHostPlanBlocks]) {
   store.init(blocks.get(), fw::kHostPlanBlocks);
@@ -212,35 +187,24 @@ void Fleet::publish_telemetry() {
   for (const Member& m : members_) {
     if (!m.last) continue;
     const fw::CoreOutput& o = *m.last;
+    fw::TelemetryPacket report;
+    fw::report_telemetry(o, report);
+    report.vehicle_id = m.id;
     msg::Telemetry t;
-    t.vehicle_id(m.id);
+    idl::fill_telemetry(report, t);
     t.sample_stamp_ns(stamp_ns(m.sim->time_s()));
     t.publish_stamp_ns(wall_ns);
-    t.mode(to_msg(o.mode));
-    const auto state = [&](int i) {
-      return vec(o.axis[0].estimate[i], o.axis[1].estimate[i], o.axis[2].estimate[i]);
-    };
-    t.position_m(state(fw::kPos));
-    t.velocity_m_s(state(fw::kVel));
-    t.disturbance_m_s2(state(fw::kAccDisturbance));
-    t.reference_m(vec(o.axis[0].reference_m, o.axis[1].reference_m, o.axis[2].reference_m));
-    t.input(vec(o.input[0], o.input[1], o.input[2]));
-    t.yaw_rad(o.yaw_rad);
-    std::uint16_t iterations = 0;
+    t.input(vec3(o.input[0], o.input[1], o.input[2]));
     float residual = 0;
-    for (const fw::AxisReport& a : o.axis) {
-      iterations = std::max(iterations, a.qp.iterations);
-      residual = std::max(residual, a.qp.residual);
-    }
-    t.qp_iterations(iterations);
+    for (const fw::AxisReport& a : o.axis) residual = std::max(residual, a.qp.residual);
     t.qp_residual(residual);
     link_.send_telemetry(t);
     msg::SimTruth truth;
     truth.vehicle_id(m.id);
     truth.sample_stamp_ns(t.sample_stamp_ns());
     const PlantState& p = m.sim->truth();
-    truth.position_m(vec(fw::Real(p.position_m[0]), fw::Real(p.position_m[1]), fw::Real(p.position_m[2])));
-    truth.velocity_m_s(vec(fw::Real(p.velocity_m_s[0]), fw::Real(p.velocity_m_s[1]), fw::Real(p.velocity_m_s[2])));
+    truth.position_m(vec3(p.position_m[0], p.position_m[1], p.position_m[2]));
+    truth.velocity_m_s(vec3(p.velocity_m_s[0], p.velocity_m_s[1], p.velocity_m_s[2]));
     link_.send_truth(truth);
   }
 }
@@ -248,43 +212,29 @@ void Fleet::publish_telemetry() {
 void Fleet::publish_status() {
   for (const Member& m : members_) {
     const fw::FlightCore& core = m.sim->core();
+    const fw::PlanFollower& f = m.plans->follower;
+    fw::StatusPacket report;
+    fw::report_status(core, f, config_.core, report);
+    report.vehicle_id = m.id;
+    report.control_steps = static_cast<std::uint32_t>(m.sim->time_s() / m.sim->period_s() + 0.5);
+    if (link_.duplicate(m.id)) report.health |= fw::kHealthDuplicateId;
+    report.commands_executed = m.executed;
+    report.commands_refused = m.refused;
+    const std::string type = config_.name.substr(0, fw::kMaxVehicleTypeChars);
+    type.copy(report.vehicle_type, type.size());
     msg::Status s;
-    s.vehicle_id(m.id);
+    idl::fill_status(report, s);
+    // 64 bits of steps on DDS (the radio carries 32).
+    s.control_steps(static_cast<std::uint64_t>(m.sim->time_s() / m.sim->period_s() + 0.5));
     s.stamp_ns(stamp_ns(m.sim->time_s()));
     s.clock_rate(static_cast<float>(clock_.rate));
     s.wire_version(msg::kWireVersion);
     s.instance(instance_);
-    s.mode(to_msg(core.mode()));
     s.link(link_.kind());
-    const fw::SampleCounts samples = fw::sample_counts(core);
-    std::uint32_t health = link_.duplicate(m.id) ? msg::kHealthDuplicateId : 0;
-    if (m.last) health |= fw::core_health(*m.last);
-    s.health(health);
-    const fw::FailsafeState& fs = core.failsafe();
-    s.failsafe(fs.cause != fw::FailsafeCause::kNone);
-    s.failsafe_cause(static_cast<msg::FailsafeCause>(fs.cause));
-    s.failsafe_action(static_cast<msg::FailsafeAction>(fs.action));
-    s.failsafe_present(fs.present);
-    s.control_steps(static_cast<std::uint64_t>(m.sim->time_s() / m.sim->period_s() + 0.5));
-    s.samples_accepted(samples.accepted);
-    s.samples_rejected(samples.rejected);
-    s.commands_executed(m.executed);
-    s.commands_refused(m.refused);
-    s.vehicle_type(config_.name.substr(0, 32));
-    msg::VehicleLimits limits;
-    limits.speed_m_s(config_.core.governor.speed_limit_m_s[0]);
-    limits.vertical_speed_m_s(config_.core.governor.speed_limit_m_s[2]);
-    limits.acceleration_m_s2(config_.core.max_acceleration_m_s2);
-    const fw::FlightVolume& volume = config_.core.volume;
-    limits.volume_min_m(vec(volume.min_m[0], volume.min_m[1], volume.min_m[2]));
-    limits.volume_max_m(vec(volume.max_m[0], volume.max_m[1], volume.max_m[2]));
-    limits.period_s(config_.core.period_s);
-    s.limits(limits);
-    const fw::PlanFollower& f = m.plans->follower;
+    s.failsafe_present(core.failsafe().present);
     s.trajectory_issuer(f.flown_key().issuer);
     s.trajectory_sequence(f.flown_key().sequence);
     s.trajectory_started_ns(f.started_step() < 0 ? 0 : stamp_ns(static_cast<double>(f.started_step()) * m.sim->period_s()));
-    s.trajectory_completed(f.completed());
     link_.send_status(s);
   }
 }

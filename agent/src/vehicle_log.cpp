@@ -1,5 +1,7 @@
 #include "swarm/agent/vehicle_log.hpp"
 
+#include "swarm/idl/core_msgs.hpp"
+
 #include <cstring>
 #include <string>
 
@@ -10,13 +12,7 @@ namespace swarm::agent {
 
 namespace {
 
-msg::Vec3 vec(const Vec3& v) {
-  msg::Vec3 out;
-  out.x(static_cast<float>(v[0]));
-  out.y(static_cast<float>(v[1]));
-  out.z(static_cast<float>(v[2]));
-  return out;
-}
+msg::Vec3 vec(const Vec3& v) { return idl::vec3(v[0], v[1], v[2]); }
 
 }  // namespace
 

@@ -9,30 +9,13 @@
 #include <fstream>
 #include <limits>
 
+#include "swarm/idl/core_msgs.hpp"
+
 namespace swarm::bridge {
 
 namespace {
 
-msg::Vec3 vec(fw::Real x, fw::Real y, fw::Real z) {
-  msg::Vec3 v;
-  v.x(x);
-  v.y(y);
-  v.z(z);
-  return v;
-}
-msg::Vec3 vec(const fw::Real* a) { return vec(a[0], a[1], a[2]); }
-
-bool radio_kind(msg::CommandKind k, fw::RadioCommandKind& out) {
-  switch (k) {
-    case msg::CMD_ARM: out = fw::RadioCommandKind::kArm; return true;
-    case msg::CMD_DISARM: out = fw::RadioCommandKind::kDisarm; return true;
-    case msg::CMD_TAKEOFF: out = fw::RadioCommandKind::kTakeoff; return true;
-    case msg::CMD_HOLD: out = fw::RadioCommandKind::kHold; return true;
-    case msg::CMD_LAND: out = fw::RadioCommandKind::kLand; return true;
-    case msg::CMD_EMERGENCY_LAND: out = fw::RadioCommandKind::kEmergencyLand; return true;
-  }
-  return false;
-}
+using idl::vec3;
 
 // A plan's handle on the radio: one of the 65535 non-zero values, from its DDS identity.
 std::uint16_t plan_handle(std::uint64_t issuer, std::uint32_t sequence) {
@@ -160,7 +143,9 @@ void RadioBridge::command(Vehicle& v, const msg::Command& c) {
   a.issuer = c.issuer();
   a.sequence = c.sequence_number();
   fw::CommandBody body;
-  if (!radio_kind(c.kind(), body.kind)) {
+  if (const auto kind = idl::to_core(c.kind())) {
+    body.kind = *kind;
+  } else {
     publish_ack(v, a, false, msg::MODE_DISARMED, "unknown command kind");
     return;
   }
@@ -465,19 +450,12 @@ void RadioBridge::on_receive(std::uint64_t source, const std::uint8_t* rf, std::
       ++v.counters.packets_in;
       if (!v.epoch_ns) return;  // stamps need the first status
       msg::Telemetry t;
-      t.vehicle_id(p.vehicle_id);
+      idl::fill_telemetry(p, t);
       t.sample_stamp_ns(stamp_of(v, fw::extend_telemetry_step(p.control_step, v.steps)));
       t.publish_stamp_ns(wall);
-      t.mode(static_cast<msg::FlightMode>(p.mode));
-      t.position_m(vec(p.position_m));
-      t.velocity_m_s(vec(p.velocity_m_s));
-      t.disturbance_m_s2(vec(p.disturbance_m_s2));
-      t.reference_m(vec(p.reference_m));
       // Not carried by the radio (they are in the vehicle's onboard log).
       const float nan = std::numeric_limits<float>::quiet_NaN();
-      t.input(vec(nan, nan, nan));
-      t.yaw_rad(p.yaw_rad);
-      t.qp_iterations(p.qp_iterations);
+      t.input(vec3(nan, nan, nan));
       t.qp_residual(nan);
       telemetry_->write(&t);
       return;
@@ -534,38 +512,18 @@ void RadioBridge::on_status(Vehicle& v, const fw::StatusPacket& p, Clock::time_p
                                           "status_writer", nullptr, {idl::vehicle_partition(p.vehicle_id)});
   }
   msg::Status s;
-  s.vehicle_id(p.vehicle_id);
+  idl::fill_status(p, s);
   s.stamp_ns(stamp_of(v, p.control_steps));
   s.clock_rate(static_cast<float>(options_.clock_rate));
   s.wire_version(msg::kWireVersion);
   s.instance(v.radio.address);
-  s.mode(static_cast<msg::FlightMode>(p.mode));
   s.link(msg::LINK_XBEE);
-  s.health(p.health);
-  s.failsafe(p.failsafe);
-  s.failsafe_cause(static_cast<msg::FailsafeCause>(p.failsafe_cause));
-  s.failsafe_action(static_cast<msg::FailsafeAction>(p.failsafe_action));
   s.failsafe_present(0);  // not carried on the radio
-  s.control_steps(p.control_steps);
-  s.samples_accepted(p.samples_accepted);
-  s.samples_rejected(p.samples_rejected);
-  s.commands_executed(p.commands_executed);
-  s.commands_refused(p.commands_refused);
-  s.vehicle_type(std::string(p.vehicle_type));
-  msg::VehicleLimits l;
-  l.speed_m_s(p.limits.speed_m_s);
-  l.vertical_speed_m_s(p.limits.vertical_speed_m_s);
-  l.acceleration_m_s2(p.limits.acceleration_m_s2);
-  l.volume_min_m(vec(p.limits.volume_min_m));
-  l.volume_max_m(vec(p.limits.volume_max_m));
-  l.period_s(p.limits.period_s);
-  s.limits(l);
   if (const auto plan = v.plans.find(p.trajectory_handle); plan != v.plans.end()) {
     s.trajectory_issuer(plan->second.issuer);
     s.trajectory_sequence(plan->second.sequence);
   }
   s.trajectory_started_ns(p.trajectory_started_step ? stamp_of(v, p.trajectory_started_step) : 0);
-  s.trajectory_completed(p.trajectory_completed);
   v.status_writer->write(&s);
   v.status = s;
 }

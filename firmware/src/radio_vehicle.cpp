@@ -16,6 +16,10 @@ void copy_text(char* out, std::size_t capacity, const char* text) {
 }
 
 PlanKey key_of(std::uint16_t handle) { return {handle, handle}; }
+// The radio handle of a plan key_of made; 0 for no plan.
+std::uint16_t handle_of(const PlanKey& key) {
+  return key.issuer == key.sequence && key.issuer <= 0xFFFF ? static_cast<std::uint16_t>(key.issuer) : 0;
+}
 
 }  // namespace
 
@@ -186,16 +190,7 @@ void RadioVehicle::after_step(std::uint32_t step, std::uint32_t now_ms, std::uin
     TelemetryPacket t;
     t.vehicle_id = endpoint_.vehicle_id();
     t.control_step = step;
-    t.mode = o.mode;
-    for (int a = 0; a < kAxes; ++a) {
-      const AxisReport& r = o.axis[a];
-      t.position_m[a] = r.estimate[kPos];
-      t.velocity_m_s[a] = r.estimate[kVel];
-      t.reference_m[a] = r.reference_m;
-      t.disturbance_m_s2[a] = r.estimate[kAccDisturbance];
-      if (r.qp.iterations > t.qp_iterations) t.qp_iterations = r.qp.iterations;
-    }
-    t.yaw_rad = o.yaw_rad;
+    report_telemetry(o, t);
     const std::size_t n = encode(t, buf, sizeof buf);
     if (n > 0 && budget_.admit(LinkTraffic::kTelemetry, static_cast<std::uint32_t>(n), now_ms)) {
       ++counters_.telemetry_sent;
@@ -213,31 +208,14 @@ void RadioVehicle::after_step(std::uint32_t step, std::uint32_t now_ms, std::uin
   const bool is_news = !status_sent_ || !(news == last_news_);
   if (!budget_.due(LinkTraffic::kStatus, now_ms, is_news)) return;
   StatusPacket s;
+  report_status(*core_, follower_, *config_, s);
   s.vehicle_id = endpoint_.vehicle_id();
   s.control_steps = step;
-  s.mode = o.mode;
+  s.mode = o.mode;  // the step's, as its telemetry says
   s.health = health;
-  const FailsafeState& fs = core_->failsafe();
-  s.failsafe = fs.cause != FailsafeCause::kNone;
-  s.failsafe_cause = fs.cause;
-  s.failsafe_action = fs.action;
-  const SampleCounts samples = sample_counts(*core_);
-  s.samples_accepted = samples.accepted;
-  s.samples_rejected = samples.rejected;
   s.commands_executed = counters_.commands_executed;
   s.commands_refused = counters_.commands_refused;
-  s.limits.speed_m_s = config_->governor.speed_limit_m_s[0];
-  s.limits.vertical_speed_m_s = config_->governor.speed_limit_m_s[2];
-  s.limits.acceleration_m_s2 = config_->max_acceleration_m_s2;
-  for (int a = 0; a < kAxes; ++a) {
-    s.limits.volume_min_m[a] = config_->volume.min_m[a];
-    s.limits.volume_max_m[a] = config_->volume.max_m[a];
-  }
-  s.limits.period_s = config_->period_s;
-  s.trajectory_handle = flown.issuer <= 0xFFFF ? static_cast<std::uint16_t>(flown.issuer) : 0;
-  s.trajectory_started_step =
-      follower_.started_step() < 0 ? 0 : static_cast<std::uint32_t>(follower_.started_step());
-  s.trajectory_completed = follower_.completed();
+  s.trajectory_handle = handle_of(flown);
   copy_text(s.vehicle_type, sizeof s.vehicle_type, vehicle_type_);
   const std::size_t n = encode(s, buf, sizeof buf);
   if (n > 0 && budget_.admit(LinkTraffic::kStatus, static_cast<std::uint32_t>(n), now_ms, is_news)) {

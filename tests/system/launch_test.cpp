@@ -179,7 +179,7 @@ TEST_F(Launch, SigtermStopsEveryVehicleProcessAndExitsCleanly) {
   EXPECT_EQ(wait_launcher(15), 0) << output();
   // The launcher waits for its children: none is left once it has exited.
   EXPECT_EQ(agents_left(domain_), "");
-  EXPECT_EQ(report()["end"], "signal") << output();
+  EXPECT_EQ(report()["end"], "signal") << output() << "stdout: " << swarm::test::read_file(json_path_);
   EXPECT_EQ(report()["failures"], json::array()) << output();
 }
 
@@ -192,7 +192,7 @@ TEST_F(Launch, CtrlCWhileStartingIsACleanStop) {
   ::kill(launcher_, SIGINT);
   EXPECT_EQ(wait_launcher(15), 0) << output();
   EXPECT_EQ(agents_left(domain_), "");
-  EXPECT_EQ(report()["end"], "signal") << output();
+  EXPECT_EQ(report()["end"], "signal") << output() << "stdout: " << swarm::test::read_file(json_path_);
   EXPECT_EQ(report()["failures"], json::array()) << output();
 }
 

@@ -1,5 +1,7 @@
 #include "swarm/groundstation/plan_sender.hpp"
 
+#include "swarm/idl/core_msgs.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -9,13 +11,7 @@ namespace swarm::gs {
 namespace {
 constexpr auto kRepeat = std::chrono::milliseconds(300);
 
-msg::Vec3 vec(const Point3& p) {
-  msg::Vec3 v;
-  v.x(static_cast<float>(p.x));
-  v.y(static_cast<float>(p.y));
-  v.z(static_cast<float>(p.z));
-  return v;
-}
+msg::Vec3 vec(const Point3& p) { return idl::vec3(p.x, p.y, p.z); }
 }  // namespace
 
 PlanSender::PlanSender(idl::Participant& p) : participant_(p), issuer_(idl::random_instance()) {

@@ -32,6 +32,20 @@ struct SampleCounts {
 // Sensor samples the estimator used and refused, every axis.
 SampleCounts sample_counts(const FlightCore& core);
 
+// The vehicle's limits as its status reports them (speeds, acceleration, flight volume, period).
+RadioLimits limits_of(const CoreConfig& config);
+
+// What a vehicle's telemetry says of the core's last step (estimate, reference, the largest QP
+// iteration count of the axes): every field but the vehicle id and the step, which are the link's.
+void report_telemetry(const CoreOutput& out, TelemetryPacket& t);
+
+// What a vehicle's status says of its core and plan follower: mode, the core's health bits,
+// failsafe, sensor samples, limits, the plan's start step (0: none) and completion. The vehicle id,
+// the step, the link's own health bits, the command counts, the plan's identity and the type are
+// the link's.
+void report_status(const FlightCore& core, const PlanFollower& follower, const CoreConfig& config,
+                   StatusPacket& s);
+
 // The flight-mode request an operator's command stands for (RadioCommandKind is numbered as the
 // DDS CommandKind); false for a kind outside the enum.
 bool request_for(RadioCommandKind kind, ModeRequest& out);
