@@ -1,6 +1,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -48,7 +49,8 @@ std::vector<std::string> experiment_files(const std::string& dir) {
   return files;
 }
 
-int run(const Options& o) {
+// 2 for options that do not go together.
+int check_options(const Options& o) {
   if (o.all == !o.file.empty()) {
     spdlog::error("give either an experiment FILE or --all");
     return 2;
@@ -69,6 +71,12 @@ int run(const Options& o) {
     spdlog::error("--log {}: exists; an experiment does not replace a log", o.log);
     return 2;
   }
+  return 0;
+}
+
+// Load everything first: a bad file stops the run before anything is written. 2 when a file is
+// missing or bad.
+int load_specs(const Options& o, std::vector<ExperimentSpec>& specs) {
   std::vector<std::string> files;
   if (o.all) {
     const std::string dir = o.dir.empty() ? config_dir() + "/experiments" : o.dir;
@@ -84,87 +92,116 @@ int run(const Options& o) {
   } else {
     files.push_back(o.file);
   }
-  // Load everything first: a bad file stops the run before anything is written.
-  std::vector<ExperimentSpec> specs;
   try {
     for (const std::string& f : files) specs.push_back(load_experiment(f));
   } catch (const config::ConfigError& e) {
     spdlog::error("{}", e.what());
     return 2;
   }
+  return 0;
+}
 
-  std::vector<fw::ControllerKind> controllers;
-  if (o.compare) {
-    controllers = {fw::ControllerKind::kMpc, fw::ControllerKind::kPid};
-  } else {
-    controllers = {o.controller == "pid" ? fw::ControllerKind::kPid : fw::ControllerKind::kMpc};
+std::vector<fw::ControllerKind> controllers_of(const Options& o) {
+  if (o.compare) return {fw::ControllerKind::kMpc, fw::ControllerKind::kPid};
+  return {o.controller == "pid" ? fw::ControllerKind::kPid : fw::ControllerKind::kMpc};
+}
+
+// Per controller (MPC first with --compare), the results in the order of the experiments.
+using Results = std::array<std::vector<ExperimentResult>, 2>;
+
+// A run that fails leaves no half-written CSV or log behind: both are written under this name
+// and renamed when complete.
+fs::path partial(const std::string& path) { return path + ".partial"; }
+
+void discard_partial(const Options& o) {
+  std::error_code ec;
+  if (!o.csv.empty()) fs::remove(partial(o.csv), ec);
+  if (!o.log.empty()) fs::remove(partial(o.log), ec);
+}
+
+// The files a run writes, while it runs. In this order: the log writer goes before its file.
+struct Outputs {
+  std::unique_ptr<std::ofstream> csv;
+  std::unique_ptr<mcap::McapWriter> log_file;
+  std::unique_ptr<VehicleLogWriter> log;
+  StepObserver observer;  // writes the log
+};
+
+// 1 when the CSV file cannot be made; McapWriter throws when the log cannot.
+int open_outputs(const Options& o, Outputs& out) {
+  if (!o.csv.empty()) {
+    out.csv = std::make_unique<std::ofstream>(partial(o.csv));
+    if (!*out.csv) {
+      spdlog::error("cannot write {}", partial(o.csv).string());
+      return 1;
+    }
   }
+  // The onboard log of the one vehicle (id 1), stamped with the experiment's time.
+  if (!o.log.empty()) {
+    out.log_file = std::make_unique<mcap::McapWriter>(partial(o.log).string());
+    out.log = std::make_unique<VehicleLogWriter>(*out.log_file, std::vector<std::uint16_t>{1});
+    out.observer = [&log = out.log](double t_s, const fw::CoreOutput& core_out, const SimVehicle& vehicle) {
+      log->append(1, static_cast<std::uint64_t>(std::llround(t_s * 1e9)), core_out, vehicle);
+    };
+  }
+  return 0;
+}
 
-  std::vector<ExperimentResult> results[2];
-  const fs::path csv_tmp = o.csv + ".partial";
-  // A run that fails leaves no half-written CSV behind.
-  const fs::path log_tmp = o.log + ".partial";
-  const auto discard_partial = [&] {
-    std::error_code ec;
-    if (!o.csv.empty()) fs::remove(csv_tmp, ec);
-    if (!o.log.empty()) fs::remove(log_tmp, ec);
-  };
+void run_experiments(const Options& o, const std::vector<ExperimentSpec>& specs,
+                     const std::vector<fw::ControllerKind>& controllers, Outputs& out, Results& results) {
+  const std::size_t total = specs.size() * controllers.size();
+  std::size_t done = 0;
+  for (const ExperimentSpec& s : specs) {
+    for (std::size_t c = 0; c < controllers.size(); ++c) {
+      ExperimentResult r = run_experiment(s, controllers[c], o.seed, out.csv.get(), out.observer);
+      ++done;
+      spdlog::info("[{}/{}] {} {}: sigma x {:.2f} cm, y {:.2f} cm ({:.3f} s wall)", done, total,
+                   r.experiment, r.controller, r.tracking[0].sigma_cm, r.tracking[1].sigma_cm,
+                   r.wall_s);
+      results[c].push_back(std::move(r));
+    }
+  }
+}
+
+// Closes the outputs and gives them their names; 1 when the CSV could not be written.
+int complete_outputs(const Options& o, Outputs& out) {
+  if (out.csv) {
+    out.csv->close();
+    if (!*out.csv) {
+      discard_partial(o);
+      spdlog::error("writing {} failed", partial(o.csv).string());
+      return 1;
+    }
+    fs::rename(partial(o.csv), o.csv);
+  }
+  if (out.log_file) {
+    out.log_file->close();
+    fs::rename(partial(o.log), o.log);
+    spdlog::info("log {}: {} control steps", o.log, out.log_file->message_count());
+  }
+  return 0;
+}
+
+// Runs every experiment with every controller, writing the CSV and log; 0, or the exit code.
+int run_all(const Options& o, const std::vector<ExperimentSpec>& specs,
+            const std::vector<fw::ControllerKind>& controllers, Results& results) {
   try {
-    std::unique_ptr<std::ofstream> csv;
-    if (!o.csv.empty()) {
-      csv = std::make_unique<std::ofstream>(csv_tmp);
-      if (!*csv) {
-        spdlog::error("cannot write {}", csv_tmp.string());
-        return 1;
-      }
-    }
-    // The onboard log of the one vehicle (id 1), stamped with the experiment's time.
-    std::unique_ptr<mcap::McapWriter> log_file;
-    std::unique_ptr<VehicleLogWriter> log;
-    StepObserver observer;
-    if (!o.log.empty()) {
-      log_file = std::make_unique<mcap::McapWriter>(log_tmp.string());
-      log = std::make_unique<VehicleLogWriter>(*log_file, std::vector<std::uint16_t>{1});
-      observer = [&log](double t_s, const fw::CoreOutput& out, const SimVehicle& vehicle) {
-        log->append(1, static_cast<std::uint64_t>(std::llround(t_s * 1e9)), out, vehicle);
-      };
-    }
-    const std::size_t total = specs.size() * controllers.size();
-    std::size_t done = 0;
-    for (const ExperimentSpec& s : specs) {
-      for (std::size_t c = 0; c < controllers.size(); ++c) {
-        ExperimentResult r = run_experiment(s, controllers[c], o.seed, csv.get(), observer);
-        ++done;
-        spdlog::info("[{}/{}] {} {}: sigma x {:.2f} cm, y {:.2f} cm ({:.3f} s wall)", done, total,
-                     r.experiment, r.controller, r.tracking[0].sigma_cm, r.tracking[1].sigma_cm,
-                     r.wall_s);
-        results[c].push_back(std::move(r));
-      }
-    }
-    if (csv) {
-      csv->close();
-      if (!*csv) {
-        discard_partial();
-        spdlog::error("writing {} failed", csv_tmp.string());
-        return 1;
-      }
-      fs::rename(csv_tmp, o.csv);
-    }
-    if (log_file) {
-      log_file->close();
-      fs::rename(log_tmp, o.log);
-      spdlog::info("log {}: {} control steps", o.log, log_file->message_count());
-    }
+    Outputs out;
+    if (const int rc = open_outputs(o, out); rc != 0) return rc;
+    run_experiments(o, specs, controllers, out, results);
+    return complete_outputs(o, out);
   } catch (const config::ConfigError& e) {
-    discard_partial();
+    discard_partial(o);
     spdlog::error("{}", e.what());
     return 2;
   } catch (const std::exception& e) {
-    discard_partial();
+    discard_partial(o);
     spdlog::error("experiment failed: {}", e.what());
     return 1;
   }
+}
 
+void print_results(const Options& o, const Results& results) {
   if (o.json) {
     if (results[0].size() == 1 && !o.compare) {
       std::cout << to_json(results[0][0]).dump() << '\n';
@@ -180,6 +217,16 @@ int run(const Options& o) {
   } else {
     for (const auto& r : results[0]) std::cout << to_json(r).dump(2) << '\n';
   }
+}
+
+int run(const Options& o) {
+  if (const int rc = check_options(o); rc != 0) return rc;
+  std::vector<ExperimentSpec> specs;
+  if (const int rc = load_specs(o, specs); rc != 0) return rc;
+  const std::vector<fw::ControllerKind> controllers = controllers_of(o);
+  Results results;
+  if (const int rc = run_all(o, specs, controllers, results); rc != 0) return rc;
+  print_results(o, results);
   return 0;
 }
 

@@ -46,9 +46,8 @@ std::int64_t now_ns() {
       .count();
 }
 
-int run(const Options& o) {
-  const std::string radios_path = o.radios.empty() ? config::config_dir() + "/radios.yaml" : o.radios;
-  config::RadiosConfig radios;
+// 2 when the radios file cannot be read or lacks a vehicle's radio.
+int load_radios(const Options& o, const std::string& radios_path, config::RadiosConfig& radios) {
   try {
     radios = config::load_radios(radios_path);
   } catch (const config::ConfigError& e) {
@@ -61,6 +60,10 @@ int run(const Options& o) {
       return 2;
     }
   }
+  return 0;
+}
+
+AirConfig air_config_of(const Options& o) {
   AirConfig air_config;
   air_config.latency_ms = o.latency_ms;
   air_config.jitter_ms = std::min(o.jitter_ms, o.latency_ms);
@@ -69,6 +72,144 @@ int run(const Options& o) {
   air_config.route_discovery = o.route_spikes;
   air_config.mac_retries = static_cast<unsigned>(o.mac_retries);
   air_config.seed = o.seed;
+  return air_config;
+}
+
+// The emulated modules: module i is the air's module i, on ptys[i]; 0 is the coordinator.
+struct Modules {
+  std::vector<serial::Pty> ptys;
+  std::vector<std::string> names;
+  nlohmann::json out;  // what is printed: each module's pty and address
+};
+
+// 1 when a pty cannot be opened.
+int add_modules(const Options& o, const config::RadiosConfig& radios, RadioAir& air, Modules& m) {
+  const auto mode = o.api_mode == 1 ? fw::XbeeApiMode::kUnescaped : fw::XbeeApiMode::kEscaped;
+  try {
+    air.add_module(radios.coordinator, true, "coordinator", mode);
+    m.ptys.emplace_back();
+    m.names.push_back("coordinator");
+    m.out["coordinator"] = {{"pty", m.ptys.back().path()}, {"address", config::format_address(radios.coordinator)}};
+    for (int id = 1; id <= o.vehicles; ++id) {
+      const config::RadioEntry& r = *radios.find(static_cast<std::uint16_t>(id));
+      air.add_module(r.address, false, "vehicle-" + std::to_string(id), mode);
+      m.ptys.emplace_back();
+      m.names.push_back("vehicle-" + std::to_string(id));
+      m.out["vehicles"][std::to_string(id)] = {{"pty", m.ptys.back().path()},
+                                               {"address", config::format_address(r.address)}};
+    }
+  } catch (const serial::SerialError& e) {
+    spdlog::error("radio-sim: {}", e.what());
+    return 1;
+  }
+  return 0;
+}
+
+// Stable names for the devices, so that users (and a restarted emulator) find them again.
+// 1 when a link cannot be made.
+int make_links(const Options& o, Modules& m, std::vector<fs::path>& links) {
+  if (o.links.empty()) return 0;
+  std::error_code ec;
+  fs::create_directories(o.links, ec);
+  for (std::size_t i = 0; i < m.ptys.size(); ++i) {
+    const fs::path link = fs::path(o.links) / m.names[i];
+    fs::remove(link, ec);
+    fs::create_symlink(m.ptys[i].path(), link, ec);
+    if (ec) {
+      spdlog::error("--links {}: {}", link.string(), ec.message());
+      return 1;
+    }
+    links.push_back(link);
+  }
+  m.out["links"] = o.links;
+  return 0;
+}
+
+// Sleeps until a pty has input or the air's next event is due, at most 50 ms.
+void wait_for_input(const RadioAir& air, std::vector<pollfd>& fds, std::int64_t now) {
+  const std::int64_t next = air.next_event_ns();
+  const std::int64_t wait_ns = std::clamp<std::int64_t>(next == RadioAir::kNever ? 50'000'000 : next - now, 0,
+                                                        50'000'000);
+  ::poll(fds.data(), fds.size(), static_cast<int>((wait_ns + 999'999) / 1'000'000));
+}
+
+// What the users wrote into the air, the air advanced to t_ns, what it delivered out to the users.
+void exchange(RadioAir& air, std::vector<serial::Pty>& ptys, std::vector<std::uint64_t>& serial_in,
+              std::int64_t t_ns) {
+  std::uint8_t buf[4096];
+  for (std::size_t i = 0; i < ptys.size(); ++i) {
+    for (std::size_t n; (n = ptys[i].read(buf, sizeof buf)) > 0;) {
+      air.feed(i, buf, n, t_ns);
+      serial_in[i] += n;
+    }
+  }
+  air.advance(t_ns);
+  for (std::size_t i = 0; i < ptys.size(); ++i) {
+    const std::vector<std::uint8_t> bytes = air.take_output(i);
+    if (!bytes.empty()) ptys[i].write(bytes.data(), bytes.size());
+  }
+}
+
+void log_channel(const RadioAir& air, std::size_t modules) {
+  std::uint64_t ok = 0, failed = 0, retries = 0;
+  for (std::size_t i = 0; i < modules; ++i) {
+    ok += air.stats(i).deliveries_ok;
+    failed += air.stats(i).deliveries_failed;
+    retries += air.stats(i).retries;
+  }
+  spdlog::info("radio-sim: channel {:.0f} % busy, {} delivered, {} failed, {} retries",
+               100 * air.channel_utilisation(), ok, failed, retries);
+}
+
+// Emulates until signalled or --duration is over, logging the channel every 10 s. serial_in: API-frame
+// bytes the users wrote to each module (framing included), for the link's load. Returns when it
+// started [ns].
+std::int64_t emulate(const Options& o, RadioAir& air, std::vector<serial::Pty>& ptys,
+                     std::vector<std::uint64_t>& serial_in) {
+  std::vector<pollfd> fds;
+  for (const serial::Pty& p : ptys) fds.push_back({p.master(), POLLIN, 0});
+  const std::int64_t start = now_ns();
+  std::int64_t next_report = start + 10'000'000'000;
+  while (!swarm::cli::stop_requested()) {
+    const std::int64_t now = now_ns();
+    if (o.duration_s > 0 && static_cast<double>(now - start) * 1e-9 >= o.duration_s) break;
+    wait_for_input(air, fds, now);
+    const std::int64_t t = now_ns();
+    exchange(air, ptys, serial_in, t);
+    if (t >= next_report) {
+      next_report += 10'000'000'000;
+      log_channel(air, ptys.size());
+    }
+  }
+  return start;
+}
+
+// The load of the run, for benchmarks: API frames from the vehicles and from the coordinator, and
+// the air (payload plus the per-packet overhead of the timing model).
+void log_load(const RadioAir& air, const std::vector<std::uint64_t>& serial_in, std::int64_t start_ns) {
+  const double seconds = std::max(1e-3, static_cast<double>(now_ns() - start_ns) * 1e-9);
+  std::uint64_t from_vehicles = 0, on_air = 0, ok = 0, failed = 0;
+  for (std::size_t i = 0; i < serial_in.size(); ++i) {
+    if (i > 0) from_vehicles += serial_in[i];
+    on_air += air.stats(i).bytes_on_air;
+    ok += air.stats(i).deliveries_ok;
+    failed += air.stats(i).deliveries_failed;
+  }
+  const nlohmann::json stats = {{"seconds", seconds},
+                                {"vehicles_api_bit_s", 8.0 * static_cast<double>(from_vehicles) / seconds},
+                                {"coordinator_api_bit_s", 8.0 * static_cast<double>(serial_in[0]) / seconds},
+                                {"air_bit_s", 8.0 * static_cast<double>(on_air) / seconds},
+                                {"channel_busy", air.channel_utilisation()},
+                                {"delivered", ok},
+                                {"failed", failed}};
+  spdlog::info("radio-sim: stopped; load {}", stats.dump());
+}
+
+int run(const Options& o) {
+  const std::string radios_path = o.radios.empty() ? config::config_dir() + "/radios.yaml" : o.radios;
+  config::RadiosConfig radios;
+  if (const int rc = load_radios(o, radios_path, radios); rc != 0) return rc;
+  const AirConfig air_config = air_config_of(o);
   std::unique_ptr<RadioAir> air;
   try {
     air = std::make_unique<RadioAir>(air_config);
@@ -76,105 +217,19 @@ int run(const Options& o) {
     spdlog::error("radio-sim: {}", e.what());
     return 2;
   }
-  const auto mode = o.api_mode == 1 ? fw::XbeeApiMode::kUnescaped : fw::XbeeApiMode::kEscaped;
-  std::vector<serial::Pty> ptys;
-  std::vector<std::string> names;
-  nlohmann::json out;
-  try {
-    air->add_module(radios.coordinator, true, "coordinator", mode);
-    ptys.emplace_back();
-    names.push_back("coordinator");
-    out["coordinator"] = {{"pty", ptys.back().path()}, {"address", config::format_address(radios.coordinator)}};
-    for (int id = 1; id <= o.vehicles; ++id) {
-      const config::RadioEntry& r = *radios.find(static_cast<std::uint16_t>(id));
-      air->add_module(r.address, false, "vehicle-" + std::to_string(id), mode);
-      ptys.emplace_back();
-      names.push_back("vehicle-" + std::to_string(id));
-      out["vehicles"][std::to_string(id)] = {{"pty", ptys.back().path()}, {"address", config::format_address(r.address)}};
-    }
-  } catch (const serial::SerialError& e) {
-    spdlog::error("radio-sim: {}", e.what());
-    return 1;
-  }
-  // Stable names for the devices, so that users (and a restarted emulator) find them again.
+  Modules modules;
+  if (const int rc = add_modules(o, radios, *air, modules); rc != 0) return rc;
   std::vector<fs::path> links;
-  if (!o.links.empty()) {
-    std::error_code ec;
-    fs::create_directories(o.links, ec);
-    for (std::size_t i = 0; i < ptys.size(); ++i) {
-      const fs::path link = fs::path(o.links) / names[i];
-      fs::remove(link, ec);
-      fs::create_symlink(ptys[i].path(), link, ec);
-      if (ec) {
-        spdlog::error("--links {}: {}", link.string(), ec.message());
-        return 1;
-      }
-      links.push_back(link);
-    }
-    out["links"] = o.links;
-  }
-  std::cout << out.dump() << std::endl;
+  if (const int rc = make_links(o, modules, links); rc != 0) return rc;
+  std::cout << modules.out.dump() << std::endl;
   spdlog::info("radio-sim: coordinator and {} vehicles, {} kbit/s, {} ms +- {} ms, loss {}, AP={}", o.vehicles,
                o.kbps, o.latency_ms, air_config.jitter_ms, o.loss, o.api_mode);
 
-  // API-frame bytes the users wrote to each module (framing included), for the link's load.
-  std::vector<std::uint64_t> serial_in(ptys.size(), 0);
-  std::vector<pollfd> fds;
-  for (const serial::Pty& p : ptys) fds.push_back({p.master(), POLLIN, 0});
-  const std::int64_t start = now_ns();
-  std::int64_t next_report = start + 10'000'000'000;
-  std::uint8_t buf[4096];
-  while (!swarm::cli::stop_requested()) {
-    const std::int64_t now = now_ns();
-    if (o.duration_s > 0 && static_cast<double>(now - start) * 1e-9 >= o.duration_s) break;
-    const std::int64_t next = air->next_event_ns();
-    const std::int64_t wait_ns = std::clamp<std::int64_t>(next == RadioAir::kNever ? 50'000'000 : next - now, 0,
-                                                          50'000'000);
-    ::poll(fds.data(), fds.size(), static_cast<int>((wait_ns + 999'999) / 1'000'000));
-    const std::int64_t t = now_ns();
-    for (std::size_t i = 0; i < ptys.size(); ++i) {
-      for (std::size_t n; (n = ptys[i].read(buf, sizeof buf)) > 0;) {
-        air->feed(i, buf, n, t);
-        serial_in[i] += n;
-      }
-    }
-    air->advance(t);
-    for (std::size_t i = 0; i < ptys.size(); ++i) {
-      const std::vector<std::uint8_t> bytes = air->take_output(i);
-      if (!bytes.empty()) ptys[i].write(bytes.data(), bytes.size());
-    }
-    if (t >= next_report) {
-      next_report += 10'000'000'000;
-      std::uint64_t ok = 0, failed = 0, retries = 0;
-      for (std::size_t i = 0; i < ptys.size(); ++i) {
-        ok += air->stats(i).deliveries_ok;
-        failed += air->stats(i).deliveries_failed;
-        retries += air->stats(i).retries;
-      }
-      spdlog::info("radio-sim: channel {:.0f} % busy, {} delivered, {} failed, {} retries",
-                   100 * air->channel_utilisation(), ok, failed, retries);
-    }
-  }
+  std::vector<std::uint64_t> serial_in(modules.ptys.size(), 0);
+  const std::int64_t start_ns = emulate(o, *air, modules.ptys, serial_in);
   std::error_code ec;
   for (const fs::path& l : links) fs::remove(l, ec);
-  // The load of the run, for benchmarks: API frames from the vehicles and from the coordinator, and
-  // the air (payload plus the per-packet overhead of the timing model).
-  const double seconds = std::max(1e-3, static_cast<double>(now_ns() - start) * 1e-9);
-  std::uint64_t from_vehicles = 0, on_air = 0, ok = 0, failed = 0;
-  for (std::size_t i = 0; i < ptys.size(); ++i) {
-    if (i > 0) from_vehicles += serial_in[i];
-    on_air += air->stats(i).bytes_on_air;
-    ok += air->stats(i).deliveries_ok;
-    failed += air->stats(i).deliveries_failed;
-  }
-  const nlohmann::json stats = {{"seconds", seconds},
-                                {"vehicles_api_bit_s", 8.0 * static_cast<double>(from_vehicles) / seconds},
-                                {"coordinator_api_bit_s", 8.0 * static_cast<double>(serial_in[0]) / seconds},
-                                {"air_bit_s", 8.0 * static_cast<double>(on_air) / seconds},
-                                {"channel_busy", air->channel_utilisation()},
-                                {"delivered", ok},
-                                {"failed", failed}};
-  spdlog::info("radio-sim: stopped; load {}", stats.dump());
+  log_load(*air, serial_in, start_ns);
   return 0;
 }
 

@@ -303,6 +303,49 @@ class Fields {
   bool in_map_ = false;
 };
 
+// "Footer record at byte 123", the start of many error messages.
+std::string record_at(std::uint8_t op, std::uint64_t offset) {
+  return record_name(op) + " record at byte " + num(offset);
+}
+
+// A record's opcode and content length, and their bytes (the summary CRC covers the Footer's).
+struct RecordHead {
+  std::array<std::uint8_t, kRecordHead> bytes{};
+  std::uint8_t op = 0;
+  std::uint64_t length = 0;
+};
+
+// Where read() is: in the data section, or in the summary section after the Data End record.
+struct Sections {
+  bool in_summary = false;
+  std::uint64_t summary_begin = 0;
+  std::uint64_t first_summary_offset = 0;  // the first Summary Offset record's offset, 0: none
+};
+
+// Calls `progress` (if any) with (bytes read, file size) at most every kProgressInterval, and at
+// the end.
+class ProgressReport {
+ public:
+  ProgressReport(const std::function<void(std::uint64_t, std::uint64_t)>& progress, const Source& src,
+                 std::uint64_t size)
+      : progress_(progress), src_(src), size_(size) {}
+
+  void operator()(bool last) {
+    if (!progress_) return;
+    const auto now = Clock::now();
+    if (!last && now - last_ < kProgressInterval) return;
+    last_ = now;
+    progress_(src_.pos(), size_);
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  const std::function<void(std::uint64_t, std::uint64_t)>& progress_;
+  const Source& src_;
+  std::uint64_t size_;
+  Clock::time_point last_ = Clock::now();
+};
+
 bool operator==(const McapSchema& a, const McapSchema& b) {
   return a.id == b.id && a.name == b.name && a.encoding == b.encoding && a.data == b.data;
 }
@@ -439,6 +482,21 @@ struct McapReader::Impl {
 
   void read_chunk(std::uint64_t offset, std::uint64_t length,
                   const std::function<void(const McapMessage&)>& on_message);
+
+  // The steps of read().
+  void restart();
+  // Reads the opcode and length of the record at `offset` (the position); false when the file
+  // ends in them or in the record's content (then cut() has recorded or thrown it).
+  bool read_record_head(std::uint64_t offset, bool in_summary, RecordHead& head);
+  // Any record but the Footer; `crc_before`: the running CRC up to the record.
+  void read_record(std::uint64_t offset, const RecordHead& head, std::uint32_t crc_before, Sections& sections,
+                   const std::function<void(const McapMessage&)>& on_message);
+  void read_data_end(std::uint64_t offset, std::uint64_t length, std::uint32_t crc_before, Sections& sections);
+  void check_statistics(std::uint64_t offset, std::uint64_t length, bool in_summary);
+  void read_footer(std::uint64_t offset, const RecordHead& head, std::uint32_t crc_before, const Sections& sections);
+  void check_summary_pointers(std::uint64_t offset, std::uint64_t summary_start, std::uint64_t summary_offset_start,
+                              const Sections& sections) const;
+  void read_trailing_magic(std::uint64_t offset);
 };
 
 void McapReader::Impl::open() {
@@ -586,6 +644,27 @@ void McapReader::Impl::read_chunk(std::uint64_t offset, std::uint64_t length,
 
 void McapReader::Impl::read(const std::function<void(const McapMessage&)>& on_message,
                             const std::function<void(std::uint64_t, std::uint64_t)>& progress) {
+  restart();
+  ProgressReport report(progress, *src, size);
+  Sections sections;
+  for (;;) {
+    report(false);
+    const std::uint64_t offset = src->pos();
+    const std::uint32_t crc_before = src->crc();
+    RecordHead head;
+    if (!read_record_head(offset, sections.in_summary, head)) break;
+    if (head.op == kFooter) {
+      read_footer(offset, head, crc_before, sections);
+      report(true);
+      return;
+    }
+    read_record(offset, head, crc_before, sections, on_message);
+  }
+  report(true);
+}
+
+// read() again starts from the first record after the Header, with nothing found yet.
+void McapReader::Impl::restart() {
   schemas.clear();
   channels.clear();
   truncated = has_summary = false;
@@ -593,158 +672,165 @@ void McapReader::Impl::read(const std::function<void(const McapMessage&)>& on_me
   warning.clear();
   src->seek(header_end);
   src->set_crc(options.check_crcs, header_crc);
+}
 
-  using Clock = std::chrono::steady_clock;
-  auto last_progress = Clock::now();
-  const auto report = [&](bool last) {
-    if (!progress) return;
-    const auto now = Clock::now();
-    if (!last && now - last_progress < kProgressInterval) return;
-    last_progress = now;
-    progress(src->pos(), size);
-  };
+bool McapReader::Impl::read_record_head(std::uint64_t offset, bool in_summary, RecordHead& head) {
+  const std::uint64_t left = src->remaining();
+  if (left == 0) {
+    cut(-1, offset, in_summary, 0, false);
+    return false;
+  }
+  if (left < kRecordHead) {
+    std::uint8_t op = 0;
+    src->read(&op, 1);
+    cut(op, offset, in_summary, 0, false);
+    return false;
+  }
+  src->read(head.bytes.data(), head.bytes.size());
+  head.op = head.bytes[0];
+  head.length = le(head.bytes.data() + 1, 8);
+  if (head.length > left - kRecordHead) {
+    cut(head.op, offset, in_summary, head.length, true);
+    return false;
+  }
+  return true;
+}
 
-  bool in_summary = false;  // after Data End
-  std::uint64_t summary_begin = 0;
-  std::uint64_t first_summary_offset = 0;  // the first Summary Offset record's offset, 0: none
-
-  for (;;) {
-    report(false);
-    const std::uint64_t offset = src->pos();
-    const std::uint32_t crc_before = src->crc();
-    const std::uint64_t left = src->remaining();
-    if (left == 0) {
-      cut(-1, offset, in_summary, 0, false);
-      break;
-    }
-    if (left < kRecordHead) {
-      std::uint8_t op = 0;
-      src->read(&op, 1);
-      cut(op, offset, in_summary, 0, false);
-      break;
-    }
-    std::array<std::uint8_t, kRecordHead> head{};
-    src->read(head.data(), head.size());
-    const std::uint8_t op = head[0];
-    const std::uint64_t length = le(head.data() + 1, 8);
-    if (length > left - kRecordHead) {
-      cut(op, offset, in_summary, length, true);
-      break;
-    }
-    const auto where = [&] { return record_name(op) + " record at byte " + num(offset); };
-
-    switch (op) {
-      case kHeader:
-        error("a second Header record at byte " + num(offset));
-      case kChunk:
-      case kMessage:
-        if (in_summary) error(where() + " comes after the Data End record (in the summary section)");
-        if (op == kChunk) {
-          read_chunk(offset, length, on_message);
-        } else {
-          load(body, length, op, offset);
-          deliver(Fields(path, op, offset, body.data(), body.size()), offset, on_message);
-        }
-        break;
-      case kSchema:
-      case kChannel:
-        load(body, length, op, offset);
-        if (op == kSchema) {
-          add_schema(Fields(path, op, offset, body.data(), body.size()), offset);
-        } else {
-          add_channel(Fields(path, op, offset, body.data(), body.size()), offset);
-        }
-        break;
-      case kDataEnd: {
-        if (in_summary) error("a second Data End record at byte " + num(offset));
-        load(body, length, op, offset);
-        const std::uint32_t stored = Fields(path, op, offset, body.data(), body.size()).u32("data_section_crc");
-        if (options.check_crcs && stored != 0 && stored != crc_before) {
-          error("the data section (bytes 0 to " + num(offset) +
-                ") fails its CRC (stored in the Data End record at byte " + num(offset) + ": " + hex(stored, 8) +
-                ", computed " + hex(crc_before, 8) + ")");
-        }
-        in_summary = true;
-        summary_begin = src->pos();
-        src->set_crc(options.check_crcs, 0);  // from here: the summary CRC
-        break;
+void McapReader::Impl::read_record(std::uint64_t offset, const RecordHead& head, std::uint32_t crc_before,
+                                   Sections& sections, const std::function<void(const McapMessage&)>& on_message) {
+  const std::uint8_t op = head.op;
+  const std::uint64_t length = head.length;
+  switch (op) {
+    case kHeader:
+      error("a second Header record at byte " + num(offset));
+    case kChunk:
+    case kMessage:
+      if (sections.in_summary) {
+        error(record_at(op, offset) + " comes after the Data End record (in the summary section)");
       }
-      case kStatistics: {
+      if (op == kChunk) {
+        read_chunk(offset, length, on_message);
+      } else {
         load(body, length, op, offset);
-        const std::uint64_t counted = Fields(path, op, offset, body.data(), body.size()).u64("message_count");
-        if (in_summary && counted != message_count) {
-          error(where() + " counts " + messages_text(counted) + ", but the data section holds " + num(message_count));
-        }
-        break;
+        deliver(Fields(path, op, offset, body.data(), body.size()), offset, on_message);
       }
-      case kFooter: {
-        if (length != kFooterLength) {
-          error(where() + " has " + num(length) + " bytes of content (a Footer has " + num(kFooterLength) + ")");
-        }
-        std::array<std::uint8_t, kFooterLength> f{};
-        src->read(f.data(), f.size());
-        const std::uint64_t summary_start = le(f.data(), 8);
-        const std::uint64_t summary_offset_start = le(f.data() + 8, 8);
-        const auto stored = static_cast<std::uint32_t>(le(f.data() + 16, 4));
-        if (options.check_crcs && stored != 0) {
-          // From the start of the summary (empty without Data End) through summary_offset_start.
-          std::uint32_t computed = crc32_update(in_summary ? crc_before : 0, head.data(), head.size());
-          computed = crc32_update(computed, f.data(), 16);
-          if (computed != stored) {
-            error("the summary (bytes " + num(in_summary ? summary_begin : offset) + " to " + num(offset + 25) +
-                  ") fails its CRC (stored in the Footer record at byte " + num(offset) + ": " + hex(stored, 8) +
-                  ", computed " + hex(computed, 8) + ")");
-          }
-        }
-        if (!in_summary && (summary_start != 0 || summary_offset_start != 0)) {
-          error(where() + " points to a summary (summary_start " + num(summary_start) + ", summary_offset_start " +
-                num(summary_offset_start) + "), but the file has no Data End record");
-        }
-        if (summary_start != 0 && summary_start != summary_begin) {
-          error(where() + ": summary_start is " + num(summary_start) + ", but the summary section starts at byte " +
-                num(summary_begin) + ", after the Data End record");
-        }
-        if (summary_offset_start != 0 &&
-            (first_summary_offset != 0 ? summary_offset_start != first_summary_offset
-                                       : summary_offset_start < summary_begin || summary_offset_start > offset)) {
-          error(where() + ": summary_offset_start is " + num(summary_offset_start) +
-                (first_summary_offset != 0
-                     ? ", but the first Summary Offset record is at byte " + num(first_summary_offset)
-                     : ", outside the summary section"));
-        }
-        has_summary = summary_start != 0;
+      break;
+    case kSchema:
+    case kChannel:
+      load(body, length, op, offset);
+      if (op == kSchema) {
+        add_schema(Fields(path, op, offset, body.data(), body.size()), offset);
+      } else {
+        add_channel(Fields(path, op, offset, body.data(), body.size()), offset);
+      }
+      break;
+    case kDataEnd:
+      read_data_end(offset, length, crc_before, sections);
+      break;
+    case kStatistics:
+      check_statistics(offset, length, sections.in_summary);
+      break;
+    case kSummaryOffset:
+      if (sections.in_summary && sections.first_summary_offset == 0) sections.first_summary_offset = offset;
+      src->skip(length);
+      break;
+    default:
+      src->skip(length);
+      break;  // unknown, or of no use here: skipped
+  }
+}
 
-        const std::uint64_t after = src->remaining();
-        std::array<std::uint8_t, 8> magic{};
-        const auto n = static_cast<std::size_t>(std::min<std::uint64_t>(after, magic.size()));
-        if (n > 0) src->read(magic.data(), n);
-        if (!std::equal(magic.begin(), magic.begin() + static_cast<std::ptrdiff_t>(n), kMagic.begin())) {
-          error("no trailing magic after the Footer record at byte " + num(offset) + " (at byte " +
-                num(offset + kRecordHead + kFooterLength) + ")");
-        }
-        if (n < magic.size()) {
-          const std::string what = "truncated at byte " + num(size) + " inside the trailing magic (all " +
-                                   messages_text(message_count) + " are readable)";
-          if (!options.allow_truncated) error(what);
-          truncated = true;
-          warning = path + ": " + what;
-        } else if (after > magic.size()) {
-          error(num(after - magic.size()) + " bytes after the trailing magic (at byte " + num(size - (after - 8)) +
-                ")");
-        }
-        report(true);
-        return;
-      }
-      case kSummaryOffset:
-        if (in_summary && first_summary_offset == 0) first_summary_offset = offset;
-        src->skip(length);
-        break;
-      default:
-        src->skip(length);
-        break;  // unknown, or of no use here: skipped
+// Checks the data section's CRC, and starts the summary section (and its CRC) after it.
+void McapReader::Impl::read_data_end(std::uint64_t offset, std::uint64_t length, std::uint32_t crc_before,
+                                     Sections& sections) {
+  if (sections.in_summary) error("a second Data End record at byte " + num(offset));
+  load(body, length, kDataEnd, offset);
+  const std::uint32_t stored = Fields(path, kDataEnd, offset, body.data(), body.size()).u32("data_section_crc");
+  if (options.check_crcs && stored != 0 && stored != crc_before) {
+    error("the data section (bytes 0 to " + num(offset) + ") fails its CRC (stored in the Data End record at byte " +
+          num(offset) + ": " + hex(stored, 8) + ", computed " + hex(crc_before, 8) + ")");
+  }
+  sections.in_summary = true;
+  sections.summary_begin = src->pos();
+  src->set_crc(options.check_crcs, 0);  // from here: the summary CRC
+}
+
+void McapReader::Impl::check_statistics(std::uint64_t offset, std::uint64_t length, bool in_summary) {
+  load(body, length, kStatistics, offset);
+  const std::uint64_t counted = Fields(path, kStatistics, offset, body.data(), body.size()).u64("message_count");
+  if (in_summary && counted != message_count) {
+    error(record_at(kStatistics, offset) + " counts " + messages_text(counted) + ", but the data section holds " +
+          num(message_count));
+  }
+}
+
+void McapReader::Impl::read_footer(std::uint64_t offset, const RecordHead& head, std::uint32_t crc_before,
+                                   const Sections& sections) {
+  if (head.length != kFooterLength) {
+    error(record_at(kFooter, offset) + " has " + num(head.length) + " bytes of content (a Footer has " +
+          num(kFooterLength) + ")");
+  }
+  std::array<std::uint8_t, kFooterLength> f{};
+  src->read(f.data(), f.size());
+  const std::uint64_t summary_start = le(f.data(), 8);
+  const std::uint64_t summary_offset_start = le(f.data() + 8, 8);
+  const auto stored = static_cast<std::uint32_t>(le(f.data() + 16, 4));
+  if (options.check_crcs && stored != 0) {
+    // From the start of the summary (empty without Data End) through summary_offset_start.
+    std::uint32_t computed = crc32_update(sections.in_summary ? crc_before : 0, head.bytes.data(), head.bytes.size());
+    computed = crc32_update(computed, f.data(), 16);
+    if (computed != stored) {
+      error("the summary (bytes " + num(sections.in_summary ? sections.summary_begin : offset) + " to " +
+            num(offset + 25) + ") fails its CRC (stored in the Footer record at byte " + num(offset) + ": " +
+            hex(stored, 8) + ", computed " + hex(computed, 8) + ")");
     }
   }
-  report(true);
+  check_summary_pointers(offset, summary_start, summary_offset_start, sections);
+  has_summary = summary_start != 0;
+  read_trailing_magic(offset);
+}
+
+// The Footer's summary_start and summary_offset_start against the summary section read.
+void McapReader::Impl::check_summary_pointers(std::uint64_t offset, std::uint64_t summary_start,
+                                              std::uint64_t summary_offset_start, const Sections& sections) const {
+  const std::string where = record_at(kFooter, offset);
+  if (!sections.in_summary && (summary_start != 0 || summary_offset_start != 0)) {
+    error(where + " points to a summary (summary_start " + num(summary_start) + ", summary_offset_start " +
+          num(summary_offset_start) + "), but the file has no Data End record");
+  }
+  if (summary_start != 0 && summary_start != sections.summary_begin) {
+    error(where + ": summary_start is " + num(summary_start) + ", but the summary section starts at byte " +
+          num(sections.summary_begin) + ", after the Data End record");
+  }
+  const std::uint64_t first = sections.first_summary_offset;
+  if (summary_offset_start != 0 &&
+      (first != 0 ? summary_offset_start != first
+                  : summary_offset_start < sections.summary_begin || summary_offset_start > offset)) {
+    error(where + ": summary_offset_start is " + num(summary_offset_start) +
+          (first != 0 ? ", but the first Summary Offset record is at byte " + num(first)
+                      : ", outside the summary section"));
+  }
+}
+
+// After the Footer at `offset`: the magic and nothing else (a cut magic is a truncation).
+void McapReader::Impl::read_trailing_magic(std::uint64_t offset) {
+  const std::uint64_t after = src->remaining();
+  std::array<std::uint8_t, 8> magic{};
+  const auto n = static_cast<std::size_t>(std::min<std::uint64_t>(after, magic.size()));
+  if (n > 0) src->read(magic.data(), n);
+  if (!std::equal(magic.begin(), magic.begin() + static_cast<std::ptrdiff_t>(n), kMagic.begin())) {
+    error("no trailing magic after the Footer record at byte " + num(offset) + " (at byte " +
+          num(offset + kRecordHead + kFooterLength) + ")");
+  }
+  if (n < magic.size()) {
+    const std::string what = "truncated at byte " + num(size) + " inside the trailing magic (all " +
+                             messages_text(message_count) + " are readable)";
+    if (!options.allow_truncated) error(what);
+    truncated = true;
+    warning = path + ": " + what;
+  } else if (after > magic.size()) {
+    error(num(after - magic.size()) + " bytes after the trailing magic (at byte " + num(size - (after - 8)) + ")");
+  }
 }
 
 McapReader::McapReader(const std::string& path, McapReadOptions options)

@@ -87,6 +87,34 @@ int write_fully(int fd, const std::uint8_t* data, std::size_t size) {
   return 0;
 }
 
+// A group of the summary section: records of one opcode, `start` bytes into the file's end.
+struct SummaryGroup {
+  std::uint8_t opcode;
+  std::size_t start, length;
+};
+
+// `base`: the file offset of out[0].
+void append_summary_offset_records(Bytes& out, const std::vector<SummaryGroup>& groups, std::uint64_t base) {
+  for (const SummaryGroup& g : groups) {
+    const std::size_t at = begin_record(out, kSummaryOffset);
+    put_u8(out, g.opcode);
+    put_u64(out, base + g.start);
+    put_u64(out, g.length);
+    end_record(out, at);
+  }
+}
+
+// Footer and trailing magic; `base`: the file offset of out[0], the starts are offsets into out.
+void append_footer(Bytes& out, std::uint64_t base, std::size_t summary_start, std::size_t summary_offset_start) {
+  put_u8(out, kFooter);
+  put_u64(out, 8 + 8 + 4);  // the length first: the summary CRC covers it
+  put_u64(out, base + summary_start);
+  put_u64(out, base + summary_offset_start);
+  // The summary CRC covers the summary and summary offset sections and the footer up to this field.
+  put_u32(out, crc32_update(0, out.data() + summary_start, out.size() - summary_start));
+  put_raw(out, kMagic.data(), kMagic.size());
+}
+
 }  // namespace
 
 McapWriter::McapWriter(const std::string& path, McapWriterOptions options)
@@ -274,9 +302,14 @@ void McapWriter::close_chunk() {
 void McapWriter::close() {
   if (fd_ < 0) return;
   flush();
+  write_unused_definitions();
+  write_out(file_end(), false, "write");
+  sync_and_close_file();
+}
 
-  // Schemas and channels no message used yet: into the data section too, outside any chunk, so
-  // that the summary's records duplicate data section records as the spec has it.
+// Schemas and channels no message used yet: into the data section too, outside any chunk, so
+// that the summary's records duplicate data section records as the spec has it.
+void McapWriter::write_unused_definitions() {
   Bytes rest;
   for (std::size_t i = 0; i < schemas_.size(); ++i) {
     if (schemas_[i].written) continue;
@@ -289,22 +322,20 @@ void McapWriter::close() {
     channels_[i].written = true;
   }
   if (!rest.empty()) write_out(rest, true, "write");
+}
 
-  // DataEnd, summary, summary offsets, footer, magic: one buffer, written at once.
+// DataEnd, summary, summary offsets, footer, magic: one buffer, written at once.
+Bytes McapWriter::file_end() const {
   Bytes tail;
-  std::size_t at = begin_record(tail, kDataEnd);
+  const std::size_t at = begin_record(tail, kDataEnd);
   put_u32(tail, data_crc_);
   end_record(tail, at);
 
   const std::uint64_t base = committed_;
   const std::size_t summary_start = tail.size();
-  struct Group {
-    std::uint8_t opcode;
-    std::size_t start, length;
-  };
-  std::vector<Group> groups;
+  std::vector<SummaryGroup> groups;
   auto group = [&](std::uint8_t opcode, std::size_t start) {
-    if (tail.size() > start) groups.push_back(Group{opcode, start, tail.size() - start});
+    if (tail.size() > start) groups.push_back(SummaryGroup{opcode, start, tail.size() - start});
   };
 
   std::size_t start = tail.size();
@@ -316,66 +347,62 @@ void McapWriter::close() {
   group(kChannel, start);
 
   start = tail.size();
-  at = begin_record(tail, kStatistics);
-  put_u64(tail, message_count_);
-  put_u16(tail, static_cast<std::uint16_t>(schemas_.size()));
-  put_u32(tail, static_cast<std::uint32_t>(channels_.size()));
-  put_u32(tail, 0);  // attachment_count
-  put_u32(tail, 0);  // metadata_count
-  put_u32(tail, static_cast<std::uint32_t>(
-                    std::min<std::size_t>(chunk_indexes_.size(), std::numeric_limits<std::uint32_t>::max())));
-  put_u64(tail, message_count_ == 0 ? 0 : start_time_);
-  put_u64(tail, message_count_ == 0 ? 0 : end_time_);
-  std::size_t counted = 0;
-  for (const Channel& c : channels_) counted += c.message_count > 0 ? 1 : 0;
-  put_u32(tail, static_cast<std::uint32_t>(counted * 10));
-  for (std::size_t i = 0; i < channels_.size(); ++i) {
-    if (channels_[i].message_count == 0) continue;
-    put_u16(tail, static_cast<std::uint16_t>(i));
-    put_u64(tail, channels_[i].message_count);
-  }
-  end_record(tail, at);
+  append_statistics_record(tail);
   group(kStatistics, start);
 
   start = tail.size();
-  for (const ChunkIndex& ci : chunk_indexes_) {
-    at = begin_record(tail, kChunkIndex);
-    put_u64(tail, ci.start_time);
-    put_u64(tail, ci.end_time);
-    put_u64(tail, ci.chunk_offset);
-    put_u64(tail, ci.chunk_length);
-    put_u32(tail, static_cast<std::uint32_t>(ci.message_index_offsets.size() * 10));
-    for (const auto& [channel_id, offset] : ci.message_index_offsets) {
-      put_u16(tail, channel_id);
-      put_u64(tail, offset);
-    }
-    put_u64(tail, ci.message_index_length);
-    put_u32(tail, 0);  // compression: ""
-    put_u64(tail, ci.records_size);  // compressed_size
-    put_u64(tail, ci.records_size);  // uncompressed_size
-    end_record(tail, at);
-  }
+  append_chunk_index_records(tail);
   group(kChunkIndex, start);
 
   const std::size_t summary_offset_start = tail.size();
-  for (const Group& g : groups) {
-    at = begin_record(tail, kSummaryOffset);
-    put_u8(tail, g.opcode);
-    put_u64(tail, base + g.start);
-    put_u64(tail, g.length);
-    end_record(tail, at);
+  append_summary_offset_records(tail, groups, base);
+  append_footer(tail, base, summary_start, summary_offset_start);
+  return tail;
+}
+
+void McapWriter::append_statistics_record(Bytes& out) const {
+  const std::size_t at = begin_record(out, kStatistics);
+  put_u64(out, message_count_);
+  put_u16(out, static_cast<std::uint16_t>(schemas_.size()));
+  put_u32(out, static_cast<std::uint32_t>(channels_.size()));
+  put_u32(out, 0);  // attachment_count
+  put_u32(out, 0);  // metadata_count
+  put_u32(out, static_cast<std::uint32_t>(
+                   std::min<std::size_t>(chunk_indexes_.size(), std::numeric_limits<std::uint32_t>::max())));
+  put_u64(out, message_count_ == 0 ? 0 : start_time_);
+  put_u64(out, message_count_ == 0 ? 0 : end_time_);
+  std::size_t counted = 0;
+  for (const Channel& c : channels_) counted += c.message_count > 0 ? 1 : 0;
+  put_u32(out, static_cast<std::uint32_t>(counted * 10));
+  for (std::size_t i = 0; i < channels_.size(); ++i) {
+    if (channels_[i].message_count == 0) continue;
+    put_u16(out, static_cast<std::uint16_t>(i));
+    put_u64(out, channels_[i].message_count);
   }
+  end_record(out, at);
+}
 
-  put_u8(tail, kFooter);
-  put_u64(tail, 8 + 8 + 4);  // the length first: the summary CRC covers it
-  put_u64(tail, base + summary_start);
-  put_u64(tail, base + summary_offset_start);
-  // The summary CRC covers the summary and summary offset sections and the footer up to this field.
-  put_u32(tail, crc32_update(0, tail.data() + summary_start, tail.size() - summary_start));
-  put_raw(tail, kMagic.data(), kMagic.size());
+void McapWriter::append_chunk_index_records(Bytes& out) const {
+  for (const ChunkIndex& ci : chunk_indexes_) {
+    const std::size_t at = begin_record(out, kChunkIndex);
+    put_u64(out, ci.start_time);
+    put_u64(out, ci.end_time);
+    put_u64(out, ci.chunk_offset);
+    put_u64(out, ci.chunk_length);
+    put_u32(out, static_cast<std::uint32_t>(ci.message_index_offsets.size() * 10));
+    for (const auto& [channel_id, offset] : ci.message_index_offsets) {
+      put_u16(out, channel_id);
+      put_u64(out, offset);
+    }
+    put_u64(out, ci.message_index_length);
+    put_u32(out, 0);  // compression: ""
+    put_u64(out, ci.records_size);  // compressed_size
+    put_u64(out, ci.records_size);  // uncompressed_size
+    end_record(out, at);
+  }
+}
 
-  write_out(tail, false, "write");
-
+void McapWriter::sync_and_close_file() {
   int rc;
   do {
     rc = ::fsync(fd_);

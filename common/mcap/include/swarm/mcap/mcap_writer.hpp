@@ -87,6 +87,11 @@ class McapWriter {
   void append_schema_record(std::vector<std::uint8_t>& out, std::uint16_t id) const;
   void append_channel_record(std::vector<std::uint8_t>& out, std::uint16_t id) const;
   void close_chunk();
+  void write_unused_definitions();
+  std::vector<std::uint8_t> file_end() const;
+  void append_statistics_record(std::vector<std::uint8_t>& out) const;
+  void append_chunk_index_records(std::vector<std::uint8_t>& out) const;
+  void sync_and_close_file();
   // Writes bytes at the end of the file; on success advances committed_ (and the data section CRC
   // when in_data). On failure: recovers the file (see above), closes it and throws McapError.
   void write_out(const std::vector<std::uint8_t>& bytes, bool in_data, const char* what);
