@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <set>
 
 #include "swarm/groundstation/assignment.hpp"
@@ -106,6 +107,178 @@ std::string describe(const Separation& s) {
   return fmt::format("vehicles {} and {} would come {:.2f} m apart at t = {:.1f} s", s.a, s.b, s.min_m, s.at_s);
 }
 
+// Vehicles on their slots are as close as the slots: slots closer than separation + margin cannot be flown.
+void check_slots_apart(const std::vector<Point3>& slots, const PlanOptions& o) {
+  const double wanted = o.separation_m + o.margin_m;
+  for (std::size_t i = 0; i < slots.size(); ++i) {
+    for (std::size_t j = i + 1; j < slots.size(); ++j) {
+      if (distance(slots[i], slots[j]) < wanted - 1e-9) {
+        throw PlanError(fmt::format("the formation's slots {} and {} are {:.2f} m apart: below the separation "
+                                    "{} m plus margin {} m", i, j, distance(slots[i], slots[j]), o.separation_m, o.margin_m));
+      }
+    }
+  }
+}
+
+// What the plan keeps between every pair: separation + margin, except that vehicles that start
+// closer than that may stay that close, no closer. Throws if they already break the separation.
+double required_separation_m(const Positions& from, const PlanOptions& o) {
+  const double start_min = min_distance(from);
+  if (start_min < o.separation_m) {
+    throw PlanError(fmt::format("two vehicles are already {:.2f} m apart, closer than the separation {} m",
+                                start_min, o.separation_m));
+  }
+  return std::min(o.separation_m + o.margin_m, start_min) - 1e-6;
+}
+
+// What every way of planning a formation works from.
+struct FormationProblem {
+  const Positions& from;
+  const PlanOptions& o;
+  std::vector<Point3> slots;
+  double wanted_m;    // separation + margin
+  double required_m;  // see required_separation_m
+  std::vector<std::uint16_t> ids;                    // the vehicles, in the order of the rows below
+  std::vector<std::vector<double>> travel, squared;  // [vehicle][slot]: the distance, its square
+};
+
+FormationProblem formation_problem(const Positions& from, std::vector<Point3> slots, double required_m,
+                                   const PlanOptions& o) {
+  FormationProblem f{from, o, std::move(slots), o.separation_m + o.margin_m, required_m, {}, {}, {}};
+  for (const auto& [id, p] : from) {
+    f.ids.push_back(id);
+    f.travel.emplace_back();
+    f.squared.emplace_back();
+    for (const Point3& s : f.slots) {
+      f.travel.back().push_back(distance(p, s));
+      f.squared.back().push_back(distance(p, s) * distance(p, s));
+    }
+  }
+  return f;
+}
+
+// Where each vehicle goes under an assignment (slot[i]: the slot of the i-th vehicle).
+Positions goals_of(const FormationProblem& f, const std::vector<std::size_t>& slot) {
+  Positions g;
+  for (std::size_t i = 0; i < f.ids.size(); ++i) g[f.ids[i]] = f.slots[slot[i]];
+  return g;
+}
+
+// The checked plan (see finish) with its assignment, its slots and how it was made safe.
+Plan finished(const FormationProblem& f, std::map<std::uint16_t, Path> paths, const std::vector<std::size_t>& slot,
+              std::vector<std::string> notes) {
+  Plan p = finish(std::move(paths), f.o);
+  for (std::size_t i = 0; i < f.ids.size(); ++i) p.slot[f.ids[i]] = slot[i];
+  p.slots = f.slots;
+  p.notes = std::move(notes);
+  p.required_m = f.required_m;
+  return p;
+}
+
+// 2. Least total squared travel: straight lines in step under that assignment do not cross
+//    closer than the starts and goals are spaced (Turpin et al., CAPT, 2014).
+std::optional<Plan> by_least_squared_travel(const FormationProblem& f, const std::vector<std::size_t>& shortest,
+                                            const Separation& first) {
+  const std::vector<std::size_t> capt = optimal_assignment(f.squared);
+  if (capt == shortest) return std::nullopt;
+  auto paths = through_phases({f.from, goals_of(f, capt)}, f.o);
+  if (min_separation(paths).min_m >= f.required_m) {
+    return finished(f, std::move(paths), capt,
+                    {fmt::format("least total travel: {}; assigned by least squared travel instead",
+                                 describe(first))});
+  }
+  return std::nullopt;
+}
+
+// The pairs of vehicles that would come closer than required on their direct paths.
+std::set<std::pair<std::uint16_t, std::uint16_t>> conflicts_of(const std::map<std::uint16_t, Path>& direct,
+                                                                double required_m) {
+  std::set<std::pair<std::uint16_t, std::uint16_t>> conflicts;
+  for (auto a = direct.begin(); a != direct.end(); ++a) {
+    for (auto b = std::next(a); b != direct.end(); ++b) {
+      if (min_separation({{a->first, a->second}, {b->first, b->second}}).min_m < required_m) {
+        conflicts.insert({a->first, b->first});
+      }
+    }
+  }
+  return conflicts;
+}
+
+// Greedy colouring of the conflict graph in id order: no two vehicles in conflict share a colour.
+std::map<std::uint16_t, int> colour_conflicts(const std::vector<std::uint16_t>& ids,
+                                              const std::set<std::pair<std::uint16_t, std::uint16_t>>& conflicts) {
+  std::map<std::uint16_t, int> colour;
+  for (std::uint16_t id : ids) {
+    std::set<int> taken;
+    for (const auto& [a, b] : conflicts) {
+      if (a == id && colour.count(b)) taken.insert(colour[b]);
+      if (b == id && colour.count(a)) taken.insert(colour[a]);
+    }
+    int c = 0;
+    while (taken.count(c)) ++c;
+    colour[id] = c;
+  }
+  return colour;
+}
+
+// 3. Altitude layers: vehicles that would meet climb to layers of their own (one per colour of
+//    the conflict graph), cross, and descend onto their slots.
+std::optional<Plan> on_altitude_layers(const FormationProblem& f, const std::map<std::uint16_t, Path>& direct,
+                                       const Positions& goals, const std::vector<std::size_t>& shortest,
+                                       const Separation& first) {
+  const std::map<std::uint16_t, int> colour = colour_conflicts(f.ids, conflicts_of(direct, f.required_m));
+  double top = 0;
+  for (const auto& [id, p] : f.from) top = std::max({top, p.z, goals.at(id).z});
+  int layers = 0;
+  for (const auto& [id, c] : colour) layers = std::max(layers, c);
+  if (top + layers * f.wanted_m <= f.o.limits.volume_max_m.z) {
+    Positions up = f.from, across = goals;
+    std::vector<std::uint16_t> layered;
+    for (const auto& [id, c] : colour) {
+      if (c == 0) continue;
+      up[id].z = top + c * f.wanted_m;
+      across[id].z = up[id].z;
+      layered.push_back(id);
+    }
+    // Vehicles on layer 0 fly straight from start to slot during the crossing.
+    auto paths = through_phases({f.from, up, across, goals}, f.o);
+    if (min_separation(paths).min_m >= f.required_m) {
+      return finished(f, std::move(paths), shortest,
+                      {fmt::format("in step: {}; vehicles {} crossed on altitude layers up to {:.2f} m",
+                                   describe(first), fmt::join(layered, ","), top + layers * f.wanted_m)});
+    }
+  }
+  return std::nullopt;
+}
+
+// 4. One vehicle at a time, each while the others hold: a vehicle whose straight line passes
+//    clear of everyone where they are goes next.
+std::optional<Plan> one_at_a_time(const FormationProblem& f, const Positions& goals,
+                                  const std::vector<std::size_t>& shortest, const Separation& first) {
+  Positions now = f.from;
+  std::vector<Positions> phases{f.from};
+  std::vector<std::uint16_t> order, left = f.ids;
+  while (!left.empty()) {
+    bool moved = false;
+    for (std::size_t k = 0; k < left.size() && !moved; ++k) {
+      Positions next = now;
+      next[left[k]] = goals.at(left[k]);
+      if (min_separation(through_phases({now, next}, f.o)).min_m >= f.required_m) {
+        phases.push_back(next);
+        now = next;
+        order.push_back(left[k]);
+        left.erase(left.begin() + static_cast<long>(k));
+        moved = true;
+      }
+    }
+    if (!moved) break;
+  }
+  if (!left.empty()) return std::nullopt;
+  return finished(f, through_phases(phases, f.o), shortest,
+                  {fmt::format("in step: {}; vehicles moved one at a time, in the order {}",
+                               describe(first), fmt::join(order, ","))});
+}
+
 }  // namespace
 
 Point3 centroid(const Positions& p) {
@@ -141,144 +314,22 @@ Path smooth_move(const Point3& from, const Point3& to, const PlanOptions& option
 
 Plan plan_formation(const Positions& from, const FormationSpec& spec, const PlanOptions& o) {
   if (from.empty()) throw PlanError("no vehicles to plan for");
-  const std::vector<Point3> slots = formation_slots(spec, from.size());
-  const double wanted = o.separation_m + o.margin_m;
-  for (std::size_t i = 0; i < slots.size(); ++i) {
-    for (std::size_t j = i + 1; j < slots.size(); ++j) {
-      if (distance(slots[i], slots[j]) < wanted - 1e-9) {
-        throw PlanError(fmt::format("the formation's slots {} and {} are {:.2f} m apart: below the separation "
-                                    "{} m plus margin {} m", i, j, distance(slots[i], slots[j]), o.separation_m, o.margin_m));
-      }
-    }
-  }
-  const double start_min = min_distance(from);
-  if (start_min < o.separation_m) {
-    throw PlanError(fmt::format("two vehicles are already {:.2f} m apart, closer than the separation {} m",
-                                start_min, o.separation_m));
-  }
-  // Vehicles that start closer than separation + margin may stay that close, no closer.
-  const double required = std::min(wanted, start_min) - 1e-6;
-  const auto keep = [&](Plan p) {
-    p.required_m = required;
-    return p;
-  };
-
-  std::vector<std::uint16_t> ids;
-  std::vector<std::vector<double>> travel, squared;
-  for (const auto& [id, p] : from) {
-    ids.push_back(id);
-    travel.emplace_back();
-    squared.emplace_back();
-    for (const Point3& s : slots) {
-      travel.back().push_back(distance(p, s));
-      squared.back().push_back(distance(p, s) * distance(p, s));
-    }
-  }
-  const auto goals_of = [&](const std::vector<std::size_t>& slot) {
-    Positions g;
-    for (std::size_t i = 0; i < ids.size(); ++i) g[ids[i]] = slots[slot[i]];
-    return g;
-  };
-  const auto finished = [&](std::map<std::uint16_t, Path> paths, const std::vector<std::size_t>& slot,
-                            std::vector<std::string> notes) {
-    Plan p = finish(std::move(paths), o);
-    for (std::size_t i = 0; i < ids.size(); ++i) p.slot[ids[i]] = slot[i];
-    p.slots = slots;
-    p.notes = std::move(notes);
-    return p;
-  };
+  std::vector<Point3> slots = formation_slots(spec, from.size());
+  check_slots_apart(slots, o);
+  const double required = required_separation_m(from, o);
+  const FormationProblem f = formation_problem(from, std::move(slots), required, o);
 
   // 1. Least total travel, everyone in step.
-  const std::vector<std::size_t> shortest = optimal_assignment(travel);
-  const Positions goals = goals_of(shortest);
+  const std::vector<std::size_t> shortest = optimal_assignment(f.travel);
+  const Positions goals = goals_of(f, shortest);
   auto direct = through_phases({from, goals}, o);
   const Separation first = min_separation(direct);
-  if (first.min_m >= required) return keep(finished(std::move(direct), shortest, {}));
+  if (first.min_m >= required) return finished(f, std::move(direct), shortest, {});
 
-  // 2. Least total squared travel: straight lines in step under that assignment do not cross
-  //    closer than the starts and goals are spaced (Turpin et al., CAPT, 2014).
-  const std::vector<std::size_t> capt = optimal_assignment(squared);
-  if (capt != shortest) {
-    auto paths = through_phases({from, goals_of(capt)}, o);
-    if (min_separation(paths).min_m >= required) {
-      return keep(finished(std::move(paths), capt,
-                           {fmt::format("least total travel: {}; assigned by least squared travel instead",
-                                        describe(first))}));
-    }
-  }
-
-  // 3. Altitude layers: vehicles that would meet climb to layers of their own (one per colour of
-  //    the conflict graph), cross, and descend onto their slots.
-  {
-    std::set<std::pair<std::uint16_t, std::uint16_t>> conflicts;
-    for (auto a = direct.begin(); a != direct.end(); ++a) {
-      for (auto b = std::next(a); b != direct.end(); ++b) {
-        if (min_separation({{a->first, a->second}, {b->first, b->second}}).min_m < required) {
-          conflicts.insert({a->first, b->first});
-        }
-      }
-    }
-    std::map<std::uint16_t, int> colour;
-    for (std::uint16_t id : ids) {
-      std::set<int> taken;
-      for (const auto& [a, b] : conflicts) {
-        if (a == id && colour.count(b)) taken.insert(colour[b]);
-        if (b == id && colour.count(a)) taken.insert(colour[a]);
-      }
-      int c = 0;
-      while (taken.count(c)) ++c;
-      colour[id] = c;
-    }
-    double top = 0;
-    for (const auto& [id, p] : from) top = std::max({top, p.z, goals.at(id).z});
-    int layers = 0;
-    for (const auto& [id, c] : colour) layers = std::max(layers, c);
-    if (top + layers * wanted <= o.limits.volume_max_m.z) {
-      Positions up = from, across = goals;
-      std::vector<std::uint16_t> layered;
-      for (const auto& [id, c] : colour) {
-        if (c == 0) continue;
-        up[id].z = top + c * wanted;
-        across[id].z = up[id].z;
-        layered.push_back(id);
-      }
-      // Vehicles on layer 0 fly straight from start to slot during the crossing.
-      auto paths = through_phases({from, up, across, goals}, o);
-      if (min_separation(paths).min_m >= required) {
-        return keep(finished(std::move(paths), shortest,
-                             {fmt::format("in step: {}; vehicles {} crossed on altitude layers up to {:.2f} m",
-                                          describe(first), fmt::join(layered, ","), top + layers * wanted)}));
-      }
-    }
-  }
-
-  // 4. One vehicle at a time, each while the others hold: a vehicle whose straight line passes
-  //    clear of everyone where they are goes next.
-  {
-    Positions now = from;
-    std::vector<Positions> phases{from};
-    std::vector<std::uint16_t> order, left = ids;
-    while (!left.empty()) {
-      bool moved = false;
-      for (std::size_t k = 0; k < left.size() && !moved; ++k) {
-        Positions next = now;
-        next[left[k]] = goals.at(left[k]);
-        if (min_separation(through_phases({now, next}, o)).min_m >= required) {
-          phases.push_back(next);
-          now = next;
-          order.push_back(left[k]);
-          left.erase(left.begin() + static_cast<long>(k));
-          moved = true;
-        }
-      }
-      if (!moved) break;
-    }
-    if (left.empty()) {
-      return keep(finished(through_phases(phases, o), shortest,
-                           {fmt::format("in step: {}; vehicles moved one at a time, in the order {}",
-                                        describe(first), fmt::join(order, ","))}));
-    }
-  }
+  // Made safe, in this order of preference (2.-4.); each gives none when it does not keep them apart.
+  if (auto p = by_least_squared_travel(f, shortest, first)) return std::move(*p);
+  if (auto p = on_altitude_layers(f, direct, goals, shortest, first)) return std::move(*p);
+  if (auto p = one_at_a_time(f, goals, shortest, first)) return std::move(*p);
   throw PlanError(fmt::format("no safe plan: {} (at least {:.2f} m needed), and neither another assignment, "
                               "altitude layers nor one vehicle at a time keeps them apart",
                               describe(first), required));
