@@ -36,11 +36,12 @@ struct AxisModel {
   StateVec step(const StateVec& x, Real u) const { return a * x + b * u + d; }
 };
 
-// Yaw: (phi, phi'), first-order yaw-rate response to the commanded rate (thesis eq. (10)).
+// Yaw: (phi, phi'), first-order yaw-rate response to the commanded rate (thesis eq. (10)). Not
+// identified in the thesis (no yaw sensor): the defaults assume a 0.2 s response of unit gain.
 struct YawModelParams {
   Real period_s = Real(0.0114);
-  Real rate_pole = Real(0.9);   // P5
-  Real rate_gain = Real(0.1);   // P6: (rad/s) per (rad/s) commanded per step
+  Real rate_pole = Real(0.9446);  // P5
+  Real rate_gain = Real(0.0554);  // P6: (rad/s) per (rad/s) commanded per step (1 - P5: unit gain)
 };
 
 struct YawModel {

@@ -36,14 +36,26 @@ struct FlightVolume {
   Real max_m[kAxes] = {20, 20, Real(3.5)};
 };
 
+// The reference vehicle's control and sampling period (87.7 Hz, thesis ch. 3). A double, so that a
+// reader computing in double (the simulated plant's time constants) gets the decimal, not its float.
+inline constexpr double kDefaultPeriod_s = 0.0114;
+
+// The estimators' defaults: x and y measure velocity (optical flow: samples beyond the px4flow's
+// +-1.5 m/s are faults), z the altitude (the sonar's 0.3-4 m; a shorter reading bounds the estimate).
+inline constexpr KalmanConfig kFlowKalmanDefaults{.valid_min = Real(-1.5), .valid_max = Real(1.5)};
+inline constexpr KalmanConfig kSonarKalmanDefaults{
+    .measured_state = kPos, .valid_min = Real(0.3), .valid_max = Real(4.0), .below_range_is_bound = true};
+
 struct CoreConfig {
-  Real period_s = Real(0.0114);
-  AxisModelParams horizontal;
-  AxisModelParams altitude;
-  KalmanConfig kalman[kAxes];
+  Real period_s = Real(kDefaultPeriod_s);
+  AxisModelParams horizontal;  // the defaults are eq. (40)'s P1, P2
+  // P3, P4 (eq. 17) and -g, the constant acceleration the thrust input works against.
+  AxisModelParams altitude{
+      .lag_pole = Real(0.9519), .input_gain = Real(0.0012), .accel_offset_m_s2 = Real(-9.8)};
+  KalmanConfig kalman[kAxes] = {kFlowKalmanDefaults, kFlowKalmanDefaults, kSonarKalmanDefaults};
   GovernorConfig governor;
   MpcConfig mpc_horizontal;
-  MpcConfig mpc_altitude;
+  MpcConfig mpc_altitude{.input_min = 0, .input_max = 800};  // thrust: motors at idle to 800, hover ~393
   PidConfig pid_horizontal;
   PidConfig pid_altitude;
   YawConfig yaw;
