@@ -10,7 +10,7 @@ packages=(
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   qemu-system-arm
-  clang libclang-common-14-dev
+  clang libclang-common-14-dev clang-format
   openssl libssl-dev
 )
 
