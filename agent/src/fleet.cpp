@@ -216,7 +216,8 @@ void Fleet::publish_status() {
     fw::StatusPacket report;
     fw::report_status(core, f, config_.core, report);
     report.vehicle_id = m.id;
-    report.control_steps = static_cast<std::uint32_t>(m.sim->time_s() / m.sim->period_s() + 0.5);
+    const auto steps = static_cast<std::uint64_t>(m.sim->time_s() / m.sim->period_s() + 0.5);
+    report.control_steps = static_cast<std::uint32_t>(steps);
     if (link_.duplicate(m.id)) report.health |= fw::kHealthDuplicateId;
     report.commands_executed = m.executed;
     report.commands_refused = m.refused;
@@ -225,7 +226,7 @@ void Fleet::publish_status() {
     msg::Status s;
     idl::fill_status(report, s);
     // 64 bits of steps on DDS (the radio carries 32).
-    s.control_steps(static_cast<std::uint64_t>(m.sim->time_s() / m.sim->period_s() + 0.5));
+    s.control_steps(steps);
     s.stamp_ns(stamp_ns(m.sim->time_s()));
     s.clock_rate(static_cast<float>(clock_.rate));
     s.wire_version(msg::kWireVersion);

@@ -623,7 +623,7 @@ std::optional<LaunchEnd> Launch::check_children() {
 }
 
 std::optional<LaunchEnd> Launch::check_discovery(double wall_s) {
-  const std::vector<std::uint16_t> ids = s_.ids();
+  const std::vector<std::uint16_t>& ids = report_.vehicles;  // s_.ids(), once per launch
   std::vector<std::uint16_t> missing;
   std::string why;
   for (std::uint16_t id : ids) {
