@@ -42,7 +42,7 @@ target_link_libraries(swarm_gs_record PUBLIC swarm_gs_link swarm_gs_identify swa
   fmt::fmt swarm_warnings)
 
 # The command line: one file per subcommand group.
-add_executable(swarm-gs cli/main.cpp cli/cli_common.cpp cli/cli_launch.cpp cli/cli_plan.cpp cli/cli_record.cpp
+add_executable(swarm-gs cli/main.cpp cli/cli_common.cpp cli/cli_launch.cpp cli/cli_discovery_server.cpp cli/cli_plan.cpp cli/cli_record.cpp
   cli/cli_export.cpp cli/cli_report.cpp cli/cli_replay.cpp cli/cli_identify.cpp)
 target_link_libraries(swarm-gs PRIVATE swarm_gs_launch swarm_gs_record swarm_cli spdlog::spdlog
   nlohmann_json::nlohmann_json swarm_warnings)

@@ -30,6 +30,7 @@ struct Options {
   int id = 1;
   int domain = -1;
   std::string secure;  // DDS Security identity folder
+  swarm::cli::DiscoveryOptions discovery;
   std::uint64_t seed = 1;
   double duration_s = 0;
   bool json = false;
@@ -97,6 +98,10 @@ int run(const Options& o) {
   }
   if (const auto e = idl::use_security_dir(o.secure)) {
     spdlog::error("--secure: {}", e->what());
+    return 2;
+  }
+  if (const auto e = idl::use_discovery(o.discovery.mode, o.discovery.servers)) {
+    spdlog::error("{}", e->what());
     return 2;
   }
   std::unique_ptr<idl::Participant> participant;
@@ -194,6 +199,7 @@ Command add_hil(CLI::App& app) {
       ->check(CLI::Range(0, 232));
   sub->add_option("--secure", o->secure,
                   "DDS Security: the identity folder of scripts/make-certs.sh for this vehicle");
+  swarm::cli::add_discovery_options(*sub, o->discovery);
   sub->add_option("--seed", o->seed, "Seed of the sensor noise");
   sub->add_option("--duration", o->duration_s, "Stop after this long [s] (0: until signalled)")
       ->check(CLI::NonNegativeNumber);

@@ -46,6 +46,7 @@ struct Options {
   std::vector<std::string> inject;  // faults.hpp
   std::string radio_state;          // with --link xbee: RadioFlight's state file
   std::string secure;               // DDS Security identity folder
+  swarm::cli::DiscoveryOptions discovery;
   bool json = false;                // a summary on stdout at the end
 };
 
@@ -213,6 +214,9 @@ int Run::open_dds(const Fleet::Clock& clock) {
     return refuse(2, "security", fmt::format("--secure: {}", e->what()),
                   {{"file", e->file()}, {"problem", to_string(e->problem())}});
   }
+  if (const auto e = idl::use_discovery(o_.discovery.mode, o_.discovery.servers)) {
+    return refuse(2, "discovery", e->what(), {{"option", e->where()}});
+  }
   peers_ = std::make_unique<PeerWatch>(ids_, stamp::wall_clock_ns());
   participant_ =
       std::make_unique<idl::Participant>(domain_, peers_->participant_name(), peers_.get());
@@ -293,7 +297,8 @@ void Run::summarise() {
       vehicles.push_back({{"id", c.id},
                           {"commands_executed", c.executed},
                           {"commands_refused", c.refused},
-                          {"resends_answered", c.resends_answered}});
+                          {"resends_answered", c.resends_answered},
+                          {"duplicate_id", c.duplicate_id}});
     }
   }
   if (radio_) {
@@ -415,6 +420,7 @@ Command add_run(CLI::App& app) {
   sub->add_option(
       "--secure", o->secure,
       "DDS Security: the identity folder of scripts/make-certs.sh covering these vehicles");
+  swarm::cli::add_discovery_options(*sub, o->discovery);
   sub->add_option("--controller", o->controller, "Override the vehicle file's controller")
       ->check(CLI::IsMember({"mpc", "pid"}));
   sub->add_option("--start", o->start,

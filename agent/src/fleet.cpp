@@ -186,7 +186,9 @@ void Fleet::advance_to(double t_s) {
 
 std::vector<Fleet::CommandCounts> Fleet::command_counts() const {
   std::vector<CommandCounts> out;
-  for (const Member& m : members_) out.push_back({m.id, m.executed, m.refused, m.resends_answered});
+  for (const Member& m : members_) {
+    out.push_back({m.id, m.executed, m.refused, m.resends_answered, link_.duplicate(m.id)});
+  }
   return out;
 }
 

@@ -22,6 +22,22 @@ DdsLink::DdsLink(idl::Participant& participant, const PeerWatch& peers)
       heartbeats_(participant.reader(
           participant.topic<msg::HeartbeatPubSubType>(idl::kHeartbeatTopic), "telemetry_reader")),
       truth_(participant.writer(participant.topic<msg::SimTruthPubSubType>(idl::kSimTruthTopic),
-                                "telemetry_writer", nullptr, own_)) {}
+                                "telemetry_writer", nullptr, own_)) {
+  if (participant.behind_server()) claim_ids(participant);
+}
+
+// Behind a Discovery Server a client hears only of participants that have a reader of a topic it
+// writes, or a writer of one it reads; no topic has a vehicle on both sides, so two processes
+// flying one id would never hear of each other. A topic per id, written and read by whoever flies
+// it, makes the server introduce exactly those, and PeerWatch refuses as with simple discovery.
+// Nothing is ever written on it: the endpoints alone do the work.
+void DdsLink::claim_ids(idl::Participant& participant) {
+  for (std::uint16_t id : peers_.ids()) {
+    const std::vector<std::string> own{idl::vehicle_partition(id)};
+    idl::dds::Topic* claim = participant.topic<msg::HeartbeatPubSubType>(idl::claim_topic(id));
+    participant.writer(claim, "telemetry_writer", nullptr, own);
+    participant.reader(claim, "telemetry_reader", nullptr, own);
+  }
+}
 
 }  // namespace swarm::agent

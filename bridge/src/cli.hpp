@@ -23,6 +23,7 @@ struct BridgeCliOptions {
   std::string radios;
   int domain = -1;
   std::string secure;  // DDS Security identity folder
+  swarm::cli::DiscoveryOptions discovery;
   std::int64_t epoch_ns = -1;
   double speed = 1.0;
   std::string session_file = "~/.swarm-bridge-session";

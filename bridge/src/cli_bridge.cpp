@@ -234,6 +234,9 @@ int run(const BridgeCliOptions& options_in) {
                       fmt::format("--secure: {}", e->what()),
                       {{"file", e->file()}, {"problem", to_string(e->problem())}}});
   }
+  if (const auto e = idl::use_discovery(o.discovery.mode, o.discovery.servers)) {
+    return refuse(o, {2, "discovery", e->what(), {{"option", e->where()}}});
+  }
   config::RadiosConfig radios;
   std::set<std::uint16_t> own_clock;
   if (const auto r = load_served(o, radios, own_clock)) return refuse(o, *r);
@@ -275,6 +278,7 @@ void add_bridge_options(CLI::App& app, BridgeCliOptions& o) {
       ->check(CLI::Range(0, 232));
   app.add_option("--secure", o.secure,
                  "DDS Security: the bridge's identity folder of scripts/make-certs.sh");
+  swarm::cli::add_discovery_options(app, o.discovery);
   app.add_option("--epoch-ns", o.epoch_ns,
                  "Swarm clock at the vehicles' control step 0 [ns since 1970] (a launch's epoch; "
                  "default: estimated)")

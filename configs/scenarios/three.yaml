@@ -17,8 +17,16 @@ duration_s: 0               # [s, simulated] how long the swarm flies once every
                             #     the mission is complete, or until Ctrl-C/SIGTERM if there is no
                             #     mission (default 0; `--duration` overrides)
 processes: per-vehicle      # per-vehicle: one swarm-agent process per vehicle; one: a single
-                            #     process flies them all on one DDS participant, for large swarms
-                            #     (default per-vehicle)
+                            #     process flies them all on one DDS participant, for large swarms;
+                            #     N: N vehicles per process, in id order (a host holds about 100
+                            #     DDS participants per domain; default per-vehicle)
+# discovery: server         # simple: multicast discovery on one broadcast domain; server: the
+                            #     launch starts Fast DDS Discovery Servers, makes every process their
+                            #     client, and stops them last (unset: swarm-gs's --discovery, else
+                            #     the environment: $SWARM_DISCOVERY_SERVER, $ROS_DISCOVERY_SERVER)
+# discovery_server: 127.0.0.1:11811,127.0.0.1:11812
+                            #     with discovery: server, where the servers listen (addresses of this
+                            #     host; the position is the server id; default 127.0.0.1:11811)
 discovery_timeout_s: 30     # [s, wall clock] every vehicle must be seen on DDS within this long
                             #     (default 30; 1-600)
 link: dds                   # dds: each vehicle a DDS participant; xbee: the vehicles' only link is an

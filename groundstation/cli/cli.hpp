@@ -28,6 +28,7 @@ struct Common {
   int domain = -1;
   std::string
       secure;  // --secure: DDS Security identity folder ("": none); the process's once parsed
+  swarm::cli::DiscoveryOptions discovery;  // the process's once parsed
 };
 
 // How far a long read of `what` has come, for McapReader::read: every 10 % of a large file, and
@@ -42,6 +43,7 @@ nlohmann::json truncation_json(const mcap::McapReader& reader);
 
 Command add_launch(CLI::App& app, const Common& common);
 Command add_record(CLI::App& app, const Common& common);
+Command add_discovery_server(CLI::App& app, const Common& common);
 Command add_export(CLI::App& app);
 Command add_report(CLI::App& app);
 Command add_identify(CLI::App& app);

@@ -294,11 +294,13 @@ int main(int argc, char** argv) {
   app.add_option("--secure", c.secure,
                  "DDS Security: this identity folder of scripts/make-certs.sh (launch: the "
                  "vehicles' are beside it)");
+  swarm::cli::add_discovery_options(app, c.discovery);
   // In the order --help lists them.
   std::vector<gs::cli::Command> subcommands = {add_watch(app, c), add_heartbeat(app, c),
                                                add_status(app, c), gs::cli::add_launch(app, c)};
   for (gs::cli::Command& p : gs::cli::add_plan_commands(app, c)) subcommands.push_back(p);
   subcommands.push_back(gs::cli::add_record(app, c));
+  subcommands.push_back(gs::cli::add_discovery_server(app, c));
   subcommands.push_back(gs::cli::add_export(app));
   subcommands.push_back(gs::cli::add_report(app));
   subcommands.push_back(gs::cli::add_replay(app, c));
@@ -311,6 +313,13 @@ int main(int argc, char** argv) {
     if (swarm::cli::json_requested(app)) {
       swarm::cli::print_error(swarm::cli::error_json(
           "security", e->what(), {{"file", e->file()}, {"problem", to_string(e->problem())}}));
+    }
+    return 2;
+  }
+  if (const auto e = idl::use_discovery(c.discovery.mode, c.discovery.servers)) {
+    spdlog::error("{}", e->what());
+    if (swarm::cli::json_requested(app)) {
+      swarm::cli::print_error(swarm::cli::error_json("discovery", e->what(), {{"option", e->where()}}));
     }
     return 2;
   }

@@ -1,6 +1,7 @@
 #include "swarm/idl/dds.hpp"
 
 #include "swarm/config/config_dir.hpp"
+#include "swarm/idl/discovery.hpp"
 #include "swarm/idl/raw_type.hpp"
 
 #include <fnmatch.h>
@@ -100,6 +101,8 @@ void check_discovery_port(int domain, const dds::DomainParticipantQos& qos) {
 
 }  // namespace
 
+std::string claim_topic(std::uint16_t id) { return "swarm/claim/" + std::to_string(id); }
+
 std::string vehicle_partition(std::uint16_t id) { return "vehicle/" + std::to_string(id); }
 
 std::vector<std::string> vehicle_partitions(const std::vector<std::uint16_t>& ids) {
@@ -177,7 +180,11 @@ Participant::Participant(int domain, const std::string& name,
   auto* factory = dds::DomainParticipantFactory::get_instance();
   factory->get_participant_qos_from_profile("swarm_participant", qos);
   qos.name(name);
-  check_discovery_port(domain, qos);
+  const DiscoveryConfig& discovery = process_discovery();
+  apply_discovery(qos, discovery);
+  behind_server_ = discovery.server();
+  // A client of Discovery Servers uses no multicast: the domain's discovery port is not its.
+  if (!behind_server_) check_discovery_port(domain, qos);
   if (security) {
     add_security_properties(qos, *security);
     secure_ = true;
@@ -190,7 +197,10 @@ Participant::Participant(int domain, const std::string& name,
     throw DdsError("cannot create a DDS participant on domain " + std::to_string(domain) +
                    (security ? " with the identity in " + security->dir +
                                    " (Fast DDS refused it: see its log above)"
-                             : ""));
+                             : "") +
+                   (behind_server_ ? " as a client of Discovery Server " +
+                                         discovery.servers_text() + " (" + discovery.source + ")"
+                                   : ""));
   }
   try {
     publisher({});

@@ -20,6 +20,17 @@ void add_log_level(CLI::App& app) {
   app.parse_complete_callback([level] { spdlog::set_level(spdlog::level::from_str(*level)); });
 }
 
+void add_discovery_options(CLI::App& app, DiscoveryOptions& o) {
+  app.add_option("--discovery", o.mode,
+                 "DDS discovery: simple (multicast) or server (clients of Fast DDS Discovery "
+                 "Servers; default $SWARM_DISCOVERY, else server if $SWARM_DISCOVERY_SERVER or "
+                 "$ROS_DISCOVERY_SERVER is set, else simple)")
+      ->check(CLI::IsMember({"simple", "server"}));
+  app.add_option("--discovery-server", o.servers,
+                 "The Discovery Servers, HOST[:PORT][,HOST[:PORT]] (port 11811 by default; the "
+                 "position is the server id, as in ROS_DISCOVERY_SERVER)");
+}
+
 int parse(CLI::App& app, int argc, char** argv) {
   try {
     app.parse(argc, argv);

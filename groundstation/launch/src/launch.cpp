@@ -115,6 +115,7 @@ int Launch::prepare() {
     }
   }
   if (!secure_identities()) return 2;
+  choose_discovery();
   record_file_ = !o_.record.empty() ? o_.record : s_.record;
   report_.record = record_file_;
   if (!record_file_.empty() && std::filesystem::exists(record_file_, ec)) {
@@ -126,6 +127,18 @@ int Launch::prepare() {
   return 0;
 }
 
+void Launch::choose_discovery() {
+  discovery_ = s_.discovery ? *s_.discovery : idl::process_discovery();
+  idl::set_process_discovery(discovery_);
+  report_.discovery = discovery_.server() ? "server" : "simple";
+  report_.discovery_servers = discovery_.servers_text();
+  if (discovery_.server()) {
+    events_.info(fmt::format("discovery: clients of Discovery Server {} ({})",
+                             discovery_.servers_text(),
+                             s_.discovery ? "started by this launch" : discovery_.source));
+  }
+}
+
 bool Launch::secure_identities() {
   std::string root = s_.secure;
   if (root.empty() && idl::process_security())
@@ -134,13 +147,13 @@ bool Launch::secure_identities() {
   try {
     credentials_.emplace(root);
     idl::set_process_security(idl::check_security_dir(credentials_->ground_station()));
-    if (s_.one_process) {
-      credentials_->vehicles(s_.ids());
-    } else {
-      // Radio vehicles are on DDS through the bridge; an MCU vehicle's HIL plant publishes its truth.
-      for (const ScenarioVehicle& v : s_.vehicles) {
-        if (!v.xbee || v.qemu) credentials_->vehicles({v.id});
+    // Radio vehicles are on DDS through the bridge; an MCU vehicle's HIL plant publishes its truth.
+    for (const auto& group : process_groups()) {
+      std::vector<std::uint16_t> ids;
+      for (const ScenarioVehicle* v : group) {
+        if (!v->xbee || v->qemu) ids.push_back(v->id);
       }
+      if (!ids.empty()) credentials_->vehicles(ids);
     }
     if (s_.xbee) credentials_->bridge();
   } catch (const std::runtime_error& e) {
@@ -205,11 +218,11 @@ LaunchReport Launch::run() {
   install_stop_signals();
   started_ = clock_type::now();
   epoch_ns_ = static_cast<std::int64_t>(stamp::wall_clock_ns());  // with started_: the shared clock
-  if (!s_.one_process && s_.vehicles.size() > 60) {
+  if (const std::size_t n = process_groups().size(); n > 60) {
     events_.warn(
-        fmt::format("{} vehicle processes on {} cores: if they cannot keep up, use "
-                    "processes: one",
-                    s_.vehicles.size(), std::thread::hardware_concurrency()));
+        fmt::format("{} vehicle processes on {} cores: if they cannot keep up, give processes: "
+                    "one, or a number of vehicles per process",
+                    n, std::thread::hardware_concurrency()));
   }
   const auto ended_early = [&](int exit_code) {
     report_.exit_code = exit_code;

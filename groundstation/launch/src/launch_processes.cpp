@@ -76,7 +76,54 @@ std::vector<std::string> Launch::agent_argv(const std::vector<const ScenarioVehi
   }
   if (!vs[0]->vehicle_file.empty()) a.insert(a.end(), {"--vehicle", vs[0]->vehicle_file});
   if (!vs[0]->controller.empty()) a.insert(a.end(), {"--controller", vs[0]->controller});
+  if (!vs[0]->xbee) {
+    for (std::string& d : idl::discovery_arguments(discovery_)) a.push_back(std::move(d));
+  }
   return a;
+}
+
+std::vector<std::vector<const ScenarioVehicle*>> Launch::process_groups() const {
+  std::vector<std::vector<const ScenarioVehicle*>> groups;
+  for (std::size_t i = 0; i < s_.vehicles.size(); ++i) {
+    if (i % s_.vehicles_per_process == 0) groups.emplace_back();
+    groups.back().push_back(&s_.vehicles[i]);
+  }
+  return groups;
+}
+
+// discovery: server: a `swarm-gs discovery-server` per listed server, each also connected to the
+// servers listed before it (so two redundant ones share what they know), up before any client.
+void Launch::spawn_discovery_servers() {
+  const std::string self = swarm::cli::sibling_program("swarm-gs");
+  std::vector<idl::DiscoveryServerAddress> before;
+  for (const idl::DiscoveryServerAddress& s : discovery_.servers) {
+    const std::string ready = fmt::format("{}/discovery-server-{}.ready", log_dir_, s.id);
+    const std::string log = fmt::format("{}/discovery-server-{}.log", log_dir_, s.id);
+    std::error_code ec;
+    std::filesystem::remove(ready, ec);
+    std::vector<std::string> argv = {self,       "--domain", std::to_string(domain_),
+                                     "discovery-server", "--listen", s.text(),
+                                     "--id",     std::to_string(s.id), "--ready-file", ready};
+    if (!before.empty()) {
+      idl::DiscoveryConfig peers;
+      peers.servers = before;
+      argv.insert(argv.end(), {"--peers", peers.servers_text()});
+    }
+    servers_.spawn(argv, log, {});
+    const auto deadline = clock_type::now() + std::chrono::seconds(10);
+    while (!std::filesystem::exists(ready, ec) && clock_type::now() < deadline &&
+           servers_.children().back().running) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      servers_.reap();
+    }
+    if (!std::filesystem::exists(ready, ec)) {
+      throw std::runtime_error(fmt::format("Discovery Server {} on {} did not start; see {}:\n    | {}",
+                                           s.id, s.text(), log, tail_of_file(log, 3)));
+    }
+    before.push_back(s);
+  }
+  events_.info(fmt::format("started {} Discovery Server(s): {}", discovery_.servers.size(),
+                           discovery_.servers_text()));
 }
 
 void Launch::spawn_radio() {
@@ -131,6 +178,7 @@ void Launch::spawn_radio() {
     bridge.insert(bridge.end(), {"--own-clock", config::format_ids(s_.qemu_ids())});
   if (!s_.radio.radios.empty()) bridge.insert(bridge.end(), {"--radios", s_.radio.radios});
   if (credentials_) bridge.insert(bridge.end(), {"--secure", credentials_->bridge()});
+  for (std::string& d : idl::discovery_arguments(discovery_)) bridge.push_back(std::move(d));
   radio_.spawn(bridge, log_dir_ + "/bridge.log", {});
 }
 
@@ -167,24 +215,30 @@ void Launch::spawn_mcu(const ScenarioVehicle& v) {
       "--start",  fmt::format("{},{},{}", v.start_m[0], v.start_m[1], v.start_m[2])};
   if (!v.vehicle_file.empty()) hil.insert(hil.end(), {"--vehicle", v.vehicle_file});
   if (credentials_) hil.insert(hil.end(), {"--secure", credentials_->vehicles({v.id})});
+  for (std::string& d : idl::discovery_arguments(discovery_)) hil.push_back(std::move(d));
   procs_.spawn(hil, fmt::format("{}/hil-{}.log", log_dir_, v.id), {v.id});
 }
 
 void Launch::spawn_all() {
   if (s_.xbee) spawn_radio();
-  if (s_.one_process) {
+  if (s_.one_process()) {
     std::vector<const ScenarioVehicle*> all;
     for (const ScenarioVehicle& v : s_.vehicles) all.push_back(&v);
     procs_.spawn(agent_argv(all), log_dir_ + "/agents.log", s_.ids(), log_dir_ + "/agents.json");
     return;
   }
-  for (const ScenarioVehicle& v : s_.vehicles) {
-    if (v.qemu) {
-      spawn_mcu(v);
-    } else {
-      procs_.spawn(agent_argv({&v}), fmt::format("{}/agent-{}.log", log_dir_, v.id), {v.id},
-                   fmt::format("{}/agent-{}.json", log_dir_, v.id));
+  for (const auto& group : process_groups()) {
+    const ScenarioVehicle& first = *group.front();
+    if (first.qemu) {
+      spawn_mcu(first);
+      continue;
     }
+    std::vector<std::uint16_t> ids;
+    for (const ScenarioVehicle* v : group) ids.push_back(v->id);
+    const std::string name = group.size() == 1 ? fmt::format("agent-{}", first.id)
+                                               : fmt::format("agents-{}", config::format_ids(ids));
+    procs_.spawn(agent_argv(group), fmt::format("{}/{}.log", log_dir_, name), ids,
+                 fmt::format("{}/{}.json", log_dir_, name));
   }
 }
 
@@ -195,6 +249,7 @@ void Launch::spawn_recorder() {
   recorder_ready_ = false;
   std::filesystem::remove(record_ready_, ec);
   std::vector<std::string> recorder = {self, "--domain", std::to_string(domain_)};
+  for (std::string& d : idl::discovery_arguments(discovery_)) recorder.push_back(std::move(d));
   if (credentials_) recorder.insert(recorder.end(), {"--secure", credentials_->ground_station()});
   std::string ids;  // --ready-vehicles takes a plain list
   for (std::uint16_t id : s_.ids()) ids += (ids.empty() ? "" : ",") + std::to_string(id);
@@ -208,6 +263,7 @@ int Launch::start_children() {
   // Children first: they must not inherit anything of this process's participant. The recorder
   // before the vehicles, so that it hears them from their first sample.
   try {
+    if (s_.discovery && s_.discovery->server()) spawn_discovery_servers();
     if (!record_file_.empty()) spawn_recorder();
     spawn_all();
   } catch (const std::runtime_error& e) {
@@ -306,7 +362,7 @@ void Launch::stop_children(int signals_seen) {
   if (radio_.running() > 0) {
     radio_.stop_all(std::chrono::seconds(5), [&] { return stop_signals() > signals_seen + 1; });
   }
-  // The recorder last, so that it has the vehicles' last samples.
+  // The recorder after them, so that it has the vehicles' last samples.
   if (recorder_.running() > 0) {
     recorder_.stop_all(std::chrono::seconds(20), [&] { return stop_signals() > signals_seen + 1; });
     const ChildProcess& r = recorder_.children().front();
@@ -317,6 +373,15 @@ void Launch::stop_children(int signals_seen) {
     } else {
       events_.info(
           fmt::format("recorded into {} (messages per topic: {})", record_file_, r.log_path));
+    }
+  }
+  // The Discovery Servers last: every other process is a client.
+  servers_.stop_all(std::chrono::seconds(5), [&] { return stop_signals() > signals_seen + 1; });
+  for (const ChildProcess& c : servers_.children()) {
+    if (c.failed()) {
+      fail(LaunchFailure::Kind::kUncleanStop, {},
+           fmt::format("a Discovery Server (pid {}) did not stop cleanly: {}; see {}", c.pid,
+                       c.describe(), c.log_path));
     }
   }
 }

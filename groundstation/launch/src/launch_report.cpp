@@ -54,6 +54,8 @@ std::string to_json(const LaunchReport& r) {
       {"domain", r.domain},
       {"vehicles", r.vehicles},
       {"processes", r.processes},
+      {"discovery", r.discovery},
+      {"discovery_servers", r.discovery_servers},
       {"log_dir", r.log_dir},
       {"record", r.record.empty() ? nlohmann::json() : nlohmann::json(r.record)},
       {"speed", r.speed},

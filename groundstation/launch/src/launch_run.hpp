@@ -88,7 +88,11 @@ class Launch {
  private:
   // The steps of run(), in order. Each returns an exit status (0: go on).
   int prepare();
+  void choose_discovery();
   int start_children();
+  void spawn_discovery_servers();
+  // The vehicles of each vehicle process, in id order (processes: per-vehicle, one or N).
+  std::vector<std::vector<const ScenarioVehicle*>> process_groups() const;
   LaunchEnd fly(int& signals_seen);
   void stop_children(int signals_seen);
   void summarise();
@@ -157,6 +161,9 @@ class Launch {
   std::string log_dir_;
   std::int64_t epoch_ns_ = 0;
   std::optional<Credentials> credentials_;  // a secured launch's identities
+  idl::DiscoveryConfig discovery_;          // every process's, this one's included
+  // discovery: server: the Discovery Servers it started (destroyed, so stopped, last).
+  AgentProcesses servers_;
   AgentProcesses procs_;
   AgentProcesses recorder_;  // swarm-gs record, when the launch records
   AgentProcesses radio_;     // link: xbee: the radio emulator and the bridge

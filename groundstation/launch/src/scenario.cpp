@@ -353,6 +353,45 @@ std::vector<std::uint16_t> Scenario::qemu_ids() const {
   return out;
 }
 
+// processes: per-vehicle, one, or how many vehicles each process flies.
+std::size_t read_processes(const ConfigNode& root, std::size_t vehicles) {
+  const std::string text = root.string("processes", "per-vehicle");
+  if (text == "per-vehicle") return 1;
+  if (text == "one") return std::max<std::size_t>(vehicles, 1);
+  std::size_t used = 0;
+  int per = 0;
+  try {
+    per = std::stoi(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size() || per < 1) {
+    throw error_at(root, "processes",
+                   "\"" + text +
+                       "\" is neither per-vehicle, one, nor a number of vehicles per process");
+  }
+  return static_cast<std::size_t>(per);
+}
+
+// discovery: simple | server, and the servers a launch with discovery: server starts.
+std::optional<idl::DiscoveryConfig> read_discovery(const ConfigNode& root) {
+  if (!root.has("discovery")) {
+    if (root.has("discovery_server"))
+      throw error_at(root, "discovery_server", "a server list needs discovery: server");
+    return std::nullopt;
+  }
+  const std::string mode = root.choice("discovery", "simple", {"simple", "server"});
+  const std::string servers = root.string("discovery_server", "");
+  if (mode == "simple" && !servers.empty())
+    throw error_at(root, "discovery_server", "a server list needs discovery: server");
+  try {
+    return idl::discovery_config(mode, mode == "server" && servers.empty() ? "127.0.0.1" : servers,
+                                 "discovery_server");
+  } catch (const idl::DiscoveryError& e) {
+    throw error_at(root, "discovery_server", e.what());
+  }
+}
+
 Scenario load_scenario(const std::string& path) {
   const ConfigNode root = ConfigNode::load_file(path);
   Scenario s;
@@ -361,9 +400,10 @@ Scenario load_scenario(const std::string& path) {
   s.description = root.string("description", "");
   s.speed = root.number("speed", 1.0, 0.01, 100.0);
   s.duration_s = root.number("duration_s", 0.0, 0.0, 1e6);
-  s.one_process = root.choice("processes", "per-vehicle", {"per-vehicle", "one"}) == "one";
   s.discovery_timeout_s = root.number("discovery_timeout_s", 30.0, 1.0, 600.0);
   s.vehicles = read_vehicles(root, path);
+  s.vehicles_per_process = read_processes(root, s.vehicles.size());
+  s.discovery = read_discovery(root);
   s.xbee = !s.xbee_ids().empty();
   if (root.has("radio")) {
     const ConfigNode r = root.child("radio");
@@ -378,7 +418,7 @@ Scenario load_scenario(const std::string& path) {
       s.radio.radios = (std::filesystem::path(path).parent_path() / s.radio.radios).string();
     }
   }
-  if (s.xbee && s.one_process)
+  if (s.xbee && s.vehicles_per_process > 1)
     throw error_at(root, "processes", "link: xbee flies one vehicle per process (one radio each)");
   if (!s.qemu_ids().empty() && s.speed != 1.0) {
     throw error_at(root, "speed", "firmware: qemu runs in real time: speed must be 1");
@@ -389,14 +429,14 @@ Scenario load_scenario(const std::string& path) {
   }
   std::sort(s.vehicles.begin(), s.vehicles.end(),
             [](const ScenarioVehicle& a, const ScenarioVehicle& b) { return a.id < b.id; });
-  if (s.one_process) {
-    for (const ScenarioVehicle& v : s.vehicles) {
-      if (v.vehicle_file != s.vehicles.front().vehicle_file ||
-          v.controller != s.vehicles.front().controller) {
-        throw error_at(root, "processes",
-                       "one process flies one vehicle file and controller; vehicle " +
-                           std::to_string(v.id) + " asks for another");
-      }
+  for (std::size_t i = 0; i < s.vehicles.size(); ++i) {
+    const ScenarioVehicle& first = s.vehicles[i - i % s.vehicles_per_process];
+    const ScenarioVehicle& v = s.vehicles[i];
+    if (v.vehicle_file != first.vehicle_file || v.controller != first.controller) {
+      throw error_at(root, "processes",
+                     "one process flies one vehicle file and controller; vehicle " +
+                         std::to_string(v.id) + " asks for another than vehicle " +
+                         std::to_string(first.id) + " in its process");
     }
   }
   const std::vector<std::uint16_t> ids = s.ids();

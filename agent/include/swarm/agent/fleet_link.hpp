@@ -63,6 +63,7 @@ class DdsLink : public FleetLink {
   idl::dds::DataReader* trajectories_;
   idl::dds::DataReader* heartbeats_;
   idl::dds::DataWriter* truth_;
+  void claim_ids(idl::Participant& participant);
 };
 
 }  // namespace swarm::agent

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "swarm/idl/dds_error.hpp"
+#include "swarm/idl/discovery.hpp"
 #include "swarm/idl/security.hpp"
 #include "swarm_msgsPubSubTypes.h"
 
@@ -36,6 +37,9 @@ inline constexpr const char* kTrajectoryTopic = "swarm/trajectory";
 inline constexpr const char* kLinkStatsTopic = "swarm/link_stats";
 inline constexpr const char* kSimTruthTopic = "swarm/sim_truth";
 inline constexpr const char* kHeartbeatTopic = "swarm/heartbeat";
+// Where a vehicle process claims the id it flies behind a Discovery Server ("swarm/claim/7"):
+// only for the server to introduce two processes that fly the same id.
+std::string claim_topic(std::uint16_t id);
 
 // Loads the QoS profiles once per process: $SWARM_QOS_FILE, else config::config_dir()/dds/swarm_qos.xml.
 // Throws DdsError naming the file if it is missing or Fast DDS rejects it.
@@ -56,6 +60,7 @@ class Participant {
  public:
   // listener (optional, must outlive the participant) hears about other participants. security:
   // the identity to join with (DDS Security), by default the process's (set_process_security).
+  // Discovery is the process's (process_discovery()).
   Participant(int domain, const std::string& name,
               dds::DomainParticipantListener* listener = nullptr,
               const std::optional<SecurityFiles>& security = process_security());
@@ -93,6 +98,9 @@ class Participant {
                           const std::vector<std::string>& partitions = {});
   dds::DomainParticipant* get() { return participant_; }
   bool secure() const { return secure_; }
+  // A client of Discovery Servers (process_discovery()): it hears only of the participants whose
+  // endpoints match its own.
+  bool behind_server() const { return behind_server_; }
 
   // Whether the writer of this sample may speak for that vehicle: it writes in no partition (the
   // ground station's, or anyone's on an unsecured domain) or in one that matches the vehicle's.
@@ -104,6 +112,7 @@ class Participant {
   std::unique_ptr<Discovery> discovery_;
   dds::DomainParticipant* participant_ = nullptr;
   bool secure_ = false;
+  bool behind_server_ = false;
   std::map<std::vector<std::string>, dds::Publisher*> publishers_;
   std::map<std::vector<std::string>, dds::Subscriber*> subscribers_;
   std::map<std::string, dds::Topic*> topics_;

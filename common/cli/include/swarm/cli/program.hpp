@@ -21,6 +21,14 @@ void init_logging(const std::string& program);
 // --log-level (trace ... off), applied as soon as the command line is parsed.
 void add_log_level(CLI::App& app);
 
+// --discovery simple|server and --discovery-server HOST:PORT[,HOST:PORT], for a program that
+// joins DDS (read with idl::use_discovery; both empty: the environment decides).
+struct DiscoveryOptions {
+  std::string mode;
+  std::string servers;
+};
+void add_discovery_options(CLI::App& app, DiscoveryOptions& o);
+
 // Parses the command line: 0 for --help, 2 (said why) for bad usage, -1 when parsed.
 int parse(CLI::App& app, int argc, char** argv);
 

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -85,7 +86,13 @@ struct Scenario {
   std::string description;
   double speed = 1.0;
   double duration_s = 0;  // simulated; 0: end with the mission (or on a signal when there is none)
-  bool one_process = false;
+  // processes: per-vehicle (1), one (every vehicle) or N vehicles per swarm-agent process.
+  std::size_t vehicles_per_process = 1;
+  bool one_process() const { return vehicles_per_process >= vehicles.size(); }
+  // discovery: simple | server, discovery_server: HOST:PORT[,HOST:PORT] (default 127.0.0.1:11811).
+  // Unset: the launcher's own (--discovery, the environment), with servers started elsewhere; set
+  // to server: the launch starts the servers, on addresses of this host, and stops them last.
+  std::optional<idl::DiscoveryConfig> discovery;
   bool xbee =
       false;  // a vehicle is on the radio: the launch starts the radio emulator and the bridge
   RadioSpec radio;
