@@ -47,7 +47,7 @@ struct Options {
   std::string radio_state;          // with --link xbee: RadioFlight's state file
   std::string secure;               // DDS Security identity folder
   swarm::cli::DiscoveryOptions discovery;
-  bool json = false;                // a summary on stdout at the end
+  bool json = false;  // a summary on stdout at the end
 };
 
 // One `swarm-agent run`, in the order it happens: what the command line asks for, the link (an

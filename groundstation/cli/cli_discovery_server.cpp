@@ -40,7 +40,8 @@ class Clients : public idl::dds::DomainParticipantListener {
       ++now_;
       ++ever_;
       spdlog::debug("client {} joined", info.info.m_participantName.to_string());
-    } else if (info.status == Info::REMOVED_PARTICIPANT || info.status == Info::DROPPED_PARTICIPANT) {
+    } else if (info.status == Info::REMOVED_PARTICIPANT ||
+               info.status == Info::DROPPED_PARTICIPANT) {
       --now_;
     }
   }
@@ -62,8 +63,8 @@ int serve(const Common& common, const ServerOptions& o) {
   std::vector<idl::DiscoveryServerAddress> listen, peers;
   try {
     // The id is the position in a server list: a list of one at that position.
-    listen = idl::parse_discovery_servers(std::string(static_cast<std::size_t>(o.id), ',') + o.listen,
-                                          "--listen");
+    listen = idl::parse_discovery_servers(
+        std::string(static_cast<std::size_t>(o.id), ',') + o.listen, "--listen");
     if (!o.peers.empty()) peers = idl::parse_discovery_servers(o.peers, "--peers");
   } catch (const idl::DiscoveryError& e) {
     return refuse(2, "discovery", e.what(), {{"option", e.where()}});
@@ -77,8 +78,8 @@ int serve(const Common& common, const ServerOptions& o) {
   } catch (const idl::DdsError& e) {
     return refuse(1, "dds", e.what(), {{"option", "--listen"}});
   }
-  spdlog::info("Discovery Server {} on {} (domain {}){}", o.id, listen.front().text(), common.domain,
-               peers.empty() ? "" : fmt::format(", connected to {}", o.peers));
+  spdlog::info("Discovery Server {} on {} (domain {}){}", o.id, listen.front().text(),
+               common.domain, peers.empty() ? "" : fmt::format(", connected to {}", o.peers));
   if (!o.ready_file.empty() && !std::ofstream(o.ready_file)) {
     return refuse(1, "cannot_write", fmt::format("{}: cannot write the ready file", o.ready_file),
                   {{"file", o.ready_file}});

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "cli.hpp"
+#include "swarm/cli/json_output.hpp"
 #include "swarm/config/config_reader.hpp"
 #include "swarm/groundstation/launch.hpp"
 
@@ -67,7 +68,10 @@ Command add_launch(CLI::App& app, const Common& common) {
                 refused.domain = common.domain;
                 refused.failures.push_back({LaunchFailure::Kind::kSetup, {}, e.what()});
                 refused.exit_code = 2;
-                std::cout << to_json(refused) << std::endl;
+                nlohmann::json j = nlohmann::json::parse(to_json(refused));
+                j["error"] = swarm::cli::error_json(
+                    "config", e.what(), {{"file", e.file()}, {"line", e.line()}, {"key", e.key()}});
+                std::cout << j << std::endl;
               }
               return 2;
             }

@@ -319,7 +319,8 @@ int main(int argc, char** argv) {
   if (const auto e = idl::use_discovery(c.discovery.mode, c.discovery.servers)) {
     spdlog::error("{}", e->what());
     if (swarm::cli::json_requested(app)) {
-      swarm::cli::print_error(swarm::cli::error_json("discovery", e->what(), {{"option", e->where()}}));
+      swarm::cli::print_error(
+          swarm::cli::error_json("discovery", e->what(), {{"option", e->where()}}));
     }
     return 2;
   }

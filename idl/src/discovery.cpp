@@ -1,9 +1,9 @@
 #include "swarm/idl/discovery.hpp"
 
 #include <arpa/inet.h>
-#include <netdb.h>
 #include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastrtps/utils/IPLocator.h>
+#include <netdb.h>
 
 #include <cstdlib>
 #include <mutex>

@@ -1,8 +1,8 @@
 #include "swarm/idl/discovery_server.hpp"
 
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastrtps/utils/IPLocator.h>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 
 #include "swarm/idl/dds.hpp"
 
@@ -35,7 +35,8 @@ DiscoveryServerParticipant::DiscoveryServerParticipant(
   if (!participant_) {
     throw DdsError("cannot start Discovery Server " + std::to_string(listen.id) + " on " +
                    listen.text() + " (domain " + std::to_string(domain) +
-                   "): the UDP port is taken, or " + listen.host + " is not an address of this host");
+                   "): the UDP port is taken, or " + listen.host +
+                   " is not an address of this host");
   }
 }
 

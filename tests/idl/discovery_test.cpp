@@ -17,7 +17,7 @@ namespace {
 namespace rtps = eprosima::fastrtps::rtps;
 
 // Sets environment variables for one test and puts back what was there.
-class Environment : public ::testing::Test {
+class DiscoveryEnvironment : public ::testing::Test {
  protected:
   void set(const char* name, const char* value) {
     if (!saved_.count(name)) {
@@ -94,7 +94,7 @@ TEST(DiscoveryServers, BadItemsAreNamed) {
   EXPECT_EQ(bad("127.0.0.1:0").rfind("--discovery-server | ", 0), 0u);
 }
 
-TEST_F(Environment, OptionsWinOverTheEnvironment) {
+TEST_F(DiscoveryEnvironment, OptionsWinOverTheEnvironment) {
   set("SWARM_DISCOVERY_SERVER", "127.0.0.1:11901");
   EXPECT_FALSE(discovery_config("simple", "", "--discovery").server());
   EXPECT_EQ(discovery_config("", "127.0.0.1:11902", "--discovery").servers_text(),
@@ -103,15 +103,17 @@ TEST_F(Environment, OptionsWinOverTheEnvironment) {
   EXPECT_EQ(discovery_config("server", "", "--discovery").servers_text(), "127.0.0.1:11901");
   set("SWARM_DISCOVERY_SERVER", nullptr);
   EXPECT_EQ(discovery_config("server", "", "--discovery").servers_text(), "127.0.0.1:11811");
-  EXPECT_NE(error_of([] { discovery_config("simple", "127.0.0.1", "--discovery"); })
-                .find("servers given (127.0.0.1) for simple discovery"),
+  EXPECT_NE(error_of([] {
+              discovery_config("simple", "127.0.0.1", "--discovery");
+            }).find("servers given (127.0.0.1) for simple discovery"),
             std::string::npos);
-  EXPECT_NE(error_of([] { discovery_config("multicast", "", "scenario"); })
-                .find("scenario | scenario: discovery \"multicast\" is neither simple nor server"),
+  EXPECT_NE(error_of([] {
+              discovery_config("multicast", "", "scenario");
+            }).find("scenario | scenario: discovery \"multicast\" is neither simple nor server"),
             std::string::npos);
 }
 
-TEST_F(Environment, TheEnvironmentFollowsRosDiscoveryServer) {
+TEST_F(DiscoveryEnvironment, TheEnvironmentFollowsRosDiscoveryServer) {
   EXPECT_FALSE(discovery_from_environment().server());
   set("ROS_DISCOVERY_SERVER", ";127.0.0.1:11903");
   DiscoveryConfig c = discovery_from_environment();
@@ -136,7 +138,7 @@ TEST_F(Environment, TheEnvironmentFollowsRosDiscoveryServer) {
 
 // Simple discovery chosen: Fast DDS must not turn the participant into a client of
 // $ROS_DISCOVERY_SERVER behind the program's back.
-TEST_F(Environment, SimpleDiscoveryDropsRosDiscoveryServer) {
+TEST_F(DiscoveryEnvironment, SimpleDiscoveryDropsRosDiscoveryServer) {
   set("ROS_DISCOVERY_SERVER", "127.0.0.1:11905");
   ASSERT_FALSE(use_discovery("simple", "").has_value());
   EXPECT_EQ(std::getenv("ROS_DISCOVERY_SERVER"), nullptr);

@@ -101,9 +101,9 @@ void Launch::spawn_discovery_servers() {
     const std::string log = fmt::format("{}/discovery-server-{}.log", log_dir_, s.id);
     std::error_code ec;
     std::filesystem::remove(ready, ec);
-    std::vector<std::string> argv = {self,       "--domain", std::to_string(domain_),
-                                     "discovery-server", "--listen", s.text(),
-                                     "--id",     std::to_string(s.id), "--ready-file", ready};
+    std::vector<std::string> argv = {
+        self,     "--domain", std::to_string(domain_), "discovery-server", "--listen",
+        s.text(), "--id",     std::to_string(s.id),    "--ready-file",     ready};
     if (!before.empty()) {
       idl::DiscoveryConfig peers;
       peers.servers = before;
@@ -117,8 +117,9 @@ void Launch::spawn_discovery_servers() {
       servers_.reap();
     }
     if (!std::filesystem::exists(ready, ec)) {
-      throw std::runtime_error(fmt::format("Discovery Server {} on {} did not start; see {}:\n    | {}",
-                                           s.id, s.text(), log, tail_of_file(log, 3)));
+      throw std::runtime_error(
+          fmt::format("Discovery Server {} on {} did not start; see {}:\n    | {}", s.id, s.text(),
+                      log, tail_of_file(log, 3)));
     }
     before.push_back(s);
   }

@@ -366,9 +366,9 @@ std::size_t read_processes(const ConfigNode& root, std::size_t vehicles) {
     used = 0;
   }
   if (used == 0 || used != text.size() || per < 1) {
-    throw error_at(root, "processes",
-                   "\"" + text +
-                       "\" is neither per-vehicle, one, nor a number of vehicles per process");
+    throw error_at(
+        root, "processes",
+        "\"" + text + "\" is neither per-vehicle, one, nor a number of vehicles per process");
   }
   return static_cast<std::size_t>(per);
 }

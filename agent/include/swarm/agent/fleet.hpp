@@ -54,7 +54,7 @@ class Fleet {
     std::uint32_t executed;          // commands executed and plan answers accepted
     std::uint32_t refused;           // ... refused
     std::uint32_t resends_answered;  // repeats answered again from memory, not executed again
-    bool duplicate_id;  // an earlier process flies this id: this one refused to fly it
+    bool duplicate_id;               // an earlier process flies this id: this one refused to fly it
   };
   std::vector<CommandCounts> command_counts() const;
   // Every control step from now on also goes into this log (nullptr: none); it must outlive the

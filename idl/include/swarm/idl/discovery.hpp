@@ -11,8 +11,8 @@
 // simple discovery whatever the shell holds.
 #pragma once
 
-#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <cstdint>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -25,10 +25,10 @@ namespace swarm::idl {
 // (44.53.<id>.5f.45.50.52.4f.53.49.4d.41, as `fastdds discovery -i <id>` uses). In a list the
 // position is the id, as in ROS_DISCOVERY_SERVER.
 struct DiscoveryServerAddress {
-  std::string host;         // as written
-  std::string address;      // its IPv4 address
-  std::uint16_t port = 0;   // UDP
-  int id = 0;               // 0-255
+  std::string host;          // as written
+  std::string address;       // its IPv4 address
+  std::uint16_t port = 0;    // UDP
+  int id = 0;                // 0-255
   std::string text() const;  // "HOST:PORT"
   bool operator==(const DiscoveryServerAddress&) const = default;
 };
