@@ -188,4 +188,60 @@ TEST(Scenario, MistakesNameFileLineAndKey) {
             0u);
 }
 
+// processes: N groups vehicles of one vehicle file and controller, in id order; a radio vehicle
+// flies alone.
+TEST(Scenario, ProcessesGroupVehiclesOfOneFileAndController) {
+  const Scenario s = load_scenario(
+      write_scenario("processes: 2\nvehicles:\n  - {id: 1}\n  - {id: 2, start_m: [1, 0, 0]}\n"
+                     "  - {id: 3, start_m: [2, 0, 0]}\n"
+                     "  - {id: 4, start_m: [3, 0, 0], controller: pid}\n"
+                     "  - {id: 5, start_m: [4, 0, 0], controller: pid}\n"));
+  EXPECT_EQ(s.vehicles_per_process, 2u);
+  std::vector<std::vector<std::uint16_t>> groups;
+  for (const auto& g : swarm::gs::process_groups(s)) {
+    groups.emplace_back();
+    for (const auto* v : g) groups.back().push_back(v->id);
+  }
+  EXPECT_EQ(groups, (std::vector<std::vector<std::uint16_t>>{{1, 2}, {3}, {4, 5}}));
+  EXPECT_EQ(swarm::gs::dds_processes(s), 3u);
+  const std::string file = write_scenario("");
+  EXPECT_EQ(error_of("processes: some\nvehicles:\n  - {id: 1}\n"),
+            file +
+                ":1: processes: \"some\" is neither per-vehicle, one, nor a number of vehicles "
+                "per process");
+  EXPECT_EQ(error_of("processes: 0\nvehicles:\n  - {id: 1}\n").find(file + ":1: processes:"), 0u);
+}
+
+// A host gives a domain about a hundred participants: a swarm larger than that in processes of one
+// vehicle is planned in groups, the fewest vehicles per process that fit.
+TEST(Scenario, ALargeSwarmIsGroupedToFitTheParticipantsOfAHost) {
+  const Scenario s = load_scenario(write_scenario("grid: {count: 200}\n"));
+  EXPECT_EQ(swarm::gs::dds_processes(s), 200u);
+  EXPECT_EQ(swarm::gs::vehicles_per_process_within(s, 2, 90), 3u);  // 67 + 2; with 2: 100 + 2
+  EXPECT_EQ(swarm::gs::vehicles_per_process_within(s, 2, 300), 1u);
+  EXPECT_EQ(swarm::gs::vehicles_per_process_within(s, 90, 90), std::nullopt);
+}
+
+TEST(Scenario, DiscoveryServerIsAScenarioKey) {
+  const Scenario simple = load_scenario(write_scenario("vehicles:\n  - {id: 1}\n"));
+  EXPECT_FALSE(simple.discovery.has_value());  // the launcher's own
+  const Scenario server = load_scenario(
+      write_scenario("discovery: server\ndiscovery_server: 127.0.0.1:11950,127.0.0.1:11951\n"
+                     "vehicles:\n  - {id: 1}\n"));
+  ASSERT_TRUE(server.discovery.has_value());
+  EXPECT_TRUE(server.discovery->server());
+  EXPECT_EQ(server.discovery->servers_text(), "127.0.0.1:11950,127.0.0.1:11951");
+  const Scenario default_port =
+      load_scenario(write_scenario("discovery: server\nvehicles:\n  - {id: 1}\n"));
+  EXPECT_EQ(default_port.discovery->servers_text(), "127.0.0.1:11811");
+  const std::string file = write_scenario("");
+  EXPECT_EQ(error_of("discovery_server: 127.0.0.1\nvehicles:\n  - {id: 1}\n"),
+            file + ":1: discovery_server: a server list needs discovery: server");
+  EXPECT_EQ(error_of("discovery: server\ndiscovery_server: 127.0.0.1:0\nvehicles:\n  - {id: 1}\n")
+                .find(file + ":1: discovery_server: server \"127.0.0.1:0\""),
+            0u);
+  EXPECT_EQ(
+      error_of("discovery: multicast\nvehicles:\n  - {id: 1}\n").find(file + ":1: discovery:"), 0u);
+}
+
 }  // namespace

@@ -58,10 +58,10 @@ class Child {
       : out_(out), err_(err) {
     posix_spawn_file_actions_t files;
     posix_spawn_file_actions_init(&files);
-    posix_spawn_file_actions_addopen(&files, STDOUT_FILENO, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
-                                     0644);
-    posix_spawn_file_actions_addopen(&files, STDERR_FILENO, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
-                                     0644);
+    posix_spawn_file_actions_addopen(&files, STDOUT_FILENO, out.c_str(),
+                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&files, STDERR_FILENO, err.c_str(),
+                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
     std::vector<char*> args;
     for (std::string& a : argv) args.push_back(a.data());
     args.push_back(nullptr);
@@ -126,9 +126,8 @@ std::unique_ptr<Child> vehicle(const ScratchDir& dir, int domain, const std::str
 
 // What swarm-gs status --json shows behind these servers, by vehicle id.
 std::map<int, json> status_behind(int domain, const std::string& servers) {
-  const swarm::test::JsonResult r =
-      run_json(kGs + " --domain " + std::to_string(domain) + " --discovery-server " + servers +
-               " status --json");
+  const swarm::test::JsonResult r = run_json(kGs + " --domain " + std::to_string(domain) +
+                                             " --discovery-server " + servers + " status --json");
   std::map<int, json> out;
   if (r.json.is_array()) {
     for (const json& v : r.json) out[v["id"].get<int>()] = v;
@@ -173,9 +172,9 @@ TEST(DiscoveryServer, TheSecondOfTwoServersCarriesOnAlone) {
   const int port0 = kPortBase + 1, port1 = kPortBase + 2;
   const std::string list = servers(port0, 2);
   auto ours = our_server(dir, domain, 0, port0);
-  Child theirs({"/usr/bin/fast-discovery-server", "-i", "1", "-l", "127.0.0.1", "-p",
-                std::to_string(port1)},
-               dir / "fast-discovery-server.out", dir / "fast-discovery-server.log");
+  Child theirs(
+      {"/usr/bin/fast-discovery-server", "-i", "1", "-l", "127.0.0.1", "-p", std::to_string(port1)},
+      dir / "fast-discovery-server.out", dir / "fast-discovery-server.log");
   ASSERT_TRUE(theirs.started());
   auto one = vehicle(dir, domain, list, 1, "one", 0);
   ASSERT_TRUE(eventually(10, [&] { return status_behind(domain, list).count(1) > 0; }))
@@ -255,8 +254,8 @@ TEST(DiscoveryServer, BadSettingsAreRefusedByName) {
   EXPECT_EQ(r.status, 2) << r.log;
   EXPECT_EQ(r.json["error"]["kind"], "discovery") << r.json;
   EXPECT_EQ(r.json["error"]["option"], "--discovery") << r.json;
-  r = run_json("env SWARM_DISCOVERY_SERVER=no-such-host.invalid " + kAgent + " run --id 1 --domain " +
-               std::to_string(domain) + " --json");
+  r = run_json("env SWARM_DISCOVERY_SERVER=no-such-host.invalid " + kAgent +
+               " run --id 1 --domain " + std::to_string(domain) + " --json");
   EXPECT_EQ(r.status, 2) << r.log;
   EXPECT_EQ(r.json["error"]["option"], "SWARM_DISCOVERY_SERVER") << r.json;
 

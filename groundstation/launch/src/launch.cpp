@@ -116,6 +116,7 @@ int Launch::prepare() {
   }
   if (!secure_identities()) return 2;
   choose_discovery();
+  if (const int refused = plan_participants(); refused != 0) return refused;
   record_file_ = !o_.record.empty() ? o_.record : s_.record;
   report_.record = record_file_;
   if (!record_file_.empty() && std::filesystem::exists(record_file_, ec)) {
@@ -124,6 +125,48 @@ int Launch::prepare() {
                "{}: exists; the launch does not replace a recording (choose another record: file)",
                record_file_));
   }
+  return 0;
+}
+
+namespace {
+
+// Fast DDS 2.9 gives each participant on a host and domain unicast ports of its own,
+// 7410 + 250 d + 2 i for i = 0 ... 100, moving on while one is taken: the 102nd finds none, logs
+// nothing and is never discovered (ports past i = 119 would be the next domain's). A launch keeps
+// to kLaunchParticipants, leaving the rest to the tools an operator runs beside it.
+constexpr std::size_t kHostParticipants = 101;
+constexpr std::size_t kLaunchParticipants = 90;
+
+}  // namespace
+
+// Vehicles grouped into fewer processes when one each would need more participants than the host
+// gives a domain.
+int Launch::plan_participants() {
+  const std::size_t others =
+      1 + (!o_.record.empty() || !s_.record.empty()) + s_.xbee +
+      (s_.discovery && s_.discovery->server() ? discovery_.servers.size() : 0);
+  const std::size_t asked = dds_processes(s_);
+  report_.vehicles_per_process = s_.vehicles_per_process;
+  if (asked + others <= kLaunchParticipants) return 0;
+  const std::size_t per_asked = s_.vehicles_per_process;
+  const auto per = vehicles_per_process_within(s_, others, kLaunchParticipants);
+  if (!per) {
+    return refuse(2,
+                  fmt::format("{}: {} DDS participants on this host ({} vehicle processes and {} "
+                              "of the launch) even with every simulated vehicle in one process, "
+                              "more than the {} a launch may use of the {} Fast DDS gives a "
+                              "host per domain: fly fewer MCU images per host",
+                              s_.source, asked + others, asked, others, kLaunchParticipants,
+                              kHostParticipants));
+  }
+  s_.vehicles_per_process = *per;
+  report_.vehicles_per_process = *per;
+  events_.warn(fmt::format(
+      "{} vehicle processes would need {} DDS participants on this host, more than the {} a "
+      "launch may use of the {} Fast DDS gives a host per domain: {} vehicles per process "
+      "instead of {} (processes: {})",
+      asked, asked + others, kLaunchParticipants, kHostParticipants, s_.vehicles_per_process,
+      per_asked, s_.vehicles_per_process));
   return 0;
 }
 
@@ -148,7 +191,7 @@ bool Launch::secure_identities() {
     credentials_.emplace(root);
     idl::set_process_security(idl::check_security_dir(credentials_->ground_station()));
     // Radio vehicles are on DDS through the bridge; an MCU vehicle's HIL plant publishes its truth.
-    for (const auto& group : process_groups()) {
+    for (const auto& group : process_groups(s_)) {
       std::vector<std::uint16_t> ids;
       for (const ScenarioVehicle* v : group) {
         if (!v->xbee || v->qemu) ids.push_back(v->id);
@@ -218,7 +261,7 @@ LaunchReport Launch::run() {
   install_stop_signals();
   started_ = clock_type::now();
   epoch_ns_ = static_cast<std::int64_t>(stamp::wall_clock_ns());  // with started_: the shared clock
-  if (const std::size_t n = process_groups().size(); n > 60) {
+  if (const std::size_t n = process_groups(s_).size(); n > 60) {
     events_.warn(
         fmt::format("{} vehicle processes on {} cores: if they cannot keep up, give processes: "
                     "one, or a number of vehicles per process",

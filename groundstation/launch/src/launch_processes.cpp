@@ -82,15 +82,6 @@ std::vector<std::string> Launch::agent_argv(const std::vector<const ScenarioVehi
   return a;
 }
 
-std::vector<std::vector<const ScenarioVehicle*>> Launch::process_groups() const {
-  std::vector<std::vector<const ScenarioVehicle*>> groups;
-  for (std::size_t i = 0; i < s_.vehicles.size(); ++i) {
-    if (i % s_.vehicles_per_process == 0) groups.emplace_back();
-    groups.back().push_back(&s_.vehicles[i]);
-  }
-  return groups;
-}
-
 // discovery: server: a `swarm-gs discovery-server` per listed server, each also connected to the
 // servers listed before it (so two redundant ones share what they know), up before any client.
 void Launch::spawn_discovery_servers() {
@@ -222,13 +213,13 @@ void Launch::spawn_mcu(const ScenarioVehicle& v) {
 
 void Launch::spawn_all() {
   if (s_.xbee) spawn_radio();
-  if (s_.one_process()) {
+  if (s_.one_process) {
     std::vector<const ScenarioVehicle*> all;
     for (const ScenarioVehicle& v : s_.vehicles) all.push_back(&v);
     procs_.spawn(agent_argv(all), log_dir_ + "/agents.log", s_.ids(), log_dir_ + "/agents.json");
     return;
   }
-  for (const auto& group : process_groups()) {
+  for (const auto& group : process_groups(s_)) {
     const ScenarioVehicle& first = *group.front();
     if (first.qemu) {
       spawn_mcu(first);

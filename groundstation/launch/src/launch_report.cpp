@@ -54,6 +54,7 @@ std::string to_json(const LaunchReport& r) {
       {"domain", r.domain},
       {"vehicles", r.vehicles},
       {"processes", r.processes},
+      {"vehicles_per_process", r.vehicles_per_process},
       {"discovery", r.discovery},
       {"discovery_servers", r.discovery_servers},
       {"log_dir", r.log_dir},

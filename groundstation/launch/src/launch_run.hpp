@@ -91,8 +91,7 @@ class Launch {
   void choose_discovery();
   int start_children();
   void spawn_discovery_servers();
-  // The vehicles of each vehicle process, in id order (processes: per-vehicle, one or N).
-  std::vector<std::vector<const ScenarioVehicle*>> process_groups() const;
+  int plan_participants();
   LaunchEnd fly(int& signals_seen);
   void stop_children(int signals_seen);
   void summarise();
@@ -148,7 +147,7 @@ class Launch {
   }
 
   const LaunchOptions& o_;
-  const Scenario& s_;
+  Scenario s_;  // its processes: as planned for the host
   int domain_;
   bool tty_;
   Events events_;

@@ -388,8 +388,48 @@ std::optional<idl::DiscoveryConfig> read_discovery(const ConfigNode& root) {
     return idl::discovery_config(mode, mode == "server" && servers.empty() ? "127.0.0.1" : servers,
                                  "discovery_server");
   } catch (const idl::DiscoveryError& e) {
-    throw error_at(root, "discovery_server", e.what());
+    throw error_at(root, "discovery_server", e.message());
   }
+}
+
+std::vector<std::vector<const ScenarioVehicle*>> process_groups(const Scenario& s) {
+  std::vector<std::vector<const ScenarioVehicle*>> groups;
+  bool open = false;  // the last group takes more
+  for (const ScenarioVehicle& v : s.vehicles) {
+    if (v.xbee) {  // its own radio, or its own MCU image
+      groups.push_back({&v});
+      open = false;
+      continue;
+    }
+    const ScenarioVehicle* first = open ? groups.back().front() : nullptr;
+    if (!first || groups.back().size() >= s.vehicles_per_process ||
+        first->vehicle_file != v.vehicle_file || first->controller != v.controller) {
+      groups.emplace_back();
+      open = true;
+    }
+    groups.back().push_back(&v);
+  }
+  return groups;
+}
+
+std::size_t dds_processes(const Scenario& s) {
+  std::size_t n = 0;
+  for (const auto& group : process_groups(s)) n += !group.front()->xbee || group.front()->qemu;
+  return n;
+}
+
+std::optional<std::size_t> vehicles_per_process_within(const Scenario& s, std::size_t others,
+                                                       std::size_t budget) {
+  Scenario grouped = s;
+  std::size_t sims = 0;
+  for (const ScenarioVehicle& v : s.vehicles) sims += !v.xbee;
+  // Fewer processes with every vehicle more per process, though not in every step (a process
+  // holds one vehicle file and controller): the first that fits.
+  while (dds_processes(grouped) + others > budget) {
+    if (grouped.vehicles_per_process >= sims) return std::nullopt;
+    ++grouped.vehicles_per_process;
+  }
+  return grouped.vehicles_per_process;
 }
 
 Scenario load_scenario(const std::string& path) {
@@ -403,6 +443,7 @@ Scenario load_scenario(const std::string& path) {
   s.discovery_timeout_s = root.number("discovery_timeout_s", 30.0, 1.0, 600.0);
   s.vehicles = read_vehicles(root, path);
   s.vehicles_per_process = read_processes(root, s.vehicles.size());
+  s.one_process = root.string("processes", "") == "one";
   s.discovery = read_discovery(root);
   s.xbee = !s.xbee_ids().empty();
   if (root.has("radio")) {
@@ -418,7 +459,7 @@ Scenario load_scenario(const std::string& path) {
       s.radio.radios = (std::filesystem::path(path).parent_path() / s.radio.radios).string();
     }
   }
-  if (s.xbee && s.vehicles_per_process > 1)
+  if (s.xbee && s.one_process)
     throw error_at(root, "processes", "link: xbee flies one vehicle per process (one radio each)");
   if (!s.qemu_ids().empty() && s.speed != 1.0) {
     throw error_at(root, "speed", "firmware: qemu runs in real time: speed must be 1");
@@ -429,14 +470,14 @@ Scenario load_scenario(const std::string& path) {
   }
   std::sort(s.vehicles.begin(), s.vehicles.end(),
             [](const ScenarioVehicle& a, const ScenarioVehicle& b) { return a.id < b.id; });
-  for (std::size_t i = 0; i < s.vehicles.size(); ++i) {
-    const ScenarioVehicle& first = s.vehicles[i - i % s.vehicles_per_process];
-    const ScenarioVehicle& v = s.vehicles[i];
-    if (v.vehicle_file != first.vehicle_file || v.controller != first.controller) {
-      throw error_at(root, "processes",
-                     "one process flies one vehicle file and controller; vehicle " +
-                         std::to_string(v.id) + " asks for another than vehicle " +
-                         std::to_string(first.id) + " in its process");
+  if (s.one_process) {
+    for (const ScenarioVehicle& v : s.vehicles) {
+      if (v.vehicle_file != s.vehicles.front().vehicle_file ||
+          v.controller != s.vehicles.front().controller) {
+        throw error_at(root, "processes",
+                       "one process flies one vehicle file and controller; vehicle " +
+                           std::to_string(v.id) + " asks for another");
+      }
     }
   }
   const std::vector<std::uint16_t> ids = s.ids();

@@ -51,11 +51,13 @@ struct DiscoveryConfig {
 class DiscoveryError : public DdsError {
  public:
   DiscoveryError(std::string where, const std::string& what)
-      : DdsError(where + ": " + what), where_(std::move(where)) {}
+      : DdsError(where + ": " + what), where_(std::move(where)), message_(what) {}
   const std::string& where() const { return where_; }
+  const std::string& message() const { return message_; }  // without where
 
  private:
   std::string where_;
+  std::string message_;
 };
 
 // "HOST[:PORT],HOST[:PORT]..." (',' or ';' between servers, the default port 11811, an empty item

@@ -97,9 +97,10 @@ struct LaunchReport {
   std::string scenario;
   int domain = 0;
   std::vector<std::uint16_t> vehicles;
-  std::size_t processes = 0;         // vehicle processes (QEMU and its HIL plant count as two)
-  std::string discovery = "simple";  // or "server"
-  std::string discovery_servers;     // the servers' list, with discovery "server"
+  std::size_t processes = 0;             // vehicle processes (QEMU and its HIL plant count as two)
+  std::size_t vehicles_per_process = 1;  // as planned for the host
+  std::string discovery = "simple";      // or "server"
+  std::string discovery_servers;         // the servers' list, with discovery "server"
   std::string log_dir;
   std::string record;  // "": not recorded
   double speed = 1;

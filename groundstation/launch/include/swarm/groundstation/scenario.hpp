@@ -88,7 +88,7 @@ struct Scenario {
   double duration_s = 0;  // simulated; 0: end with the mission (or on a signal when there is none)
   // processes: per-vehicle (1), one (every vehicle) or N vehicles per swarm-agent process.
   std::size_t vehicles_per_process = 1;
-  bool one_process() const { return vehicles_per_process >= vehicles.size(); }
+  bool one_process = false;  // processes: one
   // discovery: simple | server, discovery_server: HOST:PORT[,HOST:PORT] (default 127.0.0.1:11811).
   // Unset: the launcher's own (--discovery, the environment), with servers started elsewhere; set
   // to server: the launch starts the servers, on addresses of this host, and stops them last.
@@ -110,6 +110,16 @@ struct Scenario {
   std::vector<std::uint16_t> xbee_ids() const;
   std::vector<std::uint16_t> qemu_ids() const;
 };
+
+// The vehicles of each vehicle process, in id order: up to vehicles_per_process of those that fly
+// one vehicle file and controller on DDS; a vehicle on a radio (or the MCU image) alone.
+std::vector<std::vector<const ScenarioVehicle*>> process_groups(const Scenario& s);
+// The processes of those that are DDS participants (simulated vehicles; an MCU image's HIL plant).
+std::size_t dds_processes(const Scenario& s);
+// The fewest vehicles per process, at least the scenario's, with which its DDS processes and
+// `others` participants number at most `budget`; nullopt if none.
+std::optional<std::size_t> vehicles_per_process_within(const Scenario& s, std::size_t others,
+                                                       std::size_t budget);
 
 // Throws config::ConfigError naming file, line and key for anything wrong, including a vehicle file
 // that does not exist, ids used twice, vehicles starting closer than 0.5 m and mission steps naming
