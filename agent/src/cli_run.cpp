@@ -60,6 +60,7 @@ class Run {
  private:
   int read_inputs();
   int read_ids();
+  int check_instance_limit();
   int read_starts();
   int open_radio(const Fleet::Clock& clock);
   int open_dds(const Fleet::Clock& clock);
@@ -135,6 +136,22 @@ int Run::read_ids() {
   }
   if (ids_.empty())
     return refuse_option("--ids", "--ids: give ids or ranges such as 1-100, not 'all'");
+  return 0;
+}
+
+// One process writes an instance of each keyed topic per vehicle.
+int Run::check_instance_limit() {
+  try {
+    idl::load_qos_profiles();
+    if (const auto e = idl::instance_limit_error(
+            ids_.size(), {"telemetry_writer", "status_writer", "command_writer", "command_reader",
+                          "trajectory_reader"})) {
+      return refuse(2, "instance_limit", "--ids: " + *e,
+                    {{"option", "--ids"}, {"file", idl::qos_profile_file()}});
+    }
+  } catch (const idl::DdsError& e) {
+    return refuse(2, "dds", e.what(), {{"file", idl::qos_profile_file()}});
+  }
   return 0;
 }
 
@@ -217,6 +234,7 @@ int Run::open_dds(const Fleet::Clock& clock) {
   if (const auto e = idl::use_discovery(o_.discovery.mode, o_.discovery.servers)) {
     return refuse(2, "discovery", e->what(), {{"option", e->where()}});
   }
+  if (const int bad = check_instance_limit()) return bad;
   peers_ = std::make_unique<PeerWatch>(ids_, stamp::wall_clock_ns());
   participant_ =
       std::make_unique<idl::Participant>(domain_, peers_->participant_name(), peers_.get());
@@ -292,6 +310,7 @@ void Run::summarise() {
   summary_ = {{"link", radio_ ? "xbee" : "dds"}, {"simulated_s", simulated_s_}};
   if (node_) {
     summary_["domain"] = domain_;
+    summary_["failed_writes"] = link_->failed_writes();
     for (const Fleet::CommandCounts& c : node_->command_counts()) {
       spdlog::info("vehicle {}: {} commands executed, {} refused", c.id, c.executed, c.refused);
       vehicles.push_back({{"id", c.id},

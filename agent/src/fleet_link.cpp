@@ -1,5 +1,7 @@
 #include "swarm/agent/fleet_link.hpp"
 
+#include <spdlog/spdlog.h>
+
 namespace swarm::agent {
 
 // What the vehicles publish, and the commands and plans they read, are in their own partitions:
@@ -24,6 +26,21 @@ DdsLink::DdsLink(idl::Participant& participant, const PeerWatch& peers)
       truth_(participant.writer(participant.topic<msg::SimTruthPubSubType>(idl::kSimTruthTopic),
                                 "telemetry_writer", nullptr, own_)) {
   if (participant.behind_server()) claim_ids(participant);
+}
+
+void DdsLink::send(idl::dds::DataWriter* writer, const void* sample, std::uint16_t vehicle) {
+  const ReturnCode_t rc = writer->write(const_cast<void*>(sample), idl::dds::HANDLE_NIL);
+  if (rc == ReturnCode_t::RETCODE_OK) return;
+  const std::string topic = writer->get_topic()->get_name();
+  if (failed_[topic]++ == 0) {
+    spdlog::error(
+        "{}: Fast DDS refused the sample of vehicle {} (return code {}{}); counting those that "
+        "follow",
+        topic, vehicle, rc(),
+        rc == ReturnCode_t::RETCODE_TIMEOUT ? ": its history is full, or the topic holds its most "
+                                              "instances (max_instances of the QoS profile)"
+                                            : "");
+  }
 }
 
 // Behind a Discovery Server a client hears only of participants that have a reader of a topic it

@@ -4,6 +4,7 @@
 #include "swarm/idl/discovery.hpp"
 #include "swarm/idl/raw_type.hpp"
 
+#include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <fnmatch.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -34,13 +35,17 @@ void route_dds_log_to_stderr() {
 
 }  // namespace
 
+std::string qos_profile_file() {
+  const char* env = std::getenv("SWARM_QOS_FILE");
+  return env ? env : config::config_dir() + "/dds/swarm_qos.xml";
+}
+
 void load_qos_profiles() {
   static std::once_flag once;
   static std::string error;
   std::call_once(once, [&] {
     route_dds_log_to_stderr();
-    const char* env = std::getenv("SWARM_QOS_FILE");
-    const std::string path = env ? env : config::config_dir() + "/dds/swarm_qos.xml";
+    const std::string path = qos_profile_file();
     if (!std::filesystem::is_regular_file(path)) {
       error = "QoS profile file " + path + " not found (set SWARM_QOS_FILE)";
       return;
@@ -51,6 +56,37 @@ void load_qos_profiles() {
     }
   });
   if (!error.empty()) throw DdsError(error);
+}
+
+std::optional<std::string> instance_limit_error(std::size_t vehicles,
+                                                const std::vector<std::string>& profiles) {
+  namespace xml = eprosima::fastrtps::xmlparser;
+  std::int32_t least = -1;
+  std::string which;
+  for (const std::string& profile : profiles) {
+    eprosima::fastrtps::PublisherAttributes w;
+    eprosima::fastrtps::SubscriberAttributes r;
+    std::int32_t max = 0;
+    if (xml::XMLProfileManager::fillPublisherAttributes(profile, w, false) ==
+        xml::XMLP_ret::XML_OK) {
+      max = w.topic.resourceLimitsQos.max_instances;
+    } else if (xml::XMLProfileManager::fillSubscriberAttributes(profile, r, false) ==
+               xml::XMLP_ret::XML_OK) {
+      max = r.topic.resourceLimitsQos.max_instances;
+    } else {
+      throw DdsError("QoS profile " + profile + " is not in " + qos_profile_file());
+    }
+    if (max > 0 && (least < 0 || max < least)) {  // 0: unlimited
+      least = max;
+      which = profile;
+    }
+  }
+  if (least < 0 || vehicles <= static_cast<std::size_t>(least)) return std::nullopt;
+  return std::to_string(vehicles) + " vehicles, but a keyed topic holds at most " +
+         std::to_string(least) + " (max_instances of QoS profile " + which + " in " +
+         qos_profile_file() +
+         "; raise it in every profile, with max_samples at least max_instances times "
+         "max_samples_per_instance)";
 }
 
 int default_domain() {

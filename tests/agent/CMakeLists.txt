@@ -28,3 +28,6 @@ swarm_test(onboard_commands_test unit onboard_commands_test.cpp LIBS swarm_agent
 swarm_test(failsafe_test unit failsafe_test.cpp LIBS swarm_agent_lib)
 swarm_test(faults_test unit faults_test.cpp LIBS swarm_agent_lib)
 swarm_test(vehicle_config_test unit vehicle_config_test.cpp LIBS swarm_agent_lib)
+find_package(nlohmann_json REQUIRED)
+swarm_test(dds_link_test unit dds_link_test.cpp LIBS swarm_agent_dds nlohmann_json::nlohmann_json)
+add_dependencies(dds_link_test swarm-agent swarm-gs)

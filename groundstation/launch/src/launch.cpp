@@ -118,6 +118,7 @@ int Launch::prepare() {
   choose_discovery();
   if (const int refused = plan_participants(); refused != 0) return refused;
   record_file_ = !o_.record.empty() ? o_.record : s_.record;
+  if (const int refused = check_instance_limit(); refused != 0) return refused;
   report_.record = record_file_;
   if (!record_file_.empty() && std::filesystem::exists(record_file_, ec)) {
     return refuse(
@@ -167,6 +168,24 @@ int Launch::plan_participants() {
       "instead of {} (processes: {})",
       asked, asked + others, kLaunchParticipants, kHostParticipants, s_.vehicles_per_process,
       per_asked, s_.vehicles_per_process));
+  return 0;
+}
+
+// The ground station reads (and the recorder records) an instance of each keyed topic per vehicle.
+int Launch::check_instance_limit() {
+  std::vector<std::string> profiles = {"status_reader", "telemetry_reader", "command_writer",
+                                       "command_reader", "trajectory_writer"};
+  if (!record_file_.empty()) {
+    for (const char* p :
+         {"recorder_best_effort_reader", "recorder_reliable_reader", "recorder_durable_reader"})
+      profiles.push_back(p);
+  }
+  try {
+    if (const auto e = idl::instance_limit_error(s_.vehicles.size(), profiles))
+      return refuse(2, fmt::format("{}: {}", s_.source, *e));
+  } catch (const idl::DdsError& e) {
+    return refuse(2, e.what());
+  }
   return 0;
 }
 

@@ -92,6 +92,7 @@ class Launch {
   int start_children();
   void spawn_discovery_servers();
   int plan_participants();
+  int check_instance_limit();
   LaunchEnd fly(int& signals_seen);
   void stop_children(int signals_seen);
   void summarise();

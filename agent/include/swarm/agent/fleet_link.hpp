@@ -4,6 +4,8 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
+#include <string>
 
 #include "swarm/agent/peer_watch.hpp"
 #include "swarm/idl/dds.hpp"
@@ -26,6 +28,8 @@ class FleetLink {
   // Another vehicle flies this id.
   virtual bool duplicate(std::uint16_t id) const = 0;
   virtual msg::LinkKind kind() const = 0;
+  // Samples the link could not send, by topic ("status": 3): nothing is dropped unsaid.
+  virtual std::map<std::string, std::uint64_t> failed_writes() const { return {}; }
 };
 
 // The vehicles' own DDS participant. peers must be the participant's listener.
@@ -40,16 +44,11 @@ class DdsLink : public FleetLink {
     while (idl::take_next(heartbeats_, h)) any = true;
     return any;
   }
-  void send_ack(const msg::CommandAck& a) override {
-    ack_->write(const_cast<msg::CommandAck*>(&a));
-  }
-  void send_telemetry(const msg::Telemetry& t) override {
-    telemetry_->write(const_cast<msg::Telemetry*>(&t));
-  }
-  void send_status(const msg::Status& s) override { status_->write(const_cast<msg::Status*>(&s)); }
-  void send_truth(const msg::SimTruth& t) override {
-    truth_->write(const_cast<msg::SimTruth*>(&t));
-  }
+  void send_ack(const msg::CommandAck& a) override { send(ack_, &a, a.vehicle_id()); }
+  void send_telemetry(const msg::Telemetry& t) override { send(telemetry_, &t, t.vehicle_id()); }
+  void send_status(const msg::Status& s) override { send(status_, &s, s.vehicle_id()); }
+  void send_truth(const msg::SimTruth& t) override { send(truth_, &t, t.vehicle_id()); }
+  std::map<std::string, std::uint64_t> failed_writes() const override { return failed_; }
   bool duplicate(std::uint16_t id) const override { return peers_.duplicate(id); }
   msg::LinkKind kind() const override { return msg::LINK_DDS; }
 
@@ -64,6 +63,10 @@ class DdsLink : public FleetLink {
   idl::dds::DataReader* heartbeats_;
   idl::dds::DataWriter* truth_;
   void claim_ids(idl::Participant& participant);
+  // Writes; a sample Fast DDS refuses (the instance limit, a full history) is counted under its
+  // topic, and the first of each topic logged with the vehicle and the return code.
+  void send(idl::dds::DataWriter* writer, const void* sample, std::uint16_t vehicle);
+  std::map<std::string, std::uint64_t> failed_;
 };
 
 }  // namespace swarm::agent

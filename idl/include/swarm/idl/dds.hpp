@@ -45,6 +45,16 @@ std::string claim_topic(std::uint16_t id);
 // Throws DdsError naming the file if it is missing or Fast DDS rejects it.
 void load_qos_profiles();
 
+// The QoS profile file load_qos_profiles() loaded (or would load).
+std::string qos_profile_file();
+
+// Keyed topics hold up to max_instances vehicles per reader or writer (Fast DDS drops the sample
+// of one more, and a writer's write fails): why `vehicles` cannot fly with these profiles, naming
+// the file and the smallest profile, or nullopt if they can. Throws DdsError for a profile that is
+// not in the file.
+std::optional<std::string> instance_limit_error(std::size_t vehicles,
+                                                const std::vector<std::string>& profiles);
+
 // The domain: $SWARM_DOMAIN, else 0. Throws DdsError if the variable is not a domain id (0-232).
 int default_domain();
 
