@@ -26,7 +26,8 @@ struct PlanCli {
   std::string command;  // formation, trajectory, goto
   bool json = false;
   std::string agents = "all";
-  double wait_s = 2.0;
+  double wait_s = 10.0;   // at most
+  double settle_s = 1.0;  // all: nothing new heard for this long
   double separation_m = 0.5;
   double margin_m = 0.15;
   double lead_s = 2.0;
@@ -164,10 +165,11 @@ class PlanReport {
 // Each step below returns nothing to go on, or the exit status once the report is finished.
 using Ended = std::optional<int>;
 
-// Listens until every target has told where it is (all: every vehicle heard within the wait);
-// for all, the targets are those heard. Refused if none was.
+// Listens until every target has told where it is (all: until discovery has settled, at most the
+// wait); for all, the targets are those heard. Refused if none was.
 Ended find_targets(const Common& common, const PlanCli& c, SwarmView& view,
                    std::vector<std::uint16_t>& targets, PlanReport& report) {
+  if (targets.empty()) listen_until_settled(view, c.wait_s, c.settle_s);
   const auto until = clock_type::now() + std::chrono::duration_cast<clock_type::duration>(
                                              std::chrono::duration<double>(c.wait_s));
   while (clock_type::now() < until) {
@@ -320,8 +322,12 @@ int run_plan(const Common& common, PlanCli& c) {
 // Options every plan command shares.
 void add_plan_options(CLI::App* sub, PlanCli& c) {
   sub->add_option("--agents", c.agents, "Targets: all, or ids and ranges like 1,3-5");
-  sub->add_option("--wait", c.wait_s, "Listen this long for the targets [s]")
+  sub->add_option("--wait", c.wait_s, "Listen at most this long for the targets [s]")
       ->check(CLI::Range(0.0, 600.0));
+  sub->add_option("--settle", c.settle_s,
+                  "With --agents all: discovery has settled once nothing new was heard for this "
+                  "long [s]")
+      ->check(CLI::Range(0.1, 60.0));
   sub->add_option("--separation", c.separation_m, "Distance every pair keeps [m]")
       ->check(CLI::Range(0.05, 100.0));
   sub->add_option("--margin", c.margin_m,

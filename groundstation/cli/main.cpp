@@ -148,11 +148,23 @@ const char* result_name(gs::CommandOutcome::Result r) {
   return "?";
 }
 
-int command(const Common& c, const std::string& agents, msg::CommandKind kind, float altitude,
-            double timeout_s, bool json) {
+// What arm, disarm, takeoff, hold, land and emergency share.
+struct CommandOptions {
+  std::string agents = "all";
+  float altitude = 0;
+  double timeout_s = 5;
+  double wait_s = 10;   // all: listen at most this long
+  double settle_s = 1;  // all: discovery has settled after this long with nothing new
+  int expect = 0;       // all: fewer vehicles heard is a failure
+  bool json = false;
+};
+
+int command(const Common& c, const CommandOptions& opt, msg::CommandKind kind) {
+  const double timeout_s = opt.timeout_s;
+  const bool json = opt.json;
   std::vector<std::uint16_t> targets;
   try {
-    targets = config::parse_ids(agents);
+    targets = config::parse_ids(opt.agents);
   } catch (const std::invalid_argument& e) {
     spdlog::error("--agents: {}", e.what());
     return 2;
@@ -160,18 +172,36 @@ int command(const Common& c, const std::string& agents, msg::CommandKind kind, f
   idl::Participant participant(c.domain, "swarm-gs command");
   gs::SwarmView view(participant);
   gs::Commander commander(participant);
-  if (targets.empty()) {  // "all": every vehicle that reports its status within the wait
-    observe(view, c.wait_s);
+  if (targets.empty()) {  // "all": every vehicle heard once discovery has settled
+    const gs::Listened heard = gs::listen_until_settled(view, opt.wait_s, opt.settle_s);
     for (const auto& [id, v] : view.vehicles()) {
       if (v.status) targets.push_back(id);
     }
     if (targets.empty()) {
-      spdlog::error("no vehicle answered on domain {} within {} s", c.domain, c.wait_s);
+      const std::string m =
+          fmt::format("no vehicle answered on domain {} within {} s", c.domain, opt.wait_s);
+      spdlog::error("{}", m);
+      if (json) swarm::cli::print_error(swarm::cli::error_json("no_vehicles", m, {{"heard", 0}}));
       return 1;
     }
+    const std::string how = heard.settled
+                                ? fmt::format("discovery settled after {:.1f} s", heard.seconds)
+                                : fmt::format("still discovering after --wait {} s", opt.wait_s);
+    if (opt.expect > 0 && targets.size() < static_cast<std::size_t>(opt.expect)) {
+      const std::string m = fmt::format("all: {} vehicles heard of the {} expected ({})",
+                                        targets.size(), opt.expect, how);
+      spdlog::error("{}", m);
+      if (json) {
+        swarm::cli::print_error(swarm::cli::error_json(
+            "too_few_vehicles", m,
+            {{"heard", targets}, {"expected", opt.expect}, {"settled", heard.settled}}));
+      }
+      return 1;
+    }
+    spdlog::info("all: {} vehicles heard ({})", targets.size(), how);
   }
   const auto outcomes = commander.send(
-      targets, kind, altitude, std::chrono::milliseconds(static_cast<long>(timeout_s * 1000)));
+      targets, kind, opt.altitude, std::chrono::milliseconds(static_cast<long>(timeout_s * 1000)));
   int failed = 0;
   nlohmann::json answers = nlohmann::json::array();
   for (const auto& o : outcomes) {
@@ -227,7 +257,7 @@ gs::cli::Command add_heartbeat(CLI::App& app, const Common& c) {
   return {hb, [duration_s, &c] { return heartbeat(c, *duration_s); }};
 }
 
-// swarm-gs status; its --wait is the one the commands share (Common::wait_s).
+// swarm-gs status.
 gs::cli::Command add_status(CLI::App& app, Common& c) {
   auto json = std::make_shared<bool>(false);
   CLI::App* st = app.add_subcommand("status", "Every vehicle seen: mode, state, position, age");
@@ -252,21 +282,23 @@ std::vector<gs::cli::Command> add_commands(CLI::App& app, Common& c) {
       {"land", "Land where they are", msg::CMD_LAND},
       {"emergency", "Emergency landing (final until touchdown)", msg::CMD_EMERGENCY_LAND},
   };
-  struct Options {
-    std::string agents = "all";
-    float altitude = 0;
-    double timeout_s = 5;
-    bool json = false;
-  };
-  auto o = std::make_shared<Options>();
+  auto o = std::make_shared<CommandOptions>();
   std::vector<gs::cli::Command> out;
   for (const Cmd& cmd : cmds) {
     CLI::App* sub = app.add_subcommand(cmd.name, cmd.help);
     sub->add_option("--agents", o->agents, "Targets: all, or ids and ranges like 1,3-5");
     sub->add_option("--timeout", o->timeout_s, "Wait this long for acknowledgements [s]")
         ->check(CLI::Range(0.1, 600.0));
-    sub->add_option("--wait", c.wait_s, "With --agents all: listen this long for vehicles [s]")
+    sub->add_option("--wait", o->wait_s,
+                    "With --agents all: listen at most this long for the swarm [s]")
         ->check(CLI::Range(0.0, 600.0));
+    sub->add_option("--settle", o->settle_s,
+                    "With --agents all: discovery has settled once nothing new was heard for "
+                    "this long [s]")
+        ->check(CLI::Range(0.1, 60.0));
+    sub->add_option("--expect", o->expect,
+                    "With --agents all: fail, commanding no one, if fewer vehicles are heard")
+        ->check(CLI::Range(1, 65535));
     sub->add_flag("--json", o->json,
                   "Print the answers as one JSON array (vehicle, result, reason, mode_after)");
     if (cmd.kind == msg::CMD_TAKEOFF) {
@@ -274,9 +306,7 @@ std::vector<gs::cli::Command> add_commands(CLI::App& app, Common& c) {
           ->check(CLI::Range(0.3, 4.0));
     }
     const msg::CommandKind kind = cmd.kind;
-    out.push_back({sub, [o, kind, &c] {
-                     return command(c, o->agents, kind, o->altitude, o->timeout_s, o->json);
-                   }});
+    out.push_back({sub, [o, kind, &c] { return command(c, *o, kind); }});
   }
   return out;
 }

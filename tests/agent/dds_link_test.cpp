@@ -26,8 +26,9 @@ std::string four_instance_profiles() {
   static const std::string path = [&] {
     std::ifstream in(std::string(SWARM_SOURCE_DIR) + "/configs/dds/swarm_qos.xml");
     const std::string shipped{std::istreambuf_iterator<char>(in), {}};
-    const std::string four = std::regex_replace(
-        shipped, std::regex("<max_instances>1000</max_instances>"), "<max_instances>4</max_instances>");
+    const std::string four =
+        std::regex_replace(shipped, std::regex("<max_instances>1000</max_instances>"),
+                           "<max_instances>4</max_instances>");
     const std::string p = (dir / "four.xml").string();
     std::ofstream(p) << four;
     ::setenv("SWARM_QOS_FILE", p.c_str(), 1);
@@ -73,9 +74,8 @@ TEST(DdsLink, SamplesFastDdsRefusesAreCountedByTopic) {
 
 // What a program prints with --json, run with the four-instance profiles.
 nlohmann::json json_of(const std::string& command, int& status) {
-  const std::string out = (std::filesystem::path(four_instance_profiles()).parent_path() /
-                           "out.json")
-                              .string();
+  const std::string out =
+      (std::filesystem::path(four_instance_profiles()).parent_path() / "out.json").string();
   const int raw = std::system((command + " > " + out + " 2>/dev/null").c_str());
   status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
   std::ifstream in(out);
@@ -86,14 +86,13 @@ nlohmann::json json_of(const std::string& command, int& status) {
 TEST(InstanceLimit, ProgramsRefuseMoreVehiclesThanTheProfilesHold) {
   const std::string file = four_instance_profiles();
   int status = 0;
-  const nlohmann::json run = json_of(
-      std::string(SWARM_BIN_DIR) + "/swarm-agent run --ids 1-5 --domain 0 --json", status);
+  const nlohmann::json run =
+      json_of(std::string(SWARM_BIN_DIR) + "/swarm-agent run --ids 1-5 --domain 0 --json", status);
   EXPECT_EQ(status, 2);
   EXPECT_EQ(run["error"]["kind"], "instance_limit") << run;
   EXPECT_EQ(run["error"]["option"], "--ids") << run;
   EXPECT_EQ(run["error"]["file"], file) << run;
-  const std::string scenario =
-      (std::filesystem::path(file).parent_path() / "five.yaml").string();
+  const std::string scenario = (std::filesystem::path(file).parent_path() / "five.yaml").string();
   std::ofstream(scenario) << "grid: {count: 5}\n";
   const nlohmann::json launch = json_of(
       std::string(SWARM_BIN_DIR) + "/swarm-gs --domain 0 launch " + scenario + " --json", status);

@@ -295,4 +295,24 @@ TEST_F(Swarm, SecondVehicleWithAnIdInUseRefusesToFly) {
   EXPECT_EQ(status.json[0]["state"], "CONFLICT") << status.json.dump(2);
 }
 
+// "all" is the swarm, not whoever was heard in the first two seconds: a command given while eight
+// vehicle processes are still starting waits until discovery has settled and reaches all eight.
+TEST_F(Swarm, AllMeansEveryVehicleOnceDiscoveryHasSettled) {
+  idl::load_qos_profiles();
+  domain_ = unique_domain(8);
+  for (int id = 1; id <= 8; ++id) spawn(id, 1.0);
+  Answers arm = gs_json(domain_, "arm --agents all --expect 8 --wait 60");
+  EXPECT_EQ(arm.status, 0) << arm.log;
+  ASSERT_EQ(arm.of.size(), 8u) << arm.log;
+  for (const auto& [id, answer] : arm.of) EXPECT_EQ(answer["result"], "accepted") << arm.log;
+  // --expect: fewer heard is a failure, and no one is commanded.
+  const test::JsonResult takeoff =
+      test::run_json(std::string(SWARM_BIN_DIR) + "/swarm-gs --domain " + std::to_string(domain_) +
+                     " takeoff --agents all --expect 9 --wait 5 --json");
+  EXPECT_EQ(takeoff.status, 1) << takeoff.log;
+  EXPECT_EQ(takeoff.json["error"]["kind"], "too_few_vehicles") << takeoff.json;
+  EXPECT_EQ(takeoff.json["error"]["heard"].size(), 8u) << takeoff.json;
+  EXPECT_EQ(takeoff.json["error"]["expected"], 9) << takeoff.json;
+}
+
 }  // namespace

@@ -6,6 +6,7 @@
 #include "swarm/stamp/stamps.hpp"
 
 #include <algorithm>
+#include <thread>
 
 namespace swarm::gs {
 
@@ -156,6 +157,38 @@ std::size_t SwarmView::with_status() const {
   std::size_t n = 0;
   for (const auto& [id, v] : vehicles_) n += v.status.has_value();
   return n;
+}
+
+std::size_t SwarmView::status_writers() const {
+  idl::dds::SubscriptionMatchedStatus matched;
+  status_->get_subscription_matched_status(matched);
+  return static_cast<std::size_t>(std::max(matched.current_count, 0));
+}
+
+Listened listen_until_settled(SwarmView& view, double max_s, double quiet_s) {
+  using clock = std::chrono::steady_clock;
+  const auto start = clock::now();
+  const auto seconds = [&] { return std::chrono::duration<double>(clock::now() - start).count(); };
+  std::size_t writers = 0, vehicles = 0;
+  double changed_at = 0;
+  Listened out;
+  while (seconds() < max_s) {
+    view.poll();
+    const std::size_t w = view.status_writers(), v = view.with_status();
+    if (w != writers || v != vehicles) {
+      writers = w;
+      vehicles = v;
+      changed_at = seconds();
+    }
+    if (vehicles > 0 && seconds() - changed_at >= quiet_s) {
+      out.settled = true;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  out.seconds = seconds();
+  out.vehicles = view.with_status();
+  return out;
 }
 
 std::string status_table(const SwarmView& view, std::chrono::steady_clock::time_point now) {

@@ -54,6 +54,8 @@ class SwarmView {
   const std::map<std::uint16_t, VehicleView>& vehicles() const { return vehicles_; }
   // Number of vehicles that have sent a status.
   std::size_t with_status() const;
+  // Status writers matched so far (vehicle processes, bridges): what discovery has found.
+  std::size_t status_writers() const;
   // The swarm clock now, estimated from telemetry: a sample's stamp plus the wall time since it
   // was published, at the vehicle's clock rate. From the given vehicles' latest samples (all
   // vehicles if none given): the latest estimate, and in spread_s how far the estimates differ
@@ -82,6 +84,15 @@ class SwarmView {
   std::size_t impostor_samples_ = 0;
   std::map<std::uint16_t, VehicleView> vehicles_;
 };
+
+// How long a command for "all" listened for the swarm: until discovery had settled (for quiet_s,
+// after the first vehicle, no status writer matched and no vehicle reported anew) or max_s passed.
+struct Listened {
+  double seconds = 0;
+  bool settled = false;
+  std::size_t vehicles = 0;  // with a status
+};
+Listened listen_until_settled(SwarmView& view, double max_s, double quiet_s);
 
 // The swarm as a table: one row per vehicle (id, mode, state, link, position, disturbance, age,
 // failsafe), ages counted to `now`.
