@@ -27,6 +27,12 @@ processes: per-vehicle      # per-vehicle: one swarm-agent process per vehicle; 
 # discovery_server: 127.0.0.1:11811,127.0.0.1:11812
                             #     with discovery: server, where the servers listen (addresses of this
                             #     host; the position is the server id; default 127.0.0.1:11811)
+# run_vehicles_with: ip netns exec vehicles
+                            #     a command prefix the launch starts the vehicles on DDS through,
+                            #     to put them on another host or network namespace (default: here)
+# run_radio_with: ip netns exec radio
+                            #     the same for the radio side: the emulator, the bridge, the radio
+                            #     vehicles and MCU images (default: here)
 discovery_timeout_s: 30     # [s, wall clock] every vehicle must be seen on DDS within this long
                             #     (default 30; 1-600)
 link: dds                   # dds: each vehicle a DDS participant; xbee: the vehicles' only link is an

@@ -27,3 +27,5 @@ swarm_test(security_test system security_test.cpp LIBS swarm_gs_link nlohmann_js
 add_dependencies(security_test swarm-agent swarm-gs swarm-bridge)
 swarm_test(discovery_server_test system discovery_server_test.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(discovery_server_test swarm-agent swarm-gs)
+swarm_test(multi_host_test system multi_host_test.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(multi_host_test swarm-agent swarm-gs swarm-bridge)

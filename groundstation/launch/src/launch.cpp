@@ -117,6 +117,7 @@ int Launch::prepare() {
   if (!secure_identities()) return 2;
   choose_discovery();
   if (const int refused = plan_participants(); refused != 0) return refused;
+  if (const int refused = resolve_via(); refused != 0) return refused;
   record_file_ = !o_.record.empty() ? o_.record : s_.record;
   if (const int refused = check_instance_limit(); refused != 0) return refused;
   report_.record = record_file_;
@@ -185,6 +186,22 @@ int Launch::check_instance_limit() {
       return refuse(2, fmt::format("{}: {}", s_.source, *e));
   } catch (const idl::DdsError& e) {
     return refuse(2, e.what());
+  }
+  return 0;
+}
+
+// The programs of the command prefixes, by their full paths (the children are started with exec).
+int Launch::resolve_via() {
+  for (auto [from, to, key] :
+       {std::tuple{&s_.run_vehicles_with, &vehicles_via_, "run_vehicles_with"},
+        std::tuple{&s_.run_radio_with, &radio_via_, "run_radio_with"}}) {
+    *to = *from;
+    if (to->empty() || to->front().find('/') != std::string::npos) continue;
+    const std::string found = on_path(to->front());
+    if (found.empty()) {
+      return refuse(2, fmt::format("{}: {}: {} is not on PATH", s_.source, key, to->front()));
+    }
+    to->front() = found;
   }
   return 0;
 }

@@ -42,6 +42,12 @@ std::string qemu_pty(const std::string& log) {
 
 }  // namespace
 
+std::vector<std::string> Launch::via(const std::vector<std::string>& prefix,
+                                     std::vector<std::string> argv) {
+  argv.insert(argv.begin(), prefix.begin(), prefix.end());
+  return argv;
+}
+
 std::vector<std::string> Launch::agent_argv(const std::vector<const ScenarioVehicle*>& vs) const {
   std::vector<std::string> a = {agent_bin_,
                                 "run",
@@ -139,7 +145,7 @@ void Launch::spawn_radio() {
                                   "--links",
                                   radio_links_};
   if (!s_.radio.radios.empty()) sim.insert(sim.end(), {"--radios", s_.radio.radios});
-  radio_.spawn(sim, log_dir_ + "/radio-sim.log", {});
+  radio_.spawn(via(radio_via_, sim), log_dir_ + "/radio-sim.log", {});
   const std::string coordinator = radio_links_ + "/coordinator";
   const auto deadline = clock_type::now() + std::chrono::seconds(10);
   while (!std::filesystem::exists(coordinator) && clock_type::now() < deadline &&
@@ -171,7 +177,7 @@ void Launch::spawn_radio() {
   if (!s_.radio.radios.empty()) bridge.insert(bridge.end(), {"--radios", s_.radio.radios});
   if (credentials_) bridge.insert(bridge.end(), {"--secure", credentials_->bridge()});
   for (std::string& d : idl::discovery_arguments(discovery_)) bridge.push_back(std::move(d));
-  radio_.spawn(bridge, log_dir_ + "/bridge.log", {});
+  radio_.spawn(via(radio_via_, bridge), log_dir_ + "/bridge.log", {});
 }
 
 void Launch::spawn_mcu(const ScenarioVehicle& v) {
@@ -181,11 +187,12 @@ void Launch::spawn_mcu(const ScenarioVehicle& v) {
   write_provisioning(provisioning, v, s_.radio);
   const std::string qemu_log = fmt::format("{}/qemu-{}.log", log_dir_, v.id);
   procs_.spawn(
-      {qemu_bin_, "-M", "netduinoplus2", "-nographic", "-monitor", "none", "-serial", "pty",
-       "-chardev", fmt::format("serial,id=radio,path={}/vehicle-{}", radio_links_, v.id), "-serial",
-       "chardev:radio", "-device",
-       fmt::format("loader,file={},addr=0x080E0000,force-raw=on", provisioning), "-kernel",
-       firmware_image_},
+      via(radio_via_,
+          {qemu_bin_, "-M", "netduinoplus2", "-nographic", "-monitor", "none", "-serial", "pty",
+           "-chardev", fmt::format("serial,id=radio,path={}/vehicle-{}", radio_links_, v.id),
+           "-serial", "chardev:radio", "-device",
+           fmt::format("loader,file={},addr=0x080E0000,force-raw=on", provisioning), "-kernel",
+           firmware_image_}),
       qemu_log, {v.id});
   std::string pty;
   const auto deadline = clock_type::now() + std::chrono::seconds(10);
@@ -208,7 +215,7 @@ void Launch::spawn_mcu(const ScenarioVehicle& v) {
   if (!v.vehicle_file.empty()) hil.insert(hil.end(), {"--vehicle", v.vehicle_file});
   if (credentials_) hil.insert(hil.end(), {"--secure", credentials_->vehicles({v.id})});
   for (std::string& d : idl::discovery_arguments(discovery_)) hil.push_back(std::move(d));
-  procs_.spawn(hil, fmt::format("{}/hil-{}.log", log_dir_, v.id), {v.id});
+  procs_.spawn(via(radio_via_, hil), fmt::format("{}/hil-{}.log", log_dir_, v.id), {v.id});
 }
 
 void Launch::spawn_all() {
@@ -216,7 +223,8 @@ void Launch::spawn_all() {
   if (s_.one_process) {
     std::vector<const ScenarioVehicle*> all;
     for (const ScenarioVehicle& v : s_.vehicles) all.push_back(&v);
-    procs_.spawn(agent_argv(all), log_dir_ + "/agents.log", s_.ids(), log_dir_ + "/agents.json");
+    procs_.spawn(via(vehicles_via_, agent_argv(all)), log_dir_ + "/agents.log", s_.ids(),
+                 log_dir_ + "/agents.json");
     return;
   }
   for (const auto& group : process_groups(s_)) {
@@ -229,7 +237,8 @@ void Launch::spawn_all() {
     for (const ScenarioVehicle* v : group) ids.push_back(v->id);
     const std::string name = group.size() == 1 ? fmt::format("agent-{}", first.id)
                                                : fmt::format("agents-{}", config::format_ids(ids));
-    procs_.spawn(agent_argv(group), fmt::format("{}/{}.log", log_dir_, name), ids,
+    procs_.spawn(via(first.xbee ? radio_via_ : vehicles_via_, agent_argv(group)),
+                 fmt::format("{}/{}.log", log_dir_, name), ids,
                  fmt::format("{}/{}.json", log_dir_, name));
   }
 }

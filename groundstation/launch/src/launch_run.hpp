@@ -92,6 +92,10 @@ class Launch {
   int start_children();
   void spawn_discovery_servers();
   int plan_participants();
+  int resolve_via();
+  // argv run through a command prefix (run_vehicles_with:, run_radio_with:), if any.
+  static std::vector<std::string> via(const std::vector<std::string>& prefix,
+                                      std::vector<std::string> argv);
   int check_instance_limit();
   LaunchEnd fly(int& signals_seen);
   void stop_children(int signals_seen);
@@ -160,8 +164,9 @@ class Launch {
   std::string firmware_image_;
   std::string log_dir_;
   std::int64_t epoch_ns_ = 0;
-  std::optional<Credentials> credentials_;  // a secured launch's identities
-  idl::DiscoveryConfig discovery_;          // every process's, this one's included
+  std::optional<Credentials> credentials_;             // a secured launch's identities
+  idl::DiscoveryConfig discovery_;                     // every process's, this one's included
+  std::vector<std::string> vehicles_via_, radio_via_;  // the scenario's, the program a full path
   // discovery: server: the Discovery Servers it started (destroyed, so stopped, last).
   AgentProcesses servers_;
   AgentProcesses procs_;

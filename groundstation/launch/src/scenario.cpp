@@ -1,5 +1,7 @@
 #include "swarm/groundstation/scenario.hpp"
 
+#include <sstream>
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -353,6 +355,14 @@ std::vector<std::uint16_t> Scenario::qemu_ids() const {
   return out;
 }
 
+// A command prefix, split on spaces ("ip netns exec vehicles").
+std::vector<std::string> words(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string w; in >> w;) out.push_back(w);
+  return out;
+}
+
 // processes: per-vehicle, one, or how many vehicles each process flies.
 std::size_t read_processes(const ConfigNode& root, std::size_t vehicles) {
   const std::string text = root.string("processes", "per-vehicle");
@@ -445,6 +455,8 @@ Scenario load_scenario(const std::string& path) {
   s.vehicles_per_process = read_processes(root, s.vehicles.size());
   s.one_process = root.string("processes", "") == "one";
   s.discovery = read_discovery(root);
+  s.run_vehicles_with = words(root.string("run_vehicles_with", ""));
+  s.run_radio_with = words(root.string("run_radio_with", ""));
   s.xbee = !s.xbee_ids().empty();
   if (root.has("radio")) {
     const ConfigNode r = root.child("radio");

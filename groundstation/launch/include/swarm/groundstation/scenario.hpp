@@ -93,6 +93,11 @@ struct Scenario {
   // Unset: the launcher's own (--discovery, the environment), with servers started elsewhere; set
   // to server: the launch starts the servers, on addresses of this host, and stops them last.
   std::optional<idl::DiscoveryConfig> discovery;
+  // Command prefixes the launch starts processes through, to put them on another host or network
+  // namespace ("ip netns exec vehicles"): the vehicles on DDS, and the radio side (the emulator,
+  // the bridge, the radio vehicles, MCU images). Empty: here.
+  std::vector<std::string> run_vehicles_with;
+  std::vector<std::string> run_radio_with;
   bool xbee =
       false;  // a vehicle is on the radio: the launch starts the radio emulator and the bridge
   RadioSpec radio;
