@@ -14,7 +14,7 @@ target_include_directories(swarm_gs_identify SYSTEM PRIVATE ${EIGEN3_INCLUDE_DIR
 target_link_libraries(swarm_gs_identify PRIVATE fmt::fmt swarm_warnings)
 
 # Planning (formations, assignment, path kinds, sampled plans): pure computation, no DDS.
-add_library(swarm_gs_plan STATIC plan/src/assignment.cpp plan/src/path.cpp plan/src/formation.cpp plan/src/plan.cpp
+add_library(swarm_gs_plan STATIC plan/src/assignment.cpp plan/src/closest_pair.cpp plan/src/path.cpp plan/src/formation.cpp plan/src/plan.cpp
   plan/src/path_kinds.cpp)
 target_include_directories(swarm_gs_plan PUBLIC plan/include)
 target_link_libraries(swarm_gs_plan PRIVATE swarm_firmware fmt::fmt swarm_warnings)

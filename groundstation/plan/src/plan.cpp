@@ -10,6 +10,7 @@
 #include <set>
 
 #include "swarm/groundstation/assignment.hpp"
+#include "swarm/groundstation/closest_pair.hpp"
 
 namespace swarm::gs {
 
@@ -320,11 +321,9 @@ Separation min_separation(const std::map<std::uint16_t, Path>& paths, double ste
   for (int k = 0; k <= steps; ++k) {
     const double t = std::min(end, k * step_s);
     for (std::size_t i = 0; i < list.size(); ++i) at[i] = list[i].second->at(t);
-    for (std::size_t i = 0; i < list.size(); ++i) {
-      for (std::size_t j = i + 1; j < list.size(); ++j) {
-        const double d = distance(at[i], at[j]);
-        if (d < s.min_m) s = {d, list[i].first, list[j].first, t};
-      }
+    // Only a pair closer than the closest so far changes the answer.
+    if (const auto c = closest_pair_below(at, s.min_m)) {
+      s = {c->distance_m, list[c->i].first, list[c->j].first, t};
     }
   }
   return s;
