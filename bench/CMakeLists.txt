@@ -33,3 +33,6 @@ add_executable(bench_soak soak_bench.cpp)
 target_link_libraries(bench_soak PRIVATE swarm_gs_link swarm_warnings)
 target_compile_definitions(bench_soak PRIVATE SWARM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(bench_soak swarm-agent)
+
+add_executable(bench_plan plan_bench.cpp)
+target_link_libraries(bench_plan PRIVATE swarm_gs_plan nlohmann_json::nlohmann_json swarm_warnings)

@@ -54,12 +54,6 @@ class Clients : public idl::dds::DomainParticipantListener {
 };
 
 int serve(const Common& common, const ServerOptions& o) {
-  const auto refuse = [&](int status, const std::string& kind, const std::string& message,
-                          const nlohmann::json& where) {
-    spdlog::error("{}", message);
-    if (o.json) swarm::cli::print_error(swarm::cli::error_json(kind, message, where));
-    return status;
-  };
   std::vector<idl::DiscoveryServerAddress> listen, peers;
   try {
     // The id is the position in a server list: a list of one at that position.
@@ -67,7 +61,7 @@ int serve(const Common& common, const ServerOptions& o) {
         std::string(static_cast<std::size_t>(o.id), ',') + o.listen, "--listen");
     if (!o.peers.empty()) peers = idl::parse_discovery_servers(o.peers, "--peers");
   } catch (const idl::DiscoveryError& e) {
-    return refuse(2, "discovery", e.what(), {{"option", e.where()}});
+    return swarm::cli::refuse(o.json, 2, "discovery", e.what(), {{"option", e.where()}});
   }
   install_stop_signals();
   Clients clients;
@@ -76,13 +70,14 @@ int serve(const Common& common, const ServerOptions& o) {
     server = std::make_unique<idl::DiscoveryServerParticipant>(common.domain, listen.front(), peers,
                                                                &clients);
   } catch (const idl::DdsError& e) {
-    return refuse(1, "dds", e.what(), {{"option", "--listen"}});
+    return swarm::cli::refuse(o.json, 1, "dds", e.what(), {{"option", "--listen"}});
   }
   spdlog::info("Discovery Server {} on {} (domain {}){}", o.id, listen.front().text(),
                common.domain, peers.empty() ? "" : fmt::format(", connected to {}", o.peers));
   if (!o.ready_file.empty() && !std::ofstream(o.ready_file)) {
-    return refuse(1, "cannot_write", fmt::format("{}: cannot write the ready file", o.ready_file),
-                  {{"file", o.ready_file}});
+    return swarm::cli::refuse(o.json, 1, "cannot_write",
+                              fmt::format("{}: cannot write the ready file", o.ready_file),
+                              {{"file", o.ready_file}});
   }
   const auto start = std::chrono::steady_clock::now();
   int reported = -1;

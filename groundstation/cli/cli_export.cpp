@@ -37,21 +37,16 @@ std::string base_name(const std::string& topic) {
 }
 
 int run_export(const ExportOptions& o) {
-  const auto refuse = [&](int status, const std::string& kind, const std::string& message,
-                          const nlohmann::json& where) {
-    spdlog::error("{}", message);
-    if (o.json) swarm::cli::print_error(swarm::cli::error_json(kind, message, where));
-    return status;
-  };
   std::error_code ec;
   if (std::filesystem::exists(o.dir, ec) && !std::filesystem::is_empty(o.dir, ec) && !o.force) {
-    return refuse(2, "output_exists",
-                  fmt::format("{}: not empty; give --force to write into it", o.dir),
-                  {{"dir", o.dir}});
+    return swarm::cli::refuse(o.json, 2, "output_exists",
+                              fmt::format("{}: not empty; give --force to write into it", o.dir),
+                              {{"dir", o.dir}});
   }
   std::filesystem::create_directories(o.dir, ec);
   if (ec)
-    return refuse(1, "cannot_write", fmt::format("{}: {}", o.dir, ec.message()), {{"dir", o.dir}});
+    return swarm::cli::refuse(o.json, 1, "cannot_write", fmt::format("{}: {}", o.dir, ec.message()),
+                              {{"dir", o.dir}});
   try {
     mcap::McapReader reader(o.file);
     std::map<std::pair<std::uint16_t, std::uint16_t>, std::unique_ptr<std::ofstream>>
@@ -130,9 +125,9 @@ int run_export(const ExportOptions& o) {
         std::cout << fmt::format("{}/{}.csv: {} rows\n", o.dir, name, n);
     }
   } catch (const mcap::McapReadError& e) {
-    return refuse(2, to_string(e.kind()), e.what(), mcap_error_where(e));
+    return swarm::cli::refuse(o.json, 2, to_string(e.kind()), e.what(), mcap_error_where(e));
   } catch (const std::runtime_error& e) {
-    return refuse(1, "cannot_write", e.what(), {{"dir", o.dir}});
+    return swarm::cli::refuse(o.json, 1, "cannot_write", e.what(), {{"dir", o.dir}});
   }
   return 0;
 }

@@ -56,29 +56,24 @@ nlohmann::json counts_json(const std::map<std::string, TopicCounts>& counts) {
 }
 
 int record(const Common& common, const RecordOptions& o) {
-  const auto refuse = [&](int status, const std::string& kind, const std::string& message,
-                          const nlohmann::json& where) {
-    spdlog::error("{}", message);
-    if (o.json) swarm::cli::print_error(swarm::cli::error_json(kind, message, where));
-    return status;
-  };
   std::vector<RecordedTopic> topics;
   try {
     topics = o.topics.empty() ? swarm_topics() : select_topics(o.topics);
   } catch (const UnknownTopic& e) {
-    return refuse(2, "unknown_topic", fmt::format("--topics: {}", e.what()),
-                  {{"topic", e.topic()}});
+    return swarm::cli::refuse(o.json, 2, "unknown_topic", fmt::format("--topics: {}", e.what()),
+                              {{"topic", e.topic()}});
   }
   std::error_code ec;
   if (std::filesystem::exists(o.file, ec) && !o.force) {
-    return refuse(2, "output_exists", fmt::format("{}: exists; give --force to replace it", o.file),
-                  {{"file", o.file}});
+    return swarm::cli::refuse(o.json, 2, "output_exists",
+                              fmt::format("{}: exists; give --force to replace it", o.file),
+                              {{"file", o.file}});
   }
   std::unique_ptr<mcap::McapWriter> file;
   try {
     file = std::make_unique<mcap::McapWriter>(o.file);
   } catch (const mcap::McapError& e) {
-    return refuse(1, "cannot_write", e.what(), {{"file", o.file}});
+    return swarm::cli::refuse(o.json, 1, "cannot_write", e.what(), {{"file", o.file}});
   }
   install_stop_signals();
   idl::Participant participant(common.domain, "swarm-gs record");
@@ -99,9 +94,9 @@ int record(const Common& common, const RecordOptions& o) {
         for (int id : o.ready_vehicles)
           ready = ready && recorder.vehicles_recorded().count(static_cast<std::uint16_t>(id));
         if (ready && !std::ofstream(o.ready_file)) {
-          return refuse(1, "cannot_write",
-                        fmt::format("{}: cannot write the ready file", o.ready_file),
-                        {{"file", o.ready_file}});
+          return swarm::cli::refuse(o.json, 1, "cannot_write",
+                                    fmt::format("{}: cannot write the ready file", o.ready_file),
+                                    {{"file", o.ready_file}});
         }
       }
       if (now >= next_flush) {
@@ -134,9 +129,9 @@ int record(const Common& common, const RecordOptions& o) {
     }
   } catch (const mcap::McapError& e) {
     // The writer has left what it had written a readable file.
-    return refuse(1, "write_failed",
-                  fmt::format("{}; what was recorded before stays readable", e.what()),
-                  {{"file", o.file}});
+    return swarm::cli::refuse(o.json, 1, "write_failed",
+                              fmt::format("{}; what was recorded before stays readable", e.what()),
+                              {{"file", o.file}});
   }
   return 0;
 }

@@ -26,12 +26,6 @@ struct Options {
 };
 
 int run_replay(const Common& common, const Options& o) {
-  const auto refuse = [&](int status, const std::string& kind, const std::string& message,
-                          const nlohmann::json& where) {
-    spdlog::error("{}", message);
-    if (o.json) swarm::cli::print_error(swarm::cli::error_json(kind, message, where));
-    return status;
-  };
   ReplayOptions r{o.file, common.domain, o.rate, {}};
   try {
     r.topics =
@@ -39,8 +33,8 @@ int run_replay(const Common& common, const Options& o) {
             ? select_topics({"telemetry", "status", "command_ack", "link_stats", "sim_truth"})
             : select_topics(o.topics);
   } catch (const UnknownTopic& e) {
-    return refuse(2, "unknown_topic", fmt::format("--topics: {}", e.what()),
-                  {{"topic", e.topic()}});
+    return swarm::cli::refuse(o.json, 2, "unknown_topic", fmt::format("--topics: {}", e.what()),
+                              {{"topic", e.topic()}});
   }
   install_stop_signals();
   try {
@@ -62,7 +56,7 @@ int run_replay(const Common& common, const Options& o) {
                 << std::endl;
     }
   } catch (const mcap::McapReadError& e) {
-    return refuse(2, to_string(e.kind()), e.what(), mcap_error_where(e));
+    return swarm::cli::refuse(o.json, 2, to_string(e.kind()), e.what(), mcap_error_where(e));
   }
   return 0;
 }

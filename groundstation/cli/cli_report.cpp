@@ -100,19 +100,13 @@ std::string table(const FlightReport& r) {
 }
 
 int run_report(const ReportOptions& o) {
-  const auto refuse = [&](int status, const std::string& kind, const std::string& message,
-                          const nlohmann::json& where) {
-    spdlog::error("{}", message);
-    if (o.json) swarm::cli::print_error(swarm::cli::error_json(kind, message, where));
-    return status;
-  };
   try {
     mcap::McapReader reader(o.file);
     const FlightReport r = flight_report(reader, read_progress(o.file));
     if (r.truncated) spdlog::warn("{}", r.warning);
     if (r.vehicles.empty()) {
-      return refuse(1, "no_telemetry", fmt::format("{}: no telemetry in it", o.file),
-                    {{"file", o.file}});
+      return swarm::cli::refuse(o.json, 1, "no_telemetry",
+                                fmt::format("{}: no telemetry in it", o.file), {{"file", o.file}});
     }
     std::cout << (o.json ? to_json(r).dump() + "\n" : table(r)) << std::flush;
     if (!o.plot_dir.empty()) {
@@ -132,7 +126,7 @@ int run_report(const ReportOptions& o) {
       }
     }
   } catch (const mcap::McapReadError& e) {
-    return refuse(2, to_string(e.kind()), e.what(), mcap_error_where(e));
+    return swarm::cli::refuse(o.json, 2, to_string(e.kind()), e.what(), mcap_error_where(e));
   }
   return 0;
 }

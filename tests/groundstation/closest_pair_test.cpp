@@ -43,7 +43,8 @@ TEST(ClosestPair, TheGridFindsWhatEveryPairFinds) {
 TEST(ClosestPair, TiesGoToTheFirstPairInScanOrder) {
   std::vector<Point3> lattice;
   for (int y = 0; y < 30; ++y) {
-    for (int x = 0; x < 30; ++x) lattice.push_back({1.25 * x - 17.0, 1.25 * y - 3.0, 1.0});  // exact in binary
+    for (int x = 0; x < 30; ++x)
+      lattice.push_back({1.25 * x - 17.0, 1.25 * y - 3.0, 1.0});  // exact in binary
   }
   std::shuffle(lattice.begin(), lattice.end(), std::mt19937(3));
   for (double bound : {1.25, 1.2500001, 1.8, 5.0, 1e9}) expect_same(lattice, bound);

@@ -111,7 +111,7 @@ TEST(MultiHost, ALaunchAcrossThreeHostsWithUnicastDiscoveryRecordsEveryVehicle) 
                              "  - {do: disarm}\n";
   const swarm::test::LaunchFiles files(dir.path());
   swarm::test::BackgroundCommand launch("ip netns exec " + hosts.ns("gs") + " " +
-                                        files.command(3, scenario));
+                                        files.command(swarm::test::test_domain(92), scenario));
   ASSERT_TRUE(launch.started());
   // While it flies: each process on the host it belongs to.
   std::vector<std::string> gs, veh, radio;

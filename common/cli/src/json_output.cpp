@@ -1,5 +1,7 @@
 #include "swarm/cli/json_output.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <iostream>
 
 namespace swarm::cli {
@@ -13,6 +15,13 @@ nlohmann::json error_json(const std::string& kind, const std::string& message,
 
 void print_error(const nlohmann::json& error) {
   std::cout << nlohmann::json{{"error", error}}.dump() << std::endl;
+}
+
+int refuse(bool json, int status, const std::string& kind, const std::string& message,
+           const nlohmann::json& where) {
+  spdlog::error("{}", message);
+  if (json) print_error(error_json(kind, message, where));
+  return status;
 }
 
 bool json_requested(const CLI::App& app) {

@@ -18,6 +18,11 @@ nlohmann::json error_json(const std::string& kind, const std::string& message,
 // Prints {"error": error} on stdout, one line, flushed.
 void print_error(const nlohmann::json& error);
 
+// A refusal: the message logged as an error and, with --json, the error document on stdout.
+// Returns status, the exit status to give.
+int refuse(bool json, int status, const std::string& kind, const std::string& message,
+           const nlohmann::json& where = nlohmann::json::object());
+
 // Whether the program, or the subcommand chosen on its command line, was given --json.
 bool json_requested(const CLI::App& app);
 

@@ -1,6 +1,7 @@
 // The closest pair among points, the way min_separation needs it at every sample of a plan: only
-// pairs closer than a bound count, so a grid of cells that size finds them in about linear time
-// (a thousand vehicles: a few thousand distances per sample instead of half a million).
+// pairs closer than a bound count, so a sweep along x within the bound finds them with a few
+// dozen distances per point (a thousand vehicles: tens of thousands per sample instead of half a
+// million).
 #pragma once
 
 #include <cstddef>
