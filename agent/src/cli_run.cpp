@@ -99,6 +99,8 @@ class Run {
   std::unique_ptr<mcap::McapWriter> log_file_;
   std::unique_ptr<VehicleLogWriter> log_;
   double simulated_s_ = 0;
+  std::uint64_t turns_ = 0;            // control loop turns
+  std::uint64_t deadline_misses_ = 0;  // turns that started more than a period late
   nlohmann::json summary_;
   nlohmann::json error_;  // why it did not fly (refuse)
 };
@@ -276,9 +278,16 @@ void Run::fly(const Fleet::Clock& clock) {
       std::chrono::duration<double>(std::min(vehicle_.core.period_s / o_.speed, 0.05));
   const auto telemetry_every = std::chrono::duration<double>(1.0 / o_.telemetry_hz);
   const auto status_every = std::chrono::duration<double>(1.0 / o_.status_hz);
-  auto next_telemetry = t0, next_status = t0, next_flush = t0;
+  const auto turn_every = std::chrono::duration_cast<steady::duration>(wall_period);
+  auto next_telemetry = t0, next_status = t0, next_flush = t0, due = t0;
   while (!cli::stop_requested()) {
     const auto now = steady::now();
+    // A turn that starts more than a period after it was due has missed its deadline: counted,
+    // and the schedule starts again from now rather than rushing to catch up.
+    if (now - due > turn_every) {
+      ++deadline_misses_;
+      due = now;
+    }
     const double sim_t = sim_t0 + std::chrono::duration<double>(now - t0).count() * o_.speed;
     if (o_.duration_s > 0 && sim_t >= o_.duration_s) break;
     simulated_s_ = sim_t;
@@ -299,7 +308,9 @@ void Run::fly(const Fleet::Clock& clock) {
       node_->publish_status();
       next_status += std::chrono::duration_cast<steady::duration>(status_every);
     }
-    std::this_thread::sleep_until(now + std::chrono::duration_cast<steady::duration>(wall_period));
+    due += turn_every;
+    std::this_thread::sleep_until(due);
+    ++turns_;
   }
 }
 
@@ -307,7 +318,10 @@ void Run::fly(const Fleet::Clock& clock) {
 void Run::summarise() {
   spdlog::info("vehicles {} stopping", config::format_ids(ids_));
   nlohmann::json vehicles = nlohmann::json::array();
-  summary_ = {{"link", radio_ ? "xbee" : "dds"}, {"simulated_s", simulated_s_}};
+  summary_ = {{"link", radio_ ? "xbee" : "dds"},
+              {"simulated_s", simulated_s_},
+              {"loop_turns", turns_},
+              {"deadline_misses", deadline_misses_}};
   if (node_) {
     summary_["domain"] = domain_;
     summary_["failed_writes"] = link_->failed_writes();

@@ -18,6 +18,7 @@
 #include <fstream>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -30,6 +31,7 @@ extern char** environ;
 namespace {
 
 using nlohmann::json;
+using swarm::test::eventually;
 using swarm::test::run_json;
 using swarm::test::ScratchDir;
 using swarm::test::test_domain;
@@ -39,15 +41,6 @@ const std::string kAgent = std::string(SWARM_BIN_DIR) + "/swarm-agent";
 
 // Server ports of this suite (above Fast DDS's default 11811, which a user's server may hold).
 constexpr int kPortBase = 11890;
-
-bool eventually(double timeout_s, const std::function<bool()>& pred) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  while (std::chrono::steady_clock::now() < end) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return pred();
-}
 
 // A program started directly (no shell), its stdout and stderr in files; stop() sends SIGTERM and
 // gives its exit status (128 + signal if a signal ended it).
@@ -234,13 +227,8 @@ TEST(DiscoveryServer, ALaunchStartsItsServersAndStopsThemLast) {
         swarm::test::read_file(files.logs + "/discovery-server-" + std::to_string(id) + ".log");
     EXPECT_FALSE(log.empty()) << "server " << id << " has no log";
   }
-  const swarm::test::JsonResult report = run_json(kGs + " report " + record + " --json");
-  ASSERT_TRUE(report.json.is_object()) << report.log;
-  std::vector<int> recorded;
-  for (const json& v : report.json["vehicles"]) {
-    if (v.value("samples", 0) > 0) recorded.push_back(v["id"].get<int>());
-  }
-  EXPECT_EQ(recorded, (std::vector<int>{1, 2, 3, 4})) << report.json.dump(2);
+  std::string log;
+  EXPECT_EQ(swarm::test::recorded_vehicles(record, &log), (std::set<int>{1, 2, 3, 4})) << log;
 }
 
 // A launch whose server cannot listen (its port held by another program) says so and flies

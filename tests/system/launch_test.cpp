@@ -31,21 +31,13 @@ extern char** environ;
 namespace {
 
 using nlohmann::json;
+using swarm::test::eventually;
 using swarm::test::processes_on_domain;
 using swarm::test::run_command;
 using swarm::test::run_json;
 using swarm::test::test_domain;
 
 const std::string kGs = std::string(SWARM_BIN_DIR) + "/swarm-gs";
-
-bool eventually(double timeout_s, const std::function<bool()>& pred) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  while (std::chrono::steady_clock::now() < end) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return pred();
-}
 
 // The failures of a launch's report of this kind, "" if there are none.
 std::vector<json> failures_of(const json& report, const std::string& kind) {

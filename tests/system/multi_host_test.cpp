@@ -24,9 +24,7 @@ namespace {
 
 using nlohmann::json;
 using swarm::test::run_command;
-using swarm::test::run_json;
 
-const std::string kGs = std::string(SWARM_BIN_DIR) + "/swarm-gs";
 
 // Three namespaces "<prefix>-gs", "-veh", "-radio" at 10.79.0.1-3 on a bridge; removed on
 // destruction.
@@ -138,13 +136,8 @@ TEST(MultiHost, ALaunchAcrossThreeHostsWithUnicastDiscoveryRecordsEveryVehicle) 
   EXPECT_EQ(r["end"], "mission_complete") << r.dump(2);
   EXPECT_EQ(r["discovery"], "server");
   EXPECT_TRUE(r["failures"].empty()) << r.dump(2);
-  const swarm::test::JsonResult report = run_json(kGs + " report " + record + " --json");
-  ASSERT_TRUE(report.json.is_object()) << report.log;
-  std::set<int> recorded;
-  for (const json& v : report.json["vehicles"]) {
-    if (v.value("samples", 0) > 0) recorded.insert(v["id"].get<int>());
-  }
-  EXPECT_EQ(recorded, (std::set<int>{1, 2, 3, 4})) << report.json.dump(2);
+  std::string log;
+  EXPECT_EQ(swarm::test::recorded_vehicles(record, &log), (std::set<int>{1, 2, 3, 4})) << log;
 }
 
 }  // namespace

@@ -11,13 +11,16 @@
 #include <unistd.h>
 
 #include <array>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <string>
 #include <thread>
 #include <utility>
@@ -242,6 +245,29 @@ inline pid_t agent_pid(int domain, int id) {
       return p;
   }
   return -1;
+}
+
+// Polls pred every 20 ms until it holds or timeout_s passes; whether it held.
+inline bool eventually(double timeout_s, const std::function<bool()>& pred) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < end) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return pred();
+}
+
+// The vehicles a recording holds telemetry of, by `swarm-gs report --json`; the report's log on
+// failure in `log`.
+inline std::set<int> recorded_vehicles(const std::string& record, std::string* log = nullptr) {
+  const JsonResult r = run_json(std::string(SWARM_BIN_DIR) + "/swarm-gs report " + record + " --json");
+  if (log) *log = r.log + r.json.dump(2);
+  std::set<int> out;
+  if (!r.json.is_object()) return out;
+  for (const nlohmann::json& v : r.json["vehicles"]) {
+    if (v.value("samples", 0) > 0) out.insert(v["id"].get<int>());
+  }
+  return out;
 }
 
 }  // namespace swarm::test
