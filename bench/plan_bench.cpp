@@ -66,7 +66,8 @@ int main(int argc, char** argv) {
       } catch (const std::exception& e) {
         error = e.what();
       }
-      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const double s =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       const std::string name = heading_deg == 0 ? "straight" : "turned";
       std::printf("%-8d %-10s %10.3f %10.1f %10.2f  %s\n", n, name.c_str(), s, plan.duration_s,
                   plan.closest.min_m, error.empty() ? how.substr(0, 60).c_str() : error.c_str());
@@ -78,8 +79,8 @@ int main(int argc, char** argv) {
                                          {"closest_m", plan.closest.min_m},
                                          {"how", how},
                                          {"error", error}}
-                                  .dump()
-                                  .c_str());
+                              .dump()
+                              .c_str());
     }
   }
   return 0;

@@ -29,3 +29,5 @@ swarm_test(discovery_server_test system discovery_server_test.cpp LIBS nlohmann_
 add_dependencies(discovery_server_test swarm-agent swarm-gs)
 swarm_test(multi_host_test system multi_host_test.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(multi_host_test swarm-agent swarm-gs swarm-bridge)
+swarm_test(agent_loop_test system agent_loop_test.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(agent_loop_test swarm-agent)

@@ -42,52 +42,6 @@ const std::string kAgent = std::string(SWARM_BIN_DIR) + "/swarm-agent";
 // Server ports of this suite (above Fast DDS's default 11811, which a user's server may hold).
 constexpr int kPortBase = 11890;
 
-// A program started directly (no shell), its stdout and stderr in files; stop() sends SIGTERM and
-// gives its exit status (128 + signal if a signal ended it).
-class Child {
- public:
-  Child(std::vector<std::string> argv, const std::filesystem::path& out,
-        const std::filesystem::path& err)
-      : out_(out), err_(err) {
-    posix_spawn_file_actions_t files;
-    posix_spawn_file_actions_init(&files);
-    posix_spawn_file_actions_addopen(&files, STDOUT_FILENO, out.c_str(),
-                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&files, STDERR_FILENO, err.c_str(),
-                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    std::vector<char*> args;
-    for (std::string& a : argv) args.push_back(a.data());
-    args.push_back(nullptr);
-    if (::posix_spawn(&pid_, args[0], &files, nullptr, args.data(), environ) != 0) pid_ = -1;
-    posix_spawn_file_actions_destroy(&files);
-  }
-  Child(const Child&) = delete;
-  Child& operator=(const Child&) = delete;
-  ~Child() { stop(); }
-  bool started() const { return pid_ > 0; }
-  int stop() {
-    if (pid_ <= 0) return status_;
-    ::kill(pid_, SIGTERM);
-    int st = 0;
-    for (int i = 0; i < 250 && ::waitpid(pid_, &st, WNOHANG) == 0; ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    if (::waitpid(pid_, &st, WNOHANG) == 0) {
-      ::kill(pid_, SIGKILL);
-      ::waitpid(pid_, &st, 0);
-    }
-    pid_ = -1;
-    status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-    return status_;
-  }
-  json output() const { return json::parse(swarm::test::read_file(out_), nullptr, false); }
-  std::string log() const { return swarm::test::read_file(err_); }
-
- private:
-  std::filesystem::path out_, err_;
-  pid_t pid_ = -1;
-  int status_ = -1;
-};
-
 std::string servers(int first_port, int count) {
   std::string out;
   for (int i = 0; i < count; ++i)
@@ -96,9 +50,10 @@ std::string servers(int first_port, int count) {
 }
 
 // swarm-gs discovery-server with that id, up once it has written its ready file.
-std::unique_ptr<Child> our_server(const ScratchDir& dir, int domain, int id, int port) {
+std::unique_ptr<swarm::test::Child> our_server(const ScratchDir& dir, int domain, int id,
+                                               int port) {
   const std::string ready = (dir / ("server-" + std::to_string(id) + ".ready")).string();
-  auto s = std::make_unique<Child>(
+  auto s = std::make_unique<swarm::test::Child>(
       std::vector<std::string>{kGs, "--domain", std::to_string(domain), "discovery-server",
                                "--listen", "127.0.0.1:" + std::to_string(port), "--id",
                                std::to_string(id), "--ready-file", ready, "--json"},
@@ -108,9 +63,10 @@ std::unique_ptr<Child> our_server(const ScratchDir& dir, int domain, int id, int
   return s;
 }
 
-std::unique_ptr<Child> vehicle(const ScratchDir& dir, int domain, const std::string& servers,
-                               int id, const std::string& name, double x) {
-  return std::make_unique<Child>(
+std::unique_ptr<swarm::test::Child> vehicle(const ScratchDir& dir, int domain,
+                                            const std::string& servers, int id,
+                                            const std::string& name, double x) {
+  return std::make_unique<swarm::test::Child>(
       std::vector<std::string>{kAgent, "run", "--id", std::to_string(id), "--domain",
                                std::to_string(domain), "--start", std::to_string(x) + ",0,0",
                                "--discovery-server", servers, "--json"},
@@ -165,7 +121,7 @@ TEST(DiscoveryServer, TheSecondOfTwoServersCarriesOnAlone) {
   const int port0 = kPortBase + 1, port1 = kPortBase + 2;
   const std::string list = servers(port0, 2);
   auto ours = our_server(dir, domain, 0, port0);
-  Child theirs(
+  swarm::test::Child theirs(
       {"/usr/bin/fast-discovery-server", "-i", "1", "-l", "127.0.0.1", "-p", std::to_string(port1)},
       dir / "fast-discovery-server.out", dir / "fast-discovery-server.log");
   ASSERT_TRUE(theirs.started());

@@ -25,7 +25,6 @@ namespace {
 using nlohmann::json;
 using swarm::test::run_command;
 
-
 // Three namespaces "<prefix>-gs", "-veh", "-radio" at 10.79.0.1-3 on a bridge; removed on
 // destruction.
 class Hosts {
