@@ -26,8 +26,6 @@
 #include "scratch_dir.hpp"
 #include "system_test_support.hpp"
 
-extern char** environ;
-
 namespace {
 
 using nlohmann::json;
