@@ -132,6 +132,11 @@ class FailsafeSwarm : public ::testing::Test {
     ASSERT_EQ(gs("arm").status, 0);
     ASSERT_EQ(gs("takeoff --altitude 1").status, 0);
     ASSERT_TRUE(wait_for(20, [&] { return all_in(msg::MODE_HOLD); })) << gs("status").out;
+    // Two seconds in hold, as an operator would let them settle, before the plan: the estimators'
+    // disturbance settles after the climb, and the formation's tracking is compared to 10 cm.
+    // (The commands used to spend that long listening for "all"; they now stop once discovery has
+    // settled.)
+    std::this_thread::sleep_for(std::chrono::seconds(2));
     const CommandResult plan = gs("trajectory line --to 2,6,1 --speed 0.3 --lead 1 --no-wait");
     ASSERT_EQ(plan.status, 0) << plan.out;
     ASSERT_TRUE(wait_for(10, [&] { return all_in(msg::MODE_TRACKING); })) << gs("status").out;
