@@ -144,7 +144,6 @@ int Run::read_ids() {
 // One process writes an instance of each keyed topic per vehicle.
 int Run::check_instance_limit() {
   try {
-    idl::load_qos_profiles();
     if (const auto e = idl::instance_limit_error(
             ids_.size(), {"telemetry_writer", "status_writer", "command_writer", "command_reader",
                           "trajectory_reader"})) {

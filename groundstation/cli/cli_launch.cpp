@@ -68,16 +68,16 @@ Command add_launch(CLI::App& app, const Common& common) {
                 refused.domain = common.domain;
                 refused.failures.push_back({LaunchFailure::Kind::kSetup, {}, e.what()});
                 refused.exit_code = 2;
-                nlohmann::json j = nlohmann::json::parse(to_json(refused));
+                nlohmann::json j = to_json(refused);
                 j["error"] = swarm::cli::error_json(
                     "config", e.what(), {{"file", e.file()}, {"line", e.line()}, {"key", e.key()}});
-                std::cout << j << std::endl;
+                std::cout << j.dump(2) << std::endl;
               }
               return 2;
             }
             o->launch.quiet_stdout = o->json;
             const LaunchReport report = run_launch(o->launch, s, common.domain);
-            if (o->json) std::cout << to_json(report) << std::endl;
+            if (o->json) std::cout << to_json(report).dump(2) << std::endl;
             return report.exit_code;
           }};
 }

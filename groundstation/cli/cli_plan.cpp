@@ -169,29 +169,30 @@ using Ended = std::optional<int>;
 // wait); for all, the targets are those heard. Refused if none was.
 Ended find_targets(const Common& common, const PlanCli& c, SwarmView& view,
                    std::vector<std::uint16_t>& targets, PlanReport& report) {
-  if (targets.empty()) listen_until_settled(view, c.wait_s, c.settle_s);
-  const auto until = clock_type::now() + std::chrono::duration_cast<clock_type::duration>(
-                                             std::chrono::duration<double>(c.wait_s));
-  while (clock_type::now() < until) {
-    view.poll();
-    bool ready = !targets.empty();
-    for (std::uint16_t id : targets) {
-      const auto it = view.vehicles().find(id);
-      ready = ready && it != view.vehicles().end() && it->second.telemetry && it->second.status;
-    }
-    if (ready) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  if (!targets.empty()) {
+    const auto until = clock_type::now() + std::chrono::duration_cast<clock_type::duration>(
+                                               std::chrono::duration<double>(c.wait_s));
+    const auto ready = [&] {
+      for (std::uint16_t id : targets) {
+        const auto it = view.vehicles().find(id);
+        if (it == view.vehicles().end() || !it->second.telemetry || !it->second.status)
+          return false;
+      }
+      return true;
+    };
+    for (view.poll(); !ready() && clock_type::now() < until; view.poll())
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    return std::nullopt;
+  }
+  listen_until_settled(view, c.wait_s, c.settle_s);
+  for (const auto& [id, v] : view.vehicles()) {
+    if (v.telemetry && v.status && v.state() == VehicleState::kOk) targets.push_back(id);
   }
   if (targets.empty()) {
-    for (const auto& [id, v] : view.vehicles()) {
-      if (v.telemetry && v.status && v.state() == VehicleState::kOk) targets.push_back(id);
-    }
-    if (targets.empty()) {
-      return report.refuse(
-          1, "refused", "no_vehicles",
-          fmt::format("no vehicle answered on domain {} within {} s", common.domain, c.wait_s),
-          {{"domain", common.domain}, {"wait_s", c.wait_s}});
-    }
+    return report.refuse(
+        1, "refused", "no_vehicles",
+        fmt::format("no vehicle answered on domain {} within {} s", common.domain, c.wait_s),
+        {{"domain", common.domain}, {"wait_s", c.wait_s}});
   }
   return std::nullopt;
 }

@@ -178,25 +178,20 @@ int command(const Common& c, const CommandOptions& opt, msg::CommandKind kind) {
       if (v.status) targets.push_back(id);
     }
     if (targets.empty()) {
-      const std::string m =
-          fmt::format("no vehicle answered on domain {} within {} s", c.domain, opt.wait_s);
-      spdlog::error("{}", m);
-      if (json) swarm::cli::print_error(swarm::cli::error_json("no_vehicles", m, {{"heard", 0}}));
-      return 1;
+      return swarm::cli::refuse(
+          json, 1, "no_vehicles",
+          fmt::format("no vehicle answered on domain {} within {} s", c.domain, opt.wait_s),
+          {{"heard", 0}});
     }
     const std::string how = heard.settled
                                 ? fmt::format("discovery settled after {:.1f} s", heard.seconds)
                                 : fmt::format("still discovering after --wait {} s", opt.wait_s);
     if (opt.expect > 0 && targets.size() < static_cast<std::size_t>(opt.expect)) {
-      const std::string m = fmt::format("all: {} vehicles heard of the {} expected ({})",
-                                        targets.size(), opt.expect, how);
-      spdlog::error("{}", m);
-      if (json) {
-        swarm::cli::print_error(swarm::cli::error_json(
-            "too_few_vehicles", m,
-            {{"heard", targets}, {"expected", opt.expect}, {"settled", heard.settled}}));
-      }
-      return 1;
+      return swarm::cli::refuse(
+          json, 1, "too_few_vehicles",
+          fmt::format("all: {} vehicles heard of the {} expected ({})", targets.size(), opt.expect,
+                      how),
+          {{"heard", targets}, {"expected", opt.expect}, {"settled", heard.settled}});
     }
     spdlog::info("all: {} vehicles heard ({})", targets.size(), how);
   }
@@ -347,12 +342,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (const auto e = idl::use_discovery(c.discovery.mode, c.discovery.servers)) {
-    spdlog::error("{}", e->what());
-    if (swarm::cli::json_requested(app)) {
-      swarm::cli::print_error(
-          swarm::cli::error_json("discovery", e->what(), {{"option", e->where()}}));
-    }
-    return 2;
+    return swarm::cli::refuse(swarm::cli::json_requested(app), 2, "discovery", e->what(),
+                              {{"option", e->where()}});
   }
   return swarm::cli::guarded([&] {
     try {

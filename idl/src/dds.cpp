@@ -1,7 +1,6 @@
 #include "swarm/idl/dds.hpp"
 
 #include "swarm/config/config_dir.hpp"
-#include "swarm/idl/discovery.hpp"
 #include "swarm/idl/raw_type.hpp"
 
 #include <fastrtps/xmlparser/XMLProfileManager.h>

@@ -12,8 +12,7 @@ namespace rtps = eprosima::fastrtps::rtps;
 
 DiscoveryServerParticipant::DiscoveryServerParticipant(
     int domain, const DiscoveryServerAddress& listen,
-    const std::vector<DiscoveryServerAddress>& peers, dds::DomainParticipantListener* listener)
-    : listen_(listen) {
+    const std::vector<DiscoveryServerAddress>& peers, dds::DomainParticipantListener* listener) {
   load_qos_profiles();
   auto* factory = dds::DomainParticipantFactory::get_instance();
   dds::DomainParticipantQos qos;

@@ -112,8 +112,8 @@ TEST(DiscoveryServer, AnIdFlownTwiceIsRefusedBehindTheServer) {
 // Two servers, each client told of both: ours and Fast DDS's own tool. With ours gone, the other
 // still introduces a vehicle that starts afterwards to a ground station that starts after it.
 TEST(DiscoveryServer, TheSecondOfTwoServersCarriesOnAlone) {
-  if (::access("/usr/bin/fast-discovery-server", X_OK) != 0)
-    GTEST_SKIP() << "fast-discovery-server (fastdds-tools) is not installed: scripts/setup.sh";
+  ASSERT_EQ(::access("/usr/bin/fast-discovery-server", X_OK), 0)
+      << "fast-discovery-server (fastdds-tools) is not installed: run scripts/setup.sh";
   ScratchDir dir("discovery_redundant");
   const int domain = test_domain(89);
   const int port0 = kPortBase + 1, port1 = kPortBase + 2;

@@ -3,7 +3,7 @@
 // work. The ground-station host runs the launch, its Discovery Server and the recorder; the vehicle
 // host the vehicles on DDS; the radio host the radio emulator, the bridge and a radio vehicle. The
 // launch flies a formation there, and the recording holds every vehicle. Needs root (it makes
-// namespaces and links): skipped, saying why, without.
+// namespaces and links), as the test command has.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -82,9 +82,10 @@ std::size_t count_with(const std::vector<std::string>& lines, const std::string&
 }
 
 TEST(MultiHost, ALaunchAcrossThreeHostsWithUnicastDiscoveryRecordsEveryVehicle) {
-  if (::geteuid() != 0) GTEST_SKIP() << "needs root to make network namespaces";
+  // The test command runs as root (README); without, it says so rather than pass unseen.
+  ASSERT_EQ(::geteuid(), 0u) << "needs root to make network namespaces";
   const Hosts hosts("sw" + std::to_string(::getpid() % 100000));
-  if (!hosts.ok()) GTEST_SKIP() << "cannot make network namespaces here: " << hosts.error();
+  ASSERT_TRUE(hosts.ok()) << "cannot make network namespaces here: " << hosts.error();
   swarm::test::ScratchDir dir("multi_host");
   const std::string scenario = (dir / "three-hosts.yaml").string();
   const std::string record = (dir / "three-hosts.mcap").string();

@@ -48,6 +48,11 @@ std::vector<std::string> Launch::via(const std::vector<std::string>& prefix,
   return argv;
 }
 
+void Launch::with_discovery(std::vector<std::string>& argv) const {
+  const std::vector<std::string> options = idl::discovery_arguments(discovery_);
+  argv.insert(argv.end(), options.begin(), options.end());
+}
+
 std::vector<std::string> Launch::agent_argv(const std::vector<const ScenarioVehicle*>& vs) const {
   std::vector<std::string> a = {agent_bin_,
                                 "run",
@@ -83,7 +88,7 @@ std::vector<std::string> Launch::agent_argv(const std::vector<const ScenarioVehi
   if (!vs[0]->vehicle_file.empty()) a.insert(a.end(), {"--vehicle", vs[0]->vehicle_file});
   if (!vs[0]->controller.empty()) a.insert(a.end(), {"--controller", vs[0]->controller});
   if (!vs[0]->xbee) {
-    for (std::string& d : idl::discovery_arguments(discovery_)) a.push_back(std::move(d));
+    with_discovery(a);
   }
   return a;
 }
@@ -176,7 +181,7 @@ void Launch::spawn_radio() {
     bridge.insert(bridge.end(), {"--own-clock", config::format_ids(s_.qemu_ids())});
   if (!s_.radio.radios.empty()) bridge.insert(bridge.end(), {"--radios", s_.radio.radios});
   if (credentials_) bridge.insert(bridge.end(), {"--secure", credentials_->bridge()});
-  for (std::string& d : idl::discovery_arguments(discovery_)) bridge.push_back(std::move(d));
+  with_discovery(bridge);
   radio_.spawn(via(radio_via_, bridge), log_dir_ + "/bridge.log", {});
 }
 
@@ -214,7 +219,7 @@ void Launch::spawn_mcu(const ScenarioVehicle& v) {
       "--start",  fmt::format("{},{},{}", v.start_m[0], v.start_m[1], v.start_m[2])};
   if (!v.vehicle_file.empty()) hil.insert(hil.end(), {"--vehicle", v.vehicle_file});
   if (credentials_) hil.insert(hil.end(), {"--secure", credentials_->vehicles({v.id})});
-  for (std::string& d : idl::discovery_arguments(discovery_)) hil.push_back(std::move(d));
+  with_discovery(hil);
   procs_.spawn(via(radio_via_, hil), fmt::format("{}/hil-{}.log", log_dir_, v.id), {v.id});
 }
 
@@ -250,7 +255,7 @@ void Launch::spawn_recorder() {
   recorder_ready_ = false;
   std::filesystem::remove(record_ready_, ec);
   std::vector<std::string> recorder = {self, "--domain", std::to_string(domain_)};
-  for (std::string& d : idl::discovery_arguments(discovery_)) recorder.push_back(std::move(d));
+  with_discovery(recorder);
   if (credentials_) recorder.insert(recorder.end(), {"--secure", credentials_->ground_station()});
   std::string ids;  // --ready-vehicles takes a plain list
   for (std::uint16_t id : s_.ids()) ids += (ids.empty() ? "" : ",") + std::to_string(id);

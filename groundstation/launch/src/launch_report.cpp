@@ -35,7 +35,7 @@ nlohmann::json to_json(const LaunchLanding& l) {
       {"outcome", to_string(l.outcome)}, {"flying", l.flying}, {"still_flying", l.still_flying}};
 }
 
-std::string to_json(const LaunchReport& r) {
+nlohmann::json to_json(const LaunchReport& r) {
   nlohmann::json steps = nlohmann::json::array();
   for (const StepRecord& s : r.steps) steps.push_back(to_json(s));
   nlohmann::json failures = nlohmann::json::array();
@@ -73,7 +73,7 @@ std::string to_json(const LaunchReport& r) {
       {"commands", commands},
       {"exit_code", r.exit_code},
   };
-  return j.dump(2);
+  return j;
 }
 
 }  // namespace swarm::gs

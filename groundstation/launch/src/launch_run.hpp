@@ -97,6 +97,8 @@ class Launch {
   static std::vector<std::string> via(const std::vector<std::string>& prefix,
                                       std::vector<std::string> argv);
   int check_instance_limit();
+  // The discovery options every DDS child takes, appended.
+  void with_discovery(std::vector<std::string>& argv) const;
   LaunchEnd fly(int& signals_seen);
   void stop_children(int signals_seen);
   void summarise();

@@ -364,8 +364,7 @@ std::vector<std::string> words(const std::string& text) {
 }
 
 // processes: per-vehicle, one, or how many vehicles each process flies.
-std::size_t read_processes(const ConfigNode& root, std::size_t vehicles) {
-  const std::string text = root.string("processes", "per-vehicle");
+std::size_t read_processes(const ConfigNode& root, const std::string& text, std::size_t vehicles) {
   if (text == "per-vehicle") return 1;
   if (text == "one") return std::max<std::size_t>(vehicles, 1);
   std::size_t used = 0;
@@ -452,8 +451,9 @@ Scenario load_scenario(const std::string& path) {
   s.duration_s = root.number("duration_s", 0.0, 0.0, 1e6);
   s.discovery_timeout_s = root.number("discovery_timeout_s", 30.0, 1.0, 600.0);
   s.vehicles = read_vehicles(root, path);
-  s.vehicles_per_process = read_processes(root, s.vehicles.size());
-  s.one_process = root.string("processes", "") == "one";
+  const std::string processes = root.string("processes", "per-vehicle");
+  s.one_process = processes == "one";
+  s.vehicles_per_process = read_processes(root, processes, s.vehicles.size());
   s.discovery = read_discovery(root);
   s.run_vehicles_with = words(root.string("run_vehicles_with", ""));
   s.run_radio_with = words(root.string("run_radio_with", ""));

@@ -187,7 +187,6 @@ Listened listen_until_settled(SwarmView& view, double max_s, double quiet_s) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   out.seconds = seconds();
-  out.vehicles = view.with_status();
   return out;
 }
 

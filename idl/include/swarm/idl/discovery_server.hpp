@@ -24,10 +24,8 @@ class DiscoveryServerParticipant {
   ~DiscoveryServerParticipant();
   DiscoveryServerParticipant(const DiscoveryServerParticipant&) = delete;
   DiscoveryServerParticipant& operator=(const DiscoveryServerParticipant&) = delete;
-  const DiscoveryServerAddress& address() const { return listen_; }
 
  private:
-  DiscoveryServerAddress listen_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
 };
 

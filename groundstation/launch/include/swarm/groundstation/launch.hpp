@@ -120,7 +120,7 @@ struct LaunchReport {
 };
 
 // The report as JSON (`swarm-gs launch --json`).
-std::string to_json(const LaunchReport& report);
+nlohmann::json to_json(const LaunchReport& report);
 // Parts of it, as they are in the report (and in the progress file's events).
 nlohmann::json to_json(const StepRecord& step);
 nlohmann::json to_json(const LaunchFailure& failure);

@@ -90,7 +90,6 @@ class SwarmView {
 struct Listened {
   double seconds = 0;
   bool settled = false;
-  std::size_t vehicles = 0;  // with a status
 };
 Listened listen_until_settled(SwarmView& view, double max_s, double quiet_s);
 
