@@ -29,6 +29,7 @@ configure_file(src/idl_text.cpp.in ${gen_dir}/idl_text.cpp @ONLY)
 # DDS Security's identity files are checked with OpenSSL (the library Fast DDS's plugins use).
 find_package(OpenSSL REQUIRED)
 add_library(swarm_dds STATIC src/dds.cpp src/discovery.cpp src/discovery_server.cpp src/raw_type.cpp
+            src/participant_ports.cpp
             src/security.cpp ${gen_dir}/idl_text.cpp)
 target_include_directories(swarm_dds PUBLIC include)
 target_link_libraries(swarm_dds PUBLIC swarm_idl PRIVATE swarm_config OpenSSL::Crypto swarm_warnings)

@@ -1,6 +1,7 @@
 #include "swarm/idl/dds.hpp"
 
 #include "swarm/config/config_dir.hpp"
+#include "swarm/idl/participant_ports.hpp"
 #include "swarm/idl/raw_type.hpp"
 
 #include <fastrtps/xmlparser/XMLProfileManager.h>
@@ -12,6 +13,7 @@
 #include <fastdds/dds/log/Log.hpp>
 #include <fastdds/dds/log/StdoutErrConsumer.hpp>
 
+#include <algorithm>
 #include <cerrno>
 
 #include <cstdlib>
@@ -134,6 +136,25 @@ void check_discovery_port(int domain, const dds::DomainParticipantQos& qos) {
   }
 }
 
+// The participant's unicast ports, planned (participant_ports.hpp): a host holds up to
+// kParticipantIds - 1 swarm participants per domain, and one past them is an error, not a
+// participant that nobody ever discovers.
+void plan_participant_id(int domain, dds::DomainParticipantQos& qos) {
+  const auto& p = qos.wire_protocol().port;
+  const auto id = first_free_participant_id(p, domain, udp_port_free);
+  if (!id) {
+    const auto first = participant_ports(p, domain, 0).first;
+    const auto last = participant_ports(p, domain, kParticipantIds - 1).second;
+    throw DdsError("domain " + std::to_string(domain) +
+                   ": no participant ports free on this host: every one of the " +
+                   std::to_string(kParticipantIds - 1) + " participant ids (UDP ports " +
+                   std::to_string(first) + "-" + std::to_string(std::min(last, 65535L)) +
+                   ") is taken; fly more vehicles per process (processes: in a scenario, --ids in "
+                   "one swarm-agent) or use another host");
+  }
+  qos.wire_protocol().participant_id = *id;
+}
+
 }  // namespace
 
 std::string claim_topic(std::uint16_t id) { return "swarm/claim/" + std::to_string(id); }
@@ -220,6 +241,7 @@ Participant::Participant(int domain, const std::string& name,
   behind_server_ = discovery.server();
   // A client of Discovery Servers uses no multicast: the domain's discovery port is not its.
   if (!behind_server_) check_discovery_port(domain, qos);
+  plan_participant_id(domain, qos);
   if (security) {
     add_security_properties(qos, *security);
     secure_ = true;

@@ -3,6 +3,7 @@
 #include "swarm/groundstation/launch.hpp"
 
 #include "launch_run.hpp"
+#include "swarm/idl/participant_ports.hpp"
 
 namespace swarm::gs {
 
@@ -132,12 +133,11 @@ int Launch::prepare() {
 
 namespace {
 
-// Fast DDS 2.9 gives each participant on a host and domain unicast ports of its own,
-// 7410 + 250 d + 2 i for i = 0 ... 100, moving on while one is taken: the 102nd finds none, logs
-// nothing and is never discovered (ports past i = 119 would be the next domain's). A launch keeps
-// to kLaunchParticipants, leaving the rest to the tools an operator runs beside it.
-constexpr std::size_t kHostParticipants = 101;
-constexpr std::size_t kLaunchParticipants = 90;
+// A host holds kParticipantIds - 1 swarm participants per domain (their ports planned,
+// participant_ports.hpp). A launch keeps to kLaunchParticipants, leaving the rest to the tools an
+// operator runs beside it.
+constexpr std::size_t kHostParticipants = idl::kParticipantIds - 1;
+constexpr std::size_t kLaunchParticipants = kHostParticipants - 10;
 
 }  // namespace
 
