@@ -101,6 +101,8 @@ class Run {
   double simulated_s_ = 0;
   std::uint64_t turns_ = 0;            // control loop turns
   std::uint64_t deadline_misses_ = 0;  // turns that started more than a period late
+  double loop_wall_s_ = 0;             // how long the control loop ran [s]
+  double turn_period_s_ = 0;           // its period in wall time [s]
   nlohmann::json summary_;
   nlohmann::json error_;  // why it did not fly (refuse)
 };
@@ -278,6 +280,7 @@ void Run::fly(const Fleet::Clock& clock) {
   const auto telemetry_every = std::chrono::duration<double>(1.0 / o_.telemetry_hz);
   const auto status_every = std::chrono::duration<double>(1.0 / o_.status_hz);
   const auto turn_every = std::chrono::duration_cast<steady::duration>(wall_period);
+  turn_period_s_ = std::chrono::duration<double>(turn_every).count();
   auto next_telemetry = t0, next_status = t0, next_flush = t0, due = t0;
   while (!cli::stop_requested()) {
     const auto now = steady::now();
@@ -311,6 +314,7 @@ void Run::fly(const Fleet::Clock& clock) {
     std::this_thread::sleep_until(due);
     ++turns_;
   }
+  loop_wall_s_ = std::chrono::duration<double>(steady::now() - t0).count();
 }
 
 // What the vehicles did, in the log and (for --json) as data.
@@ -320,7 +324,9 @@ void Run::summarise() {
   summary_ = {{"link", radio_ ? "xbee" : "dds"},
               {"simulated_s", simulated_s_},
               {"loop_turns", turns_},
-              {"deadline_misses", deadline_misses_}};
+              {"deadline_misses", deadline_misses_},
+              {"loop_wall_s", loop_wall_s_},
+              {"turn_period_s", turn_period_s_}};
   if (node_) {
     summary_["domain"] = domain_;
     summary_["failed_writes"] = link_->failed_writes();

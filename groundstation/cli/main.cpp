@@ -207,7 +207,10 @@ int command(const Common& c, const CommandOptions& opt, msg::CommandKind kind) {
                          {"reason", o.reason},
                          {"mode_after", o.result == gs::CommandOutcome::Result::kNoAnswer
                                             ? nlohmann::json()
-                                            : nlohmann::json(gs::to_string(o.mode_after))}});
+                                            : nlohmann::json(gs::to_string(o.mode_after))},
+                         {"answer_s", o.result == gs::CommandOutcome::Result::kNoAnswer
+                                          ? nlohmann::json()
+                                          : nlohmann::json(o.answer_s)}});
       continue;
     }
     switch (o.result) {
@@ -295,7 +298,8 @@ std::vector<gs::cli::Command> add_commands(CLI::App& app, Common& c) {
                     "With --agents all: fail, commanding no one, if fewer vehicles are heard")
         ->check(CLI::Range(1, 65535));
     sub->add_flag("--json", o->json,
-                  "Print the answers as one JSON array (vehicle, result, reason, mode_after)");
+                  "Print the answers as one JSON array (vehicle, result, reason, mode_after, "
+                  "answer_s: seconds from the first send to the answer)");
     if (cmd.kind == msg::CMD_TAKEOFF) {
       sub->add_option("--altitude", o->altitude, "Target altitude [m] (default: the vehicle's)")
           ->check(CLI::Range(0.3, 4.0));

@@ -1,6 +1,6 @@
 // The vehicles' control loop says when it could not keep time: a process stopped for half a second
 // (SIGSTOP, as an overloaded machine would) counts the turn it came back late, and one left alone
-// counts none.
+// counts none, and each says how many turns it ran in how long.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -41,6 +41,15 @@ TEST(AgentLoop, ATurnThatStartsAPeriodLateIsCountedAsADeadlineMiss) {
   EXPECT_GE(b["deadline_misses"].get<int>(), 1) << b;
   EXPECT_LE(b["deadline_misses"].get<int>(), 3) << b;  // the turn it came back, not each one lost
   EXPECT_LE(a["deadline_misses"].get<int>(), b["deadline_misses"].get<int>()) << a;
+  // Left alone, the loop turns once per period (the vehicle's control period, at most 50 ms) for
+  // as long as it runs; stopped for half a second, it lost the turns it was away for.
+  const double period = a["turn_period_s"].get<double>();
+  ASSERT_GT(period, 0.0) << a;
+  ASSERT_LE(period, 0.05) << a;
+  const double due_a = a["loop_wall_s"].get<double>() / period;
+  const double due_b = b["loop_wall_s"].get<double>() / b["turn_period_s"].get<double>();
+  EXPECT_NEAR(a["loop_turns"].get<double>(), due_a, 0.02 * due_a) << a;
+  EXPECT_NEAR(b["loop_turns"].get<double>(), due_b - 0.5 / period, 0.02 * due_b + 3) << b;
 }
 
 }  // namespace

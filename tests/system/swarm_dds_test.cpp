@@ -179,6 +179,11 @@ TEST_F(Swarm, RefusedCommandReturnsItsReason) {
   EXPECT_EQ(missing.of[2]["result"], "accepted") << missing.log;
   EXPECT_EQ(missing.of[2]["mode_after"], "armed") << missing.log;
   EXPECT_EQ(missing.of[9]["result"], "no_answer") << missing.log;
+  // The round trip from the first send to the answer, within the command's timeout; none without.
+  ASSERT_TRUE(missing.of[2]["answer_s"].is_number()) << missing.log;
+  EXPECT_GE(missing.of[2]["answer_s"].get<double>(), 0.0) << missing.log;
+  EXPECT_LT(missing.of[2]["answer_s"].get<double>(), 3.0) << missing.log;
+  EXPECT_TRUE(missing.of[9]["answer_s"].is_null()) << missing.log;
   EXPECT_EQ(gs(domain_, "arm --agents 1-x").status, 2);
 }
 

@@ -54,6 +54,7 @@ bool Commander::poll() {
   // acknowledgement.
   if (!written_) {
     if (!matched()) return clock::now() >= deadline_;
+    written_at_ = clock::now();
     for (auto& [seq, c] : sent_) commands_->write(&c);
     written_ = true;
     next_repeat_ = clock::now() + kRepeat;
@@ -71,6 +72,7 @@ bool Commander::poll() {
         ack.accepted() ? CommandOutcome::Result::kAccepted : CommandOutcome::Result::kRefused;
     it->second.reason = ack.reason();
     it->second.mode_after = ack.mode_after();
+    it->second.answer_s = std::chrono::duration<double>(clock::now() - written_at_).count();
     ++answered_;
   }
   if (answered_ == pending_.size()) return true;

@@ -22,6 +22,7 @@ struct CommandOutcome {
   Result result = Result::kNoAnswer;
   std::string reason;
   msg::FlightMode mode_after = msg::MODE_DISARMED;
+  double answer_s = -1;  // from the command's first write to its answer [s]; -1 if unanswered
 };
 
 class Commander {
@@ -59,6 +60,7 @@ class Commander {
   bool written_ = false;
   clock::time_point deadline_{};
   clock::time_point next_repeat_{};
+  clock::time_point written_at_{};
 };
 
 }  // namespace swarm::gs
