@@ -11,7 +11,7 @@ target_compile_definitions(bench_swarm_dds PRIVATE SWARM_BIN_DIR="${CMAKE_RUNTIM
 add_dependencies(bench_swarm_dds swarm-agent)
 
 add_executable(bench_record record_bench.cpp)
-target_link_libraries(bench_record PRIVATE swarm_gs_launch swarm_stamp swarm_warnings)
+target_link_libraries(bench_record PRIVATE swarm_gs_launch swarm_stamp nlohmann_json::nlohmann_json swarm_warnings)
 target_compile_definitions(bench_record PRIVATE SWARM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(bench_record swarm-agent swarm-gs)
 
@@ -36,3 +36,8 @@ add_dependencies(bench_soak swarm-agent)
 
 add_executable(bench_plan plan_bench.cpp)
 target_link_libraries(bench_plan PRIVATE swarm_gs_plan nlohmann_json::nlohmann_json swarm_warnings)
+
+add_executable(bench_swarm_scale swarm_scale_bench.cpp)
+target_link_libraries(bench_swarm_scale PRIVATE swarm_gs_launch swarm_stamp nlohmann_json::nlohmann_json swarm_warnings)
+target_compile_definitions(bench_swarm_scale PRIVATE SWARM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
+add_dependencies(bench_swarm_scale swarm-agent swarm-gs)

@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -47,23 +48,14 @@ struct Result {
   unsigned long long messages = 0, lost = 0;
 };
 
-// The recorder's summary: "  swarm/telemetry   12345 messages, 3 lost, 1 rejected".
-void parse_summary(const std::string& log, Result& r) {
-  std::ifstream in(log);
-  for (std::string line; std::getline(in, line);) {
-    const auto m = line.find(" messages");
-    if (line.rfind("  swarm/", 0) != 0 || m == std::string::npos) continue;
-    std::istringstream words(line);
-    std::string topic;
-    unsigned long long n = 0;
-    words >> topic >> n;
-    r.messages += n;
-    for (const char* what : {" lost", " rejected"}) {
-      const auto at = line.find(what);
-      if (at == std::string::npos) continue;
-      const auto start = line.rfind(' ', at - 1) + 1;
-      r.lost += std::stoull(line.substr(start, at - start));
-    }
+// The recorder's --json summary: messages, and those lost or rejected, over every topic.
+void parse_summary(const std::string& json_path, Result& r) {
+  std::ifstream in(json_path);
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  if (!j.is_object()) return;
+  for (const auto& t : j.value("topics", nlohmann::json::array())) {
+    r.messages += t.value("messages", 0ULL);
+    r.lost += t.value("lost", 0ULL) + t.value("rejected", 0ULL);
   }
 }
 
@@ -77,8 +69,8 @@ Result swarm_load(int domain, double seconds, const std::string& dir) {
   std::this_thread::sleep_for(std::chrono::seconds(2));
   const std::string file = dir + "/bench.mcap";
   std::filesystem::remove(file);
-  recorder.spawn({bin + "/swarm-gs", "--domain", std::to_string(domain), "record", file},
-                 dir + "/recorder.log", {});
+  recorder.spawn({bin + "/swarm-gs", "--domain", std::to_string(domain), "record", file, "--json"},
+                 dir + "/recorder.log", {}, dir + "/recorder.json");
   std::this_thread::sleep_for(std::chrono::seconds(3));  // discovery and warm-up
   const pid_t pid = recorder.children().front().pid;
   const double cpu0 = cpu_seconds(pid);
@@ -90,7 +82,7 @@ Result swarm_load(int domain, double seconds, const std::string& dir) {
   swarm.stop_all(std::chrono::seconds(10));
   Result r;
   r.cpu_share = (cpu1 - cpu0) / wall;
-  parse_summary(dir + "/recorder.log", r);
+  parse_summary(dir + "/recorder.json", r);
   r.messages_per_s = static_cast<double>(r.messages) / (wall + 3.0);  // warm-up included
   std::filesystem::remove(file);
   return r;
@@ -103,8 +95,8 @@ Result flood(int domain, double rate, double seconds, const std::string& dir) {
   const std::string file = dir + "/flood.mcap";
   std::filesystem::remove(file);
   recorder.spawn({std::string(SWARM_BIN_DIR) + "/swarm-gs", "--domain", std::to_string(domain),
-                  "record", file, "--topics", "telemetry"},
-                 dir + "/recorder.log", {});
+                  "record", file, "--topics", "telemetry", "--json"},
+                 dir + "/recorder.log", {}, dir + "/recorder.json");
   Result r;
   {
     swarm::idl::Participant participant(domain, "bench_record publisher");
@@ -141,12 +133,21 @@ Result flood(int domain, double rate, double seconds, const std::string& dir) {
     r.cpu_share = (cpu_seconds(pid) - cpu0) / wall;
     std::this_thread::sleep_for(std::chrono::seconds(1));  // the last samples reach the recorder
     recorder.stop_all(std::chrono::seconds(30));
-    parse_summary(dir + "/recorder.log", r);
+    parse_summary(dir + "/recorder.json", r);
     r.messages_per_s = static_cast<double>(published) / wall;
     r.lost = published > r.messages ? published - r.messages : 0;
   }
   std::filesystem::remove(file);
   return r;
+}
+
+// One result as a JSON line (for BENCHMARKS.md): what was measured, and the case.
+void print_json(const Result& r, nlohmann::json j) {
+  j["messages_per_s"] = r.messages_per_s;
+  j["messages"] = r.messages;
+  j["lost"] = r.lost;
+  j["recorder_cpu_pct"] = 100 * r.cpu_share;
+  std::printf("%s\n", j.dump().c_str());
 }
 
 }  // namespace
@@ -174,6 +175,7 @@ int main(int argc, char** argv) {
       "%.0f s:\n"
       "  %.0f messages/s, %llu messages, %llu lost, recorder CPU %.1f%% of one core\n",
       seconds, s.messages_per_s, s.messages, s.lost, 100 * s.cpu_share);
+  print_json(s, {{"case", "swarm"}, {"vehicles", 50}, {"seconds", seconds}});
   std::printf(
       "telemetry published by this process, recorded by swarm-gs record (%.0f s per rate):\n",
       seconds);
@@ -183,6 +185,7 @@ int main(int argc, char** argv) {
     const Result r = flood(domain, rate, seconds, dir);
     std::printf("%14.0f %12llu %12llu %11.1f%%\n", r.messages_per_s, r.messages, r.lost,
                 100 * r.cpu_share);
+    print_json(r, {{"case", "flood"}, {"rate", rate}, {"seconds", seconds}});
     std::fflush(stdout);
     if (r.lost == 0) best = std::max(best, r.messages_per_s);
   }

@@ -15,9 +15,16 @@ cat >"$out/machine.json" <<JSON
  "date": "$(date -u +%Y-%m-%d)",
  "commit": "$(git rev-parse --short HEAD 2>/dev/null || echo unknown)"}
 JSON
+# Each benchmark prints a table for people and one JSON object per line for BENCHMARKS.md.
+keep_json() { tee "$out/$1.txt" | grep -v '^{'; grep '^{' "$out/$1.txt" >"$out/$1.jsonl"; }
 echo "== planning cost: a grid formation for 10 ... 1,000 vehicles"
-build/bin/bench_plan --vehicles 10,100,500,1000 | tee "$out/plan.txt" | grep -v '^{'
-grep '^{' "$out/plan.txt" >"$out/plan.jsonl"
+build/bin/bench_plan --vehicles 10,100,500,1000 | keep_json plan
+echo "== the swarm at scale: vehicles per process, and processes with simple discovery and behind a server"
+build/bin/bench_swarm_scale --seconds 5 --cases \
+  10x1,100x1,1000x1,10x10,50x50,100x100,200x200,10x10:server,50x50:server,100x100:server,200x200:server |
+  keep_json swarm
+echo "== recording: a 50-vehicle swarm, then telemetry at rising rates"
+build/bin/bench_record --seconds 5 | keep_json record
 node scripts/benchmarks_md.mjs "$out" BENCHMARKS.md
 echo "== soak: 20 vehicles at 10x for 10 simulated minutes, a command to each every 100 ms"
 build/bin/bench_soak --vehicles 20 --speed 10 --minutes 10 --every-ms 100

@@ -2,10 +2,11 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # swarm_test(NAME LABEL src... LIBS lib...): one GoogleTest binary, its cases registered with ctest
-# under the given label (unit, system, mcu, fuzz, slow). The sanitizer tree (fuzz preset) builds the
-# unit tests only, gathered in the target unit_all.
+# under the given label (unit, system, mcu, fuzz, slow, sanitized). The sanitizer tree (fuzz
+# preset) builds the unit tests and the sanitized ones (system tests of its sanitized programs)
+# only, gathered in the target unit_all.
 function(swarm_test name label)
-  if(SWARM_FUZZ AND NOT label STREQUAL "unit")
+  if(SWARM_FUZZ AND NOT label MATCHES "^(unit|sanitized)$")
     return()
   endif()
   set_property(GLOBAL APPEND PROPERTY SWARM_UNIT_TESTS ${name})
@@ -26,6 +27,11 @@ add_subdirectory(idl)
 add_subdirectory(groundstation)
 add_subdirectory(bridge)
 if(SWARM_FUZZ)
+  # The command programs under ASan and UBSan against swarms that do not answer, answer slowly, or
+  # are still being discovered.
+  find_package(nlohmann_json REQUIRED)
+  swarm_test(no_abort_test sanitized system/no_abort_test.cpp LIBS nlohmann_json::nlohmann_json)
+  target_include_directories(no_abort_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/system)
   # The unit tests that run the programs (the CLI's) need them in this tree too.
   get_property(unit_tests GLOBAL PROPERTY SWARM_UNIT_TESTS)
   add_custom_target(unit_all DEPENDS ${unit_tests} swarm-agent swarm-gs)

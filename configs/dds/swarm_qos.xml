@@ -24,16 +24,19 @@
       </transport_descriptor>
     </transport_descriptors>
 
-    <!-- Participants announce themselves every second and are dropped after 3 s of silence (the
-         default lease is 20 s): a ground station forgets a dead process quickly, while the
-         vehicle-level liveliness below (1 s) is what marks a vehicle LOST. -->
+    <!-- Participants announce themselves every second and are dropped after 10 s of silence (the
+         default lease is 20 s): a ground station forgets a dead process within 10 s, while the
+         vehicle-level liveliness below (1 s) is what marks a vehicle LOST. A lease of three
+         announcements (3 s) expired now and then over a link that loses a fifth of its packets:
+         the processes unmatched, and commands went unanswered for 15 s (lossy_link_test); ten
+         lost in a row are a dead link. -->
     <participant profile_name="swarm_participant" is_default_profile="true">
       <rtps>
         <userTransports><transport_id>swarm_udp</transport_id></userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
         <builtin>
           <discovery_config>
-            <leaseDuration><sec>3</sec><nanosec>0</nanosec></leaseDuration>
+            <leaseDuration><sec>10</sec><nanosec>0</nanosec></leaseDuration>
             <leaseAnnouncement><sec>1</sec><nanosec>0</nanosec></leaseAnnouncement>
           </discovery_config>
         </builtin>
@@ -118,8 +121,14 @@
 
     <!-- Commands and their acknowledgements: reliable, keep last 32 per key, volatile. A command
          must not be lost, but one sent before a vehicle existed must not be executed when it
-         appears. -->
+         appears. A reader delivers in order, so a lost sample holds back every later one (the
+         commander's resends too) until the writer's next heartbeat has it repaired: heartbeats
+         every 100 ms instead of Fast DDS's 3 s, or over a link that loses a fifth of its packets
+         some commands go unanswered for 15 s (lossy_link_test). -->
     <data_writer profile_name="command_writer">
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+      </times>
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>32</depth></historyQos>
         <resourceLimitsQos>

@@ -31,3 +31,8 @@ swarm_test(multi_host_test system multi_host_test.cpp LIBS nlohmann_json::nlohma
 add_dependencies(multi_host_test swarm-agent swarm-gs swarm-bridge)
 swarm_test(agent_loop_test system agent_loop_test.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(agent_loop_test swarm-agent)
+# The bad link of lossy_link_test: netem's loss and delay, in user space (TUN devices).
+add_executable(lossy_link ../tools/lossy_link.cpp)
+target_link_libraries(lossy_link PRIVATE swarm_warnings)
+swarm_test(lossy_link_test system lossy_link_test.cpp LIBS swarm_gs_link nlohmann_json::nlohmann_json)
+add_dependencies(lossy_link_test swarm-agent swarm-gs lossy_link)

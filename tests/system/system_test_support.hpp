@@ -297,6 +297,8 @@ class Child {
   ~Child() { stop(); }
   bool started() const { return pid_ > 0; }
   pid_t pid() const { return pid_; }
+  // The caller has reaped it (waitpid) itself: nothing left to stop.
+  void forget() { pid_ = -1; }
   int stop() {
     if (pid_ <= 0) return status_;
     ::kill(pid_, SIGTERM);
