@@ -8,9 +8,10 @@
 //  - CPU (of one core) and RSS per vehicle over the steady part, and the whole machine's load:
 //    a case whose processes want more than the cores have is marked CPU-bound;
 //  - telemetry latency from the vehicle's publish to this process (p50, p99, UDP loopback);
-//  - arm and takeoff of all (swarm-gs arm --agents all --expect V): the command's wall time
-//    (listening until discovery settles included), and each vehicle's round trip from the
-//    command's first send to its answer (p50, max);
+//  - arm and takeoff of all (swarm-gs arm --agents all --expect V), once every vehicle was
+//    discovered within 30 s: the command's wall time (listening until discovery settles
+//    included), and each vehicle's round trip from the command's first send to its answer (p50,
+//    max);
 //  - the recording: messages, and lost ones (sequence gaps the recorder saw).
 // One table row and one JSON line per case. Run:
 //   build/bin/bench_swarm_scale --cases 10x1,1000x1,100x100,100x100:server [--seconds 8]
@@ -118,6 +119,9 @@ json read_json(const std::string& path) {
   json j = json::parse(in, nullptr, false);
   return j.is_discarded() ? json() : j;
 }
+
+// How long a case waits for every vehicle to be discovered.
+constexpr double kDiscoveryLimit_s = 30;
 
 double seconds_since(clock_type::time_point t) {
   return std::chrono::duration<double>(clock_type::now() - t).count();
@@ -243,7 +247,7 @@ json Bench::run(const Case& c) {
   const auto t0 = clock_type::now();
   start_vehicles(c);
   double discovered_s = -1;
-  while (seconds_since(t0) < 60) {
+  while (seconds_since(t0) < kDiscoveryLimit_s) {
     view.poll();
     if (view.with_status() == static_cast<std::size_t>(c.vehicles)) {
       discovered_s = seconds_since(t0);
@@ -284,9 +288,13 @@ json Bench::run(const Case& c) {
   out["telemetry_per_vehicle_hz"] = static_cast<double>(latency_ms.size()) / wall / c.vehicles;
   out["latency_p50_ms"] = percentile(latency_ms, 0.5);
   out["latency_p99_ms"] = percentile(latency_ms, 0.99);
-  out["arm"] = command(c, "arm");
-  out["takeoff"] = command(c, "takeoff");
+  // Commands to all are measured once all were discovered (before, they fail with too_few).
+  if (discovered_s >= 0) {
+    out["arm"] = command(c, "arm");
+    out["takeoff"] = command(c, "takeoff");
+  }
   stop(out);
+  out["case_s"] = seconds_since(t0);
   return out;
 }
 

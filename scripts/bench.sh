@@ -7,6 +7,12 @@ cd "$(dirname "$0")/.."
 bash scripts/build.sh
 out=build/bench
 mkdir -p "$out"
+# Figures are the machine's only when nothing else of the swarm runs on it (a test, an earlier run).
+for _ in $(seq 60); do pgrep -x 'swarm-agent|swarm-gs|swarm-bridge' >/dev/null || break; sleep 1; done
+if pgrep -x 'swarm-agent|swarm-gs|swarm-bridge' >/dev/null; then
+  echo "bench: swarm programs are running on this machine (pgrep -a swarm); stop them first" >&2
+  exit 1
+fi
 cat >"$out/machine.json" <<JSON
 {"cpu": "$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')",
  "cores": $(nproc),
@@ -26,5 +32,5 @@ build/bin/bench_swarm_scale --seconds 5 --cases \
 echo "== recording: a 50-vehicle swarm, then telemetry at rising rates"
 build/bin/bench_record --seconds 5 | keep_json record
 node scripts/benchmarks_md.mjs "$out" BENCHMARKS.md
-echo "== soak: 20 vehicles at 10x for 10 simulated minutes, a command to each every 100 ms"
-build/bin/bench_soak --vehicles 20 --speed 10 --minutes 10 --every-ms 100
+echo "== soak: 20 vehicles at 10x for 5 simulated minutes, a command to each every 100 ms"
+build/bin/bench_soak --vehicles 20 --speed 10 --minutes 5 --every-ms 100

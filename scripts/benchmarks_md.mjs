@@ -59,7 +59,7 @@ if (swarm) {
       ? `error: ${r.error.replace(/\|/g, '/')}`
       : typeof r.discovered_s === 'number'
         ? `${r.discovered_s.toFixed(2)} s`
-        : `${r.discovered} of ${r.vehicles} after 60 s`,
+        : `${r.discovered} of ${r.vehicles} after 30 s`,
     num(r.loop_turns_per_due, 3),
     num(r.deadline_miss_pct, 2),
     num(r.cpu_per_vehicle_pct, 2),
@@ -83,12 +83,15 @@ Processes past 101 on one host take the participant ids their ports were planned
 - *discovered*: from the first vehicle process started until the benchmark has every vehicle's
   status (a ground station started with the swarm);
 - *turns/due*: the control loops' turns run per turn due in the time they ran (1.000 keeps up),
-  and *miss %*, the turns that started more than a period late;
+  and *miss %*, the turns that started more than a period late. The simulation keeps to the wall
+  clock whatever the loop does: a late turn runs the control steps it owes at once, so below 1.000
+  the steps come in bursts, and telemetry latency grows with them;
 - *CPU/veh* (per cent of one core) and *RSS/veh* over the 5 s steady part, the vehicle processes
   only; *telem Hz*: telemetry received per vehicle (20 Hz sent);
 - *latency*: telemetry from the vehicle's publish to the benchmark, p50 / p99 (UDP; shared memory
   is off in every profile, see the README);
-- *arm*, *takeoff*: \`swarm-gs arm --agents all --expect V\` as a user runs it, wall time
+- *arm*, *takeoff* (once every vehicle was discovered): \`swarm-gs arm --agents all --expect V\`
+  as a user runs it, wall time
   (listening until discovery has settled, 1 s at least, included) and vehicles that accepted; *RTT*:
   a vehicle's round trip from the command's first send to its answer, p50 / max;
 - *loss*: telemetry the recorder saw lost (sequence gaps);
