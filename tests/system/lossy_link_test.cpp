@@ -18,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "namespaces.hpp"
 #include "scratch_dir.hpp"
 #include "swarm/groundstation/commander.hpp"
 #include "swarm/groundstation/swarm_view.hpp"
@@ -33,41 +34,16 @@ using swarm::test::run_command;
 
 constexpr const char* kServer = "10.81.0.1:11811";
 
-// Two namespaces "<prefix>-gs" and "<prefix>-veh", only loopback up; removed on destruction.
-class Hosts {
- public:
-  explicit Hosts(std::string prefix) : p_(std::move(prefix)) {
-    remove();
-    const auto r = run_command("sh -c 'set -e; for n in gs veh; do ip netns add " + p_ +
-                                   "-$n; ip -n " + p_ + "-$n link set lo up; done'",
-                               30);
-    ok_ = r.status == 0;
-    error_ = r.out;
-  }
-  ~Hosts() { remove(); }
-  bool ok() const { return ok_; }
-  const std::string& error() const { return error_; }
-  std::string ns(const std::string& host) const { return p_ + "-" + host; }
-  // The lossy link's device in each: 10.81.0.1 (gs) and 10.81.0.2 (veh), point to point.
-  bool address_link() const {
-    return run_command("sh -c 'set -e; ip -n " + ns("gs") +
-                           " addr add 10.81.0.1 peer 10.81.0.2 dev lossy0; ip -n " + ns("veh") +
-                           " addr add 10.81.0.2 peer 10.81.0.1 dev lossy0; for n in gs veh; do "
-                           "ip -n " +
-                           p_ + "-$n link set lossy0 multicast off up; done'",
-                       30)
-               .status == 0;
-  }
-
- private:
-  void remove() {
-    run_command("sh -c 'for n in gs veh; do ip netns del " + p_ + "-$n 2>/dev/null; done; true'",
-                30);
-  }
-  std::string p_;
-  bool ok_ = false;
-  std::string error_;
-};
+// The lossy link's device in each host: 10.81.0.1 (gs) and 10.81.0.2 (veh), point to point.
+bool address_link(const test::Namespaces& hosts) {
+  return run_command(
+             "sh -c 'set -e; ip -n " + hosts.ns("gs") +
+                 " addr add 10.81.0.1 peer 10.81.0.2 dev lossy0; ip -n " + hosts.ns("veh") +
+                 " addr add 10.81.0.2 peer 10.81.0.1 dev lossy0; for n in gs veh; do ip -n " +
+                 hosts.prefix() + "-$n link set lossy0 multicast off up; done'",
+             30)
+             .status == 0;
+}
 
 bool enter(const std::string& ns) {
   const int fd = ::open(("/run/netns/" + ns).c_str(), O_RDONLY | O_CLOEXEC);
@@ -80,7 +56,7 @@ std::string bin(const std::string& program) { return std::string(SWARM_BIN_DIR) 
 
 TEST(LossyLink, CommandsAreExecutedOnceEachInOrderAndAKilledVehicleIsLostWithinOneAndAHalfSeconds) {
   ASSERT_EQ(::geteuid(), 0u) << "needs root to make network namespaces";
-  const Hosts hosts("lo" + std::to_string(::getpid() % 100000));
+  const test::Namespaces hosts("lo" + std::to_string(::getpid() % 100000), {"gs", "veh"});
   ASSERT_TRUE(hosts.ok()) << "cannot make network namespaces here: " << hosts.error();
   test::ScratchDir dir("lossy_link");
   const std::string ready = (dir / "link.ready").string();
@@ -88,7 +64,7 @@ TEST(LossyLink, CommandsAreExecutedOnceEachInOrderAndAKilledVehicleIsLostWithinO
                     "--loss", "0.2", "--delay-ms", "50", "--seed", "15", "--ready-file", ready},
                    dir / "link.json", dir / "link.log");
   ASSERT_TRUE(test::eventually(10, [&] { return std::filesystem::exists(ready); })) << link.log();
-  ASSERT_TRUE(hosts.address_link());
+  ASSERT_TRUE(address_link(hosts));
   const std::string domain = std::to_string(test::test_domain(94));
   const std::string server_ready = (dir / "server.ready").string();
   test::Child server(

@@ -12,11 +12,11 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "namespaces.hpp"
 #include "scratch_dir.hpp"
 #include "system_test_support.hpp"
 
@@ -25,55 +25,20 @@ namespace {
 using nlohmann::json;
 using swarm::test::run_command;
 
-// Three namespaces "<prefix>-gs", "-veh", "-radio" at 10.79.0.1-3 on a bridge; removed on
-// destruction.
-class Hosts {
- public:
-  explicit Hosts(std::string prefix) : p_(std::move(prefix)) {
-    remove();
-    std::string script = "set -e; ip link add " + p_ + "-br type bridge; ip link set " + p_ +
-                         "-br up; ip link set " + p_ + "-br multicast off;";
-    int i = 1;
-    for (const char* n : {"gs", "veh", "radio"}) {
-      const std::string ns = p_ + "-" + n, a = p_ + n[0] + "a", b = p_ + n[0] + "b";
-      script += "ip netns add " + ns + "; ip link add " + a + " type veth peer name " + b +
-                "; ip link set " + a + " netns " + ns + "; ip link set " + b + " master " + p_ +
-                "-br multicast off up; ip -n " + ns + " addr add 10.79.0." + std::to_string(i++) +
-                "/24 dev " + a + "; ip -n " + ns + " link set " + a + " multicast off up; ip -n " +
-                ns + " link set lo up;";
-    }
-    const swarm::test::CommandResult r = run_command("sh -c '" + script + "'", 30);
-    ok_ = r.status == 0;
-    error_ = r.out;
+// Three namespaces "<prefix>-gs", "-veh", "-radio" at 10.79.0.1-3 on a bridge, multicast off.
+std::string bridge_script(const std::string& p) {
+  std::string script = " ip link add " + p + "-br type bridge; ip link set " + p +
+                       "-br up; ip link set " + p + "-br multicast off;";
+  int i = 1;
+  for (const char* n : {"gs", "veh", "radio"}) {
+    const std::string ns = p + "-" + n, a = p + n[0] + "a", b = p + n[0] + "b";
+    script += "ip link add " + a + " type veth peer name " + b + "; ip link set " + a + " netns " +
+              ns + "; ip link set " + b + " master " + p + "-br multicast off up; ip -n " + ns +
+              " addr add 10.79.0." + std::to_string(i++) + "/24 dev " + a + "; ip -n " + ns +
+              " link set " + a + " multicast off up;";
   }
-  ~Hosts() { remove(); }
-  bool ok() const { return ok_; }
-  const std::string& error() const { return error_; }
-  std::string ns(const std::string& host) const { return p_ + "-" + host; }
-  // The command lines of the processes in that namespace.
-  std::vector<std::string> processes(const std::string& host) const {
-    const swarm::test::CommandResult r = run_command("ip netns pids " + ns(host), 10);
-    std::vector<std::string> out;
-    std::istringstream pids(r.out);
-    for (std::string pid; pids >> pid;) {
-      std::ifstream in("/proc/" + pid + "/cmdline");
-      std::string cmdline((std::istreambuf_iterator<char>(in)), {});
-      for (char& c : cmdline) c = c == '\0' ? ' ' : c;
-      out.push_back(cmdline);
-    }
-    return out;
-  }
-
- private:
-  void remove() {
-    run_command("sh -c 'for n in gs veh radio; do ip netns del " + p_ +
-                    "-$n 2>/dev/null; done; ip link del " + p_ + "-br 2>/dev/null; true'",
-                30);
-  }
-  std::string p_;
-  bool ok_ = false;
-  std::string error_;
-};
+  return script;
+}
 
 std::size_t count_with(const std::vector<std::string>& lines, const std::string& what) {
   std::size_t n = 0;
@@ -84,7 +49,8 @@ std::size_t count_with(const std::vector<std::string>& lines, const std::string&
 TEST(MultiHost, ALaunchAcrossThreeHostsWithUnicastDiscoveryRecordsEveryVehicle) {
   // The test command runs as root (README); without, it says so rather than pass unseen.
   ASSERT_EQ(::geteuid(), 0u) << "needs root to make network namespaces";
-  const Hosts hosts("sw" + std::to_string(::getpid() % 100000));
+  const std::string prefix = "sw" + std::to_string(::getpid() % 100000);
+  const swarm::test::Namespaces hosts(prefix, {"gs", "veh", "radio"}, bridge_script(prefix));
   ASSERT_TRUE(hosts.ok()) << "cannot make network namespaces here: " << hosts.error();
   swarm::test::ScratchDir dir("multi_host");
   const std::string scenario = (dir / "three-hosts.yaml").string();
