@@ -20,6 +20,7 @@
 #include <thread>
 #include <vector>
 
+#include "process_stats.hpp"
 #include "swarm/groundstation/agent_processes.hpp"
 #include "swarm/idl/dds.hpp"
 #include "swarm/stamp/stamps.hpp"
@@ -27,20 +28,6 @@
 namespace {
 
 using swarm::gs::AgentProcesses;
-
-// utime + stime of a process [s].
-double cpu_seconds(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
-  std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  std::istringstream rest(stat.substr(stat.rfind(')') + 2));
-  std::string field;
-  unsigned long long utime = 0, stime = 0;
-  for (int i = 3; i <= 15 && rest >> field; ++i) {
-    if (i == 14) utime = std::stoull(field);
-    if (i == 15) stime = std::stoull(field);
-  }
-  return static_cast<double>(utime + stime) / static_cast<double>(::sysconf(_SC_CLK_TCK));
-}
 
 struct Result {
   double messages_per_s = 0;
@@ -73,10 +60,10 @@ Result swarm_load(int domain, double seconds, const std::string& dir) {
                  dir + "/recorder.log", {}, dir + "/recorder.json");
   std::this_thread::sleep_for(std::chrono::seconds(3));  // discovery and warm-up
   const pid_t pid = recorder.children().front().pid;
-  const double cpu0 = cpu_seconds(pid);
+  const double cpu0 = swarm::bench::usage(pid).cpu_s;
   const auto t0 = std::chrono::steady_clock::now();
   std::this_thread::sleep_for(std::chrono::duration<double>(seconds));
-  const double cpu1 = cpu_seconds(pid);
+  const double cpu1 = swarm::bench::usage(pid).cpu_s;
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   recorder.stop_all(std::chrono::seconds(20));
   swarm.stop_all(std::chrono::seconds(10));
@@ -112,7 +99,7 @@ Result flood(int domain, double rate, double seconds, const std::string& dir) {
     std::this_thread::sleep_for(std::chrono::seconds(1));
     swarm::msg::Telemetry t;
     const pid_t pid = recorder.children().front().pid;
-    const double cpu0 = cpu_seconds(pid);
+    const double cpu0 = swarm::bench::usage(pid).cpu_s;
     const auto t0 = std::chrono::steady_clock::now();
     unsigned long long published = 0;
     // In 1 ms slices: every slice writes what the rate owes it.
@@ -130,7 +117,7 @@ Result flood(int domain, double rate, double seconds, const std::string& dir) {
     }
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    r.cpu_share = (cpu_seconds(pid) - cpu0) / wall;
+    r.cpu_share = (swarm::bench::usage(pid).cpu_s - cpu0) / wall;
     std::this_thread::sleep_for(std::chrono::seconds(1));  // the last samples reach the recorder
     recorder.stop_all(std::chrono::seconds(30));
     parse_summary(dir + "/recorder.json", r);

@@ -14,6 +14,7 @@
 #include <thread>
 #include <vector>
 
+#include "process_stats.hpp"
 #include "swarm/groundstation/agent_processes.hpp"
 #include "swarm/groundstation/swarm_view.hpp"
 #include "swarm/stamp/stamps.hpp"
@@ -39,12 +40,6 @@ double launcher_discovery_s(const std::string& log_path) {
     if (at != std::string::npos) return std::stod(line.substr(at + 26));
   }
   return -1;
-}
-
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1))];
 }
 
 }  // namespace
@@ -116,7 +111,8 @@ int main(int argc, char** argv) {
     }
     std::printf(
         "telemetry latency with %d vehicles (%zu samples in %.0f s): p50 %.3f ms, p99 %.3f ms\n", n,
-        latency_ms.size(), seconds, percentile(latency_ms, 0.5), percentile(latency_ms, 0.99));
+        latency_ms.size(), seconds, bench::percentile(latency_ms, 0.5, 0),
+        bench::percentile(latency_ms, 0.99, 0));
     launcher.stop_all(std::chrono::seconds(20));
     if (launcher.children()[0].failed()) {
       std::printf("the launcher reported a failure (%s); its output: %s\n",

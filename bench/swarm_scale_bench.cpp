@@ -31,6 +31,7 @@
 #include <thread>
 #include <vector>
 
+#include "process_stats.hpp"
 #include "swarm/groundstation/agent_processes.hpp"
 #include "swarm/groundstation/swarm_view.hpp"
 #include "swarm/idl/discovery.hpp"
@@ -74,44 +75,14 @@ std::vector<Case> parse_cases(const std::string& text) {
   return out;
 }
 
-// utime + stime [s] and resident set [MiB] of a process (0 once it is gone).
-struct Usage {
-  double cpu_s = 0;
-  double rss_mib = 0;
-};
-Usage usage(pid_t pid) {
-  Usage u;
-  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
-  std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (stat.empty()) return u;
-  std::istringstream rest(stat.substr(stat.rfind(')') + 2));
-  std::string field;
-  unsigned long long utime = 0, stime = 0, rss_pages = 0;
-  for (int i = 3; i <= 24 && rest >> field; ++i) {
-    if (i == 14) utime = std::stoull(field);
-    if (i == 15) stime = std::stoull(field);
-    if (i == 24) rss_pages = std::stoull(field);
-  }
-  u.cpu_s = static_cast<double>(utime + stime) / static_cast<double>(::sysconf(_SC_CLK_TCK));
-  u.rss_mib =
-      static_cast<double>(rss_pages) * static_cast<double>(::sysconf(_SC_PAGESIZE)) / 1048576.0;
-  return u;
-}
-
-Usage total_usage(const gs::AgentProcesses& p) {
-  Usage sum;
+bench::Usage total_usage(const gs::AgentProcesses& p) {
+  bench::Usage sum;
   for (const auto& c : p.children()) {
-    const Usage u = usage(c.pid);
+    const bench::Usage u = bench::usage(c.pid);
     sum.cpu_s += u.cpu_s;
     sum.rss_mib += u.rss_mib;
   }
   return sum;
-}
-
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return -1;
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1))];
 }
 
 json read_json(const std::string& path) {
@@ -213,8 +184,8 @@ json Bench::command(const Case& c, const std::string& kind) {
   }
   return {{"wall_s", wall},
           {"accepted", accepted},
-          {"rtt_p50_s", percentile(rtt, 0.5)},
-          {"rtt_max_s", percentile(rtt, 1.0)},
+          {"rtt_p50_s", bench::percentile(rtt, 0.5, -1)},
+          {"rtt_max_s", bench::percentile(rtt, 1.0, -1)},
           {"exit_code", cmd.children()[0].exit_code}};
 }
 
@@ -261,8 +232,8 @@ json Bench::run(const Case& c) {
   std::this_thread::sleep_for(std::chrono::seconds(1));
   auto* reader = participant.reader(
       participant.topic<msg::TelemetryPubSubType>(idl::kTelemetryTopic), "telemetry_reader");
-  const Usage u0 = total_usage(vehicles_);
-  const double rec0 = usage(recorder_.children()[0].pid).cpu_s;
+  const bench::Usage u0 = total_usage(vehicles_);
+  const double rec0 = bench::usage(recorder_.children()[0].pid).cpu_s;
   const auto s0 = clock_type::now();
   std::vector<double> latency_ms;
   msg::Telemetry t;
@@ -274,9 +245,9 @@ json Bench::run(const Case& c) {
     std::this_thread::sleep_for(std::chrono::microseconds(500));
   }
   const double wall = seconds_since(s0);
-  const Usage u1 = total_usage(vehicles_);
+  const bench::Usage u1 = total_usage(vehicles_);
   const double vehicles_cpu = (u1.cpu_s - u0.cpu_s) / wall;
-  const double recorder_cpu = (usage(recorder_.children()[0].pid).cpu_s - rec0) / wall;
+  const double recorder_cpu = (bench::usage(recorder_.children()[0].pid).cpu_s - rec0) / wall;
   const double cores = static_cast<double>(std::thread::hardware_concurrency());
   out["cpu_per_vehicle_pct"] = 100 * vehicles_cpu / c.vehicles;
   out["cpu_vehicles_pct"] = 100 * vehicles_cpu;
@@ -286,8 +257,8 @@ json Bench::run(const Case& c) {
   out["load_before"] = load0;
   out["telemetry_samples"] = latency_ms.size();
   out["telemetry_per_vehicle_hz"] = static_cast<double>(latency_ms.size()) / wall / c.vehicles;
-  out["latency_p50_ms"] = percentile(latency_ms, 0.5);
-  out["latency_p99_ms"] = percentile(latency_ms, 0.99);
+  out["latency_p50_ms"] = bench::percentile(latency_ms, 0.5, -1);
+  out["latency_p99_ms"] = bench::percentile(latency_ms, 0.99, -1);
   // Commands to all are measured once all were discovered (before, they fail with too_few).
   if (discovered_s >= 0) {
     out["arm"] = command(c, "arm");
