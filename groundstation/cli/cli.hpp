@@ -48,6 +48,7 @@ Command add_export(CLI::App& app);
 Command add_report(CLI::App& app);
 Command add_identify(CLI::App& app);
 Command add_replay(CLI::App& app, const Common& common);
+Command add_serve(CLI::App& app, const Common& common);
 // formation, trajectory, goto.
 std::vector<Command> add_plan_commands(CLI::App& app, const Common& common);
 

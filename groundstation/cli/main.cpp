@@ -16,10 +16,10 @@
 #include "cli.hpp"
 #include "swarm/cli/json_output.hpp"
 #include "swarm/config/ids.hpp"
-#include "swarm/firmware/failsafe.hpp"
 #include "swarm/groundstation/commander.hpp"
 #include "swarm/groundstation/heartbeat.hpp"
 #include "swarm/groundstation/swarm_view.hpp"
+#include "swarm/groundstation/vehicle_json.hpp"
 
 namespace {
 
@@ -30,8 +30,6 @@ using swarm::gs::cli::clock_type;
 struct Common : gs::cli::Common {
   double wait_s = 2.0;
 };
-
-nlohmann::json vec(const msg::Vec3& v) { return {v.x(), v.y(), v.z()}; }
 
 // Watches the swarm for wait_s seconds (or until `until` is true).
 void observe(gs::SwarmView& view, double wait_s, const std::function<bool()>& until = nullptr) {
@@ -95,57 +93,12 @@ int status(const Common& c, bool json) {
   const auto now = clock_type::now();
   if (json) {
     nlohmann::json out = nlohmann::json::array();
-    for (const auto& [id, v] : view.vehicles()) {
-      nlohmann::json j;
-      j["id"] = id;
-      j["mode"] = v.mode_name();
-      j["state"] = gs::to_string(v.state());
-      j["link"] = v.link_name();
-      if (v.telemetry) {
-        j["position_m"] = vec(v.telemetry->position_m());
-        j["velocity_m_s"] = vec(v.telemetry->velocity_m_s());
-        j["disturbance_m_s2"] = vec(v.telemetry->disturbance_m_s2());
-        j["reference_m"] = vec(v.telemetry->reference_m());
-      } else {
-        j["position_m"] = j["velocity_m_s"] = j["disturbance_m_s2"] = j["reference_m"] = nullptr;
-      }
-      if (v.status && v.status->failsafe_cause() != msg::FAILSAFE_NONE) {
-        j["failsafe"] = {
-            {"cause", fw::to_string(static_cast<fw::FailsafeCause>(v.status->failsafe_cause()))},
-            {"action",
-             fw::to_string(static_cast<fw::FailsafeAction>(v.status->failsafe_action()))}};
-      } else {
-        j["failsafe"] = nullptr;
-      }
-      if (v.status) {
-        nlohmann::json present = nlohmann::json::array();
-        for (int cause = 1; cause < fw::kFailsafeCauseCount; ++cause) {
-          if (v.status->failsafe_present() & (1u << cause)) {
-            present.push_back(fw::to_string(static_cast<fw::FailsafeCause>(cause)));
-          }
-        }
-        j["failsafe_present"] = present;
-      }
-      j["last_seen_s"] = std::chrono::duration<double>(now - v.last_seen).count();
-      out.push_back(j);
-    }
+    for (const auto& [id, v] : view.vehicles()) out.push_back(gs::vehicle_json(v, now));
     std::cout << out.dump() << '\n';
     return 0;
   }
   std::cout << status_table(view, now);
   return 0;
-}
-
-const char* result_name(gs::CommandOutcome::Result r) {
-  switch (r) {
-    case gs::CommandOutcome::Result::kAccepted:
-      return "accepted";
-    case gs::CommandOutcome::Result::kRefused:
-      return "refused";
-    case gs::CommandOutcome::Result::kNoAnswer:
-      return "no_answer";
-  }
-  return "?";
 }
 
 // What arm, disarm, takeoff, hold, land and emergency share.
@@ -202,15 +155,7 @@ int command(const Common& c, const CommandOptions& opt, msg::CommandKind kind) {
   for (const auto& o : outcomes) {
     if (o.result != gs::CommandOutcome::Result::kAccepted) ++failed;
     if (json) {
-      answers.push_back({{"vehicle", o.id},
-                         {"result", result_name(o.result)},
-                         {"reason", o.reason},
-                         {"mode_after", o.result == gs::CommandOutcome::Result::kNoAnswer
-                                            ? nlohmann::json()
-                                            : nlohmann::json(gs::to_string(o.mode_after))},
-                         {"answer_s", o.result == gs::CommandOutcome::Result::kNoAnswer
-                                          ? nlohmann::json()
-                                          : nlohmann::json(o.answer_s)}});
+      answers.push_back(gs::outcome_json(o));
       continue;
     }
     switch (o.result) {
@@ -333,6 +278,7 @@ int main(int argc, char** argv) {
   subcommands.push_back(gs::cli::add_export(app));
   subcommands.push_back(gs::cli::add_report(app));
   subcommands.push_back(gs::cli::add_replay(app, c));
+  subcommands.push_back(gs::cli::add_serve(app, c));
   subcommands.push_back(gs::cli::add_identify(app));
   for (gs::cli::Command& k : add_commands(app, c)) subcommands.push_back(k);
 

@@ -26,6 +26,9 @@
 #include <utility>
 #include <vector>
 
+#include "child.hpp"
+#include "eventually.hpp"
+
 extern char** environ;
 
 extern "C" char** environ;
@@ -249,16 +252,6 @@ inline pid_t agent_pid(int domain, int id) {
   return -1;
 }
 
-// Polls pred every 20 ms until it holds or timeout_s passes; whether it held.
-inline bool eventually(double timeout_s, const std::function<bool()>& pred) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  while (std::chrono::steady_clock::now() < end) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return pred();
-}
-
 // The vehicles a recording holds telemetry of, by `swarm-gs report --json`; the report's log on
 // failure in `log`.
 inline std::set<int> recorded_vehicles(const std::string& record, std::string* log = nullptr) {
@@ -272,54 +265,5 @@ inline std::set<int> recorded_vehicles(const std::string& record, std::string* l
   }
   return out;
 }
-
-// A program started directly (no shell), its stdout and stderr in files; stop() sends SIGTERM and
-// gives its exit status (128 + signal if a signal ended it).
-class Child {
- public:
-  Child(std::vector<std::string> argv, const std::filesystem::path& out,
-        const std::filesystem::path& err)
-      : out_(out), err_(err) {
-    posix_spawn_file_actions_t files;
-    posix_spawn_file_actions_init(&files);
-    posix_spawn_file_actions_addopen(&files, STDOUT_FILENO, out.c_str(),
-                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&files, STDERR_FILENO, err.c_str(),
-                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    std::vector<char*> args;
-    for (std::string& a : argv) args.push_back(a.data());
-    args.push_back(nullptr);
-    if (::posix_spawn(&pid_, args[0], &files, nullptr, args.data(), environ) != 0) pid_ = -1;
-    posix_spawn_file_actions_destroy(&files);
-  }
-  Child(const Child&) = delete;
-  Child& operator=(const Child&) = delete;
-  ~Child() { stop(); }
-  bool started() const { return pid_ > 0; }
-  pid_t pid() const { return pid_; }
-  // The caller has reaped it (waitpid) itself: nothing left to stop.
-  void forget() { pid_ = -1; }
-  int stop() {
-    if (pid_ <= 0) return status_;
-    ::kill(pid_, SIGTERM);
-    int st = 0;
-    for (int i = 0; i < 250 && ::waitpid(pid_, &st, WNOHANG) == 0; ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    if (::waitpid(pid_, &st, WNOHANG) == 0) {
-      ::kill(pid_, SIGKILL);
-      ::waitpid(pid_, &st, 0);
-    }
-    pid_ = -1;
-    status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-    return status_;
-  }
-  nlohmann::json output() const { return nlohmann::json::parse(read_file(out_), nullptr, false); }
-  std::string log() const { return read_file(err_); }
-
- private:
-  std::filesystem::path out_, err_;
-  pid_t pid_ = -1;
-  int status_ = -1;
-};
 
 }  // namespace swarm::test

@@ -4,8 +4,8 @@
 
 #include <cstring>
 
-#include "cdr_decode.hpp"
 #include "swarm/firmware/failsafe.hpp"
+#include "swarm/groundstation/cdr_decode.hpp"
 #include "swarm/groundstation/swarm_view.hpp"
 #include "swarm/idl/dds.hpp"
 

@@ -7,7 +7,7 @@
 #include <map>
 #include <optional>
 
-#include "cdr_decode.hpp"
+#include "swarm/groundstation/cdr_decode.hpp"
 #include "swarm/groundstation/geometry.hpp"
 #include "swarm/groundstation/swarm_view.hpp"
 

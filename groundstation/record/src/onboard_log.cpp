@@ -7,7 +7,7 @@
 #include <limits>
 #include <set>
 
-#include "cdr_decode.hpp"
+#include "swarm/groundstation/cdr_decode.hpp"
 #include "swarm/groundstation/swarm_view.hpp"
 
 namespace swarm::gs {

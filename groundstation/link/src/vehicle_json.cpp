@@ -1,0 +1,66 @@
+#include "swarm/groundstation/vehicle_json.hpp"
+
+#include "swarm/firmware/failsafe.hpp"
+
+namespace swarm::gs {
+
+namespace {
+nlohmann::json vec(const msg::Vec3& v) { return {v.x(), v.y(), v.z()}; }
+}  // namespace
+
+nlohmann::json vehicle_json(const VehicleView& v, std::chrono::steady_clock::time_point now) {
+  nlohmann::json j;
+  j["id"] = v.id;
+  j["mode"] = v.mode_name();
+  j["state"] = to_string(v.state());
+  j["link"] = v.link_name();
+  if (v.telemetry) {
+    j["position_m"] = vec(v.telemetry->position_m());
+    j["velocity_m_s"] = vec(v.telemetry->velocity_m_s());
+    j["disturbance_m_s2"] = vec(v.telemetry->disturbance_m_s2());
+    j["reference_m"] = vec(v.telemetry->reference_m());
+  } else {
+    j["position_m"] = j["velocity_m_s"] = j["disturbance_m_s2"] = j["reference_m"] = nullptr;
+  }
+  if (v.status && v.status->failsafe_cause() != msg::FAILSAFE_NONE) {
+    j["failsafe"] = {
+        {"cause", fw::to_string(static_cast<fw::FailsafeCause>(v.status->failsafe_cause()))},
+        {"action", fw::to_string(static_cast<fw::FailsafeAction>(v.status->failsafe_action()))}};
+  } else {
+    j["failsafe"] = nullptr;
+  }
+  if (v.status) {
+    nlohmann::json present = nlohmann::json::array();
+    for (int cause = 1; cause < fw::kFailsafeCauseCount; ++cause) {
+      if (v.status->failsafe_present() & (1u << cause)) {
+        present.push_back(fw::to_string(static_cast<fw::FailsafeCause>(cause)));
+      }
+    }
+    j["failsafe_present"] = present;
+  }
+  j["last_seen_s"] = std::chrono::duration<double>(now - v.last_seen).count();
+  return j;
+}
+
+const char* to_string(CommandOutcome::Result r) {
+  switch (r) {
+    case CommandOutcome::Result::kAccepted:
+      return "accepted";
+    case CommandOutcome::Result::kRefused:
+      return "refused";
+    case CommandOutcome::Result::kNoAnswer:
+      return "no_answer";
+  }
+  return "?";
+}
+
+nlohmann::json outcome_json(const CommandOutcome& o) {
+  const bool answered = o.result != CommandOutcome::Result::kNoAnswer;
+  return {{"vehicle", o.id},
+          {"result", to_string(o.result)},
+          {"reason", o.reason},
+          {"mode_after", answered ? nlohmann::json(to_string(o.mode_after)) : nlohmann::json()},
+          {"answer_s", answered ? nlohmann::json(o.answer_s) : nlohmann::json()}};
+}
+
+}  // namespace swarm::gs
