@@ -138,8 +138,14 @@ int serve_file(const ServeOptions& o) {
                           {"time"}, queued_limit(o));
   playback->advertise(fox);
   if (!announce(o, urls(o, fox, nullptr))) return 1;
-  spdlog::info("playing {} ({} messages, {:.1f} s) at {}x", o.file, playback->messages(),
-               playback->duration_s(), o.rate);
+  // Playback starts with the first subscription (and a moment for the client's other ones), so a
+  // client connecting after the server started sees the recording from its beginning.
+  spdlog::info("{}: {} messages, {:.1f} s; playing at {}x once a client subscribes", o.file,
+               playback->messages(), playback->duration_s(), o.rate);
+  const auto listening = clock_type::now();
+  while (!fox.counts().subscriptions && !stop_requested() && !past(o, listening))
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const auto start = clock_type::now();
   while (!stop_requested() && !past(o, start)) {
     const double elapsed = std::chrono::duration<double>(clock_type::now() - start).count();

@@ -36,3 +36,6 @@ add_executable(lossy_link ../tools/lossy_link.cpp)
 target_link_libraries(lossy_link PRIVATE swarm_warnings)
 swarm_test(lossy_link_test system lossy_link_test.cpp LIBS swarm_gs_link nlohmann_json::nlohmann_json)
 add_dependencies(lossy_link_test swarm-agent swarm-gs lossy_link)
+# swarm-gs serve against the official Foxglove client and Debian's Chromium (tests/tools/live-view).
+swarm_test(live_view_test system live_view_test.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(live_view_test swarm-agent swarm-gs)

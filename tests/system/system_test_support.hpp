@@ -93,9 +93,10 @@ inline void stop_process(pid_t pid) {
 }
 
 // One domain per test case, fixed by its slot, so cases that ctest runs side by side never hear
-// each other. Slots: swarm_dds_test 0-19, launch_test 20-39, formation_flight_test 40-49, record_test
+// each other. Slots: swarm_dds_test 0-19, launch_test 20-39, formation_flight_test 40-44, live_view_test 45-49, record_test
 // 50-59, radio_flight_test 60-67, tests/mcu/mcu_hil_test 68-69, tests/mcu/mcu_swarm_test 70,
-// failsafe_system_test 71-79, security_test 80-87. Domains stay at or below 100: a domain's ports are 7400 + 250 d
+// failsafe_system_test 71-79, security_test 80-87, discovery_server_test 88-91, multi_host_test 92,
+// no_abort_test 93, lossy_link_test 94. Domains stay at or below 100: a domain's ports are 7400 + 250 d
 // and up, and above 101 they fall in Linux's ephemeral range (32768-60999), where any process's
 // outgoing socket may already hold one of them. Slots 70-87 (domains 30-13) share the benches'
 // domains 1-30: the benches never run beside the tests (scripts/bench.sh). Domains 1-12 are left

@@ -220,6 +220,7 @@ FoxgloveCounts FoxgloveServer::counts() const {
   std::lock_guard<std::mutex> lock(mutex_);
   out.messages = messages_;
   out.refused = refused_;
+  for (const auto& [client, subs] : subscriptions_) out.subscriptions += subs.size();
   return out;
 }
 

@@ -94,27 +94,45 @@ function drawMap() {
   const canvas = $('map');
   const ctx = canvas.getContext('2d');
   ctx.clearRect(0, 0, canvas.width, canvas.height);
-  // The view fits the flight volume (or the vehicles, before any status has told it).
-  let lo = [-1, -1], hi = [1, 1];
-  if (state.volume) {
-    lo = state.volume.min_m.slice(0, 2);
-    hi = state.volume.max_m.slice(0, 2);
-  }
-  for (const v of state.vehicles) {
-    if (!v.position_m) continue;
+  // The view fits the vehicles, their references and trails with a metre around them (the flight
+  // volume, usually much larger, is drawn where it falls in view; with no vehicle, the view is it).
+  let lo = [Infinity, Infinity], hi = [-Infinity, -Infinity];
+  const grow = (p) => {
     for (let k = 0; k < 2; ++k) {
-      lo[k] = Math.min(lo[k], v.position_m[k] - 0.5);
-      hi[k] = Math.max(hi[k], v.position_m[k] + 0.5);
+      lo[k] = Math.min(lo[k], p[k] - 1);
+      hi[k] = Math.max(hi[k], p[k] + 1);
     }
+  };
+  for (const v of state.vehicles) {
+    if (v.position_m) grow(v.position_m);
+    if (v.reference_m) grow(v.reference_m);
+    for (const p of v.trail || []) grow(p);
   }
-  const pad = 20;
+  if (lo[0] === Infinity) {
+    lo = state.volume ? state.volume.min_m.slice(0, 2) : [-2, -2];
+    hi = state.volume ? state.volume.max_m.slice(0, 2) : [2, 2];
+  }
+  const pad = 24;
   const scale = Math.min((canvas.width - 2 * pad) / (hi[0] - lo[0]),
     (canvas.height - 2 * pad) / (hi[1] - lo[1]));
   const px = (p) => [pad + (p[0] - lo[0]) * scale, canvas.height - pad - (p[1] - lo[1]) * scale];
+  // A metre grid.
+  ctx.strokeStyle = '#20252c';
+  ctx.fillStyle = '#5a636e';
+  for (let x = Math.ceil(lo[0] - 2); x <= hi[0] + 2; ++x) {
+    const [gx] = px([x, 0]);
+    ctx.beginPath(); ctx.moveTo(gx, 0); ctx.lineTo(gx, canvas.height); ctx.stroke();
+    ctx.fillText(`${x}`, gx + 2, canvas.height - 4);
+  }
+  for (let y = Math.ceil(lo[1] - 2); y <= hi[1] + 2; ++y) {
+    const [, gy] = px([0, y]);
+    ctx.beginPath(); ctx.moveTo(0, gy); ctx.lineTo(canvas.width, gy); ctx.stroke();
+    ctx.fillText(`${y}`, 2, gy - 2);
+  }
   if (state.volume) {
     const a = px(state.volume.min_m), b = px(state.volume.max_m);
-    ctx.strokeStyle = '#46505c';
-    ctx.setLineDash([4, 4]);
+    ctx.strokeStyle = '#8a6d1f';
+    ctx.setLineDash([6, 4]);
     ctx.strokeRect(a[0], b[1], b[0] - a[0], a[1] - b[1]);
     ctx.setLineDash([]);
   }
@@ -144,7 +162,8 @@ function drawMap() {
     ctx.arc(at[0], at[1], 7, 0, 2 * Math.PI);
     ctx.fill();
     ctx.fillStyle = '#e4e7eb';
-    ctx.fillText(`${v.id} ${fmt(v.position_m[2], 1)} m`, at[0] + 9, at[1] - 9);
+    ctx.font = '13px system-ui';
+    ctx.fillText(`${v.id}  z ${fmt(v.position_m[2], 1)} m`, at[0] + 9, at[1] - 9);
   }
 }
 

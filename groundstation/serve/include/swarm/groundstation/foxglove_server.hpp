@@ -29,9 +29,10 @@ struct FoxgloveChannel {
 
 struct FoxgloveCounts {
   std::size_t clients = 0;
-  std::uint64_t dropped = 0;   // clients cut off for not reading
-  std::uint64_t messages = 0;  // message data frames queued for clients
-  std::uint64_t refused = 0;   // client requests answered with an error status
+  std::size_t subscriptions = 0;  // of every client, now
+  std::uint64_t dropped = 0;      // clients cut off for not reading
+  std::uint64_t messages = 0;     // message data frames queued for clients
+  std::uint64_t refused = 0;      // client requests answered with an error status
 };
 
 class FoxgloveServer {
