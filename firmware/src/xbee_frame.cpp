@@ -12,62 +12,184 @@ std::uint8_t byte_of(std::uint64_t value, int shift_bits) {
   return static_cast<std::uint8_t>((value >> shift_bits) & 0xFFu);
 }
 
-// Big-endian field writer over a buffer already checked to be large enough, so the builders read
-// like the field tables in Digi's manual.
+// Big-endian field writer over a buffer already checked to be large enough. Its call operator has
+// the reader's shape, so one field list per frame type serves both directions.
 struct FieldWriter {
   std::uint8_t* out;
   std::size_t pos = 0;
 
-  void u8(std::uint8_t v) { out[pos++] = v; }
-  void u16(std::uint16_t v) {
-    u8(byte_of(v, 8));
-    u8(byte_of(v, 0));
+  void operator()(std::uint8_t v) { out[pos++] = v; }
+  void operator()(std::uint16_t v) {
+    (*this)(byte_of(v, 8));
+    (*this)(byte_of(v, 0));
   }
-  void u64(std::uint64_t v) {
-    for (int shift_bits = 56; shift_bits >= 0; shift_bits -= 8) u8(byte_of(v, shift_bits));
+  void operator()(std::uint64_t v) {
+    for (int shift_bits = 56; shift_bits >= 0; shift_bits -= 8) (*this)(byte_of(v, shift_bits));
   }
-  void bytes(const std::uint8_t* data, std::size_t length) {
-    for (std::size_t i = 0; i < length; ++i) u8(data[i]);
+  template <std::size_t N>
+  void operator()(const std::uint8_t (&data)[N]) {
+    variable(data, N);
+  }
+  template <std::size_t N>
+  void variable(const std::uint8_t (&data)[N], std::size_t length) {
+    for (std::size_t i = 0; i < length; ++i) (*this)(data[i]);
   }
 };
 
+// Reads frame data whose type and length parse() has checked; the variable part is the rest.
 struct FieldReader {
   const std::uint8_t* in;
-  std::size_t pos = 0;
+  std::size_t length;
+  std::size_t pos = 1;  // past the type byte
 
-  std::uint8_t u8() { return in[pos++]; }
-  std::uint16_t u16() {
-    const unsigned hi = u8();
-    return static_cast<std::uint16_t>((hi << 8) | u8());
+  void operator()(std::uint8_t& v) { v = in[pos++]; }
+  void operator()(std::uint16_t& v) {
+    const unsigned hi = in[pos++];
+    v = static_cast<std::uint16_t>((hi << 8) | in[pos++]);
   }
-  std::uint64_t u64() {
-    std::uint64_t v = 0;
-    for (int i = 0; i < 8; ++i) v = (v << 8) | u8();
-    return v;
+  void operator()(std::uint64_t& v) {
+    v = 0;
+    for (int i = 0; i < 8; ++i) v = (v << 8) | in[pos++];
   }
-  void bytes(std::uint8_t* data, std::size_t length) {
-    for (std::size_t i = 0; i < length; ++i) data[i] = u8();
+  template <std::size_t N>
+  void operator()(std::uint8_t (&data)[N]) {
+    for (std::size_t i = 0; i < N; ++i) data[i] = in[pos++];
+  }
+  template <std::size_t N>
+  void variable(std::uint8_t (&data)[N], std::size_t& data_length) {
+    data_length = length - pos;
+    for (std::size_t i = 0; i < data_length; ++i) data[i] = in[pos++];
   }
 };
 
-// The one length check every builder shares: the variable part must fit its array, and the whole
-// frame data both the caller's buffer and what an encoder will accept.
-bool fits(std::size_t header, std::size_t variable, std::size_t array_capacity,
-          std::size_t capacity, const std::uint8_t* out) {
-  const std::size_t total = header + variable;
-  return out != nullptr && variable <= array_capacity && total <= capacity &&
-         total <= kXbeeMaxFrameData;
+// Walks the field list for what the length checks need: the variable part's length and the size of
+// its array; a type without one is fixed.
+struct VariablePart {
+  bool present = false;
+  std::size_t length = 0;
+  std::size_t capacity = 0;
+
+  template <class Field>
+  void operator()(const Field&) {}
+  template <std::size_t N>
+  void variable(const std::uint8_t (&)[N], std::size_t data_length) {
+    present = true;
+    length = data_length;
+    capacity = N;
+  }
+};
+
+// Each frame type's layout after the type byte, as in Digi's field tables: `fields` visits every
+// field in wire order, the variable part last; F is the frame or the const frame.
+template <class Frame>
+struct XbeeLayout;
+
+template <>
+struct XbeeLayout<XbeeTransmitRequest> {
+  static constexpr XbeeFrameType kType = XbeeFrameType::kTransmitRequest;
+  static constexpr std::size_t kHeader = kXbeeTransmitRequestHeader;
+  template <class Io, class F>
+  static void fields(Io& io, F& f) {
+    io(f.frame_id);
+    io(f.destination64);
+    io(f.destination16);
+    io(f.broadcast_radius);
+    io(f.options);
+    io.variable(f.rf_data, f.rf_length);
+  }
+};
+
+template <>
+struct XbeeLayout<XbeeTransmitStatus> {
+  static constexpr XbeeFrameType kType = XbeeFrameType::kTransmitStatus;
+  static constexpr std::size_t kHeader = kXbeeTransmitStatusLength;
+  template <class Io, class F>
+  static void fields(Io& io, F& f) {
+    io(f.frame_id);
+    io(f.destination16);
+    io(f.retry_count);
+    io(f.delivery_status);
+    io(f.discovery_status);
+  }
+};
+
+template <>
+struct XbeeLayout<XbeeReceivePacket> {
+  static constexpr XbeeFrameType kType = XbeeFrameType::kReceivePacket;
+  static constexpr std::size_t kHeader = kXbeeReceivePacketHeader;
+  template <class Io, class F>
+  static void fields(Io& io, F& f) {
+    io(f.source64);
+    io(f.source16);
+    io(f.options);
+    io.variable(f.rf_data, f.rf_length);
+  }
+};
+
+template <>
+struct XbeeLayout<XbeeAtCommand> {
+  static constexpr XbeeFrameType kType = XbeeFrameType::kAtCommand;
+  static constexpr std::size_t kHeader = kXbeeAtCommandHeader;
+  template <class Io, class F>
+  static void fields(Io& io, F& f) {
+    io(f.frame_id);
+    io(f.command);
+    io.variable(f.parameter, f.parameter_length);
+  }
+};
+
+template <>
+struct XbeeLayout<XbeeAtCommandResponse> {
+  static constexpr XbeeFrameType kType = XbeeFrameType::kAtCommandResponse;
+  static constexpr std::size_t kHeader = kXbeeAtCommandResponseHeader;
+  template <class Io, class F>
+  static void fields(Io& io, F& f) {
+    io(f.frame_id);
+    io(f.command);
+    io(f.status);
+    io.variable(f.data, f.data_length);
+  }
+};
+
+template <class Frame>
+VariablePart variable_part(const Frame& frame) {
+  VariablePart v;
+  XbeeLayout<Frame>::fields(v, frame);
+  return v;
 }
 
-// Type and length checks common to all parsers; a `fixed` type has no variable part, so its header
-// is its whole length.
-XbeeParseError check(const std::uint8_t* frame_data, std::size_t length, XbeeFrameType type,
-                     std::size_t header, std::size_t array_capacity, bool fixed) {
-  if (frame_data == nullptr || length == 0 || frame_data[0] != static_cast<std::uint8_t>(type)) {
+// The variable part must fit its array, and the whole frame data both the caller's buffer and what
+// an encoder will accept.
+template <class Frame>
+std::size_t build(const Frame& frame, std::uint8_t* out, std::size_t capacity) {
+  using Layout = XbeeLayout<Frame>;
+  const VariablePart v = variable_part(frame);
+  const std::size_t total = Layout::kHeader + v.length;
+  if (out == nullptr || v.length > v.capacity || total > capacity || total > kXbeeMaxFrameData) {
+    return 0;
+  }
+  FieldWriter w{out};
+  w(static_cast<std::uint8_t>(Layout::kType));
+  Layout::fields(w, frame);
+  return w.pos;
+}
+
+// A type without a variable part has its header as its whole length. Nothing is written to `out`
+// unless the frame data passed every check.
+template <class Frame>
+XbeeParseError parse(const std::uint8_t* frame_data, std::size_t length, Frame& out) {
+  using Layout = XbeeLayout<Frame>;
+  if (frame_data == nullptr || length == 0 ||
+      frame_data[0] != static_cast<std::uint8_t>(Layout::kType)) {
     return XbeeParseError::kWrongType;
   }
-  if (length < header) return XbeeParseError::kTooShort;
-  if (fixed ? length != header : length - header > array_capacity) return XbeeParseError::kTooLong;
+  if (length < Layout::kHeader) return XbeeParseError::kTooShort;
+  const VariablePart v = variable_part(out);
+  if (v.present ? length - Layout::kHeader > v.capacity : length != Layout::kHeader) {
+    return XbeeParseError::kTooLong;
+  }
+  FieldReader r{frame_data, length};
+  Layout::fields(r, out);
   return XbeeParseError::kOk;
 }
 
@@ -110,138 +232,43 @@ std::size_t xbee_encode(XbeeApiMode mode, const std::uint8_t* frame_data, std::s
   return ok ? pos : 0;
 }
 
-// ---- Builders ----------------------------------------------------------------------------------
+// ---- Builders and parsers ----------------------------------------------------------------------
 
 std::size_t xbee_build(const XbeeTransmitRequest& frame, std::uint8_t* out, std::size_t capacity) {
-  if (!fits(kXbeeTransmitRequestHeader, frame.rf_length, kXbeeMaxRfData, capacity, out)) return 0;
-  FieldWriter w{out};
-  w.u8(static_cast<std::uint8_t>(XbeeFrameType::kTransmitRequest));
-  w.u8(frame.frame_id);
-  w.u64(frame.destination64);
-  w.u16(frame.destination16);
-  w.u8(frame.broadcast_radius);
-  w.u8(frame.options);
-  w.bytes(frame.rf_data, frame.rf_length);
-  return w.pos;
+  return build(frame, out, capacity);
 }
-
 std::size_t xbee_build(const XbeeTransmitStatus& frame, std::uint8_t* out, std::size_t capacity) {
-  if (!fits(kXbeeTransmitStatusLength, 0, 0, capacity, out)) return 0;
-  FieldWriter w{out};
-  w.u8(static_cast<std::uint8_t>(XbeeFrameType::kTransmitStatus));
-  w.u8(frame.frame_id);
-  w.u16(frame.destination16);
-  w.u8(frame.retry_count);
-  w.u8(frame.delivery_status);
-  w.u8(frame.discovery_status);
-  return w.pos;
+  return build(frame, out, capacity);
 }
-
 std::size_t xbee_build(const XbeeReceivePacket& frame, std::uint8_t* out, std::size_t capacity) {
-  if (!fits(kXbeeReceivePacketHeader, frame.rf_length, kXbeeMaxRfData, capacity, out)) return 0;
-  FieldWriter w{out};
-  w.u8(static_cast<std::uint8_t>(XbeeFrameType::kReceivePacket));
-  w.u64(frame.source64);
-  w.u16(frame.source16);
-  w.u8(frame.options);
-  w.bytes(frame.rf_data, frame.rf_length);
-  return w.pos;
+  return build(frame, out, capacity);
 }
-
 std::size_t xbee_build(const XbeeAtCommand& frame, std::uint8_t* out, std::size_t capacity) {
-  if (!fits(kXbeeAtCommandHeader, frame.parameter_length, kXbeeMaxAtData, capacity, out)) return 0;
-  FieldWriter w{out};
-  w.u8(static_cast<std::uint8_t>(XbeeFrameType::kAtCommand));
-  w.u8(frame.frame_id);
-  w.bytes(frame.command, 2);
-  w.bytes(frame.parameter, frame.parameter_length);
-  return w.pos;
+  return build(frame, out, capacity);
 }
-
 std::size_t xbee_build(const XbeeAtCommandResponse& frame, std::uint8_t* out,
                        std::size_t capacity) {
-  if (!fits(kXbeeAtCommandResponseHeader, frame.data_length, kXbeeMaxAtData, capacity, out)) {
-    return 0;
-  }
-  FieldWriter w{out};
-  w.u8(static_cast<std::uint8_t>(XbeeFrameType::kAtCommandResponse));
-  w.u8(frame.frame_id);
-  w.bytes(frame.command, 2);
-  w.u8(frame.status);
-  w.bytes(frame.data, frame.data_length);
-  return w.pos;
+  return build(frame, out, capacity);
 }
-
-// ---- Parsers -----------------------------------------------------------------------------------
 
 XbeeParseError xbee_parse(const std::uint8_t* frame_data, std::size_t length,
                           XbeeTransmitRequest& out) {
-  const XbeeParseError e = check(frame_data, length, XbeeFrameType::kTransmitRequest,
-                                 kXbeeTransmitRequestHeader, kXbeeMaxRfData, false);
-  if (e != XbeeParseError::kOk) return e;
-  FieldReader r{frame_data, 1};
-  out.frame_id = r.u8();
-  out.destination64 = r.u64();
-  out.destination16 = r.u16();
-  out.broadcast_radius = r.u8();
-  out.options = r.u8();
-  out.rf_length = length - kXbeeTransmitRequestHeader;
-  r.bytes(out.rf_data, out.rf_length);
-  return e;
+  return parse(frame_data, length, out);
 }
-
 XbeeParseError xbee_parse(const std::uint8_t* frame_data, std::size_t length,
                           XbeeTransmitStatus& out) {
-  const XbeeParseError e =
-      check(frame_data, length, XbeeFrameType::kTransmitStatus, kXbeeTransmitStatusLength, 0, true);
-  if (e != XbeeParseError::kOk) return e;
-  FieldReader r{frame_data, 1};
-  out.frame_id = r.u8();
-  out.destination16 = r.u16();
-  out.retry_count = r.u8();
-  out.delivery_status = r.u8();
-  out.discovery_status = r.u8();
-  return e;
+  return parse(frame_data, length, out);
 }
-
 XbeeParseError xbee_parse(const std::uint8_t* frame_data, std::size_t length,
                           XbeeReceivePacket& out) {
-  const XbeeParseError e = check(frame_data, length, XbeeFrameType::kReceivePacket,
-                                 kXbeeReceivePacketHeader, kXbeeMaxRfData, false);
-  if (e != XbeeParseError::kOk) return e;
-  FieldReader r{frame_data, 1};
-  out.source64 = r.u64();
-  out.source16 = r.u16();
-  out.options = r.u8();
-  out.rf_length = length - kXbeeReceivePacketHeader;
-  r.bytes(out.rf_data, out.rf_length);
-  return e;
+  return parse(frame_data, length, out);
 }
-
 XbeeParseError xbee_parse(const std::uint8_t* frame_data, std::size_t length, XbeeAtCommand& out) {
-  const XbeeParseError e = check(frame_data, length, XbeeFrameType::kAtCommand,
-                                 kXbeeAtCommandHeader, kXbeeMaxAtData, false);
-  if (e != XbeeParseError::kOk) return e;
-  FieldReader r{frame_data, 1};
-  out.frame_id = r.u8();
-  r.bytes(out.command, 2);
-  out.parameter_length = length - kXbeeAtCommandHeader;
-  r.bytes(out.parameter, out.parameter_length);
-  return e;
+  return parse(frame_data, length, out);
 }
-
 XbeeParseError xbee_parse(const std::uint8_t* frame_data, std::size_t length,
                           XbeeAtCommandResponse& out) {
-  const XbeeParseError e = check(frame_data, length, XbeeFrameType::kAtCommandResponse,
-                                 kXbeeAtCommandResponseHeader, kXbeeMaxAtData, false);
-  if (e != XbeeParseError::kOk) return e;
-  FieldReader r{frame_data, 1};
-  out.frame_id = r.u8();
-  r.bytes(out.command, 2);
-  out.status = r.u8();
-  out.data_length = length - kXbeeAtCommandResponseHeader;
-  r.bytes(out.data, out.data_length);
-  return e;
+  return parse(frame_data, length, out);
 }
 
 // ---- Decoder -----------------------------------------------------------------------------------
