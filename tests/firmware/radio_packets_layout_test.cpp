@@ -12,8 +12,6 @@ namespace {
 
 using namespace packets_test;
 
-// ---- Sizes -------------------------------------------------------------------------------------
-
 TEST(RadioPackets, SizesAreTheDocumentedOnes) {
   EXPECT_EQ(kTelemetryBytes, 32u);
   EXPECT_EQ(enc(typical_telemetry()).size(), 32u);

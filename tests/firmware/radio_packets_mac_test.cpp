@@ -14,8 +14,6 @@ namespace {
 
 using namespace packets_test;
 
-// ---- Reliable framing and the MAC --------------------------------------------------------------
-
 MacKey test_key() {
   MacKey k;
   for (int i = 0; i < kMacKeyBytes; ++i) k.bytes[i] = static_cast<std::uint8_t>(0x40 + i);

@@ -13,8 +13,6 @@ namespace {
 
 using namespace packets_test;
 
-// ---- Random bytes ------------------------------------------------------------------------------
-
 // Every decoder on the bytes; whatever decodes must re-encode to exactly the same bytes.
 int decode_everything(const Bytes& b) {
   int ok = 0;
@@ -24,56 +22,26 @@ int decode_everything(const Bytes& b) {
   if (decode_reliable(b.data(), b.size(), f) == PacketError::kOk) {
     EXPECT_EQ(f.body_length + kReliableOverheadBytes, b.size());
   }
-  TelemetryPacket t;
-  if (dec(b, t) == PacketError::kOk) {
-    ++ok;
-    EXPECT_EQ(enc(t), b);
-  }
-  StatusPacket s;
-  if (dec(b, s) == PacketError::kOk) {
-    ++ok;
-    EXPECT_EQ(enc(s), b);
-  }
-  CommandPacket c;
-  if (dec(b, c) == PacketError::kOk) {
-    ++ok;
-    EXPECT_EQ(enc(c), b);
-    EXPECT_EQ(c.mac.length, b.size() - kMacBytes);
-  }
-  CommandAckPacket a;
-  if (dec(b, a) == PacketError::kOk) {
-    ++ok;
-    EXPECT_EQ(enc(a), b);
-  }
-  TrajectoryChunkPacket k;
-  if (dec(b, k) == PacketError::kOk) {
-    ++ok;
-    EXPECT_EQ(enc(k), b);
-  }
-  SessionRequestPacket r;
-  if (dec(b, r) == PacketError::kOk) {
-    ++ok;
-    EXPECT_EQ(enc(r), b);
-  }
-  SessionGrantPacket g;
-  if (dec(b, g) == PacketError::kOk) {
-    ++ok;
-    EXPECT_EQ(enc(g), b);
-    EXPECT_EQ(g.mac.length, b.size() - kMacBytes);
+  for (const RadioPacketType type : kPacketTypes) {
+    with_packet_of_type(type, [&](auto& p) {
+      if (dec(b, p) != PacketError::kOk) return;
+      ++ok;
+      EXPECT_EQ(enc(p), b);
+      // What a MAC covers is everything before the tag.
+      if constexpr (requires { p.mac.length; }) {
+        EXPECT_EQ(p.mac.length, b.size() - kMacBytes);
+      }
+    });
   }
   // The body decoders on the raw bytes too (they see arbitrary lengths from decode_reliable).
-  CommandBody cb;
-  if (decode_body(b.data(), b.size(), cb) == PacketError::kOk) {
-    EXPECT_EQ(enc_body(cb), b);
-  }
-  AckBody ab;
-  if (decode_body(b.data(), b.size(), ab) == PacketError::kOk) {
-    EXPECT_EQ(enc_body(ab), b);
-  }
-  TrajectoryChunkBody kb;
-  if (decode_body(b.data(), b.size(), kb) == PacketError::kOk) {
-    EXPECT_EQ(enc_body(kb), b);
-  }
+  const auto body_decodes_canonically = [&b](auto body) {
+    if (decode_body(b.data(), b.size(), body) == PacketError::kOk) {
+      EXPECT_EQ(enc_body(body), b);
+    }
+  };
+  body_decodes_canonically(CommandBody{});
+  body_decodes_canonically(AckBody{});
+  body_decodes_canonically(TrajectoryChunkBody{});
   return ok;
 }
 

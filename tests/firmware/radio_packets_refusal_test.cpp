@@ -133,34 +133,11 @@ TEST(RadioPackets, ChunkCountsMustBeConsistent) {
 
 // ---- Refusals on decode ------------------------------------------------------------------------
 
-// Every decoder on the same bytes; returns the error of the one for the packet's own type.
+// The decoder of the packet's own type on the bytes; a heartbeat has none, so kWrongType.
 PacketError decode_as_own_type(const Bytes& b, RadioPacketType type) {
-  TelemetryPacket t;
-  StatusPacket s;
-  CommandPacket c;
-  CommandAckPacket a;
-  TrajectoryChunkPacket k;
-  SessionRequestPacket r;
-  SessionGrantPacket g;
-  switch (type) {
-    case RadioPacketType::kTelemetry:
-      return dec(b, t);
-    case RadioPacketType::kStatus:
-      return dec(b, s);
-    case RadioPacketType::kCommand:
-      return dec(b, c);
-    case RadioPacketType::kCommandAck:
-      return dec(b, a);
-    case RadioPacketType::kTrajectoryChunk:
-      return dec(b, k);
-    case RadioPacketType::kHeartbeat:
-      break;  // no body to decode (radio_endpoint_test)
-    case RadioPacketType::kSessionRequest:
-      return dec(b, r);
-    case RadioPacketType::kSessionGrant:
-      return dec(b, g);
-  }
-  return PacketError::kWrongType;
+  PacketError e = PacketError::kWrongType;
+  with_packet_of_type(type, [&](auto& p) { e = dec(b, p); });
+  return e;
 }
 
 TEST(RadioPackets, EveryTruncationIsTooShort) {
@@ -410,61 +387,13 @@ TEST(RadioPackets, EncodeHonoursCapacity) {
     std::memset(out, 0xEE, sizeof out);
     const std::size_t n = g.bytes.size();
     std::size_t got = 0;
-    switch (static_cast<RadioPacketType>(g.bytes[1])) {
-      case RadioPacketType::kTelemetry: {
-        TelemetryPacket p;
-        ASSERT_EQ(dec(g.bytes, p), PacketError::kOk);
-        EXPECT_EQ(encode(p, out, n - 1), 0u);
-        EXPECT_EQ(encode(p, nullptr, 128), 0u);
-        got = encode(p, out, n);
-        break;
-      }
-      case RadioPacketType::kStatus: {
-        StatusPacket p;
-        ASSERT_EQ(dec(g.bytes, p), PacketError::kOk);
-        EXPECT_EQ(encode(p, out, n - 1), 0u);
-        got = encode(p, out, n);
-        break;
-      }
-      case RadioPacketType::kCommand: {
-        CommandPacket p;
-        ASSERT_EQ(dec(g.bytes, p), PacketError::kOk);
-        EXPECT_EQ(encode(p, out, n - 1), 0u);
-        got = encode(p, out, n);
-        break;
-      }
-      case RadioPacketType::kCommandAck: {
-        CommandAckPacket p;
-        ASSERT_EQ(dec(g.bytes, p), PacketError::kOk);
-        EXPECT_EQ(encode(p, out, n - 1), 0u);
-        got = encode(p, out, n);
-        break;
-      }
-      case RadioPacketType::kTrajectoryChunk: {
-        TrajectoryChunkPacket p;
-        ASSERT_EQ(dec(g.bytes, p), PacketError::kOk);
-        EXPECT_EQ(encode(p, out, n - 1), 0u);
-        got = encode(p, out, n);
-        break;
-      }
-      case RadioPacketType::kHeartbeat:
-        ADD_FAILURE() << "a heartbeat has no golden packet: " << g.name;
-        break;
-      case RadioPacketType::kSessionRequest: {
-        SessionRequestPacket p;
-        ASSERT_EQ(dec(g.bytes, p), PacketError::kOk);
-        EXPECT_EQ(encode(p, out, n - 1), 0u);
-        got = encode(p, out, n);
-        break;
-      }
-      case RadioPacketType::kSessionGrant: {
-        SessionGrantPacket p;
-        ASSERT_EQ(dec(g.bytes, p), PacketError::kOk);
-        EXPECT_EQ(encode(p, out, n - 1), 0u);
-        got = encode(p, out, n);
-        break;
-      }
-    }
+    const bool typed = with_packet_of_type(static_cast<RadioPacketType>(g.bytes[1]), [&](auto& p) {
+      ASSERT_EQ(dec(g.bytes, p), PacketError::kOk);
+      EXPECT_EQ(encode(p, out, n - 1), 0u);
+      EXPECT_EQ(encode(p, nullptr, 128), 0u);
+      got = encode(p, out, n);
+    });
+    EXPECT_TRUE(typed) << "a golden packet of a type without a packet struct: " << g.name;
     EXPECT_EQ(got, n) << g.name;
     EXPECT_EQ(Bytes(out, out + n), g.bytes) << g.name;
     EXPECT_EQ(out[n], 0xEE) << g.name;  // nothing written past the packet

@@ -12,8 +12,6 @@ namespace {
 
 using namespace packets_test;
 
-// ---- Round trips -------------------------------------------------------------------------------
-
 TEST(RadioPackets, TelemetryRoundTrip) {
   const TelemetryPacket in = typical_telemetry();
   TelemetryPacket out;

@@ -163,12 +163,10 @@ inline TrajectoryChunkPacket typical_chunk() {
   return p;
 }
 
+// The chunk that carries only the plan's start step: no points.
 inline TrajectoryChunkPacket start_chunk() {
-  TrajectoryChunkPacket p;
+  TrajectoryChunkPacket p = typical_chunk();
   p.link = link(44, 0xD0);
-  p.body.plan_handle = 0x1234;
-  p.body.chunk_index = 0;
-  p.body.chunk_count = 2;
   p.body.start_step = 200000;
   p.body.point_count = 0;
   return p;
@@ -248,6 +246,45 @@ inline std::vector<Golden> all_packets() {
       {"session request", kGoldenSessionRequest},
       {"session grant", kGoldenSessionGrant},
   };
+}
+
+// Every type that has a packet struct, in type order (a heartbeat has none: radio_endpoint_test).
+inline constexpr RadioPacketType kPacketTypes[] = {
+    RadioPacketType::kTelemetry,       RadioPacketType::kStatus,
+    RadioPacketType::kCommand,         RadioPacketType::kCommandAck,
+    RadioPacketType::kTrajectoryChunk, RadioPacketType::kSessionRequest,
+    RadioPacketType::kSessionGrant};
+
+template <class Packet, class F>
+bool call_with(F& f) {
+  Packet p;
+  f(p);
+  return true;
+}
+
+// Calls f with a default packet of `type`, for the checks that hold for every type alike; false,
+// without calling it, for a type that has no packet struct.
+template <class F>
+bool with_packet_of_type(RadioPacketType type, F&& f) {
+  switch (type) {
+    case RadioPacketType::kTelemetry:
+      return call_with<TelemetryPacket>(f);
+    case RadioPacketType::kStatus:
+      return call_with<StatusPacket>(f);
+    case RadioPacketType::kCommand:
+      return call_with<CommandPacket>(f);
+    case RadioPacketType::kCommandAck:
+      return call_with<CommandAckPacket>(f);
+    case RadioPacketType::kTrajectoryChunk:
+      return call_with<TrajectoryChunkPacket>(f);
+    case RadioPacketType::kHeartbeat:
+      return false;
+    case RadioPacketType::kSessionRequest:
+      return call_with<SessionRequestPacket>(f);
+    case RadioPacketType::kSessionGrant:
+      return call_with<SessionGrantPacket>(f);
+  }
+  return false;
 }
 
 }  // namespace swarm::fw::packets_test

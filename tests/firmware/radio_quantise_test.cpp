@@ -13,8 +13,6 @@ namespace {
 
 using namespace packets_test;
 
-// ---- Quantisation ------------------------------------------------------------------------------
-
 TEST(RadioQuantise, RoundsToNearestHalvesAwayFromZero) {
   const Quantiser q{1, -100, 100, -101};
   EXPECT_EQ(quantise(q, Real(0.49999997)), 0);  // x + 0.5 would round this up in float
