@@ -33,6 +33,13 @@ MpcConfig config() {
   return c;
 }
 
+MpcConfig config(Real input_min, Real input_max) {
+  MpcConfig c = config();
+  c.input_min = input_min;
+  c.input_max = input_max;
+  return c;
+}
+
 // Input of every step of the horizon from the decision variables.
 std::vector<double> expand(const MpcConfig& c, const BlockVec& v) {
   std::vector<double> u;
@@ -178,9 +185,7 @@ TEST(Mpc, QuadraticFormEqualsSimulatedCost) {
 
 TEST(Mpc, SolutionIsTheConstrainedOptimumAndBeatsClamping) {
   const AxisModel m = horizontal();
-  MpcConfig c = config();
-  c.input_min = -100;
-  c.input_max = 100;
+  const MpcConfig c = config(-100, 100);
   MpcTables t;
   ASSERT_EQ(t.build(m, c), MpcBuildError::kNone);
   // A 1 m step ahead drives the unconstrained optimum far outside the box.
@@ -219,10 +224,8 @@ TEST(Mpc, SolutionIsTheConstrainedOptimumAndBeatsClamping) {
 
 TEST(Mpc, AltitudeHoverNeedsTheHoverInput) {
   const AxisModel m = altitude();
-  MpcConfig c = config();
+  MpcConfig c = config(0, 800);
   c.input_weight = Real(5e-5);  // as the vehicle file: keeps the altitude Hessian conditioned
-  c.input_min = 0;
-  c.input_max = 800;
   MpcTables t;
   ASSERT_EQ(t.build(m, c), MpcBuildError::kNone);
   StateVec x = StateVec::Zero();
@@ -240,9 +243,7 @@ TEST(Mpc, AltitudeHoverNeedsTheHoverInput) {
 
 TEST(Mpc, WarmStartNeedsFewerIterationsAlongAFlight) {
   const AxisModel m = horizontal();
-  MpcConfig c = config();
-  c.input_min = -60;
-  c.input_max = 60;
+  const MpcConfig c = config(-60, 60);
   MpcTables t;
   ASSERT_EQ(t.build(m, c), MpcBuildError::kNone);
   AxisMpc warm;
@@ -300,9 +301,7 @@ TEST(Mpc, ShorterHorizonAndFewerBlocksWork) {
 // last good plan shifted one step, then (no plan left) the input that cancels the disturbance.
 TEST(Mpc, ARefusedQpFliesTheShiftedPlanThenTheSteadyInput) {
   const AxisModel m = altitude();
-  MpcConfig c = config();
-  c.input_min = 0;
-  c.input_max = 800;
+  const MpcConfig c = config(0, 800);
   MpcTables t;
   ASSERT_EQ(t.build(m, c), MpcBuildError::kNone);
   AxisMpc mpc;
