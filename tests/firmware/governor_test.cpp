@@ -40,6 +40,45 @@ void expect_rate_limited(const GovernorConfig& cfg, const Real start[kAxes],
 
 GovernorConfig default_config() { return GovernorConfig{}; }
 
+constexpr Real kOrigin[kAxes] = {0, 0, 0};
+
+// A raw window with value_at(i) at index i on every axis.
+template <class ValueAt>
+ReferenceWindow same_on_every_axis(ValueAt value_at) {
+  ReferenceWindow w;
+  for (int a = 0; a < kAxes; ++a) {
+    for (int i = 0; i < kHorizon; ++i) w.pos[a][i] = value_at(i);
+  }
+  return w;
+}
+
+// The first window of `gov` started at `start`, checked to move no faster than the limits.
+ReferenceWindow first_window(Governor& gov, const GovernorConfig& cfg, const Real start[kAxes],
+                             const ReferenceWindow& raw, const std::string& where) {
+  gov.init(&cfg, start);
+  ReferenceWindow out;
+  gov.apply(raw, out);
+  expect_rate_limited(cfg, start, out, where);
+  return out;
+}
+
+// Every axis ramps from the origin at exactly its limit until it reaches `target`, then stays on
+// it.
+void expect_ramp_from_origin_to(const GovernorConfig& cfg, const ReferenceWindow& out,
+                                double target) {
+  for (int a = 0; a < kAxes; ++a) {
+    const double step = max_step(cfg, a);
+    const int reach = static_cast<int>(std::ceil(target / step));  // index reach-1 is the target
+    for (int i = 0; i < kHorizon; ++i) {
+      if (i + 1 < reach) {
+        ASSERT_NEAR(out.pos[a][i], (i + 1) * step, 1e-5) << "axis " << a << ", index " << i;
+      } else {
+        ASSERT_EQ(out.pos[a][i], Real(target)) << "axis " << a << ", index " << i;
+      }
+    }
+  }
+}
+
 TEST(Governor, DefaultsAreTheVehicleFile) {
   const GovernorConfig cfg = default_config();
   EXPECT_TRUE(cfg.enabled);
@@ -52,32 +91,21 @@ TEST(Governor, DefaultsAreTheVehicleFile) {
 
 TEST(Governor, UnitStepIsRampedAtTheSpeedLimit) {
   const GovernorConfig cfg = default_config();
-  const Real start[kAxes] = {0, 0, 0};
   Governor gov;
-  gov.init(&cfg, start);
+  gov.init(&cfg, kOrigin);
   for (int a = 0; a < kAxes; ++a) EXPECT_EQ(gov.position(a), Real(0));
 
-  ReferenceWindow raw;
-  const Real target[kAxes] = {1, 1, 1};
-  raw.fill_constant(target);
+  const ReferenceWindow raw = same_on_every_axis([](int) { return Real(1); });
   ReferenceWindow out;
   gov.apply(raw, out);
-  expect_rate_limited(cfg, start, out, "first window");
+  expect_rate_limited(cfg, kOrigin, out, "first window");
+  // The preview starts one step from the governor's position...
   for (int a = 0; a < kAxes; ++a) {
-    const double step = max_step(cfg, a);
-    // The preview starts one step from the governor's position...
-    EXPECT_NEAR(out.pos[a][0], step, 1e-9) << "axis " << a;
+    EXPECT_NEAR(out.pos[a][0], max_step(cfg, a), 1e-9) << "axis " << a;
     EXPECT_EQ(gov.position(a), out.pos[a][0]) << "axis " << a;
-    // ...ramps at exactly the limit until it reaches the target, then stays on it.
-    const int reach = static_cast<int>(std::ceil(1.0 / step));  // index reach-1 is the target
-    for (int i = 0; i < kHorizon; ++i) {
-      if (i + 1 < reach) {
-        ASSERT_NEAR(out.pos[a][i], (i + 1) * step, 1e-5) << "axis " << a << ", index " << i;
-      } else {
-        ASSERT_EQ(out.pos[a][i], Real(1)) << "axis " << a << ", index " << i;
-      }
-    }
   }
+  // ...ramps at exactly the limit until it reaches the target, then stays on it.
+  expect_ramp_from_origin_to(cfg, out, 1.0);
   // z (0.5 m/s, 5.7 mm a step) reaches 1 m inside the 200-step window, at index 175; x and y
   // (3.99 mm a step) get to 0.798 m only.
   EXPECT_EQ(out.pos[2][175], Real(1));
@@ -175,18 +203,14 @@ TEST(Governor, SameSineTooFastForXIsLimitedOnXOnly) {
   // The z sine (0.45 m/s peak) put on x exceeds x's 0.35 m/s: x is limited, z is not.
   const GovernorConfig cfg = default_config();
   const Sines sines;
-  const Real start[kAxes] = {0, 0, 0};
-  Governor gov;
-  gov.init(&cfg, start);
   ReferenceWindow raw;
   for (int i = 0; i < kHorizon; ++i) {
     raw.pos[0][i] = sines.at(2, i + 1);  // 0.45 m/s on x
     raw.pos[1][i] = sines.at(1, i + 1);
     raw.pos[2][i] = sines.at(2, i + 1);
   }
-  ReferenceWindow out;
-  gov.apply(raw, out);
-  expect_rate_limited(cfg, start, out, "fast sine");
+  Governor gov;
+  const ReferenceWindow out = first_window(gov, cfg, kOrigin, raw, "fast sine");
   EXPECT_EQ(out.pos[1], raw.pos[1]);
   EXPECT_EQ(out.pos[2], raw.pos[2]);
   EXPECT_NE(out.pos[0], raw.pos[0]);
@@ -243,19 +267,12 @@ TEST(Governor, AxesAreLimitedIndependentlyInBothDirections) {
 
 TEST(Governor, RejoinsTheRawReferenceAndIsLimitedAgainAfterALaterJump) {
   const GovernorConfig cfg = default_config();
-  const Real start[kAxes] = {0, 0, 0};
-  Governor gov;
-  gov.init(&cfg, start);
   // On every axis: 0.1 m until index 99, 0.4 m from index 100 on (a jump of 0.3 m inside the
   // window), and on z back down to 0.1 m from index 180.
-  ReferenceWindow raw;
-  for (int a = 0; a < kAxes; ++a) {
-    for (int i = 0; i < kHorizon; ++i) raw.pos[a][i] = i < 100 ? Real(0.1) : Real(0.4);
-  }
+  ReferenceWindow raw = same_on_every_axis([](int i) { return i < 100 ? Real(0.1) : Real(0.4); });
   for (int i = 180; i < kHorizon; ++i) raw.pos[2][i] = Real(0.1);
-  ReferenceWindow out;
-  gov.apply(raw, out);
-  expect_rate_limited(cfg, start, out, "two jumps");
+  Governor gov;
+  const ReferenceWindow out = first_window(gov, cfg, kOrigin, raw, "two jumps");
 
   for (int a = 0; a < kAxes; ++a) {
     const double step = max_step(cfg, a);
@@ -301,27 +318,10 @@ TEST(Governor, JumpBeforeCatchingUpKeepsRampingTowardTheNewValue) {
   // The raw reference jumps while the preview is still approaching: the approach simply continues
   // toward the new value, at the same limit, and joins it.
   const GovernorConfig cfg = default_config();
-  const Real start[kAxes] = {0, 0, 0};
+  const ReferenceWindow raw =
+      same_on_every_axis([](int i) { return i < 10 ? Real(0.5) : Real(0.2); });
   Governor gov;
-  gov.init(&cfg, start);
-  ReferenceWindow raw;
-  for (int a = 0; a < kAxes; ++a) {
-    for (int i = 0; i < kHorizon; ++i) raw.pos[a][i] = i < 10 ? Real(0.5) : Real(0.2);
-  }
-  ReferenceWindow out;
-  gov.apply(raw, out);
-  expect_rate_limited(cfg, start, out, "early jump");
-  for (int a = 0; a < kAxes; ++a) {
-    const double step = max_step(cfg, a);
-    const int reach = static_cast<int>(std::ceil(0.2 / step));
-    for (int i = 0; i < kHorizon; ++i) {
-      if (i + 1 < reach) {
-        ASSERT_NEAR(out.pos[a][i], (i + 1) * step, 1e-5) << "axis " << a << ", index " << i;
-      } else {
-        ASSERT_EQ(out.pos[a][i], Real(0.2)) << "axis " << a << ", index " << i;
-      }
-    }
-  }
+  expect_ramp_from_origin_to(cfg, first_window(gov, cfg, kOrigin, raw, "early jump"), 0.2);
 }
 
 TEST(Governor, FastRawRampIsFollowedAtTheLimitAfterCrossing) {
@@ -329,16 +329,10 @@ TEST(Governor, FastRawRampIsFollowedAtTheLimitAfterCrossing) {
   // rises at the limit until they cross (meeting exactly where a sample falls within one step),
   // then falls at the limit, never faster.
   const GovernorConfig cfg = default_config();
-  const Real start[kAxes] = {0, 0, 0};
+  const ReferenceWindow raw =
+      same_on_every_axis([](int i) { return static_cast<Real>(0.5 - 0.02 * i); });
   Governor gov;
-  gov.init(&cfg, start);
-  ReferenceWindow raw;
-  for (int a = 0; a < kAxes; ++a) {
-    for (int i = 0; i < kHorizon; ++i) raw.pos[a][i] = static_cast<Real>(0.5 - 0.02 * i);
-  }
-  ReferenceWindow out;
-  gov.apply(raw, out);
-  expect_rate_limited(cfg, start, out, "crossing");
+  const ReferenceWindow out = first_window(gov, cfg, kOrigin, raw, "crossing");
   for (int a = 0; a < kAxes; ++a) {
     const double step = max_step(cfg, a);
     int cross = -1;  // first index at which the preview is not below the raw reference
