@@ -70,6 +70,38 @@ inline PacketError check_exact(std::size_t length, std::size_t expected) {
   return PacketError::kOk;
 }
 
+// A text field is its length in one byte, then that many printable characters: how the status
+// carries the vehicle type and the ack its text. `w` has room for 1 + max_chars more bytes.
+inline void write_text(Writer& w, const char* text, std::size_t max_chars, EncodeReport& r) {
+  std::uint8_t& length = w.out[w.pos++];
+  const std::size_t n = copy_text(text, max_chars, w.out + w.pos, r);
+  length = static_cast<std::uint8_t>(n);
+  w.pos += n;
+}
+
+// For bytes that end in a text field whose length byte is the last of the `fixed` ones: the length
+// must be at most max_chars and the bytes exactly `fixed` plus that; `chars` is set to it.
+inline PacketError check_text_tail(const std::uint8_t* bytes, std::size_t length, std::size_t fixed,
+                                   std::size_t max_chars, std::size_t& chars) {
+  if (length < fixed) return PacketError::kTooShort;
+  chars = bytes[fixed - 1];
+  if (chars > max_chars) return PacketError::kOutOfRange;
+  return check_exact(length, fixed + chars);
+}
+
+// The text field check_text_tail measured, into `out` with its NUL; false if a character is not
+// printable.
+inline bool read_text(Reader& r, std::size_t chars, char* out) {
+  r.u8();  // the length, already checked
+  for (std::size_t i = 0; i < chars; ++i) {
+    const std::uint8_t c = r.u8();
+    if (!printable(c)) return false;
+    out[i] = static_cast<char>(c);
+  }
+  out[chars] = '\0';
+  return true;
+}
+
 inline void write_header(Writer& w, RadioPacketType type, std::uint16_t vehicle_id) {
   w.u8(kRadioProtocolVersion);
   w.u8(static_cast<std::uint8_t>(type));

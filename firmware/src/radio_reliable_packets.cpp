@@ -135,19 +135,15 @@ std::size_t encode_body(const AckBody& b, std::uint8_t* out, std::size_t capacit
   w.u8(static_cast<std::uint8_t>(b.reason));
   w.u32(b.start_step);
   w.u16(b.has_answer_step ? b.answer_step : std::uint16_t{0});
-  std::uint8_t text[kMaxAckTextChars];
-  const std::size_t n = copy_text(b.text, kMaxAckTextChars, text, r);
-  w.u8(static_cast<std::uint8_t>(n));
-  w.bytes(text, n);
+  write_text(w, b.text, kMaxAckTextChars, r);
   finish_report(r, report);
   return emit(scratch, w.pos, out, capacity);
 }
 
 PacketError decode_body(const std::uint8_t* bytes, std::size_t length, AckBody& out) {
-  if (bytes == nullptr || length < kAckBodyFixedBytes) return PacketError::kTooShort;
-  const std::size_t n = bytes[kAckBodyFixedBytes - 1];
-  if (n > kMaxAckTextChars) return PacketError::kOutOfRange;
-  const PacketError e = check_exact(length, kAckBodyFixedBytes + n);
+  if (bytes == nullptr) return PacketError::kTooShort;
+  std::size_t n = 0;
+  const PacketError e = check_text_tail(bytes, length, kAckBodyFixedBytes, kMaxAckTextChars, n);
   if (e != PacketError::kOk) return e;
   Reader r{bytes};
   AckBody b;
@@ -165,13 +161,7 @@ PacketError decode_body(const std::uint8_t* bytes, std::size_t length, AckBody& 
   b.answer_step = r.u16();
   if (!b.has_answer_step && b.answer_step != 0)
     return PacketError::kOutOfRange;  // one encoding each
-  r.u8();                             // the text length, read above
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::uint8_t c = r.u8();
-    if (!printable(c)) return PacketError::kOutOfRange;
-    b.text[i] = static_cast<char>(c);
-  }
-  b.text[n] = '\0';
+  if (!read_text(r, n, b.text)) return PacketError::kOutOfRange;
   out = b;
   return PacketError::kOk;
 }

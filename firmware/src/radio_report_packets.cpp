@@ -93,10 +93,7 @@ std::size_t encode(const StatusPacket& p, std::uint8_t* out, std::size_t capacit
   w.u16(static_cast<std::uint16_t>(quantise(kPeriodQ, p.limits.period_s, &r)));
   w.u16(p.trajectory_handle);
   w.u32(p.trajectory_started_step);
-  std::uint8_t name[kMaxVehicleTypeChars];
-  const std::size_t n = copy_text(p.vehicle_type, kMaxVehicleTypeChars, name, r);
-  w.u8(static_cast<std::uint8_t>(n));
-  w.bytes(name, n);
+  write_text(w, p.vehicle_type, kMaxVehicleTypeChars, r);
   finish_report(r, report);
   return emit(scratch, w.pos, out, capacity);
 }
@@ -104,10 +101,8 @@ std::size_t encode(const StatusPacket& p, std::uint8_t* out, std::size_t capacit
 PacketError decode(const std::uint8_t* bytes, std::size_t length, StatusPacket& out) {
   PacketError e = check_header(bytes, length, RadioPacketType::kStatus);
   if (e != PacketError::kOk) return e;
-  if (length < kStatusFixedBytes) return PacketError::kTooShort;
-  const std::size_t n = bytes[kStatusFixedBytes - 1];
-  if (n > kMaxVehicleTypeChars) return PacketError::kOutOfRange;
-  e = check_exact(length, kStatusFixedBytes + n);
+  std::size_t n = 0;
+  e = check_text_tail(bytes, length, kStatusFixedBytes, kMaxVehicleTypeChars, n);
   if (e != PacketError::kOk) return e;
   Reader r{bytes, 2};
   StatusPacket p;
@@ -140,13 +135,7 @@ PacketError decode(const std::uint8_t* bytes, std::size_t length, StatusPacket& 
   p.limits.period_s = dequantise(kPeriodQ, r.u16());
   p.trajectory_handle = r.u16();
   p.trajectory_started_step = r.u32();
-  r.u8();  // the name length, read above
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::uint8_t c = r.u8();
-    if (!printable(c)) return PacketError::kOutOfRange;
-    p.vehicle_type[i] = static_cast<char>(c);
-  }
-  p.vehicle_type[n] = '\0';
+  if (!read_text(r, n, p.vehicle_type)) return PacketError::kOutOfRange;
   out = p;
   return PacketError::kOk;
 }
