@@ -119,25 +119,23 @@ void expect_accepted(FlightModeMachine& fm, ModeRequest r, FlightMode to) {
   EXPECT_EQ(fm.mode(), to) << trace(from, r);
 }
 
-void expect_refused(FlightMode from, ModeRequest r, const char* reason) {
+// Applies r in `from` and checks that the machine stayed there, the request accepted or not, for
+// `reason`.
+void expect_stays(FlightMode from, ModeRequest r, bool accepted, const char* reason) {
   FlightModeMachine fm(from);
   const ModeTransition t = fm.request(r);
-  EXPECT_FALSE(t.accepted) << trace(from, r);
+  EXPECT_EQ(t.accepted, accepted) << trace(from, r);
   EXPECT_EQ(t.from, from) << trace(from, r);
   EXPECT_EQ(t.to, from) << trace(from, r);
   EXPECT_EQ(fm.mode(), from) << trace(from, r);
   EXPECT_STREQ(t.reason, reason) << trace(from, r);
 }
 
-void expect_noop(FlightMode m, ModeRequest r) {
-  FlightModeMachine fm(m);
-  const ModeTransition t = fm.request(r);
-  EXPECT_TRUE(t.accepted) << trace(m, r);
-  EXPECT_EQ(t.from, m) << trace(m, r);
-  EXPECT_EQ(t.to, m) << trace(m, r);
-  EXPECT_EQ(fm.mode(), m) << trace(m, r);
-  EXPECT_STREQ(t.reason, "already in mode") << trace(m, r);
+void expect_refused(FlightMode from, ModeRequest r, const char* reason) {
+  expect_stays(from, r, false, reason);
 }
+
+void expect_noop(FlightMode m, ModeRequest r) { expect_stays(m, r, true, "already in mode"); }
 
 TEST(FlightModes, StartsDisarmedByDefault) {
   EXPECT_EQ(FlightModeMachine().mode(), M::kDisarmed);
