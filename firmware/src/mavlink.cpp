@@ -1,6 +1,7 @@
 #include "swarm/firmware/mavlink.hpp"
 
 #include <cstring>
+#include <type_traits>
 
 #include "swarm/firmware/bytes.hpp"
 
@@ -166,115 +167,166 @@ std::size_t mavlink_encode(std::uint8_t version, std::uint8_t sequence, std::uin
   return total;
 }
 
-bool mavlink_read(const MavlinkMessage& m, MavlinkOpticalFlow& out) {
-  if (m.id != kMavlinkOpticalFlow) return false;
-  const std::uint8_t* p = m.payload;
-  out.time_usec = le::u64(p);
-  out.flow_comp_m_x = le::f32(p + 8);
-  out.flow_comp_m_y = le::f32(p + 12);
-  out.ground_distance = le::f32(p + 16);
-  out.flow_x = static_cast<std::int16_t>(le::u16(p + 20));
-  out.flow_y = static_cast<std::int16_t>(le::u16(p + 22));
-  out.sensor_id = p[24];
-  out.quality = p[25];
-  out.flow_rate_x = le::f32(p + 26);
-  out.flow_rate_y = le::f32(p + 30);
+namespace {
+
+// MAVLink payloads are little-endian fields back to back in wire order, so one list per message,
+// walked by this writer or by the reader below, serves both directions.
+struct PayloadWriter {
+  static constexpr bool kReads = false;
+  std::uint8_t* p;
+  std::size_t pos = 0;
+
+  void operator()(std::uint8_t v) { p[pos++] = v; }
+  void operator()(std::int8_t v) { (*this)(static_cast<std::uint8_t>(v)); }
+  void operator()(std::uint16_t v) {
+    le::put_u16(p + pos, v);
+    pos += 2;
+  }
+  void operator()(std::int16_t v) { (*this)(static_cast<std::uint16_t>(v)); }
+  void operator()(std::uint32_t v) {
+    le::put_u32(p + pos, v);
+    pos += 4;
+  }
+  void operator()(std::uint64_t v) {
+    le::put_u64(p + pos, v);
+    pos += 8;
+  }
+  void operator()(float v) {
+    le::put_f32(p + pos, v);
+    pos += 4;
+  }
+};
+
+struct PayloadReader {
+  static constexpr bool kReads = true;
+  const std::uint8_t* p;
+  std::size_t pos = 0;
+
+  void operator()(std::uint8_t& v) { v = p[pos++]; }
+  void operator()(std::int8_t& v) { v = static_cast<std::int8_t>(p[pos++]); }
+  void operator()(std::uint16_t& v) {
+    v = le::u16(p + pos);
+    pos += 2;
+  }
+  void operator()(std::int16_t& v) {
+    v = static_cast<std::int16_t>(le::u16(p + pos));
+    pos += 2;
+  }
+  void operator()(std::uint32_t& v) {
+    v = le::u32(p + pos);
+    pos += 4;
+  }
+  void operator()(std::uint64_t& v) {
+    v = le::u64(p + pos);
+    pos += 8;
+  }
+  void operator()(float& v) {
+    v = le::f32(p + pos);
+    pos += 4;
+  }
+};
+
+// The message as a walker sees it: filled by the reader, read by the writer.
+template <class Message, class Io>
+using Walked = std::conditional_t<Io::kReads, Message, const Message>;
+
+template <class Io>
+void walk(Io& io, Walked<MavlinkOpticalFlow, Io>& m) {
+  io(m.time_usec);
+  io(m.flow_comp_m_x);
+  io(m.flow_comp_m_y);
+  io(m.ground_distance);
+  io(m.flow_x);
+  io(m.flow_y);
+  io(m.sensor_id);
+  io(m.quality);
+  io(m.flow_rate_x);
+  io(m.flow_rate_y);
+}
+
+template <class Io>
+void walk(Io& io, Walked<MavlinkHeartbeat, Io>& m) {
+  io(m.custom_mode);
+  io(m.type);
+  io(m.autopilot);
+  io(m.base_mode);
+  io(m.system_status);
+  io(m.mavlink_version);
+}
+
+template <class Io>
+void walk(Io& io, Walked<MavlinkSysStatus, Io>& m) {
+  io(m.sensors_present);
+  io(m.sensors_enabled);
+  io(m.sensors_health);
+  io(m.load);
+  io(m.voltage_battery);
+  io(m.current_battery);
+  io(m.drop_rate_comm);
+  io(m.errors_comm);
+  for (auto& count : m.errors_count) io(count);
+  io(m.battery_remaining);
+}
+
+template <class Io>
+void walk(Io& io, Walked<MavlinkMeminfo, Io>& m) {
+  io(m.brkval);
+  io(m.freemem);
+  io(m.freemem32);
+}
+
+// The port byte sits between the v1 servos 1-8 and the v2 extensions 9-16.
+template <class Io>
+void walk(Io& io, Walked<MavlinkServoOutputRaw, Io>& m) {
+  io(m.time_usec);
+  for (int i = 0; i < 8; ++i) io(m.servo_raw[i]);
+  io(m.port);
+  for (int i = 8; i < 16; ++i) io(m.servo_raw[i]);
+}
+
+template <class Message>
+bool read(const MavlinkMessage& m, std::uint32_t id, Message& out) {
+  if (m.id != id) return false;
+  PayloadReader r{m.payload};
+  walk(r, out);
   return true;
 }
 
-void mavlink_payload(const MavlinkOpticalFlow& in, std::uint8_t* p) {
-  le::put_u64(p, in.time_usec);
-  le::put_f32(p + 8, in.flow_comp_m_x);
-  le::put_f32(p + 12, in.flow_comp_m_y);
-  le::put_f32(p + 16, in.ground_distance);
-  le::put_u16(p + 20, static_cast<std::uint16_t>(in.flow_x));
-  le::put_u16(p + 22, static_cast<std::uint16_t>(in.flow_y));
-  p[24] = in.sensor_id;
-  p[25] = in.quality;
-  le::put_f32(p + 26, in.flow_rate_x);
-  le::put_f32(p + 30, in.flow_rate_y);
+template <class Message>
+void write(const Message& in, std::uint8_t* p) {
+  PayloadWriter w{p};
+  walk(w, in);
 }
+
+}  // namespace
+
+bool mavlink_read(const MavlinkMessage& m, MavlinkOpticalFlow& out) {
+  return read(m, kMavlinkOpticalFlow, out);
+}
+void mavlink_payload(const MavlinkOpticalFlow& in, std::uint8_t* p) { write(in, p); }
 
 bool mavlink_read(const MavlinkMessage& m, MavlinkHeartbeat& out) {
-  if (m.id != kMavlinkHeartbeat) return false;
-  const std::uint8_t* p = m.payload;
-  out.custom_mode = le::u32(p);
-  out.type = p[4];
-  out.autopilot = p[5];
-  out.base_mode = p[6];
-  out.system_status = p[7];
-  out.mavlink_version = p[8];
-  return true;
+  return read(m, kMavlinkHeartbeat, out);
 }
-
-void mavlink_payload(const MavlinkHeartbeat& in, std::uint8_t* p) {
-  le::put_u32(p, in.custom_mode);
-  p[4] = in.type;
-  p[5] = in.autopilot;
-  p[6] = in.base_mode;
-  p[7] = in.system_status;
-  p[8] = in.mavlink_version;
-}
+void mavlink_payload(const MavlinkHeartbeat& in, std::uint8_t* p) { write(in, p); }
 
 bool mavlink_read(const MavlinkMessage& m, MavlinkSysStatus& out) {
-  if (m.id != kMavlinkSysStatus) return false;
-  const std::uint8_t* p = m.payload;
-  out.sensors_present = le::u32(p);
-  out.sensors_enabled = le::u32(p + 4);
-  out.sensors_health = le::u32(p + 8);
-  out.load = le::u16(p + 12);
-  out.voltage_battery = le::u16(p + 14);
-  out.current_battery = static_cast<std::int16_t>(le::u16(p + 16));
-  out.drop_rate_comm = le::u16(p + 18);
-  out.errors_comm = le::u16(p + 20);
-  for (int i = 0; i < 4; ++i) out.errors_count[i] = le::u16(p + 22 + 2 * i);
-  out.battery_remaining = static_cast<std::int8_t>(p[30]);
-  return true;
+  return read(m, kMavlinkSysStatus, out);
 }
-
+// The v2 extensions after the v1 fields are sent as zeros.
 void mavlink_payload(const MavlinkSysStatus& in, std::uint8_t* p) {
   std::memset(p, 0, 43);
-  le::put_u32(p, in.sensors_present);
-  le::put_u32(p + 4, in.sensors_enabled);
-  le::put_u32(p + 8, in.sensors_health);
-  le::put_u16(p + 12, in.load);
-  le::put_u16(p + 14, in.voltage_battery);
-  le::put_u16(p + 16, static_cast<std::uint16_t>(in.current_battery));
-  le::put_u16(p + 18, in.drop_rate_comm);
-  le::put_u16(p + 20, in.errors_comm);
-  for (int i = 0; i < 4; ++i) le::put_u16(p + 22 + 2 * i, in.errors_count[i]);
-  p[30] = static_cast<std::uint8_t>(in.battery_remaining);
+  write(in, p);
 }
 
 bool mavlink_read(const MavlinkMessage& m, MavlinkMeminfo& out) {
-  if (m.id != kMavlinkMeminfo) return false;
-  out.brkval = le::u16(m.payload);
-  out.freemem = le::u16(m.payload + 2);
-  out.freemem32 = le::u32(m.payload + 4);
-  return true;
+  return read(m, kMavlinkMeminfo, out);
 }
-
-void mavlink_payload(const MavlinkMeminfo& in, std::uint8_t* p) {
-  le::put_u16(p, in.brkval);
-  le::put_u16(p + 2, in.freemem);
-  le::put_u32(p + 4, in.freemem32);
-}
+void mavlink_payload(const MavlinkMeminfo& in, std::uint8_t* p) { write(in, p); }
 
 bool mavlink_read(const MavlinkMessage& m, MavlinkServoOutputRaw& out) {
-  if (m.id != kMavlinkServoOutputRaw) return false;
-  const std::uint8_t* p = m.payload;
-  out.time_usec = le::u32(p);
-  for (int i = 0; i < 8; ++i) out.servo_raw[i] = le::u16(p + 4 + 2 * i);
-  out.port = p[20];
-  for (int i = 0; i < 8; ++i) out.servo_raw[8 + i] = le::u16(p + 21 + 2 * i);
-  return true;
+  return read(m, kMavlinkServoOutputRaw, out);
 }
-
-void mavlink_payload(const MavlinkServoOutputRaw& in, std::uint8_t* p) {
-  le::put_u32(p, in.time_usec);
-  for (int i = 0; i < 8; ++i) le::put_u16(p + 4 + 2 * i, in.servo_raw[i]);
-  p[20] = in.port;
-  for (int i = 0; i < 8; ++i) le::put_u16(p + 21 + 2 * i, in.servo_raw[8 + i]);
-}
+void mavlink_payload(const MavlinkServoOutputRaw& in, std::uint8_t* p) { write(in, p); }
 
 }  // namespace swarm::fw
