@@ -1,5 +1,7 @@
 #include "swarm/firmware/xbee_frame.hpp"
 
+#include <type_traits>
+
 namespace swarm::fw {
 namespace {
 
@@ -15,6 +17,7 @@ std::uint8_t byte_of(std::uint64_t value, int shift_bits) {
 // Big-endian field writer over a buffer already checked to be large enough. Its call operator has
 // the reader's shape, so one field list per frame type serves both directions.
 struct FieldWriter {
+  static constexpr bool kReads = false;
   std::uint8_t* out;
   std::size_t pos = 0;
 
@@ -38,6 +41,7 @@ struct FieldWriter {
 
 // Reads frame data whose type and length parse() has checked; the variable part is the rest.
 struct FieldReader {
+  static constexpr bool kReads = true;
   const std::uint8_t* in;
   std::size_t length;
   std::size_t pos = 1;  // past the type byte
@@ -65,6 +69,7 @@ struct FieldReader {
 // Walks the field list for what the length checks need: the variable part's length and the size of
 // its array; a type without one is fixed.
 struct VariablePart {
+  static constexpr bool kReads = false;
   bool present = false;
   std::size_t length = 0;
   std::size_t capacity = 0;
@@ -79,117 +84,93 @@ struct VariablePart {
   }
 };
 
-// Each frame type's layout after the type byte, as in Digi's field tables: `fields` visits every
-// field in wire order, the variable part last; F is the frame or the const frame.
-template <class Frame>
-struct XbeeLayout;
+// The frame as a walker sees it: filled by the reader, read by the others.
+template <class Frame, class Io>
+using Walked = std::conditional_t<Io::kReads, Frame, const Frame>;
 
-template <>
-struct XbeeLayout<XbeeTransmitRequest> {
-  static constexpr XbeeFrameType kType = XbeeFrameType::kTransmitRequest;
-  static constexpr std::size_t kHeader = kXbeeTransmitRequestHeader;
-  template <class Io, class F>
-  static void fields(Io& io, F& f) {
-    io(f.frame_id);
-    io(f.destination64);
-    io(f.destination16);
-    io(f.broadcast_radius);
-    io(f.options);
-    io.variable(f.rf_data, f.rf_length);
-  }
-};
+// Each frame type's fields after the type byte in wire order, as in Digi's field tables, the
+// variable part last.
+template <class Io>
+void walk(Io& io, Walked<XbeeTransmitRequest, Io>& f) {
+  io(f.frame_id);
+  io(f.destination64);
+  io(f.destination16);
+  io(f.broadcast_radius);
+  io(f.options);
+  io.variable(f.rf_data, f.rf_length);
+}
 
-template <>
-struct XbeeLayout<XbeeTransmitStatus> {
-  static constexpr XbeeFrameType kType = XbeeFrameType::kTransmitStatus;
-  static constexpr std::size_t kHeader = kXbeeTransmitStatusLength;
-  template <class Io, class F>
-  static void fields(Io& io, F& f) {
-    io(f.frame_id);
-    io(f.destination16);
-    io(f.retry_count);
-    io(f.delivery_status);
-    io(f.discovery_status);
-  }
-};
+template <class Io>
+void walk(Io& io, Walked<XbeeTransmitStatus, Io>& f) {
+  io(f.frame_id);
+  io(f.destination16);
+  io(f.retry_count);
+  io(f.delivery_status);
+  io(f.discovery_status);
+}
 
-template <>
-struct XbeeLayout<XbeeReceivePacket> {
-  static constexpr XbeeFrameType kType = XbeeFrameType::kReceivePacket;
-  static constexpr std::size_t kHeader = kXbeeReceivePacketHeader;
-  template <class Io, class F>
-  static void fields(Io& io, F& f) {
-    io(f.source64);
-    io(f.source16);
-    io(f.options);
-    io.variable(f.rf_data, f.rf_length);
-  }
-};
+template <class Io>
+void walk(Io& io, Walked<XbeeReceivePacket, Io>& f) {
+  io(f.source64);
+  io(f.source16);
+  io(f.options);
+  io.variable(f.rf_data, f.rf_length);
+}
 
-template <>
-struct XbeeLayout<XbeeAtCommand> {
-  static constexpr XbeeFrameType kType = XbeeFrameType::kAtCommand;
-  static constexpr std::size_t kHeader = kXbeeAtCommandHeader;
-  template <class Io, class F>
-  static void fields(Io& io, F& f) {
-    io(f.frame_id);
-    io(f.command);
-    io.variable(f.parameter, f.parameter_length);
-  }
-};
+template <class Io>
+void walk(Io& io, Walked<XbeeAtCommand, Io>& f) {
+  io(f.frame_id);
+  io(f.command);
+  io.variable(f.parameter, f.parameter_length);
+}
 
-template <>
-struct XbeeLayout<XbeeAtCommandResponse> {
-  static constexpr XbeeFrameType kType = XbeeFrameType::kAtCommandResponse;
-  static constexpr std::size_t kHeader = kXbeeAtCommandResponseHeader;
-  template <class Io, class F>
-  static void fields(Io& io, F& f) {
-    io(f.frame_id);
-    io(f.command);
-    io(f.status);
-    io.variable(f.data, f.data_length);
-  }
-};
+template <class Io>
+void walk(Io& io, Walked<XbeeAtCommandResponse, Io>& f) {
+  io(f.frame_id);
+  io(f.command);
+  io(f.status);
+  io.variable(f.data, f.data_length);
+}
 
 template <class Frame>
 VariablePart variable_part(const Frame& frame) {
   VariablePart v;
-  XbeeLayout<Frame>::fields(v, frame);
+  walk(v, frame);
   return v;
 }
 
 // The variable part must fit its array, and the whole frame data both the caller's buffer and what
 // an encoder will accept.
+// `header` is the type's bytes before its variable part, type byte included.
 template <class Frame>
-std::size_t build(const Frame& frame, std::uint8_t* out, std::size_t capacity) {
-  using Layout = XbeeLayout<Frame>;
+std::size_t build(XbeeFrameType type, std::size_t header, const Frame& frame, std::uint8_t* out,
+                  std::size_t capacity) {
   const VariablePart v = variable_part(frame);
-  const std::size_t total = Layout::kHeader + v.length;
+  const std::size_t total = header + v.length;
   if (out == nullptr || v.length > v.capacity || total > capacity || total > kXbeeMaxFrameData) {
     return 0;
   }
   FieldWriter w{out};
-  w(static_cast<std::uint8_t>(Layout::kType));
-  Layout::fields(w, frame);
+  w(static_cast<std::uint8_t>(type));
+  walk(w, frame);
   return w.pos;
 }
 
 // A type without a variable part has its header as its whole length. Nothing is written to `out`
 // unless the frame data passed every check.
 template <class Frame>
-XbeeParseError parse(const std::uint8_t* frame_data, std::size_t length, Frame& out) {
-  using Layout = XbeeLayout<Frame>;
-  if (frame_data == nullptr || length == 0 ||
-      frame_data[0] != static_cast<std::uint8_t>(Layout::kType)) {
+XbeeParseError parse(XbeeFrameType type, std::size_t header, const std::uint8_t* frame_data,
+                     std::size_t length, Frame& out) {
+  if (frame_data == nullptr || length == 0 || frame_data[0] != static_cast<std::uint8_t>(type)) {
     return XbeeParseError::kWrongType;
   }
-  if (length < Layout::kHeader) return XbeeParseError::kTooShort;
+  if (length < header) return XbeeParseError::kTooShort;
   const VariablePart v = variable_part(out);
-  if (v.present ? length - Layout::kHeader > v.capacity : length != Layout::kHeader) {
+  if (v.present ? length - header > v.capacity : length != header) {
     return XbeeParseError::kTooLong;
   }
   FieldReader r{frame_data, length};
-  Layout::fields(r, out);
+  walk(r, out);
   return XbeeParseError::kOk;
 }
 
@@ -235,40 +216,43 @@ std::size_t xbee_encode(XbeeApiMode mode, const std::uint8_t* frame_data, std::s
 // ---- Builders and parsers ----------------------------------------------------------------------
 
 std::size_t xbee_build(const XbeeTransmitRequest& frame, std::uint8_t* out, std::size_t capacity) {
-  return build(frame, out, capacity);
+  return build(XbeeFrameType::kTransmitRequest, kXbeeTransmitRequestHeader, frame, out, capacity);
 }
 std::size_t xbee_build(const XbeeTransmitStatus& frame, std::uint8_t* out, std::size_t capacity) {
-  return build(frame, out, capacity);
+  return build(XbeeFrameType::kTransmitStatus, kXbeeTransmitStatusLength, frame, out, capacity);
 }
 std::size_t xbee_build(const XbeeReceivePacket& frame, std::uint8_t* out, std::size_t capacity) {
-  return build(frame, out, capacity);
+  return build(XbeeFrameType::kReceivePacket, kXbeeReceivePacketHeader, frame, out, capacity);
 }
 std::size_t xbee_build(const XbeeAtCommand& frame, std::uint8_t* out, std::size_t capacity) {
-  return build(frame, out, capacity);
+  return build(XbeeFrameType::kAtCommand, kXbeeAtCommandHeader, frame, out, capacity);
 }
 std::size_t xbee_build(const XbeeAtCommandResponse& frame, std::uint8_t* out,
                        std::size_t capacity) {
-  return build(frame, out, capacity);
+  return build(XbeeFrameType::kAtCommandResponse, kXbeeAtCommandResponseHeader, frame, out,
+               capacity);
 }
 
 XbeeParseError xbee_parse(const std::uint8_t* frame_data, std::size_t length,
                           XbeeTransmitRequest& out) {
-  return parse(frame_data, length, out);
+  return parse(XbeeFrameType::kTransmitRequest, kXbeeTransmitRequestHeader, frame_data, length,
+               out);
 }
 XbeeParseError xbee_parse(const std::uint8_t* frame_data, std::size_t length,
                           XbeeTransmitStatus& out) {
-  return parse(frame_data, length, out);
+  return parse(XbeeFrameType::kTransmitStatus, kXbeeTransmitStatusLength, frame_data, length, out);
 }
 XbeeParseError xbee_parse(const std::uint8_t* frame_data, std::size_t length,
                           XbeeReceivePacket& out) {
-  return parse(frame_data, length, out);
+  return parse(XbeeFrameType::kReceivePacket, kXbeeReceivePacketHeader, frame_data, length, out);
 }
 XbeeParseError xbee_parse(const std::uint8_t* frame_data, std::size_t length, XbeeAtCommand& out) {
-  return parse(frame_data, length, out);
+  return parse(XbeeFrameType::kAtCommand, kXbeeAtCommandHeader, frame_data, length, out);
 }
 XbeeParseError xbee_parse(const std::uint8_t* frame_data, std::size_t length,
                           XbeeAtCommandResponse& out) {
-  return parse(frame_data, length, out);
+  return parse(XbeeFrameType::kAtCommandResponse, kXbeeAtCommandResponseHeader, frame_data, length,
+               out);
 }
 
 // ---- Decoder -----------------------------------------------------------------------------------
