@@ -41,3 +41,9 @@ add_executable(bench_swarm_scale swarm_scale_bench.cpp)
 target_link_libraries(bench_swarm_scale PRIVATE swarm_gs_launch swarm_stamp nlohmann_json::nlohmann_json swarm_warnings)
 target_compile_definitions(bench_swarm_scale PRIVATE SWARM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(bench_swarm_scale swarm-agent swarm-gs)
+
+add_executable(bench_serve serve_bench.cpp)
+target_link_libraries(bench_serve PRIVATE swarm_gs_launch nlohmann_json::nlohmann_json swarm_warnings)
+target_compile_definitions(bench_serve PRIVATE SWARM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+  SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(bench_serve swarm-agent swarm-gs)

@@ -31,6 +31,9 @@ build/bin/bench_swarm_scale --seconds 5 --cases \
   keep_json swarm
 echo "== recording: a 50-vehicle swarm, then telemetry at rising rates"
 build/bin/bench_record --seconds 5 | keep_json record
+echo "== the live view: 100 vehicles served to Foxglove and to the dashboard in Chromium"
+npm ci --prefix tests/tools/live-view --no-audit --no-fund --loglevel=error
+build/bin/bench_serve --vehicles 100 --seconds 20 | keep_json serve
 node scripts/benchmarks_md.mjs "$out" BENCHMARKS.md
 echo "== soak: 20 vehicles at 10x for 5 simulated minutes, a command to each every 100 ms"
 build/bin/bench_soak --vehicles 20 --speed 10 --minutes 5 --every-ms 100

@@ -12,10 +12,14 @@ packages=(
   qemu-system-arm
   clang libclang-common-14-dev clang-format
   openssl libssl-dev
+  libwebsocketpp-dev libasio-dev
+  chromium
 )
 
-# node runs the independent MCAP reader of the tests (tests/tools/mcap-reader); a node already on
-# the machine will do.
+# websocketpp on standalone asio: swarm-gs serve (Foxglove WebSocket, dashboard). chromium: the
+# dashboard's test drives Debian's headless browser (playwright-core never downloads one).
+# node runs the tests' independent clients (tests/tools/mcap-reader, tests/tools/live-view); a node
+# already on the machine will do.
 command -v node >/dev/null && command -v npm >/dev/null || packages+=(nodejs npm)
 
 missing=()

@@ -13,9 +13,11 @@ bash scripts/setup.sh
 bash scripts/format.sh --check
 bash scripts/build.sh --mcu
 phase "host and MCU trees built"
-# The tests read recordings back with the official MCAP library (@mcap/core, from the npm registry,
-# pinned by tests/tools/mcap-reader/package-lock.json).
+# The tests' independent clients, from the npm registry, pinned by their package-lock.json: the
+# official MCAP library (@mcap/core) reads recordings back; the official Foxglove WebSocket client
+# and playwright-core (driving Debian's Chromium, no browser download) check swarm-gs serve.
 npm ci --prefix tests/tools/mcap-reader --no-audit --no-fund --loglevel=error
+npm ci --prefix tests/tools/live-view --no-audit --no-fund --loglevel=error
 ctest --preset host
 phase "host tests passed"
 cmake --preset fuzz >/dev/null

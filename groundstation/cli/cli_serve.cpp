@@ -147,9 +147,14 @@ int serve_file(const ServeOptions& o) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const auto start = clock_type::now();
-  while (!stop_requested() && !past(o, start)) {
+  bool playing = true;
+  // After its end the server stays up (clients keep what they have) until Ctrl-C or --duration.
+  while (!stop_requested() && !past(o, listening)) {
     const double elapsed = std::chrono::duration<double>(clock_type::now() - start).count();
-    if (!playback->play_until(fox, elapsed * o.rate)) break;
+    if (playing && !playback->play_until(fox, elapsed * o.rate)) {
+      playing = false;
+      spdlog::info("{}: played to its end ({} messages)", o.file, playback->played());
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
   const web::FoxgloveCounts c = fox.counts();

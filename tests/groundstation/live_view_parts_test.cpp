@@ -1,10 +1,15 @@
-// The pure parts of `swarm-gs serve`: the trails, the Foxglove scene it derives, and how the
-// dashboard reads a page's command (the token, and every way a request can be wrong).
+// The pure parts of `swarm-gs serve`: the trails, the Foxglove scene it derives, how the dashboard
+// reads a page's command (the token, and every way a request can be wrong), and the Foxglove layout
+// that ships with it.
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "swarm/groundstation/dashboard.hpp"
+#include "swarm/groundstation/live_channels.hpp"
 #include "swarm/groundstation/scene.hpp"
 
 namespace {
@@ -156,6 +161,37 @@ TEST(DashboardCommand, EveryWrongRequestIsRefusedSayingWhat) {
     EXPECT_EQ(p.error, c.error) << c.text;
     EXPECT_EQ(p.message, c.message) << c.text;
   }
+}
+
+// Every topic the shipped Foxglove layout names is one `swarm-gs serve` advertises.
+TEST(FoxgloveLayout, NamesOnlyTopicsTheServerAdvertises) {
+  std::ifstream in(std::string(SWARM_SOURCE_DIR) + "/configs/foxglove/swarm-layout.json");
+  const json layout = json::parse(in, nullptr, /*allow_exceptions=*/false);
+  ASSERT_TRUE(layout.is_object()) << "configs/foxglove/swarm-layout.json is not JSON";
+  std::set<std::string> served = {kSceneTopic, kTransformsTopic};
+  for (const auto& t : swarm::gs::swarm_topics()) served.insert(t.topic);
+  // A message path's topic ends where its filter or first field begins.
+  auto topic_of = [](const std::string& path) { return path.substr(0, path.find_first_of("{.")); };
+  std::vector<std::string> named;
+  for (const auto& [id, panel] : layout["configById"].items()) {
+    if (panel.contains("topics"))
+      for (const auto& [topic, settings] : panel["topics"].items()) named.push_back(topic);
+    if (panel.contains("topicPath")) named.push_back(topic_of(panel["topicPath"]));
+    if (panel.contains("paths"))
+      for (const auto& p : panel["paths"]) named.push_back(topic_of(p["value"]));
+  }
+  EXPECT_GE(named.size(), 5u);
+  for (const std::string& t : named) EXPECT_TRUE(served.count(t)) << t;
+  // And every panel the layout places is configured.
+  std::function<void(const json&)> placed = [&](const json& node) {
+    if (node.is_string()) {
+      EXPECT_TRUE(layout["configById"].contains(node.get<std::string>())) << node;
+      return;
+    }
+    placed(node["first"]);
+    placed(node["second"]);
+  };
+  placed(layout["layout"]);
 }
 
 }  // namespace

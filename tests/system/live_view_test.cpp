@@ -30,7 +30,8 @@ std::string tool(const std::string& script, const std::string& package) {
 std::string write_scenario(const std::filesystem::path& dir) {
   const std::string path = (dir / "three.yaml").string();
   std::ofstream(path) << "name: live\n"
-                      << "vehicle: " << SWARM_SOURCE_DIR << "/configs/vehicles/tricopter-2015.yaml\n"
+                      << "vehicle: " << SWARM_SOURCE_DIR
+                      << "/configs/vehicles/tricopter-2015.yaml\n"
                       << "vehicles:\n"
                       << "  - {id: 1, start_m: [0, 0, 0]}\n"
                       << "  - {id: 2, start_m: [1.5, 0, 0]}\n"
@@ -48,18 +49,18 @@ class LiveView : public ::testing::Test {
     const swarm::test::LaunchFiles files(dir_.path());
     launch_ = std::make_unique<swarm::test::BackgroundCommand>(
         swarm::test::time_limited(files.command(domain_, write_scenario(dir_.path())), 240));
-    ASSERT_TRUE(swarm::test::eventually(
-        60, [&] { return !swarm::test::progress_event(files.progress, "discovered").is_null(); }))
-        << launch_->out();
+    ASSERT_TRUE(swarm::test::eventually(60, [&] {
+      return !swarm::test::progress_event(files.progress, "discovered").is_null();
+    })) << launch_->out();
   }
 
   // swarm-gs serve on free ports; its ready file once it listens.
   json serve(const std::vector<std::string>& extra = {}) {
     const std::string ready = (dir_ / "serve.ready").string();
     std::filesystem::remove(ready);
-    std::vector<std::string> argv = {kBin + "/swarm-gs", "--domain", std::to_string(domain_),
-                                     "serve", "--port", "0", "--http-port", "0", "--ready-file",
-                                     ready, "--json"};
+    std::vector<std::string> argv = {
+        kBin + "/swarm-gs", "--domain", std::to_string(domain_), "serve", "--port", "0",
+        "--http-port",      "0",        "--ready-file",          ready,   "--json"};
     argv.insert(argv.end(), extra.begin(), extra.end());
     serve_ = std::make_unique<Child>(argv, dir_ / "serve.json", dir_ / "serve.log");
     json r;
@@ -113,9 +114,8 @@ TEST_F(LiveView, FoxgloveDecodesTheLiveTelemetryAsTheStatusCommandReportsIt) {
   EXPECT_EQ(got["subprotocol"], "foxglove.websocket.v1");
   std::map<std::string, json> channels;
   for (const json& c : got["channels"]) channels[c["topic"]] = c;
-  for (const char* topic : {"swarm/telemetry", "swarm/status", "swarm/command",
-                            "swarm/command_ack", "swarm/trajectory", "swarm/link_stats",
-                            "swarm/sim_truth"}) {
+  for (const char* topic : {"swarm/telemetry", "swarm/status", "swarm/command", "swarm/command_ack",
+                            "swarm/trajectory", "swarm/link_stats", "swarm/sim_truth"}) {
     ASSERT_TRUE(channels.count(topic)) << topic;
     EXPECT_EQ(channels[topic]["encoding"], "cdr") << topic;
     EXPECT_EQ(channels[topic]["schemaEncoding"], "omgidl") << topic;

@@ -19,8 +19,11 @@ nlohmann::json vehicle_json(const VehicleView& v, std::chrono::steady_clock::tim
     j["velocity_m_s"] = vec(v.telemetry->velocity_m_s());
     j["disturbance_m_s2"] = vec(v.telemetry->disturbance_m_s2());
     j["reference_m"] = vec(v.telemetry->reference_m());
+    // A string: a swarm-clock nanosecond count does not fit a JSON reader's double.
+    j["stamp_ns"] = std::to_string(v.telemetry->sample_stamp_ns());
   } else {
     j["position_m"] = j["velocity_m_s"] = j["disturbance_m_s2"] = j["reference_m"] = nullptr;
+    j["stamp_ns"] = nullptr;
   }
   if (v.status && v.status->failsafe_cause() != msg::FAILSAFE_NONE) {
     j["failsafe"] = {

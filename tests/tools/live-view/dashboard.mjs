@@ -2,6 +2,11 @@
 // playwright-core (pointed at /usr/bin/chromium: nothing is downloaded). Prints one JSON summary.
 //
 //   node dashboard.mjs DASHBOARD_URL --vehicles N --screenshot FILE.png
+//   node dashboard.mjs DASHBOARD_URL --lag SECONDS
+//
+// With --lag, the page only listens: for SECONDS it measures, for every vehicle of every state
+// message, how long after the vehicle stamped its latest telemetry (stamp_ns, the wall clock at
+// speed 1) the page had it. The state is sampled at --scene-hz, so this includes up to one period.
 //
 // With the page opened on the URL that carries the token, it waits for the N vehicles, selects
 // them all, arms them and takes them off (each confirmed in the page's dialog), waits until every
@@ -16,6 +21,7 @@ const url = args[0];
 const opt = (name, fallback) => (args.includes(name) ? args[args.indexOf(name) + 1] : fallback);
 const vehicles = Number(opt("--vehicles", 3));
 const screenshot = opt("--screenshot", "");
+const lagSeconds = Number(opt("--lag", 0));
 if (!url || !(vehicles > 0)) {
   console.error("usage: dashboard.mjs DASHBOARD_URL --vehicles N --screenshot FILE.png");
   process.exit(2);
@@ -47,9 +53,34 @@ const browser = await chromium.launch({
   args: ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
     "--disable-background-networking", "--disable-component-update", "--disable-sync"],
 });
+async function measureLag(page) {
+  return page.evaluate((seconds) => new Promise((resolve) => {
+    const lags = [];
+    let states = 0;
+    const ws = new WebSocket(`ws://${location.host}/ws`);
+    ws.onmessage = (e) => {
+      const m = JSON.parse(e.data);
+      if (m.op !== "state") return;
+      const now = (performance.timeOrigin + performance.now()) * 1e6;
+      ++states;
+      for (const v of m.vehicles) if (v.stamp_ns) lags.push((now - Number(v.stamp_ns)) / 1e6);
+    };
+    setTimeout(() => {
+      ws.close();
+      lags.sort((a, b) => a - b);
+      const at = (p) => (lags.length ? lags[Math.min(lags.length - 1, Math.floor(p * lags.length))] : null);
+      resolve({ states, samples: lags.length, p50: at(0.5), p99: at(0.99), max: at(1) });
+    }, seconds * 1000);
+  }), lagSeconds);
+}
+
 try {
   const page = await browser.newPage({ viewport: { width: 1400, height: 800 } });
   await page.goto(url);
+  if (lagSeconds > 0) {
+    out.lag_ms = await measureLag(page);
+    throw null;  // nothing else to do: straight to the summary
+  }
   await page.waitForFunction((n) => document.querySelectorAll("#vehicles tbody tr").length >= n &&
     [...document.querySelectorAll("#vehicles tbody tr")].every((tr) => tr.dataset.mode !== "unknown"),
   vehicles, { timeout: 30000 });
@@ -95,7 +126,7 @@ try {
     buttons_disabled: disabled, refusal };
   step("read-only checked");
 } catch (e) {
-  out.error = String(e.message ?? e);
+  if (e !== null) out.error = String(e.message ?? e);
 } finally {
   await browser.close();
 }

@@ -8,6 +8,8 @@
 //                whether the server closed the connection, and with what code
 //     --probe    send requests the server must refuse (bad JSON, unknown channel, reused id) and
 //                report the status messages it answered with
+//     --lag      also measure, for every telemetry sample, how long after the vehicle stamped it
+//                (its sample_stamp_ns: the wall clock at speed 1) it was decoded here
 import process from "node:process";
 
 import wsProtocol from "@foxglove/ws-protocol";
@@ -21,6 +23,9 @@ const args = process.argv.slice(2);
 const url = args[0];
 const seconds = Number(args.includes("--seconds") ? args[args.indexOf("--seconds") + 1] : 3);
 const mode = args.includes("--stall") ? "stall" : args.includes("--probe") ? "probe" : "read";
+const measureLag = args.includes("--lag");
+const lags = [];
+const nowNs = () => BigInt(Math.round((performance.timeOrigin + performance.now()) * 1e6));
 if (!url || !(seconds > 0)) {
   console.error("usage: foxglove-client.mjs URL [--seconds S] [--stall] [--probe]");
   process.exit(2);
@@ -65,6 +70,7 @@ const xyz = (v) => [v.x, v.y, v.z];
 
 function follow(topic, m) {
   if (topic === "swarm/telemetry") {
+    if (measureLag) lags.push(Number(nowNs() - BigInt(m.sample_stamp_ns)) / 1e6);
     out.vehicles[m.vehicle_id] = {
       position_m: xyz(m.position_m),
       reference_m: xyz(m.reference_m),
@@ -140,7 +146,16 @@ function probe(channels) {
   ws.send(JSON.stringify({ op: "getParameters", parameterNames: [] }));
 }
 
+function percentile(sorted, p) {
+  return sorted.length ? sorted[Math.min(sorted.length - 1, Math.floor(p * sorted.length))] : null;
+}
+
 function finish() {
+  if (measureLag) {
+    const sorted = lags.sort((a, b) => a - b);
+    out.lag_ms = { samples: sorted.length, p50: percentile(sorted, 0.5), p99: percentile(sorted, 0.99),
+      max: sorted.length ? sorted[sorted.length - 1] : null };
+  }
   console.log(JSON.stringify(out));
   ws.terminate();
   process.exit(0);

@@ -11,7 +11,8 @@
 namespace swarm::gs {
 
 // {"id", "mode", "state", "link", "position_m", "velocity_m_s", "disturbance_m_s2",
-// "reference_m" (null before telemetry), "failsafe" ({"cause", "action"} or null),
+// "reference_m", "stamp_ns" (the last telemetry's swarm-clock stamp, as a string; all null before
+// telemetry), "failsafe" ({"cause", "action"} or null),
 // "failsafe_present" (causes in effect, once a status came), "last_seen_s"}.
 nlohmann::json vehicle_json(const VehicleView& v, std::chrono::steady_clock::time_point now);
 

@@ -2,7 +2,7 @@
 // run time) and, on the same port at /ws, a WebSocket that pushes the swarm's state as JSON and
 // takes commands. A command is carried out by the same Commander as the CLI's, and only with the
 // token made at start (without it the page is read-only); each vehicle's answer goes back to the
-// page that asked. The messages: docs/dashboard-protocol.md.
+// page that asked. The messages: groundstation/serve/docs/dashboard-protocol.md.
 #pragma once
 
 #include <chrono>
