@@ -43,7 +43,7 @@ target_compile_definitions(bench_swarm_scale PRIVATE SWARM_BIN_DIR="${CMAKE_RUNT
 add_dependencies(bench_swarm_scale swarm-agent swarm-gs)
 
 add_executable(bench_serve serve_bench.cpp)
-target_link_libraries(bench_serve PRIVATE swarm_gs_launch nlohmann_json::nlohmann_json swarm_warnings)
+target_link_libraries(bench_serve PRIVATE swarm_gs_launch swarm_stamp nlohmann_json::nlohmann_json swarm_warnings)
 target_compile_definitions(bench_serve PRIVATE SWARM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
   SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(bench_serve swarm-agent swarm-gs)

@@ -138,12 +138,14 @@ if (serve) {
 (telemetry 20 Hz each), \`swarm-gs serve\`, and three clients at once: the official Foxglove client
 subscribed to every channel, the dashboard in Debian's headless Chromium, and a Foxglove client that
 stops reading. Lag: from the vehicle's stamp on a telemetry sample (the wall clock at speed 1) to the
-client having decoded it; the dashboard's state is sampled at 20 Hz, so up to 50 ms of its lag is the
+client having decoded it; the *DDS reader* is the benchmark's own subscriber to the telemetry, the
+lag the vehicles and DDS make before the server sees a sample; the dashboard's state is sampled at 20 Hz, so up to 50 ms of its lag is the
 sampling.
 
 ${table(
-    ['vehicles', 'server CPU %', 'server MiB', 'Foxglove samples', 'Foxglove p50 ms', 'p99 ms', 'dashboard p50 ms', 'p99 ms', 'stalled client dropped'],
+    ['vehicles', 'server CPU %', 'server MiB', 'DDS reader p50 ms', 'p99 ms', 'Foxglove samples', 'Foxglove p50 ms', 'p99 ms', 'dashboard p50 ms', 'p99 ms', 'stalled client dropped'],
     serve.map((r) => [r.vehicles, (100 * r.server_cpu_share).toFixed(1), r.server_rss_mib.toFixed(0),
+      ms(r.dds_lag_ms.p50), ms(r.dds_lag_ms.p99),
       r.foxglove_lag_ms.samples, ms(r.foxglove_lag_ms.p50), ms(r.foxglove_lag_ms.p99),
       ms(r.dashboard_lag_ms.p50), ms(r.dashboard_lag_ms.p99), r.stalled_client_closed ? 'yes' : 'no']),
   )}`);

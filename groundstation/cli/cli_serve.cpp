@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -76,6 +77,33 @@ bool past(const ServeOptions& o, clock_type::time_point start) {
          clock_type::now() - start >= std::chrono::duration<double>(o.duration_s);
 }
 
+// The relay on a thread of its own: a sample goes to Foxglove as soon as it arrives, however long
+// the scene and the dashboard's state take to build. Joined when it goes out of scope, whatever
+// ends the serving.
+class RelayThread {
+ public:
+  explicit RelayThread(web::TopicRelay& relay)
+      : thread_([this, &relay] {
+          try {
+            while (!stop_) {
+              if (relay.poll() == 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+            }
+          } catch (const std::exception& e) {
+            spdlog::error("the relay to Foxglove stopped: {}", e.what());
+          }
+        }) {}
+  ~RelayThread() {
+    stop_ = true;
+    thread_.join();
+  }
+  RelayThread(const RelayThread&) = delete;
+  RelayThread& operator=(const RelayThread&) = delete;
+
+ private:
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
 int serve_live(const Common& common, const ServeOptions& o) {
   install_stop_signals();
   web::FoxgloveServer fox(o.bind, static_cast<std::uint16_t>(o.port), "swarm-gs serve", {},
@@ -90,13 +118,13 @@ int serve_live(const Common& common, const ServeOptions& o) {
   if (!announce(o, urls(o, fox, &dash))) return 1;
   spdlog::info("serving domain {}", common.domain);
 
+  RelayThread relaying(relay);
   web::Trails trails;
   const auto start = clock_type::now();
   const auto scene_every = std::chrono::duration_cast<clock_type::duration>(
       std::chrono::duration<double>(1 / o.scene_hz));
   auto next_scene = start;
   while (!stop_requested() && !past(o, start)) {
-    relay.poll();
     view.poll();
     const auto now = clock_type::now();
     if (now >= next_scene) {

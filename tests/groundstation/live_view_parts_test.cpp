@@ -37,7 +37,7 @@ TEST(Scene, AnEntityPerVehicleWithAPositionColouredByItsState) {
   v[3] = {4, std::nullopt, std::nullopt, "OK", "unknown", false};  // no telemetry yet
   Trails trails;
   trails.add(1, 0, {0, 2, 1});
-  trails.add(1, 200'000'000, {1, 2, 1});
+  trails.add(1, 300'000'000, {1, 2, 1});
   const json s = scene_update(v, trails, 1'500'000'000);
   ASSERT_EQ(s["entities"].size(), 3u);
   EXPECT_EQ(s["entities"][0]["id"], "vehicle/1");

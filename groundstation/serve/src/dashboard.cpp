@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <cmath>
 #include <random>
 
 #include "swarm/config/ids.hpp"
@@ -97,7 +98,9 @@ json state_json(const SwarmView& view, const Trails& trails,
   for (const auto& [id, v] : view.vehicles()) {
     json j = vehicle_json(v, now);
     json trail = json::array();
-    for (const Point& p : trails.of(id)) trail.push_back({p.x, p.y, p.z});
+    // Centimetres: the trail is a line on a map.
+    auto cm = [](double x) { return std::round(x * 100.0) / 100.0; };
+    for (const Point& p : trails.of(id)) trail.push_back({cm(p.x), cm(p.y), cm(p.z)});
     j["trail"] = trail;
     j["health"] = v.status ? json(v.status->health()) : json();
     j["failsafe_text"] = v.failsafe_text();

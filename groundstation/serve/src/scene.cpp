@@ -1,5 +1,7 @@
 #include "swarm/groundstation/scene.hpp"
 
+#include <cmath>
+
 namespace swarm::gs::web {
 
 namespace {
@@ -9,7 +11,9 @@ using nlohmann::json;
 json time_json(std::uint64_t ns) {
   return {{"sec", ns / 1000000000ULL}, {"nsec", ns % 1000000000ULL}};
 }
-json vec3(const Point& p) { return {{"x", p.x}, {"y", p.y}, {"z", p.z}}; }
+// Millimetres are what a view can show; the full double would triple the size of every message.
+double mm(double v) { return std::round(v * 1000.0) / 1000.0; }
+json vec3(const Point& p) { return {{"x", mm(p.x)}, {"y", mm(p.y)}, {"z", mm(p.z)}}; }
 json identity_rotation() { return {{"x", 0}, {"y", 0}, {"z", 0}, {"w", 1}}; }
 json pose(const Point& p) { return {{"position", vec3(p)}, {"orientation", identity_rotation()}}; }
 json colour(const std::array<double, 4>& c) {

@@ -7,6 +7,7 @@ const selected = new Set();
 let state = { vehicles: [], links: [], volume: null };
 let socket = null;
 let nextRequest = 1;
+let drawPending = false;
 const pending = new Map(); // request id -> what was asked
 
 const $ = (id) => document.getElementById(id);
@@ -23,8 +24,16 @@ function connect() {
   socket.onmessage = (e) => {
     const m = JSON.parse(e.data);
     if (m.op === 'state') {
+      // Drawn at the next frame, the newest state only: a page busy drawing never falls behind
+      // the server, it skips states instead.
       state = m;
-      render();
+      if (!drawPending) {
+        drawPending = true;
+        requestAnimationFrame(() => {
+          drawPending = false;
+          render();
+        });
+      }
     } else if (m.op === 'answer') {
       showAnswer(m);
     } else if (m.op === 'refused') {

@@ -31,7 +31,7 @@ struct SceneVehicle {
 // The recent path of each vehicle: a point at most every `spacing_s`, none older than `keep_s`.
 class Trails {
  public:
-  explicit Trails(double keep_s = 10.0, double spacing_s = 0.1)
+  explicit Trails(double keep_s = 10.0, double spacing_s = 0.25)
       : keep_ns_(static_cast<std::uint64_t>(keep_s * 1e9)),
         spacing_ns_(static_cast<std::uint64_t>(spacing_s * 1e9)) {}
   void add(std::uint16_t id, std::uint64_t t_ns, const Point& p);
