@@ -12,6 +12,7 @@
 #include "swarm/cli/json_output.hpp"
 #include "swarm/groundstation/flight_plots.hpp"
 #include "swarm/groundstation/flight_report.hpp"
+#include "swarm/groundstation/vehicle_json.hpp"
 
 namespace swarm::gs::cli {
 
@@ -48,15 +49,7 @@ nlohmann::json to_json(const FlightReport& r) {
     j["modes"] = modes;
     j["link"] = {{"kind", v.link_kind}};
     if (v.link) {
-      const msg::LinkStats& l = *v.link;
-      j["link"].update({{"frames_good", l.frames_good()},
-                        {"frames_bad_checksum", l.frames_bad_checksum()},
-                        {"packets_bad", l.packets_bad()},
-                        {"bytes_per_s_up", l.bytes_per_s_up()},
-                        {"bytes_per_s_down", l.bytes_per_s_down()},
-                        {"delivery_failures", l.delivery_failures()},
-                        {"retries", l.retries()},
-                        {"latency_estimate_s", l.latency_estimate_s()}});
+      j["link"].update(gs::link_stats_json(*v.link));
     }
     vehicles.push_back(j);
   }

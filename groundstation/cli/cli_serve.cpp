@@ -160,7 +160,7 @@ int serve_file(const ServeOptions& o) {
   try {
     playback = std::make_unique<web::Playback>(o.file);
   } catch (const mcap::McapReadError& e) {
-    return swarm::cli::refuse(o.json, 2, "bad_file", e.what(), mcap_error_where(e));
+    return swarm::cli::refuse(o.json, 2, mcap::to_string(e.kind()), e.what(), mcap_error_where(e));
   }
   web::FoxgloveServer fox(o.bind, static_cast<std::uint16_t>(o.port), "swarm-gs serve " + o.file,
                           {"time"}, queued_limit(o));
@@ -204,7 +204,9 @@ int serve(const Common& common, const ServeOptions& o) {
   try {
     return o.file.empty() ? serve_live(common, o) : serve_file(o);
   } catch (const web::WebError& e) {
-    return swarm::cli::refuse(o.json, 1, "cannot_listen", e.what(), {{"bind", o.bind}});
+    const bool bad = e.kind() == web::WebError::Kind::kBadAddress;
+    return swarm::cli::refuse(o.json, bad ? 2 : 1, bad ? "bad_address" : "cannot_listen", e.what(),
+                              {{"bind", o.bind}, {"port", o.port}, {"http_port", o.http_port}});
   }
 }
 

@@ -7,6 +7,6 @@ swarm_test(plan_test unit plan_test.cpp LIBS swarm_gs_plan)
 swarm_test(identify_test unit identify_test.cpp LIBS swarm_gs_identify)
 swarm_test(swarm_view_test unit swarm_view_test.cpp LIBS swarm_gs_link)
 swarm_test(closest_pair_test unit closest_pair_test.cpp LIBS swarm_gs_plan)
-swarm_test(live_view_parts_test unit live_view_parts_test.cpp LIBS swarm_gs_serve)
+swarm_test(live_view_parts_test unit live_view_parts_test.cpp LIBS swarm_gs_serve swarm_core_msgs)
 # Runs the official Foxglove client (tests/tools/live-view, installed by npm ci) against the server.
 swarm_test(foxglove_server_test unit foxglove_server_test.cpp LIBS swarm_gs_serve)

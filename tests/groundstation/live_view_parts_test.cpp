@@ -3,6 +3,7 @@
 // that ships with it.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <fstream>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -11,6 +12,7 @@
 #include "swarm/groundstation/dashboard.hpp"
 #include "swarm/groundstation/live_channels.hpp"
 #include "swarm/groundstation/scene.hpp"
+#include "swarm/idl/core_msgs.hpp"
 
 namespace {
 
@@ -161,6 +163,70 @@ TEST(DashboardCommand, EveryWrongRequestIsRefusedSayingWhat) {
     EXPECT_EQ(p.error, c.error) << c.text;
     EXPECT_EQ(p.message, c.message) << c.text;
   }
+}
+
+// The state a page draws: every vehicle as status --json shows it, with its trail and health, the
+// bridge's link statistics, the flight volume the vehicles announce.
+TEST(DashboardState, CarriesTheVehiclesTheirTrailsTheLinksAndTheVolume) {
+  using namespace swarm;
+  const auto now = std::chrono::steady_clock::now();
+  std::map<std::uint16_t, gs::VehicleView> vehicles;
+  gs::VehicleView& v = vehicles[2];
+  v.id = 2;
+  v.last_seen = now - std::chrono::milliseconds(300);
+  msg::Telemetry t;
+  t.vehicle_id(2);
+  t.position_m(idl::vec3(1.0, 2.0, 0.5));
+  t.mode(msg::MODE_HOLD);
+  t.sample_stamp_ns(1234567890123456789ULL);
+  v.telemetry = t;
+  msg::Status st;
+  st.vehicle_id(2);
+  st.mode(msg::MODE_HOLD);
+  st.link(msg::LINK_XBEE);
+  st.health(msg::kHealthLinkDegraded);
+  msg::VehicleLimits limits;
+  limits.volume_min_m(idl::vec3(-5, -5, 0));
+  limits.volume_max_m(idl::vec3(5, 5, 3));
+  st.limits(limits);
+  v.status = st;
+  vehicles[3].id = 3;  // heard of, nothing received yet
+  Trails trails;
+  trails.add(2, 0, {0.123456, 2, 0.5});
+  trails.add(2, 500'000'000, {1, 2, 0.5});
+  std::map<std::uint16_t, msg::LinkStats> links;
+  links[2].vehicle_id(2);
+  links[2].link(msg::LINK_XBEE);
+  links[2].frames_good(120);
+  links[2].retries(4);
+  links[2].latency_estimate_s(0.08f);
+
+  const json j = state_json(vehicles, trails, links, now);
+  EXPECT_EQ(j["op"], "state");
+  ASSERT_EQ(j["vehicles"].size(), 2u);
+  const json& a = j["vehicles"][0];
+  EXPECT_EQ(a["id"], 2);
+  EXPECT_EQ(a["mode"], "hold");
+  EXPECT_EQ(a["link"], "xbee");
+  EXPECT_EQ(a["position_m"], (json{1.0, 2.0, 0.5}));
+  EXPECT_EQ(a["stamp_ns"], "1234567890123456789");
+  EXPECT_EQ(a["health"], msg::kHealthLinkDegraded);
+  EXPECT_TRUE(a["airborne"].get<bool>());
+  EXPECT_NEAR(a["last_seen_s"].get<double>(), 0.3, 1e-6);
+  EXPECT_EQ(a["trail"], (json{{0.12, 2.0, 0.5}, {1.0, 2.0, 0.5}}));
+  const json& b = j["vehicles"][1];
+  EXPECT_EQ(b["mode"], "unknown");
+  EXPECT_TRUE(b["position_m"].is_null());
+  EXPECT_TRUE(b["health"].is_null());
+  EXPECT_FALSE(b["airborne"].get<bool>());
+  ASSERT_EQ(j["links"].size(), 1u);
+  EXPECT_EQ(j["links"][0]["vehicle"], 2);
+  EXPECT_EQ(j["links"][0]["link"], "xbee");
+  EXPECT_EQ(j["links"][0]["frames_good"], 120);
+  EXPECT_EQ(j["links"][0]["retries"], 4);
+  EXPECT_NEAR(j["links"][0]["latency_estimate_s"].get<double>(), 0.08, 1e-6);
+  EXPECT_EQ(j["volume"]["min_m"], (json{-5.0, -5.0, 0.0}));
+  EXPECT_EQ(j["volume"]["max_m"], (json{5.0, 5.0, 3.0}));
 }
 
 // Every topic the shipped Foxglove layout names is one `swarm-gs serve` advertises.

@@ -218,4 +218,38 @@ TEST_F(LiveView, TheDashboardShowsTheSwarmAndTakesItOffOnConfirmedClicks) {
   EXPECT_EQ(summary["dashboard"]["commands_refused"], 1);
 }
 
+// Bad settings are refused by name, with the --json error, before anything is served.
+TEST(LiveViewSettings, AreRefusedByName) {
+  ScratchDir dir("live_view_test");
+  const std::string domain = std::to_string(swarm::test::test_domain(48));
+  const std::string gs = kBin + "/swarm-gs --domain " + domain + " serve --json ";
+  auto bad_address = swarm::test::run_json(gs + "--bind not-an-address --port 0 --http-port 0");
+  EXPECT_EQ(bad_address.status, 2);
+  EXPECT_EQ(bad_address.json["error"]["kind"], "bad_address") << bad_address.log;
+  EXPECT_EQ(bad_address.json["error"]["bind"], "not-an-address");
+  // A port another socket holds: the Foxglove port is taken by a first server.
+  Child first({kBin + "/swarm-gs", "--domain", domain, "serve", "--port", "0", "--http-port", "0",
+               "--ready-file", (dir / "first.ready").string()},
+              dir / "first.out", dir / "first.log");
+  json ready;
+  ASSERT_TRUE(swarm::test::eventually(20, [&] {
+    ready = json::parse(swarm::test::read_file((dir / "first.ready").string()), nullptr, false);
+    return ready.is_object();
+  })) << first.log();
+  const std::string port = std::to_string(ready["port"].get<int>());
+  auto taken = swarm::test::run_json(gs + "--port " + port + " --http-port 0");
+  EXPECT_EQ(taken.status, 1);
+  EXPECT_EQ(taken.json["error"]["kind"], "cannot_listen") << taken.log;
+  EXPECT_EQ(taken.json["error"]["port"], ready["port"]);
+  // A file that is not a recording, named with where it is wrong.
+  const std::string junk = (dir / "junk.mcap").string();
+  std::ofstream(junk) << "not an MCAP file at all";
+  auto not_mcap = swarm::test::run_json(gs + "--file " + junk + " --port 0");
+  EXPECT_EQ(not_mcap.status, 2);
+  EXPECT_EQ(not_mcap.json["error"]["kind"], "not_mcap") << not_mcap.log;
+  EXPECT_EQ(not_mcap.json["error"]["file"], junk);
+  // Out of range on the command line (CLI11's check).
+  EXPECT_EQ(swarm::test::run_command(gs + "--port 70000").status, 2);
+}
+
 }  // namespace

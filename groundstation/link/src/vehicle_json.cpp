@@ -45,6 +45,17 @@ nlohmann::json vehicle_json(const VehicleView& v, std::chrono::steady_clock::tim
   return j;
 }
 
+nlohmann::json link_stats_json(const msg::LinkStats& l) {
+  return {{"frames_good", l.frames_good()},
+          {"frames_bad_checksum", l.frames_bad_checksum()},
+          {"packets_bad", l.packets_bad()},
+          {"bytes_per_s_up", l.bytes_per_s_up()},
+          {"bytes_per_s_down", l.bytes_per_s_down()},
+          {"delivery_failures", l.delivery_failures()},
+          {"retries", l.retries()},
+          {"latency_estimate_s", l.latency_estimate_s()}};
+}
+
 const char* to_string(CommandOutcome::Result r) {
   switch (r) {
     case CommandOutcome::Result::kAccepted:

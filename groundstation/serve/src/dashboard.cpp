@@ -90,12 +90,12 @@ ParsedCommand parse_command(const std::string& text, const std::string& token, C
   return {c, "", ""};
 }
 
-json state_json(const SwarmView& view, const Trails& trails,
+json state_json(const std::map<std::uint16_t, VehicleView>& all, const Trails& trails,
                 const std::map<std::uint16_t, msg::LinkStats>& links,
                 std::chrono::steady_clock::time_point now) {
   json vehicles = json::array();
   std::optional<VehicleLimits> volume;
-  for (const auto& [id, v] : view.vehicles()) {
+  for (const auto& [id, v] : all) {
     json j = vehicle_json(v, now);
     json trail = json::array();
     // Centimetres: the trail is a line on a map.
@@ -111,16 +111,10 @@ json state_json(const SwarmView& view, const Trails& trails,
   }
   json links_json = json::array();
   for (const auto& [id, l] : links) {
-    links_json.push_back({{"vehicle", id},
-                          {"link", l.link() == msg::LINK_XBEE ? "xbee" : "dds"},
-                          {"frames_good", l.frames_good()},
-                          {"frames_bad_checksum", l.frames_bad_checksum()},
-                          {"packets_bad", l.packets_bad()},
-                          {"bytes_per_s_up", l.bytes_per_s_up()},
-                          {"bytes_per_s_down", l.bytes_per_s_down()},
-                          {"delivery_failures", l.delivery_failures()},
-                          {"retries", l.retries()},
-                          {"latency_estimate_s", l.latency_estimate_s()}});
+    json j = link_stats_json(l);
+    j["vehicle"] = id;
+    j["link"] = l.link() == msg::LINK_XBEE ? "xbee" : "dds";
+    links_json.push_back(j);
   }
   json out{{"op", "state"}, {"vehicles", vehicles}, {"links", links_json}};
   auto xyz = [](const Point3& p) { return json{p.x, p.y, p.z}; };
@@ -133,7 +127,6 @@ json state_json(const SwarmView& view, const Trails& trails,
 Dashboard::Dashboard(const std::string& bind, std::uint16_t port, idl::Participant& participant,
                      std::size_t max_queued_bytes)
     : token_(make_token()),
-      participant_(participant),
       commander_(participant),
       link_stats_(
           participant.reader(participant.topic<msg::LinkStatsPubSubType>(idl::kLinkStatsTopic),
@@ -172,6 +165,7 @@ Dashboard::Dashboard(const std::string& bind, std::uint16_t port, idl::Participa
     return r;
   };
   endpoint_ = std::make_unique<WsEndpoint>(bind, port, std::move(h), max_queued_bytes);
+  endpoint_->start();
 }
 
 void Dashboard::answer(ClientId client, const json& message) {
@@ -210,7 +204,7 @@ void Dashboard::publish(const SwarmView& view, const Trails& trails,
   while (idl::take_next(link_stats_, l)) links_[l.vehicle_id()] = l;
   if (endpoint_->clients() == 0) return;
   // Every page gets the same state; a page that stopped reading is dropped by the endpoint.
-  endpoint_->broadcast_text(state_json(view, trails, links_, now).dump());
+  endpoint_->broadcast_text(state_json(view.vehicles(), trails, links_, now).dump());
 }
 
 void Dashboard::poll() {

@@ -48,7 +48,9 @@ FoxgloveServer::FoxgloveServer(const std::string& bind, std::uint16_t port, std:
                     .close = [this](ClientId c) { on_close(c); },
                     .http = nullptr,
                 },
-                max_queued_bytes) {}
+                max_queued_bytes) {
+  endpoint_.start();
+}
 
 std::uint32_t FoxgloveServer::add_channel(const FoxgloveChannel& channel) {
   std::uint32_t id;

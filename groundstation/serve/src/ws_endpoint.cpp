@@ -81,7 +81,8 @@ WsEndpoint::WsEndpoint(const std::string& bind, std::uint16_t port, WsHandlers h
   m.server.clear_error_channels(websocketpp::log::elevel::all);
   std::error_code ec;
   m.server.init_asio(ec);
-  if (ec) throw WebError("cannot start the network loop: " + ec.message());
+  if (ec)
+    throw WebError(WebError::Kind::kCannotListen, "cannot start the network loop: " + ec.message());
   m.server.set_reuse_addr(true);
   // A dropped client's close frame waits behind what it did not read: cut it after a second.
   m.server.set_close_handshake_timeout(1000);
@@ -151,14 +152,26 @@ WsEndpoint::WsEndpoint(const std::string& bind, std::uint16_t port, WsHandlers h
   });
 
   asio::ip::address address = asio::ip::make_address(bind, ec);
-  if (ec) throw WebError("'" + bind + "' is not an IP address");
+  if (ec)
+    throw WebError(WebError::Kind::kBadAddress, "--bind: '" + bind + "' is not an IP address");
   const std::string where = bind + ":" + std::to_string(port);
   m.server.listen(asio::ip::tcp::endpoint(address, port), ec);
-  if (ec) throw WebError("cannot listen on " + where + ": " + ec.message());
+  if (ec)
+    throw WebError(WebError::Kind::kCannotListen,
+                   "cannot listen on " + where + ": " + ec.message());
   m.port = m.server.get_local_endpoint(ec).port();
-  if (ec) throw WebError("cannot read the port bound on " + where + ": " + ec.message());
+  if (ec)
+    throw WebError(WebError::Kind::kCannotListen,
+                   "cannot read the port bound on " + where + ": " + ec.message());
   m.server.start_accept(ec);
-  if (ec) throw WebError("cannot accept on " + where + ": " + ec.message());
+  if (ec)
+    throw WebError(WebError::Kind::kCannotListen,
+                   "cannot accept on " + where + ": " + ec.message());
+}
+
+void WsEndpoint::start() {
+  Impl& m = *impl_;
+  if (m.thread.joinable()) return;
   m.thread = std::thread([&m] {
     // A handler that throws must not end the process: the loop goes on with the next event.
     for (;;) {

@@ -16,6 +16,10 @@ namespace swarm::gs {
 // "failsafe_present" (causes in effect, once a status came), "last_seen_s"}.
 nlohmann::json vehicle_json(const VehicleView& v, std::chrono::steady_clock::time_point now);
 
+// A bridge's statistics of one radio link: {"frames_good", "frames_bad_checksum", "packets_bad",
+// "bytes_per_s_up", "bytes_per_s_down", "delivery_failures", "retries", "latency_estimate_s"}.
+nlohmann::json link_stats_json(const msg::LinkStats& l);
+
 // "accepted", "refused", "no_answer".
 const char* to_string(CommandOutcome::Result r);
 // {"vehicle", "result", "reason", "mode_after" (null if unanswered), "answer_s" (likewise)}.

@@ -46,7 +46,8 @@ std::optional<msg::CommandKind> command_kind(const std::string& name);
 const char* command_name(msg::CommandKind kind);
 
 // The state message the page draws ({"op": "state", ...}).
-nlohmann::json state_json(const SwarmView& view, const Trails& trails,
+nlohmann::json state_json(const std::map<std::uint16_t, VehicleView>& vehicles,
+                          const Trails& trails,
                           const std::map<std::uint16_t, msg::LinkStats>& links,
                           std::chrono::steady_clock::time_point now);
 
@@ -72,7 +73,6 @@ class Dashboard {
   void answer(ClientId client, const nlohmann::json& message);
 
   const std::string token_;
-  idl::Participant& participant_;
   Commander commander_;
   idl::dds::DataReader* link_stats_;
   std::map<std::uint16_t, msg::LinkStats> links_;

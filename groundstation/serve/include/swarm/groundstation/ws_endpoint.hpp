@@ -24,7 +24,12 @@ struct HttpReply {
 // A socket that could not be opened: the address and why.
 class WebError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  enum class Kind { kBadAddress, kCannotListen };
+  WebError(Kind kind, const std::string& what) : std::runtime_error(what), kind_(kind) {}
+  Kind kind() const { return kind_; }
+
+ private:
+  Kind kind_;
 };
 
 struct WsHandlers {
@@ -43,10 +48,13 @@ struct WsHandlers {
 
 class WsEndpoint {
  public:
-  // Listens on bind:port (port 0: a free one, see port()). The handlers run on the endpoint's
-  // thread, one at a time. Throws WebError naming the address.
+  // Listens on bind:port (port 0: a free one, see port()). Throws WebError naming the address.
   WsEndpoint(const std::string& bind, std::uint16_t port, WsHandlers handlers,
              std::size_t max_queued_bytes);
+  // Starts the endpoint's thread: connections are taken from then on, and the handlers run on it,
+  // one at a time. Separate from the constructor so that an owner whose handlers use the endpoint
+  // has it in place before the first one runs.
+  void start();
   ~WsEndpoint();  // closes every connection, joins the thread
   WsEndpoint(const WsEndpoint&) = delete;
   WsEndpoint& operator=(const WsEndpoint&) = delete;
