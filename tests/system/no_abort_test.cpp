@@ -18,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "node_tools.hpp"
 #include "scratch_dir.hpp"
 #include "system_test_support.hpp"
 
@@ -241,6 +242,44 @@ TEST_F(NoAbort, CommandsStoppedAtAnyMomentWhileFortyVehicleProcessesAreDiscovere
     ++runs;
   }
   EXPECT_GE(runs, 12);
+  stop_cleanly(swarm);
+}
+
+// The live view under the sanitizers: swarm-gs serve while three vehicles are discovered, with a
+// Foxglove client reading everything and one that stops reading (dropped), the vehicles stopped
+// (LOST) while it serves, then SIGINT: a clean end.
+TEST_F(NoAbort, TheLiveViewWhileVehiclesComeGoAndAClientStalls) {
+  const std::string client =
+      swarm::test::node_tool("live-view", "foxglove-client.mjs", "@foxglove/ws-protocol");
+  ASSERT_NE(client, "") << swarm::test::missing_tool("live-view");
+  const std::string ready = (dir_ / "serve.ready").string();
+  Program serve(dir_, "serve",
+                gs("serve", {"--port", "0", "--http-port", "0", "--ready-file", ready,
+                             "--max-queued-mb", "0.2", "--json"}));
+  auto swarm = vehicles(1, 3);
+  nlohmann::json where;
+  ASSERT_TRUE(swarm::test::eventually(30, [&] {
+    where = nlohmann::json::parse(swarm::test::read_file(ready), nullptr, false);
+    return where.is_object();
+  })) << "serve did not start";
+  auto node = [&](const std::string& name, const std::string& mode) {
+    std::vector<std::string> argv = {"/usr/bin/env", swarm::test::node_program(),
+                                     client,         where["foxglove_url"],
+                                     "--seconds",    "6"};
+    if (!mode.empty()) argv.push_back(mode);
+    return std::make_unique<swarm::test::Child>(argv, dir_ / (name + ".json"),
+                                                dir_ / (name + ".log"));
+  };
+  auto reader = node("reader", ""), stalled = node("stalled", "--stall");
+  ASSERT_TRUE(heard(3));
+  for (auto& v : swarm) v->signal(SIGSTOP);
+  EXPECT_GE(reader->wait(60), 0);
+  EXPECT_GE(stalled->wait(60), 0);
+  EXPECT_GT(reader->output()["messages"].value("swarm/telemetry", 0), 0) << reader->log();
+  serve.signal(SIGINT);
+  const Ended e = serve.end(30);
+  EXPECT_TRUE(clean(e));
+  EXPECT_EQ(e.code, 0) << e.log;
   stop_cleanly(swarm);
 }
 
