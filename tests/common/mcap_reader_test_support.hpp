@@ -22,6 +22,21 @@
 #include "swarm/mcap/mcap_reader.hpp"
 #include "swarm/mcap/mcap_writer.hpp"
 
+namespace swarm::mcap {
+
+// For the definitions in a failed expectation, field by field rather than as bytes.
+inline void PrintTo(const McapSchema& s, std::ostream* os) {
+  *os << "{id " << s.id << ", " << ::testing::PrintToString(s.name) << ", "
+      << ::testing::PrintToString(s.encoding) << ", " << s.data.size() << " bytes}";
+}
+inline void PrintTo(const McapChannel& c, std::ostream* os) {
+  *os << "{id " << c.id << ", schema " << c.schema_id << ", " << ::testing::PrintToString(c.topic)
+      << ", " << ::testing::PrintToString(c.message_encoding) << ", "
+      << ::testing::PrintToString(c.metadata) << "}";
+}
+
+}  // namespace swarm::mcap
+
 namespace swarm::mcap::test {
 
 namespace fs = std::filesystem;
@@ -143,23 +158,8 @@ struct SampleWriter {
 };
 
 inline void expect_same_definitions(const Result& r, const Sample& s) {
-  ASSERT_EQ(r.schemas.size(), s.schemas.size());
-  for (const auto& [id, want] : s.schemas) {
-    const McapSchema& got = r.schemas.at(id);
-    EXPECT_EQ(got.id, want.id);
-    EXPECT_EQ(got.name, want.name);
-    EXPECT_EQ(got.encoding, want.encoding);
-    EXPECT_EQ(got.data, want.data);
-  }
-  ASSERT_EQ(r.channels.size(), s.channels.size());
-  for (const auto& [id, want] : s.channels) {
-    const McapChannel& got = r.channels.at(id);
-    EXPECT_EQ(got.id, want.id);
-    EXPECT_EQ(got.schema_id, want.schema_id);
-    EXPECT_EQ(got.topic, want.topic);
-    EXPECT_EQ(got.message_encoding, want.message_encoding);
-    EXPECT_EQ(got.metadata, want.metadata);
-  }
+  EXPECT_EQ(r.schemas, s.schemas);
+  EXPECT_EQ(r.channels, s.channels);
 }
 
 // ---------------------------------------------------------------------------------------------

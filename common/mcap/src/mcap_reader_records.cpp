@@ -5,18 +5,6 @@ namespace swarm::mcap {
 
 using namespace detail;
 
-namespace {
-
-bool operator==(const McapSchema& a, const McapSchema& b) {
-  return a.id == b.id && a.name == b.name && a.encoding == b.encoding && a.data == b.data;
-}
-bool operator==(const McapChannel& a, const McapChannel& b) {
-  return a.id == b.id && a.schema_id == b.schema_id && a.topic == b.topic &&
-         a.message_encoding == b.message_encoding && a.metadata == b.metadata;
-}
-
-}  // namespace
-
 void McapReader::Impl::add_schema(Fields f, std::uint64_t offset) {
   McapSchema s;
   s.id = f.u16("id");
@@ -25,7 +13,7 @@ void McapReader::Impl::add_schema(Fields f, std::uint64_t offset) {
   s.data = f.str("data");
   if (s.id == 0) return;  // invalid, to be ignored (spec)
   const auto [it, inserted] = schemas.emplace(s.id, s);
-  if (!inserted && !(it->second == s)) {
+  if (!inserted && it->second != s) {
     error_at(offset, "Schema record at byte " + num(offset) + " (schema id " + num(s.id) + ", " +
                          quoted(s.name) + ") differs from an earlier Schema record with that id");
   }
@@ -44,7 +32,7 @@ void McapReader::Impl::add_channel(Fields f, std::uint64_t offset) {
                          num(c.schema_id) + ", which no earlier Schema record defines");
   }
   const auto [it, inserted] = channels.emplace(c.id, c);
-  if (!inserted && !(it->second == c)) {
+  if (!inserted && it->second != c) {
     error_at(offset, "Channel record at byte " + num(offset) + " (channel id " + num(c.id) +
                          ", topic " + quoted(c.topic) +
                          ") differs from an earlier Channel record with that id");

@@ -44,6 +44,7 @@ struct McapSchema {
   std::uint16_t id = 0;
   std::string name, encoding;
   std::string data;
+  bool operator==(const McapSchema&) const = default;
 };
 
 struct McapChannel {
@@ -51,6 +52,7 @@ struct McapChannel {
   std::uint16_t schema_id = 0;  // 0: no schema
   std::string topic, message_encoding;
   std::map<std::string, std::string> metadata;
+  bool operator==(const McapChannel&) const = default;
 };
 
 struct McapMessage {
