@@ -69,12 +69,7 @@ TEST(RadioAir, RouteDiscoveryAddsASpike) {
   Harness h(config);
   const std::size_t coord = h.add(kCoordAddr, true);
   const std::size_t veh = h.add(vehicle_addr(1), false);
-  for (int i = 0; i < 50; ++i) {
-    const std::int64_t t = (1 + i) * 2 * kS;
-    h.send(veh, tx_request(1, kCoordAddr, stamped(t, 10)), t);
-  }
-  h.drain();
-  const auto lat = latencies_ms(h.frames<fw::XbeeReceivePacket>(coord));
+  const auto lat = coordinator_latencies_ms(h, veh, coord, 50, 2 * kS, 10);
   ASSERT_EQ(lat.size(), 50u);
   for (double l : lat) {
     EXPECT_GE(l, 150.0 - 20.0 + 500.0 - 0.01);
@@ -94,12 +89,7 @@ TEST(RadioAir, RouteDiscoveryProbabilityIsPerTransmission) {
   const std::size_t coord = h.add(kCoordAddr, true);
   const std::size_t veh = h.add(vehicle_addr(1), false);
   constexpr int kSends = 800;
-  for (int i = 0; i < kSends; ++i) {
-    const std::int64_t t = (1 + i) * 2 * kS;
-    h.send(veh, tx_request(1, kCoordAddr, stamped(t, 10)), t);
-  }
-  h.drain();
-  const auto lat = latencies_ms(h.frames<fw::XbeeReceivePacket>(coord));
+  const auto lat = coordinator_latencies_ms(h, veh, coord, kSends, 2 * kS, 10);
   ASSERT_EQ(lat.size(), static_cast<std::size_t>(kSends));
   const auto spikes = std::count_if(lat.begin(), lat.end(), [](double l) { return l > 600.0; });
   const auto normal = std::count_if(lat.begin(), lat.end(), [](double l) { return l <= 170.01; });

@@ -52,12 +52,7 @@ TEST(RadioAir, IdleLatencyMeanIsTheConfiguredOneWithinJitter) {
   Harness h;
   const std::size_t coord = h.add(kCoordAddr, true);
   const std::size_t veh = h.add(vehicle_addr(1), false);
-  for (int i = 0; i < 300; ++i) {
-    const std::int64_t t = (1 + i) * 300 * kMs;
-    h.send(veh, tx_request(1, kCoordAddr, stamped(t, 40)), t);
-  }
-  h.drain();
-  const auto lat = latencies_ms(h.frames<fw::XbeeReceivePacket>(coord));
+  const auto lat = coordinator_latencies_ms(h, veh, coord, 300, 300 * kMs, 40);
   ASSERT_EQ(lat.size(), 300u);
   EXPECT_NEAR(mean(lat), 150.0, 2.0);
   EXPECT_GE(*std::min_element(lat.begin(), lat.end()), 130.0 - 0.01);

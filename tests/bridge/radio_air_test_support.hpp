@@ -186,4 +186,17 @@ inline std::vector<double> latencies_ms(const std::vector<Timed<fw::XbeeReceiveP
   return out;
 }
 
+// `count` unicasts of `length` stamped bytes from module `from` to the coordinator (module
+// `coordinator`), one every `period_ns`, the air drained after: their latencies there [ms].
+inline std::vector<double> coordinator_latencies_ms(Harness& h, std::size_t from,
+                                                    std::size_t coordinator, int count,
+                                                    std::int64_t period_ns, std::size_t length) {
+  for (int i = 0; i < count; ++i) {
+    const std::int64_t t = (1 + i) * period_ns;
+    h.send(from, tx_request(1, kCoordAddr, stamped(t, length)), t);
+  }
+  h.drain();
+  return latencies_ms(h.frames<fw::XbeeReceivePacket>(coordinator));
+}
+
 }  // namespace swarm::bridge::test
