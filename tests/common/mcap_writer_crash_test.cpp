@@ -8,6 +8,20 @@
 namespace swarm::mcap::test {
 namespace {
 
+// What a crash after a flush leaves, as McapReader reads it: a file cut after its last complete
+// record (no Data End or Footer), holding the first `count` of `messages`.
+void expect_cut_holding(const std::string& file, const std::vector<MsgRec>& messages,
+                        std::size_t count) {
+  const auto m = read_back(file);
+  ASSERT_TRUE(m);
+  EXPECT_TRUE(m->truncated);
+  EXPECT_NE(m->warning.find("after the last complete record, with no Data End or Footer record"),
+            std::string::npos)
+      << m->warning;
+  ASSERT_EQ(m->messages.size(), count);
+  EXPECT_TRUE(std::equal(m->messages.begin(), m->messages.end(), messages.begin()));
+}
+
 // A copy of the bytes on disk after flush(), before close(): what a crash right then would leave.
 TEST_F(McapWriterTest, FlushedMessagesAreCompleteRecordsBeforeClose) {
   const std::string p = path("open.mcap");
@@ -29,16 +43,7 @@ TEST_F(McapWriterTest, FlushedMessagesAreCompleteRecordsBeforeClose) {
   const std::vector<std::pair<std::string, std::size_t>> copies = {
       {write_bytes(path("flushed-copy.mcap"), after_flush), 1234},
       {write_bytes(path("flushed-again-copy.mcap"), after_second_flush), 1240}};
-  for (const auto& [copy, count] : copies) {
-    const auto m = read_back(copy);
-    ASSERT_TRUE(m);
-    EXPECT_TRUE(m->truncated);
-    EXPECT_NE(m->warning.find("after the last complete record, with no Data End or Footer record"),
-              std::string::npos)
-        << m->warning;
-    ASSERT_EQ(m->messages.size(), count);
-    EXPECT_TRUE(std::equal(m->messages.begin(), m->messages.end(), messages_.begin()));
-  }
+  for (const auto& [copy, count] : copies) expect_cut_holding(copy, messages_, count);
   const auto full = read_back(p);
   ASSERT_TRUE(full);
   EXPECT_FALSE(full->truncated);
@@ -53,14 +58,7 @@ TEST_F(McapWriterTest, FlushedMessagesSurviveSigkill) {
   ASSERT_TRUE(write_flush_and_get_killed(p, messages_, kFlushed));
 
   // Every flushed message, the file ending after a complete record (no Data End or Footer).
-  const auto m = read_back(p);
-  ASSERT_TRUE(m);
-  EXPECT_TRUE(m->truncated);
-  EXPECT_NE(m->warning.find("after the last complete record, with no Data End or Footer record"),
-            std::string::npos)
-      << m->warning;
-  ASSERT_EQ(m->messages.size(), kFlushed);
-  EXPECT_TRUE(std::equal(m->messages.begin(), m->messages.end(), messages_.begin()));
+  expect_cut_holding(p, messages_, kFlushed);
 }
 
 TEST_F(McapWriterTest, UnwritablePathThrowsNamingIt) {
