@@ -9,7 +9,8 @@ function(swarm_mcu_test test binary source timeout)
   add_executable(${binary} ${source})
   target_link_libraries(${binary} PRIVATE GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json
     Threads::Threads swarm_warnings ${ARG_LIBS})
-  target_include_directories(${binary} PRIVATE ${PROJECT_SOURCE_DIR}/tests/system)
+  target_include_directories(${binary} PRIVATE ${PROJECT_SOURCE_DIR}/tests/system
+    ${PROJECT_SOURCE_DIR}/tests/support)
   target_compile_definitions(${binary} PRIVATE SWARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SWARM_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}" SWARM_MCU_BUILD_DIR="${SWARM_MCU_BUILD_DIR}")
   if(ARG_DEPENDS)
