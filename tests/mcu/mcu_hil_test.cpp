@@ -112,16 +112,8 @@ TEST(McuHil, TheRadioStatusReportsMalformedFramesAndAStalledSensorPortAndFliesOn
   fs::create_directories(dir);
   const std::string bin = SWARM_BIN_DIR;
   const int domain = test::test_domain(69);
-  ASSERT_EQ(
-      test::run_command(bin + "/swarm-agent provision --id 1 --out " + (dir / "prov.bin").string())
-          .status,
-      0);
-  const pid_t sim = test::spawn_logged(
-      {bin + "/swarm-bridge", "radio-sim", "--vehicles", "1", "--links", (dir / "radio").string()},
-      (dir / "radio-sim.log").string());
-  for (int i = 0; i < 250 && !fs::exists(dir / "radio" / "vehicle-1"); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
+  ASSERT_EQ(test::provision(dir / "prov.bin"), 0);
+  const pid_t sim = test::start_radio_sim(dir);
   const pid_t bridge =
       test::spawn_logged({bin + "/swarm-bridge", "--port", (dir / "radio" / "coordinator").string(),
                           "--domain", std::to_string(domain), "--own-clock", "1"},

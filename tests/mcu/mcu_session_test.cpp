@@ -29,17 +29,8 @@ TEST(McuSession, ARestartedImageRefusesRecordedRadioBytesUntilAndAfterItAgreesAS
   const fs::path dir = fs::temp_directory_path() / ("mcu_session_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
-  const std::string bin = SWARM_BIN_DIR;
-  ASSERT_EQ(
-      test::run_command(bin + "/swarm-agent provision --id 1 --out " + (dir / "prov.bin").string())
-          .status,
-      0);
-  const pid_t sim = test::spawn_logged(
-      {bin + "/swarm-bridge", "radio-sim", "--vehicles", "1", "--links", (dir / "radio").string()},
-      (dir / "radio-sim.log").string());
-  for (int i = 0; i < 250 && !fs::exists(dir / "radio" / "coordinator"); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
+  ASSERT_EQ(test::provision(dir / "prov.bin"), 0);
+  const pid_t sim = test::start_radio_sim(dir);
   ASSERT_TRUE(fs::exists(dir / "radio" / "vehicle-1"))
       << swarm::test::read_file(dir / "radio-sim.log");
   const auto boot = [&] {

@@ -143,14 +143,7 @@ TEST(RadioFlight, TheBridgeAndTheVehicleSurviveTheRadioGoingAwayAndComingBack) {
   const int domain = test_domain(62);
   const std::string bin = SWARM_BIN_DIR;
   const fs::path links = dir / "radio";
-  const auto start_radio = [&] {
-    const pid_t p = swarm::test::spawn_logged(
-        {bin + "/swarm-bridge", "radio-sim", "--vehicles", "1", "--links", links.string()},
-        dir / "radio-sim.log");
-    for (int i = 0; i < 250 && !fs::exists(links / "vehicle-1"); ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    return p;
-  };
+  const auto start_radio = [&] { return swarm::test::start_radio_sim(dir); };
   pid_t radio = start_radio();
   ASSERT_TRUE(fs::exists(links / "coordinator"));
   const pid_t bridge =

@@ -38,12 +38,7 @@ class RadioPlan : public ::testing::Test {
     domain_ = test::test_domain(slot);
     scratch_.emplace("radio_plan_test");
     dir_ = scratch_->path();
-    sim_ = test::spawn_logged({bin_ + "/swarm-bridge", "radio-sim", "--vehicles", "1", "--links",
-                               (dir_ / "radio").string()},
-                              dir_ / "radio-sim.log");
-    for (int i = 0; i < 250 && !fs::exists(dir_ / "radio" / "vehicle-1"); ++i) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
+    sim_ = test::start_radio_sim(dir_);
     ASSERT_TRUE(fs::exists(dir_ / "radio" / "coordinator"))
         << swarm::test::read_file(dir_ / "radio-sim.log");
     // One swarm clock for the bridge and every life of the vehicle, as a launch gives them.

@@ -37,12 +37,7 @@ TEST(RadioSecurity, ForgedAndReplayedCommandsAreRefusedAndAResendIsNotExecutedAg
       fs::temp_directory_path() / ("radio_security_test_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const std::string bin = SWARM_BIN_DIR;
-  const pid_t sim = swarm::test::spawn_logged(
-      {bin + "/swarm-bridge", "radio-sim", "--vehicles", "1", "--links", (dir / "radio").string()},
-      dir / "radio-sim.log");
-  for (int i = 0; i < 250 && !fs::exists(dir / "radio" / "coordinator"); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
+  const pid_t sim = swarm::test::start_radio_sim(dir);
   ASSERT_TRUE(fs::exists(dir / "radio" / "vehicle-1"))
       << swarm::test::read_file(dir / "radio-sim.log");
   const pid_t agent =
@@ -115,12 +110,7 @@ TEST(RadioSecurity, ARestartedVehicleRefusesRecordedCommandsItExecutedBefore) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::string bin = SWARM_BIN_DIR;
-  const pid_t sim = swarm::test::spawn_logged(
-      {bin + "/swarm-bridge", "radio-sim", "--vehicles", "1", "--links", (dir / "radio").string()},
-      dir / "radio-sim.log");
-  for (int i = 0; i < 250 && !fs::exists(dir / "radio" / "coordinator"); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
+  const pid_t sim = swarm::test::start_radio_sim(dir);
   ASSERT_TRUE(fs::exists(dir / "radio" / "vehicle-1"))
       << swarm::test::read_file(dir / "radio-sim.log");
   const config::RadiosConfig radios =

@@ -267,4 +267,28 @@ inline std::set<int> recorded_vehicles(const std::string& record, std::string* l
   return out;
 }
 
+// swarm-bridge radio-sim emulating the XBee modules of a coordinator and vehicles 1..vehicles on
+// ptys, linked as dir/radio/coordinator and dir/radio/vehicle-N, its log in dir/radio-sim.log.
+// Returns its pid once the last link is there (the emulator makes them in that order) or 5 s have
+// gone: the caller checks for the links it needs.
+inline pid_t start_radio_sim(const std::filesystem::path& dir, int vehicles = 1) {
+  const pid_t pid =
+      spawn_logged({std::string(SWARM_BIN_DIR) + "/swarm-bridge", "radio-sim", "--vehicles",
+                    std::to_string(vehicles), "--links", (dir / "radio").string()},
+                   (dir / "radio-sim.log").string());
+  const std::filesystem::path last = dir / "radio" / ("vehicle-" + std::to_string(vehicles));
+  for (int i = 0; i < 250 && !std::filesystem::exists(last); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return pid;
+}
+
+// Vehicle `id`'s provisioning record (radio id, key, API mode) for the MCU's flash, written to
+// `out` by swarm-agent provision; the command's exit status.
+inline int provision(const std::filesystem::path& out, int id = 1) {
+  return run_command(std::string(SWARM_BIN_DIR) + "/swarm-agent provision --id " +
+                     std::to_string(id) + " --out " + out.string())
+      .status;
+}
+
 }  // namespace swarm::test
