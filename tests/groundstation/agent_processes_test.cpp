@@ -32,6 +32,22 @@ std::string read(const std::string& path) {
 
 bool alive(pid_t pid) { return ::kill(pid, 0) == 0; }
 
+// A shell child of vehicle `id` that runs `on_sigterm` when it gets SIGTERM ("": ignores it), its
+// log at temp_file(name + ".log"); true once its trap is in place (it says so in a file), so a stop
+// that follows meets it.
+bool spawn_trapping_sigterm(AgentProcesses& p, const std::string& name, std::uint16_t id,
+                            const std::string& on_sigterm) {
+  const std::string ready = temp_file(name + ".ready");
+  std::filesystem::remove(ready);
+  p.spawn({"/bin/sh", "-c",
+           "trap '" + on_sigterm + "' TERM; touch " + ready + "; while :; do sleep 0.05; done"},
+          temp_file(name + ".log"), {id});
+  for (int i = 0; i < 500 && !std::filesystem::exists(ready); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return std::filesystem::exists(ready);
+}
+
 // Reaps until the child ended or timeout; true if it ended.
 bool wait_until_ended(AgentProcesses& p, std::size_t index, double timeout_s) {
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
@@ -60,15 +76,7 @@ TEST(AgentProcesses, OutputGoesToTheLogAndAnEarlyExitIsAFailure) {
 TEST(AgentProcesses, StopAllEndsEveryChildAndKillsOneThatIgnoresSigterm) {
   AgentProcesses p;
   p.spawn({"/bin/sleep", "60"}, temp_file("sleep.log"), {1});
-  // Ignores SIGTERM (and tells us when it is ready, so the trap is in place before we stop it).
-  const std::string ready = temp_file("stubborn.ready");
-  std::filesystem::remove(ready);
-  p.spawn({"/bin/sh", "-c", "trap '' TERM; touch " + ready + "; while :; do sleep 0.05; done"},
-          temp_file("stubborn.log"), {2});
-  for (int i = 0; i < 500 && !std::filesystem::exists(ready); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  ASSERT_TRUE(std::filesystem::exists(ready));
+  ASSERT_TRUE(spawn_trapping_sigterm(p, "stubborn", 2, ""));
   const pid_t sleeper = p.children()[0].pid, stubborn = p.children()[1].pid;
   p.stop_all(std::chrono::milliseconds(300));
   EXPECT_EQ(p.running(), 0u);
@@ -86,14 +94,7 @@ TEST(AgentProcesses, StopAllEndsEveryChildAndKillsOneThatIgnoresSigterm) {
 
 TEST(AgentProcesses, HurryCutsTheGracePeriodShort) {
   AgentProcesses p;
-  const std::string ready = temp_file("hurry.ready");
-  std::filesystem::remove(ready);
-  p.spawn({"/bin/sh", "-c", "trap '' TERM; touch " + ready + "; while :; do sleep 0.05; done"},
-          temp_file("hurry.log"), {1});
-  for (int i = 0; i < 500 && !std::filesystem::exists(ready); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  ASSERT_TRUE(std::filesystem::exists(ready));
+  ASSERT_TRUE(spawn_trapping_sigterm(p, "hurry", 1, ""));
   const auto t0 = std::chrono::steady_clock::now();
   int asked = 0;
   p.stop_all(std::chrono::seconds(60), [&] { return ++asked > 5; });  // a second Ctrl-C, soon
@@ -104,15 +105,7 @@ TEST(AgentProcesses, HurryCutsTheGracePeriodShort) {
 
 TEST(AgentProcesses, AChildThatStopsCleanlyWhenAskedHasNotFailed) {
   AgentProcesses p;
-  const std::string ready = temp_file("clean.ready");
-  std::filesystem::remove(ready);
-  p.spawn(
-      {"/bin/sh", "-c", "trap 'exit 0' TERM; touch " + ready + "; while :; do sleep 0.05; done"},
-      temp_file("clean.log"), {1});
-  for (int i = 0; i < 500 && !std::filesystem::exists(ready); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  ASSERT_TRUE(std::filesystem::exists(ready));
+  ASSERT_TRUE(spawn_trapping_sigterm(p, "clean", 1, "exit 0"));
   p.stop_all(std::chrono::milliseconds(3000));
   EXPECT_EQ(p.children()[0].exit_code, 0);
   EXPECT_FALSE(p.children()[0].failed());
