@@ -1,10 +1,8 @@
 // swarm-gs launch with real processes: a scenario flies its mission and exits 0; SIGTERM or the end
 // of the duration stops every vehicle process; a launcher killed outright leaves no orphans; a
 // vehicle that dies or a mission step that is refused makes the launch fail, naming it.
-#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -23,6 +21,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 
+#include "child.hpp"
 #include "scratch_dir.hpp"
 #include "system_test_support.hpp"
 
@@ -90,17 +89,8 @@ class Launch : public ::testing::Test {
                                      "--json", "--progress", progress_path_};
     args.insert(args.end(), extra.begin(), extra.end());
     args.insert(args.end(), {"--log-dir", (dir_ / ("logs-" + std::to_string(domain))).string()});
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, json_path_.c_str(),
-                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, out_path_.c_str(),
-                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    ASSERT_EQ(::posix_spawn(&launcher_, kGs.c_str(), &fa, nullptr, argv.data(), environ), 0);
-    posix_spawn_file_actions_destroy(&fa);
+    launcher_.emplace(args, json_path_, out_path_);
+    ASSERT_TRUE(launcher_->started());
   }
 
   std::string output() const { return swarm::test::read_file(out_path_); }
@@ -134,21 +124,21 @@ class Launch : public ::testing::Test {
     return j.is_discarded() ? json() : j;
   }
 
-  // Exit status of the launcher (waiting up to timeout_s), -1 if it did not exit normally in time.
-  int wait_launcher(double timeout_s) {
-    int st = 0;
-    const bool ended =
-        eventually(timeout_s, [&] { return ::waitpid(launcher_, &st, WNOHANG) == launcher_; });
-    if (!ended) return -1;
-    launcher_ = -1;
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  // Exit status of the launcher (waiting up to timeout_s), 128 + signal if one ended it, -1 if it
+  // is still running.
+  int wait_launcher(double timeout_s) { return launcher_->wait(timeout_s); }
+
+  void signal_launcher(int signal) { ::kill(launcher_->pid(), signal); }
+  void kill_launcher() {
+    signal_launcher(SIGKILL);
+    ::waitpid(launcher_->pid(), nullptr, 0);
+    launcher_->forget();
   }
 
   void TearDown() override {
-    if (launcher_ > 0) {
-      ::kill(launcher_, SIGKILL);
-      ::waitpid(launcher_, nullptr, 0);
-    }
+    // Killed outright rather than stopped: a failed test does not wait for a graceful end, and its
+    // vehicles get SIGTERM from the kernel as their parent dies.
+    if (launcher_ && launcher_->pid() > 0) kill_launcher();
     // Whatever a failed test left: never leave vehicles flying into the next test.
     for (pid_t p : processes_on_domain("swarm-agent", domain_)) ::kill(p, SIGKILL);
     // A failure shows what the vehicles said too, not only the launcher.
@@ -169,7 +159,8 @@ class Launch : public ::testing::Test {
   std::string out_path_;
   std::string json_path_;
   std::string progress_path_;
-  pid_t launcher_ = -1;
+  // Its stdout (the --json report) in json_path_, its log in out_path_.
+  std::optional<swarm::test::Child> launcher_;
   int domain_ = 0;
 };
 
@@ -206,7 +197,7 @@ TEST_F(Launch, SigtermStopsEveryVehicleProcessAndExitsCleanly) {
     return e["vehicles"] == json({1, 2, 3});
   })) << progress_text();
   EXPECT_EQ(processes_on_domain("swarm-agent", domain_).size(), 3u);
-  ::kill(launcher_, SIGTERM);
+  signal_launcher(SIGTERM);
   EXPECT_EQ(wait_launcher(15), 0) << output();
   // The launcher waits for its children: none is left once it has exited.
   EXPECT_EQ(agents_left(domain_), "");
@@ -237,7 +228,7 @@ TEST_F(Launch, CtrlCWhileStartingIsACleanStop) {
                            });
                          }))
       << output() << progress_text();
-  ::kill(launcher_, SIGINT);
+  signal_launcher(SIGINT);
   EXPECT_EQ(wait_launcher(15), 0) << output();
   EXPECT_EQ(agents_left(domain_), "");
   EXPECT_EQ(report()["end"], "signal")
@@ -249,9 +240,7 @@ TEST_F(Launch, ALauncherKilledOutrightLeavesNoOrphans) {
   const std::string s = scenario("orphans", kIdleThree);
   start_launcher(test_domain(22), {s});
   ASSERT_TRUE(wait_for_discovery(20)) << output();
-  ::kill(launcher_, SIGKILL);
-  ::waitpid(launcher_, nullptr, 0);
-  launcher_ = -1;
+  kill_launcher();
   // Each child got SIGTERM from the kernel when its parent died, and stops on it.
   EXPECT_TRUE(eventually(5, [&] { return processes_on_domain("swarm-agent", domain_).empty(); }))
       << "left: " << agents_left(domain_);
@@ -539,7 +528,7 @@ TEST_F(Launch, PlanCommandsFlyOrRefuseWithTheReason) {
   EXPECT_EQ(bad.json["error"]["kind"], "bad_file") << bad.json.dump(2);
   EXPECT_EQ(bad.json["error"]["file"], broken) << bad.json.dump(2);
   EXPECT_EQ(bad.json["error"]["line"], 3) << bad.json.dump(2);
-  ::kill(launcher_, SIGTERM);
+  signal_launcher(SIGTERM);
   EXPECT_EQ(wait_launcher(15), 0) << output();
 }
 
