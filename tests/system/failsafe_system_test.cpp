@@ -287,12 +287,21 @@ TEST_F(FailsafeSwarm, AVehicleStoppedForFiveSecondsIsLostThenHoldsWhileTheOthers
     const double t = seconds(r, "sample_stamp_ns", stopped);
     if (t < 0 || t > 8.5 || r.at("mode") != "tracking") continue;
     while (k < third.size() && seconds(third[k], "sample_stamp_ns", stopped) < t) ++k;
-    if (k == third.size() || third[k].at("mode") != "tracking") continue;
+    if (k == 0 || k == third.size() || third[k].at("mode") != "tracking" ||
+        third[k - 1].at("mode") != "tracking")
+      continue;
+    // Vehicle 3's reference at vehicle 1's sample time, between its samples on either side: its
+    // next sample alone is up to a telemetry period later, which a moving reference turns into
+    // centimetres of "formation error" that is only the comparison's.
+    const double before = seconds(third[k - 1], "sample_stamp_ns", stopped);
+    const double after = seconds(third[k], "sample_stamp_ns", stopped);
+    const double w = after > before ? (t - before) / (after - before) : 1.0;
+    auto reference_of_3 = [&](const char* key) {
+      return (1 - w) * std::stod(third[k - 1].at(key)) + w * std::stod(third[k].at(key));
+    };
     const auto a = truth_at(1, stopped, t), b = truth_at(3, stopped, t);
-    const double planned_x =
-        std::stod(third[k].at("reference_x_m")) - std::stod(r.at("reference_x_m"));
-    const double planned_y =
-        std::stod(third[k].at("reference_y_m")) - std::stod(r.at("reference_y_m"));
+    const double planned_x = reference_of_3("reference_x_m") - std::stod(r.at("reference_x_m"));
+    const double planned_y = reference_of_3("reference_y_m") - std::stod(r.at("reference_y_m"));
     EXPECT_LT(std::hypot(b[0] - a[0] - planned_x, b[1] - a[1] - planned_y), 0.1) << "at " << t;
     ++compared;
   }
