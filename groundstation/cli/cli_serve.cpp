@@ -72,6 +72,11 @@ bool announce(const ServeOptions& o, const nlohmann::json& where) {
   return true;
 }
 
+nlohmann::json counts_json(const web::FoxgloveCounts& c) {
+  return {
+      {"messages", c.messages}, {"clients_dropped", c.dropped}, {"requests_refused", c.refused}};
+}
+
 bool past(const ServeOptions& o, clock_type::time_point start) {
   return o.duration_s > 0 &&
          clock_type::now() - start >= std::chrono::duration<double>(o.duration_s);
@@ -140,13 +145,9 @@ int serve_live(const Common& common, const ServeOptions& o) {
     dash.poll();
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
-  const web::FoxgloveCounts c = fox.counts();
   if (o.json) {
     std::cout << nlohmann::json{{"domain", common.domain},
-                                {"foxglove",
-                                 {{"messages", c.messages},
-                                  {"clients_dropped", c.dropped},
-                                  {"requests_refused", c.refused}}},
+                                {"foxglove", counts_json(fox.counts())},
                                 {"dashboard", dash.summary()}}
                      .dump()
               << std::endl;
@@ -185,15 +186,11 @@ int serve_file(const ServeOptions& o) {
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
-  const web::FoxgloveCounts c = fox.counts();
   if (o.json) {
     std::cout << nlohmann::json{{"file", o.file},
                                 {"messages_played", playback->played()},
                                 {"messages", playback->messages()},
-                                {"foxglove",
-                                 {{"messages", c.messages},
-                                  {"clients_dropped", c.dropped},
-                                  {"requests_refused", c.refused}}}}
+                                {"foxglove", counts_json(fox.counts())}}
                      .dump()
               << std::endl;
   }

@@ -3,7 +3,6 @@
 #include <algorithm>
 
 #include "swarm/groundstation/cdr_decode.hpp"
-#include "swarm/groundstation/live_channels.hpp"
 #include "swarm/groundstation/swarm_view.hpp"
 
 namespace swarm::gs::web {
@@ -36,10 +35,7 @@ void Playback::advertise(FoxgloveServer& server) {
     }
     served_[id] = server.add_channel(fc);
   }
-  scene_ = server.add_channel(
-      {kSceneTopic, "json", "foxglove.SceneUpdate", scene_update_schema(), "jsonschema"});
-  transforms_ = server.add_channel({kTransformsTopic, "json", "foxglove.FrameTransforms",
-                                    frame_transforms_schema(), "jsonschema"});
+  scene_.emplace(server);
 }
 
 void Playback::follow(const mcap::McapMessage& m) {
@@ -65,13 +61,10 @@ void Playback::follow(const mcap::McapMessage& m) {
   }
 }
 
-void Playback::publish_scene(FoxgloveServer& server, std::uint64_t t_ns) {
+void Playback::publish_scene(std::uint64_t t_ns) {
   std::vector<SceneVehicle> vehicles;
   for (const auto& [id, v] : vehicles_) vehicles.push_back(v);
-  const std::string scene = scene_update(vehicles, trails_, t_ns).dump();
-  server.publish(scene_, t_ns, scene.data(), scene.size());
-  const std::string transforms = frame_transforms(vehicles, t_ns).dump();
-  server.publish(transforms_, t_ns, transforms.data(), transforms.size());
+  scene_->publish(vehicles, trails_, t_ns);
 }
 
 bool Playback::play_until(FoxgloveServer& server, double file_s) {
@@ -85,7 +78,7 @@ bool Playback::play_until(FoxgloveServer& server, double file_s) {
     server.publish(served_.at(m.channel_id), m.log_time_ns, m.data.data(), m.data.size());
     last_ns = m.log_time_ns;
     if (m.log_time_ns >= next_scene_ns_) {
-      publish_scene(server, m.log_time_ns);
+      publish_scene(m.log_time_ns);
       next_scene_ns_ = m.log_time_ns + scene_every_ns_;
     }
   }

@@ -58,6 +58,18 @@ struct WsEndpoint::Impl {
     con->send(payload, op);  // an error here means the connection is closing: nothing to do
   }
 
+  // From any thread: hands the payload to the endpoint's thread, false if the client is gone.
+  bool post(ClientId client, std::string payload, websocketpp::frame::opcode::value op) {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (!open.count(client)) return false;
+    }
+    asio::post(server.get_io_service(), [this, client, p = std::move(payload), op]() mutable {
+      deliver(client, std::move(p), op);
+    });
+    return true;
+  }
+
   void drop(ClientId client, const Hdl& h, const std::string& reason) {
     {
       std::lock_guard<std::mutex> lock(mutex);
@@ -207,27 +219,11 @@ WsEndpoint::~WsEndpoint() {
 std::uint16_t WsEndpoint::port() const { return impl_->port; }
 
 bool WsEndpoint::send_text(ClientId client, std::string text) {
-  {
-    std::lock_guard<std::mutex> lock(impl_->mutex);
-    if (!impl_->open.count(client)) return false;
-  }
-  asio::post(impl_->server.get_io_service(),
-             [m = impl_.get(), client, t = std::move(text)]() mutable {
-               m->deliver(client, std::move(t), websocketpp::frame::opcode::text);
-             });
-  return true;
+  return impl_->post(client, std::move(text), websocketpp::frame::opcode::text);
 }
 
 bool WsEndpoint::send_binary(ClientId client, std::string bytes) {
-  {
-    std::lock_guard<std::mutex> lock(impl_->mutex);
-    if (!impl_->open.count(client)) return false;
-  }
-  asio::post(impl_->server.get_io_service(),
-             [m = impl_.get(), client, b = std::move(bytes)]() mutable {
-               m->deliver(client, std::move(b), websocketpp::frame::opcode::binary);
-             });
-  return true;
+  return impl_->post(client, std::move(bytes), websocketpp::frame::opcode::binary);
 }
 
 void WsEndpoint::broadcast_text(std::string text) {

@@ -7,10 +7,12 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "swarm/groundstation/foxglove_server.hpp"
+#include "swarm/groundstation/live_channels.hpp"
 #include "swarm/groundstation/scene.hpp"
 #include "swarm/mcap/mcap_reader.hpp"
 
@@ -32,13 +34,13 @@ class Playback {
 
  private:
   void follow(const mcap::McapMessage& m);  // telemetry and status into the scene's vehicles
-  void publish_scene(FoxgloveServer& server, std::uint64_t t_ns);
+  void publish_scene(std::uint64_t t_ns);
 
   std::map<std::uint16_t, mcap::McapSchema> schemas_;
   std::map<std::uint16_t, mcap::McapChannel> channels_;
   std::vector<mcap::McapMessage> messages_;        // by log time
   std::map<std::uint16_t, std::uint32_t> served_;  // file channel -> server channel
-  std::uint32_t scene_ = 0, transforms_ = 0;
+  std::optional<SceneChannels> scene_;             // once advertised
   std::uint64_t scene_every_ns_;
   std::uint64_t next_scene_ns_ = 0;
   std::size_t next_ = 0;
