@@ -101,6 +101,7 @@ class Run {
   double simulated_s_ = 0;
   std::uint64_t turns_ = 0;            // control loop turns
   std::uint64_t deadline_misses_ = 0;  // turns that started more than a period late
+  double late_s_ = 0;                  // by how much, summed: the wall time those turns lost [s]
   double loop_wall_s_ = 0;             // how long the control loop ran [s]
   double turn_period_s_ = 0;           // its period in wall time [s]
   nlohmann::json summary_;
@@ -288,6 +289,7 @@ void Run::fly(const Fleet::Clock& clock) {
     // and the schedule starts again from now rather than rushing to catch up.
     if (now - due > turn_every) {
       ++deadline_misses_;
+      late_s_ += std::chrono::duration<double>(now - due).count();
       due = now;
     }
     const double sim_t = sim_t0 + std::chrono::duration<double>(now - t0).count() * o_.speed;
@@ -325,6 +327,7 @@ void Run::summarise() {
               {"simulated_s", simulated_s_},
               {"loop_turns", turns_},
               {"deadline_misses", deadline_misses_},
+              {"late_s", late_s_},
               {"loop_wall_s", loop_wall_s_},
               {"turn_period_s", turn_period_s_}};
   if (node_) {

@@ -1,6 +1,7 @@
 // The vehicles' control loop says when it could not keep time: a process stopped for half a second
-// (SIGSTOP, as an overloaded machine would) counts the turn it came back late, and one left alone
-// counts none, and each says how many turns it ran in how long.
+// (SIGSTOP, as an overloaded machine would) counts the turn it came back late and the half second
+// it lost, and each says how many turns it ran in how long. Other tests load the machine as this
+// one runs, so the process left alone is the measure of what that load alone costs.
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -39,17 +40,20 @@ TEST(AgentLoop, ATurnThatStartsAPeriodLateIsCountedAsADeadlineMiss) {
   ASSERT_TRUE(a.contains("loop_turns") && b.contains("loop_turns")) << a << b;
   EXPECT_GT(a["loop_turns"].get<int>(), 100) << a;
   EXPECT_GE(b["deadline_misses"].get<int>(), 1) << b;
-  EXPECT_LE(b["deadline_misses"].get<int>(), 3) << b;  // the turn it came back, not each one lost
-  EXPECT_LE(a["deadline_misses"].get<int>(), b["deadline_misses"].get<int>()) << a;
-  // Left alone, the loop turns once per period (the vehicle's control period, at most 50 ms) for
-  // as long as it runs; stopped for half a second, it lost the turns it was away for.
+  // The turn it came back, not each one lost (the load may cost both processes a few more).
+  EXPECT_LE(b["deadline_misses"].get<int>(), a["deadline_misses"].get<int>() + 3) << a << b;
   const double period = a["turn_period_s"].get<double>();
   ASSERT_GT(period, 0.0) << a;
-  ASSERT_LE(period, 0.05) << a;
-  const double due_a = a["loop_wall_s"].get<double>() / period;
-  const double due_b = b["loop_wall_s"].get<double>() / b["turn_period_s"].get<double>();
-  EXPECT_NEAR(a["loop_turns"].get<double>(), due_a, 0.02 * due_a) << a;
-  EXPECT_NEAR(b["loop_turns"].get<double>(), due_b - 0.5 / period, 0.02 * due_b + 3) << b;
+  ASSERT_LE(period, 0.05) << a;  // the vehicle's control period, at most 50 ms
+  EXPECT_GE(b["late_s"].get<double>(), 0.5 - period) << b;
+  EXPECT_LT(a["late_s"].get<double>(), b["late_s"].get<double>()) << a << b;
+  // The loop turns once per period for as long as it runs, except for the time its late turns
+  // lost: every turn is accounted for.
+  for (const nlohmann::json* j : {&a, &b}) {
+    const double due =
+        ((*j)["loop_wall_s"].get<double>() - (*j)["late_s"].get<double>()) / period;
+    EXPECT_NEAR((*j)["loop_turns"].get<double>(), due, 0.02 * due + 2) << *j;
+  }
 }
 
 }  // namespace
