@@ -31,14 +31,8 @@ namespace {
 struct Options {
   int vehicles = 3;
   std::string radios;
-  double latency_ms = 150;
-  double jitter_ms = 20;
-  double kbps = 20;
-  double loss = 0;
+  AirConfig air;  // the options set some of its fields; the others keep the model's defaults
   int api_mode = 2;
-  double route_spikes = 0;
-  int mac_retries = 3;
-  std::uint64_t seed = 1;
   std::string links;
   double duration_s = 0;
 };
@@ -77,14 +71,8 @@ int load_radios(const Options& o, const std::string& radios_path, config::Radios
 }
 
 AirConfig air_config_of(const Options& o) {
-  AirConfig air_config;
-  air_config.latency_ms = o.latency_ms;
-  air_config.jitter_ms = std::min(o.jitter_ms, o.latency_ms);
-  air_config.bandwidth_bps = o.kbps * 1000;
-  air_config.loss = o.loss;
-  air_config.route_discovery = o.route_spikes;
-  air_config.mac_retries = static_cast<unsigned>(o.mac_retries);
-  air_config.seed = o.seed;
+  AirConfig air_config = o.air;
+  air_config.jitter_ms = std::min(o.air.jitter_ms, o.air.latency_ms);  // no negative delays
   return air_config;
 }
 
@@ -238,7 +226,8 @@ int run(const Options& o) {
   if (const int rc = make_links(o, modules, links); rc != 0) return rc;
   std::cout << modules.out.dump() << std::endl;
   spdlog::info("radio-sim: coordinator and {} vehicles, {} kbit/s, {} ms +- {} ms, loss {}, AP={}",
-               o.vehicles, o.kbps, o.latency_ms, air_config.jitter_ms, o.loss, o.api_mode);
+               o.vehicles, air_config.bandwidth_bps / 1000, air_config.latency_ms,
+               air_config.jitter_ms, air_config.loss, o.api_mode);
 
   std::vector<std::uint64_t> serial_in(modules.ptys.size(), 0);
   const std::int64_t start_ns = emulate(o, *air, modules.ptys, serial_in);
@@ -257,28 +246,32 @@ Command add_radio_sim(CLI::App& app) {
       "Emulate XBee modules (a coordinator and one per vehicle) and the air between them on ptys; "
       "stdout: one JSON object, each module's pty and address (or the error: kind, message, "
       "file, ...)");
+  sub->option_defaults()->always_capture_default();  // --help shows the air model's defaults
   sub->add_option("--vehicles", o->vehicles,
                   "Vehicles 1..N (each needs an entry in the radios file)")
       ->check(CLI::Range(1, 1000));
   sub->add_option("--radios", o->radios, "Radios file (default configs/radios.yaml)");
-  sub->add_option("--latency-ms", o->latency_ms, "Mean one-way delay on an idle channel [ms]")
+  sub->add_option("--latency-ms", o->air.latency_ms, "Mean one-way delay on an idle channel [ms]")
       ->check(CLI::Range(0.0, 10000.0));
-  sub->add_option("--jitter-ms", o->jitter_ms, "Half-width of the delay's uniform jitter [ms]")
+  sub->add_option("--jitter-ms", o->air.jitter_ms, "Half-width of the delay's uniform jitter [ms]")
       ->check(CLI::Range(0.0, 10000.0));
-  sub->add_option("--kbps", o->kbps, "Shared channel rate [kbit/s]")
+  sub->add_option_function<double>(
+         "--kbps", [o](double kbps) { o->air.bandwidth_bps = kbps * 1000; },
+         "Shared channel rate [kbit/s]")
+      ->default_str(fmt::format("{}", o->air.bandwidth_bps / 1000))
       ->check(CLI::Range(0.1, 1000.0));
-  sub->add_option("--loss", o->loss, "Probability one over-the-air attempt is lost")
+  sub->add_option("--loss", o->air.loss, "Probability one over-the-air attempt is lost")
       ->check(CLI::Range(0.0, 1.0));
   sub->add_option("--api-mode", o->api_mode, "XBee API mode of every module (AP)")
       ->check(CLI::IsMember({1, 2}));
-  sub->add_option("--route-spikes", o->route_spikes,
+  sub->add_option("--route-spikes", o->air.route_discovery,
                   "Probability a unicast first waits 500-800 ms for a route discovery")
       ->check(CLI::Range(0.0, 1.0));
-  sub->add_option("--mac-retries", o->mac_retries,
+  sub->add_option("--mac-retries", o->air.mac_retries,
                   "Retries of a lost unicast attempt by the modules themselves (ZigBee: 3); 0 lets "
                   "--loss through")
       ->check(CLI::Range(0, 10));
-  sub->add_option("--seed", o->seed, "Seed of loss and jitter");
+  sub->add_option("--seed", o->air.seed, "Seed of loss and jitter");
   sub->add_option("--links", o->links,
                   "Also make DIR/coordinator and DIR/vehicle-N symlinks to the ptys");
   sub->add_option("--duration", o->duration_s, "Stop after this long [s] (0: until signalled)")
