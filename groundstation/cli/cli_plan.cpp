@@ -269,10 +269,16 @@ Ended wait_until_flown(const PlanCli& c, SwarmView& view, const PlanSender& send
   }
   if (!left.empty()) {
     report["unfinished"] = left;
+    std::string why;
+    nlohmann::json reasons = nlohmann::json::object();
+    for (std::uint16_t id : left) {
+      reasons[std::to_string(id)] = to_string(plan_progress(view, sender, id));
+      why += fmt::format("{}{}: {}", why.empty() ? "" : "; ", id, reasons[std::to_string(id)]);
+    }
     return report.refuse(
         1, "unfinished", "unfinished",
-        fmt::format("vehicles {} did not finish the plan", config::format_ids(left)),
-        {{"vehicles", left}});
+        fmt::format("vehicles {} did not finish the plan ({})", config::format_ids(left), why),
+        {{"vehicles", left}, {"reasons", reasons}});
   }
   return std::nullopt;
 }

@@ -10,3 +10,4 @@ swarm_test(closest_pair_test unit closest_pair_test.cpp LIBS swarm_gs_plan)
 swarm_test(live_view_parts_test unit live_view_parts_test.cpp LIBS swarm_gs_serve swarm_core_msgs)
 # Runs the official Foxglove client (tests/tools/live-view, installed by npm ci) against the server.
 swarm_test(foxglove_server_test unit foxglove_server_test.cpp LIBS swarm_gs_serve)
+swarm_test(plan_progress_test unit plan_progress_test.cpp LIBS swarm_gs_launch)

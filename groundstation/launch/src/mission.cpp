@@ -182,18 +182,44 @@ SendOptions send_options(const MissionStep& s, const PlanInputs& in, const PlanO
   return so;
 }
 
+const char* to_string(PlanProgress p) {
+  switch (p) {
+    case PlanProgress::kFinished:
+      return "finished";
+    case PlanProgress::kNoStatus:
+      return "no status";
+    case PlanProgress::kOtherPlan:
+      return "its status names another plan";
+    case PlanProgress::kNotCompleted:
+      return "the plan not completed";
+    case PlanProgress::kNoPositionSince:
+      return "no telemetry since its status";
+  }
+  return "?";
+}
+
+PlanProgress plan_progress(const VehicleView* vehicle, std::uint64_t issuer,
+                           std::uint32_t sequence) {
+  if (!vehicle || !vehicle->status) return PlanProgress::kNoStatus;
+  const msg::Status& s = *vehicle->status;
+  if (s.trajectory_issuer() != issuer || s.trajectory_sequence() != sequence)
+    return PlanProgress::kOtherPlan;
+  if (!s.trajectory_completed()) return PlanProgress::kNotCompleted;
+  if (!vehicle->telemetry || vehicle->telemetry->sample_stamp_ns() < s.stamp_ns())
+    return PlanProgress::kNoPositionSince;
+  return PlanProgress::kFinished;
+}
+
+PlanProgress plan_progress(const SwarmView& view, const PlanSender& sender, std::uint16_t id) {
+  const auto it = view.vehicles().find(id);
+  return plan_progress(it == view.vehicles().end() ? nullptr : &it->second, sender.issuer(),
+                       sender.sequence_of(id));
+}
+
 std::vector<std::uint16_t> unfinished(const SwarmView& view, const PlanSender& sender) {
   std::vector<std::uint16_t> out;
   for (std::uint16_t id : sender.flying()) {
-    const auto it = view.vehicles().find(id);
-    const bool done = it != view.vehicles().end() && it->second.status &&
-                      it->second.status->trajectory_issuer() == sender.issuer() &&
-                      it->second.status->trajectory_sequence() == sender.sequence_of(id) &&
-                      it->second.status->trajectory_completed() &&
-                      // and a position from after it, for the next step to plan from
-                      it->second.telemetry &&
-                      it->second.telemetry->sample_stamp_ns() >= it->second.status->stamp_ns();
-    if (!done) out.push_back(id);
+    if (plan_progress(view, sender, id) != PlanProgress::kFinished) out.push_back(id);
   }
   return out;
 }
@@ -297,7 +323,12 @@ void MissionRunner::poll_fly(double sim_s) {
     next_step(sim_s);
   } else if (sim_s >= deadline_s_) {
     std::string modes;
-    std::vector<StepProblem> problems = left_behind(left, StepProblem::Kind::kNotFinished, modes);
+    std::vector<StepProblem> problems;
+    for (std::uint16_t id : left) {
+      problems.push_back({StepProblem::Kind::kNotFinished, id,
+                          describe(id) + ", " + to_string(plan_progress(view_, sender_, id))});
+      modes += fmt::format("{}{}: {}", modes.empty() ? "" : "; ", id, problems.back().reason);
+    }
     fail(fmt::format("vehicles {} did not finish the plan in time ({})", config::format_ids(left),
                      modes),
          std::move(problems));

@@ -32,7 +32,16 @@ Plan plan_step(const MissionStep& step, const PlanInputs& in, const PlanOptions&
 // How a plan step's plan is sent: its lead, timeout and partial start, at the targets' clock rate,
 // keeping what the plan keeps.
 SendOptions send_options(const MissionStep& step, const PlanInputs& in, const PlanOptions& options);
-// The vehicles of a started plan that have not yet flown it to its end (as their status says).
+// How far a vehicle has flown a started plan, as its status says: to its end (with a position from
+// after that status, for the next step to plan from), or why not.
+enum class PlanProgress { kFinished, kNoStatus, kOtherPlan, kNotCompleted, kNoPositionSince };
+const char* to_string(PlanProgress p);
+// For a vehicle (null: never heard) and plan `sequence` of `issuer`.
+PlanProgress plan_progress(const VehicleView* vehicle, std::uint64_t issuer,
+                           std::uint32_t sequence);
+// For vehicle `id` of the sender's started plan.
+PlanProgress plan_progress(const SwarmView& view, const PlanSender& sender, std::uint16_t id);
+// The vehicles of a started plan that have not yet flown it to its end.
 std::vector<std::uint16_t> unfinished(const SwarmView& view, const PlanSender& sender);
 
 // A vehicle that kept a step from completing, and how.
