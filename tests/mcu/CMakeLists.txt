@@ -37,3 +37,7 @@ swarm_mcu_test(mcu_swarm mcu_swarm_test mcu_swarm_test.cpp 300 LIBS swarm_gs_lin
 # The radio session across a restart of the image: recorded radio bytes refused, a new one agreed.
 swarm_mcu_test(mcu_session mcu_session_test mcu_session_test.cpp 120 LIBS swarm_firmware swarm_serial swarm_config
   DEPENDS swarm-agent swarm-bridge)
+# The longest ones first (ctest orders a fresh tree by COST): started last, mcu_swarm's minute and a
+# half under the shared lock ran with the other core idle.
+set_tests_properties(mcu_swarm PROPERTIES COST 90)
+set_tests_properties(mcu_hil PROPERTIES COST 22)
