@@ -27,7 +27,7 @@ find_package(spdlog REQUIRED)
 find_package(nlohmann_json REQUIRED)
 add_library(swarm_cli STATIC cli/src/signals.cpp cli/src/program.cpp cli/src/json_output.cpp)
 target_include_directories(swarm_cli PUBLIC cli/include)
-target_link_libraries(swarm_cli PUBLIC CLI11::CLI11 nlohmann_json::nlohmann_json
+target_link_libraries(swarm_cli PUBLIC CLI11::CLI11 nlohmann_json::nlohmann_json swarm_firmware
   PRIVATE spdlog::spdlog swarm_warnings)
 
 # The wall-clock stamp and the random instance id a host process puts on what it writes.

@@ -22,7 +22,7 @@ namespace {
 struct Options {
   int id = 0;
   std::string radios;
-  int api_mode = 2;
+  fw::XbeeApiMode api_mode = fw::kDefaultApiMode;
   std::string out;
   std::vector<double> start{0, 0, 0};
   bool json = false;
@@ -44,7 +44,7 @@ int run(const Options& o) {
   }
   fw::Provisioning p;
   p.vehicle_id = entry->vehicle_id;
-  p.api_mode = o.api_mode == 1 ? fw::XbeeApiMode::kUnescaped : fw::XbeeApiMode::kEscaped;
+  p.api_mode = o.api_mode;
   std::memcpy(p.key.bytes, entry->key.data(), sizeof p.key.bytes);
   for (int a = 0; a < 3; ++a) p.start_m[a] = static_cast<fw::Real>(o.start[a]);
   std::uint8_t record[fw::kProvisioningBytes];
@@ -57,7 +57,7 @@ int run(const Options& o) {
   if (!write_if_changed(o.out, std::string(reinterpret_cast<const char*>(record), n))) return 1;
   if (o.json) {
     std::cout << nlohmann::json{{"vehicle_id", p.vehicle_id},
-                                {"api_mode", o.api_mode},
+                                {"api_mode", static_cast<int>(o.api_mode)},
                                 {"file", o.out},
                                 {"bytes", n},
                                 {"radios", path},
@@ -79,8 +79,7 @@ Command add_provision(CLI::App& app) {
       ->required()
       ->check(CLI::Range(1, 65535));
   sub->add_option("--radios", o->radios, "Radios file (default configs/radios.yaml)");
-  sub->add_option("--api-mode", o->api_mode, "The module's API mode (AP)")
-      ->check(CLI::IsMember({1, 2}));
+  swarm::cli::add_api_mode_option(*sub, o->api_mode, "The module's API mode (AP)");
   sub->add_option("--start", o->start,
                   "Where the vehicle stands when it boots, x,y,z [m] (default 0,0,0)")
       ->delimiter(',')

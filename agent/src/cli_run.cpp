@@ -42,7 +42,7 @@ struct Options {
   std::string link;  // "dds" (default) or "xbee:DEVICE"
   std::string radios;
   int baud = 115200;
-  int api_mode = 2;
+  fw::XbeeApiMode api_mode = fw::kDefaultApiMode;
   std::vector<std::string> inject;  // faults.hpp
   std::string radio_state;          // with --link xbee: RadioFlight's state file
   std::string secure;               // DDS Security identity folder
@@ -208,7 +208,7 @@ int Run::open_radio(const Fleet::Clock& clock) {
   try {
     port_ = std::make_unique<XbeePort>(
         o_.link.substr(5), o_.baud,
-        o_.api_mode == 1 ? fw::XbeeApiMode::kUnescaped : fw::XbeeApiMode::kEscaped, ids_.front());
+        o_.api_mode, ids_.front());
   } catch (const serial::SerialError& e) {
     return refuse(2, "serial", fmt::format("--link: {}", e.what()),
                   {{"device", o_.link.substr(5)}});
@@ -492,8 +492,8 @@ Command add_run(CLI::App& app) {
       "commands it executed before (recorded radio traffic played back)");
   sub->add_option("--baud", o->baud, "With --link xbee: the serial device's baud rate")
       ->check(CLI::IsMember({9600, 19200, 38400, 57600, 115200, 230400}));
-  sub->add_option("--api-mode", o->api_mode, "With --link xbee: the module's API mode (AP)")
-      ->check(CLI::IsMember({1, 2}));
+  swarm::cli::add_api_mode_option(*sub, o->api_mode,
+                                  "With --link xbee: the module's API mode (AP)");
   sub->add_option(
       "--inject", o->inject,
       "Inject a fault, KIND@START[+DURATION][:X,Y,Z] in simulated seconds: flow@12 (the flow "

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "swarm/cli/program.hpp"
+#include "swarm/firmware/xbee_frame.hpp"
 
 namespace swarm::bridge::cli {
 
@@ -19,7 +20,7 @@ Command add_radio_sim(CLI::App& app);
 struct BridgeCliOptions {
   std::string port;
   int baud = 115200;
-  int api_mode = 2;
+  fw::XbeeApiMode api_mode = fw::kDefaultApiMode;
   std::string radios;
   int domain = -1;
   std::string secure;  // DDS Security identity folder

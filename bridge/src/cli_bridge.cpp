@@ -117,7 +117,7 @@ class Coordinator {
  public:
   Coordinator(const BridgeCliOptions& o, std::unique_ptr<serial::SerialPort> port)
       : o_(o),
-        mode_(o.api_mode == 1 ? fw::XbeeApiMode::kUnescaped : fw::XbeeApiMode::kEscaped),
+        mode_(o.api_mode),
         port_(std::move(port)),
         decoder_(mode_) {}
 
@@ -253,7 +253,7 @@ int run(const BridgeCliOptions& options_in) {
     idl::Participant participant(domain, "swarm-bridge");
     RadioBridge bridge(participant, radios, bridge_options(o, own_clock));
     spdlog::info("bridge: {} radio vehicles through {} (AP={}) on domain {}",
-                 radios.vehicles.size(), o.port, o.api_mode, domain);
+                 radios.vehicles.size(), o.port, static_cast<int>(o.api_mode), domain);
     Coordinator coordinator(o, std::move(port));
     while (!swarm::cli::stop_requested()) coordinator.turn(bridge);
     summary = summary_json(o, domain, radios, bridge, coordinator);
@@ -272,7 +272,7 @@ void add_bridge_options(CLI::App& app, BridgeCliOptions& o) {
                  "Serial device of the coordinator XBee (a USB module, or radio-sim's pty)");
   app.add_option("--baud", o.baud, "Its baud rate")
       ->check(CLI::IsMember({9600, 19200, 38400, 57600, 115200, 230400}));
-  app.add_option("--api-mode", o.api_mode, "Its API mode (AP)")->check(CLI::IsMember({1, 2}));
+  swarm::cli::add_api_mode_option(app, o.api_mode, "Its API mode (AP)");
   app.add_option("--radios", o.radios, "Radios file (default configs/radios.yaml)");
   app.add_option("--domain", o.domain, "DDS domain (default $SWARM_DOMAIN, else 0)")
       ->check(CLI::Range(0, 232));

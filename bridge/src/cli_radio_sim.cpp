@@ -32,7 +32,7 @@ struct Options {
   int vehicles = 3;
   std::string radios;
   AirConfig air;  // the options set some of its fields; the others keep the model's defaults
-  int api_mode = 2;
+  fw::XbeeApiMode api_mode = fw::kDefaultApiMode;
   std::string links;
   double duration_s = 0;
 };
@@ -85,7 +85,7 @@ struct Modules {
 
 // 1 when a pty cannot be opened.
 int add_modules(const Options& o, const config::RadiosConfig& radios, RadioAir& air, Modules& m) {
-  const auto mode = o.api_mode == 1 ? fw::XbeeApiMode::kUnescaped : fw::XbeeApiMode::kEscaped;
+  const fw::XbeeApiMode mode = o.api_mode;
   try {
     air.add_module(radios.coordinator, true, "coordinator", mode);
     m.ptys.emplace_back();
@@ -227,7 +227,7 @@ int run(const Options& o) {
   std::cout << modules.out.dump() << std::endl;
   spdlog::info("radio-sim: coordinator and {} vehicles, {} kbit/s, {} ms +- {} ms, loss {}, AP={}",
                o.vehicles, air_config.bandwidth_bps / 1000, air_config.latency_ms,
-               air_config.jitter_ms, air_config.loss, o.api_mode);
+               air_config.jitter_ms, air_config.loss, static_cast<int>(o.api_mode));
 
   std::vector<std::uint64_t> serial_in(modules.ptys.size(), 0);
   const std::int64_t start_ns = emulate(o, *air, modules.ptys, serial_in);
@@ -262,8 +262,7 @@ Command add_radio_sim(CLI::App& app) {
       ->check(CLI::Range(0.1, 1000.0));
   sub->add_option("--loss", o->air.loss, "Probability one over-the-air attempt is lost")
       ->check(CLI::Range(0.0, 1.0));
-  sub->add_option("--api-mode", o->api_mode, "XBee API mode of every module (AP)")
-      ->check(CLI::IsMember({1, 2}));
+  swarm::cli::add_api_mode_option(*sub, o->api_mode, "XBee API mode of every module (AP)");
   sub->add_option("--route-spikes", o->air.route_discovery,
                   "Probability a unicast first waits 500-800 ms for a route discovery")
       ->check(CLI::Range(0.0, 1.0));

@@ -40,8 +40,7 @@ TEST(PlanProgress, EachMissingConditionIsNamed) {
 
   VehicleView other = flown();
   other.status->trajectory_sequence(6);
-  EXPECT_EQ(plan_progress(&other, kIssuer, kSequence),
-            PlanProgress::kOtherPlan);
+  EXPECT_EQ(plan_progress(&other, kIssuer, kSequence), PlanProgress::kOtherPlan);
   other = flown();
   other.status->trajectory_issuer(0xdef);
   EXPECT_EQ(plan_progress(&other, kIssuer, kSequence), PlanProgress::kOtherPlan);

@@ -50,8 +50,7 @@ TEST(AgentLoop, ATurnThatStartsAPeriodLateIsCountedAsADeadlineMiss) {
   // The loop turns once per period for as long as it runs, except for the time its late turns
   // lost: every turn is accounted for.
   for (const nlohmann::json* j : {&a, &b}) {
-    const double due =
-        ((*j)["loop_wall_s"].get<double>() - (*j)["late_s"].get<double>()) / period;
+    const double due = ((*j)["loop_wall_s"].get<double>() - (*j)["late_s"].get<double>()) / period;
     EXPECT_NEAR((*j)["loop_turns"].get<double>(), due, 0.02 * due + 2) << *j;
   }
 }

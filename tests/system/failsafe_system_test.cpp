@@ -105,15 +105,12 @@ class FailsafeSwarm : public ::testing::Test {
     stop_process(recorder_);
   }
 
+  // Polls the view until pred() holds or timeout_s passes; whether it held.
   bool wait_for(double timeout_s, const std::function<bool()>& pred) {
-    const auto end = Clock::now() + std::chrono::milliseconds(static_cast<long>(timeout_s * 1000));
-    while (Clock::now() < end) {
+    return swarm::test::eventually(timeout_s, [&] {
       view_->poll();
-      if (pred()) return true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    view_->poll();
-    return pred();
+      return pred();
+    });
   }
   bool all_in(msg::FlightMode mode, const std::vector<int>& ids = {1, 2, 3}) {
     for (int id : ids) {
@@ -415,13 +412,10 @@ void cut_the_radio_link(int slot, bool emulator, int down_ms = 6300) {
     gs::SwarmView view(participant);
     gs::Commander commander(participant);  // the ground station, and its heartbeat
     const auto wait_for = [&](double s, const std::function<bool()>& pred) {
-      const auto end = Clock::now() + std::chrono::milliseconds(static_cast<long>(s * 1000));
-      while (Clock::now() < end) {
+      return swarm::test::eventually(s, [&] {
         view.poll();
-        if (pred()) return true;
-        std::this_thread::sleep_for(std::chrono::milliseconds(10));
-      }
-      return pred();
+        return pred();
+      });
     };
     const auto all = [&](const std::function<bool(const gs::VehicleView&)>& f) {
       if (view.vehicles().size() < 3) return false;

@@ -104,15 +104,10 @@ class Swarm : public ::testing::Test {
 
   // Polls the view until pred() holds or timeout_s passes; true if it held.
   bool wait_for(double timeout_s, const std::function<bool()>& pred) {
-    const auto end =
-        clock_type::now() + std::chrono::milliseconds(static_cast<long>(timeout_s * 1000));
-    while (clock_type::now() < end) {
+    return swarm::test::eventually(timeout_s, [&] {
       view_->poll();
-      if (pred()) return true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    view_->poll();
-    return pred();
+      return pred();
+    });
   }
 
   const gs::VehicleView& vehicle(std::uint16_t id) { return view_->vehicles().at(id); }

@@ -31,6 +31,13 @@ void add_discovery_options(CLI::App& app, DiscoveryOptions& o) {
                  "position is the server id, as in ROS_DISCOVERY_SERVER)");
 }
 
+void add_api_mode_option(CLI::App& app, fw::XbeeApiMode& mode, const std::string& help) {
+  app.add_option_function<int>(
+         "--api-mode", [&mode](int ap) { mode = static_cast<fw::XbeeApiMode>(ap); }, help)
+      ->check(CLI::IsMember({1, 2}))
+      ->default_str(std::to_string(static_cast<int>(mode)));
+}
+
 int parse(CLI::App& app, int argc, char** argv) {
   try {
     app.parse(argc, argv);

@@ -18,7 +18,7 @@ void write_provisioning(const std::string& path, const ScenarioVehicle& v, const
     throw std::runtime_error(fmt::format("{} has no radio for vehicle {}", radios_path, id));
   fw::Provisioning p;
   p.vehicle_id = id;
-  p.api_mode = radio.api_mode == 1 ? fw::XbeeApiMode::kUnescaped : fw::XbeeApiMode::kEscaped;
+  p.api_mode = radio.api_mode;
   std::memcpy(p.key.bytes, entry->key.data(), sizeof p.key.bytes);
   for (int a = 0; a < 3; ++a) p.start_m[a] = static_cast<fw::Real>(v.start_m[a]);
   std::uint8_t record[fw::kProvisioningBytes];
@@ -80,7 +80,7 @@ std::vector<std::string> Launch::agent_argv(const std::vector<const ScenarioVehi
   a.insert(a.end(), {"--start", starts});
   if (vs[0]->xbee) {
     a.insert(a.end(), {"--link", fmt::format("xbee:{}/vehicle-{}", radio_links_, ids[0]),
-                       "--api-mode", std::to_string(s_.radio.api_mode)});
+                       "--api-mode", std::to_string(static_cast<int>(s_.radio.api_mode))});
     if (!s_.radio.radios.empty()) a.insert(a.end(), {"--radios", s_.radio.radios});
     // A vehicle process that restarts within the launch still refuses what it executed before.
     a.insert(a.end(), {"--radio-state", fmt::format("{}/radio-state-{}", log_dir_, ids[0])});
@@ -146,7 +146,7 @@ void Launch::spawn_radio() {
                                   "--mac-retries",
                                   std::to_string(s_.radio.mac_retries),
                                   "--api-mode",
-                                  std::to_string(s_.radio.api_mode),
+                                  std::to_string(static_cast<int>(s_.radio.api_mode)),
                                   "--links",
                                   radio_links_};
   if (!s_.radio.radios.empty()) sim.insert(sim.end(), {"--radios", s_.radio.radios});
@@ -174,7 +174,7 @@ void Launch::spawn_radio() {
                                      "--speed",
                                      fmt::format("{}", speed_),
                                      "--api-mode",
-                                     std::to_string(s_.radio.api_mode),
+                                     std::to_string(static_cast<int>(s_.radio.api_mode)),
                                      "--vehicles",
                                      config::format_ids(ids)};
   if (!s_.qemu_ids().empty())

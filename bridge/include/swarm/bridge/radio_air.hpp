@@ -101,7 +101,7 @@ class RadioAir {
   // a second coordinator or a node identifier longer than 20 characters.
   std::size_t add_module(std::uint64_t address64, bool is_coordinator,
                          const std::string& node_identifier,
-                         fw::XbeeApiMode api_mode = fw::XbeeApiMode::kEscaped);
+                         fw::XbeeApiMode api_mode = fw::kDefaultApiMode);
 
   // Bytes the module's user wrote to its serial port at now_ns. Runs the air until now_ns first.
   // Time never goes back: an earlier now_ns is taken as the latest one seen.
@@ -156,7 +156,7 @@ class RadioAir {
     std::uint16_t address16 = 0;
     bool is_coordinator = false;
     std::string node_identifier;
-    fw::XbeeApiMode api_mode = fw::XbeeApiMode::kEscaped;
+    fw::XbeeApiMode api_mode = fw::kDefaultApiMode;
     fw::XbeeDecoder decoder;
     // Counts of decoders replaced by an AP change, so the statistics keep the whole history.
     std::uint64_t earlier_bad = 0;

@@ -29,7 +29,7 @@ inline constexpr std::uint8_t kProvisioningVersion = 1;
 
 struct Provisioning {
   std::uint16_t vehicle_id = 0;
-  XbeeApiMode api_mode = XbeeApiMode::kEscaped;
+  XbeeApiMode api_mode = kDefaultApiMode;
   MacKey key;
   Real start_m[kAxes] = {0, 0, 0};
 };

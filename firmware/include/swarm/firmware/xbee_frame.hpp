@@ -16,6 +16,8 @@ namespace swarm::fw {
 // AP=1 sends bytes as they are; AP=2 escapes the four reserved bytes so that a 0x7E on the wire can
 // only be a start delimiter, which is what lets a receiver resynchronise after a lost byte.
 enum class XbeeApiMode : std::uint8_t { kUnescaped = 1, kEscaped = 2 };
+// What a module, and every program that talks to one, uses unless told otherwise.
+inline constexpr XbeeApiMode kDefaultApiMode = XbeeApiMode::kEscaped;
 
 inline constexpr std::uint8_t kXbeeStartDelimiter = 0x7E;
 inline constexpr std::uint8_t kXbeeEscape = 0x7D;

@@ -9,6 +9,8 @@
 #include <functional>
 #include <string>
 
+#include "swarm/firmware/xbee_frame.hpp"
+
 namespace swarm::cli {
 
 struct Command {
@@ -28,6 +30,10 @@ struct DiscoveryOptions {
   std::string servers;
 };
 void add_discovery_options(CLI::App& app, DiscoveryOptions& o);
+
+// --api-mode 1|2 into `mode`, whose value now is the default shown: the XBee API mode (AP) of the
+// modules a program talks to or emulates.
+void add_api_mode_option(CLI::App& app, fw::XbeeApiMode& mode, const std::string& help);
 
 // Parses the command line: 0 for --help, 2 (said why) for bad usage, -1 when parsed.
 int parse(CLI::App& app, int argc, char** argv);

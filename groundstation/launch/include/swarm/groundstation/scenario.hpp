@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "swarm/groundstation/formation.hpp"
+#include "swarm/firmware/xbee_frame.hpp"
 #include "swarm/groundstation/path_kinds.hpp"
 #include "swarm/idl/dds.hpp"
 
@@ -76,7 +77,7 @@ struct RadioSpec {
   double kbps = 20;
   double loss = 0;
   int mac_retries = 3;
-  int api_mode = 2;
+  fw::XbeeApiMode api_mode = fw::kDefaultApiMode;
   std::string radios;  // radios file ("": configs/radios.yaml)
 };
 
