@@ -206,9 +206,7 @@ int Run::open_radio(const Fleet::Clock& clock) {
                   {{"file", radios_path}, {"vehicle", ids_.front()}});
   }
   try {
-    port_ = std::make_unique<XbeePort>(
-        o_.link.substr(5), o_.baud,
-        o_.api_mode, ids_.front());
+    port_ = std::make_unique<XbeePort>(o_.link.substr(5), o_.baud, o_.api_mode, ids_.front());
   } catch (const serial::SerialError& e) {
     return refuse(2, "serial", fmt::format("--link: {}", e.what()),
                   {{"device", o_.link.substr(5)}});

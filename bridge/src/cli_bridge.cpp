@@ -116,10 +116,7 @@ BridgeOptions bridge_options(const BridgeCliOptions& o, const std::set<std::uint
 class Coordinator {
  public:
   Coordinator(const BridgeCliOptions& o, std::unique_ptr<serial::SerialPort> port)
-      : o_(o),
-        mode_(o.api_mode),
-        port_(std::move(port)),
-        decoder_(mode_) {}
+      : o_(o), mode_(o.api_mode), port_(std::move(port)), decoder_(mode_) {}
 
   // One turn of the loop: the device reopened if it is due, its frames in, DDS polled, frames out.
   void turn(RadioBridge& bridge) {

@@ -372,15 +372,8 @@ void cut_the_radio_link(int slot, bool emulator, int down_ms = 6300) {
   const ScratchDir scratch("failsafe_system_test_radio_" + std::to_string(slot));
   const fs::path dir = scratch.path();
   const std::string d = std::to_string(domain);
-  const auto emulator_start = [&] {
-    return spawn_logged({kBin + "/swarm-bridge", "radio-sim", "--vehicles", "3", "--links",
-                         (dir / "radio").string()},
-                        (dir / "radio-sim.log").string());
-  };
+  const auto emulator_start = [&] { return start_radio_sim(dir, 3); };
   pid_t sim = emulator_start();
-  for (int i = 0; i < 250 && !fs::exists(dir / "radio" / "coordinator"); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
   ASSERT_TRUE(fs::exists(dir / "radio" / "vehicle-3"));
   const auto bridge = [&] {
     return spawn_logged(

@@ -12,6 +12,8 @@ namespace {
 enum BinaryOpcode : std::uint8_t { kMessageData = 1, kTime = 2 };
 enum StatusLevel { kInfo = 0, kWarning = 1, kError = 2 };
 
+bool whole(const nlohmann::json& v) { return v.is_number_unsigned(); }
+
 std::string frame(std::uint8_t opcode, std::size_t size) {
   std::string out(size, '\0');
   out[0] = static_cast<char>(opcode);
@@ -123,58 +125,58 @@ void FoxgloveServer::on_text(ClientId client, const std::string& text) {
     return;
   }
   const std::string op = j["op"];
-  auto whole = [](const nlohmann::json& v) { return v.is_number_unsigned(); };
   if (op == "subscribe") {
-    if (!j.contains("subscriptions") || !j["subscriptions"].is_array()) {
-      status(client, kError, "subscribe: 'subscriptions' is not an array");
-      return;
-    }
-    std::vector<std::string> problems;
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      auto& mine = subscriptions_[client];
-      for (const nlohmann::json& s : j["subscriptions"]) {
-        if (!s.is_object() || !whole(s.value("id", nlohmann::json())) ||
-            !whole(s.value("channelId", nlohmann::json()))) {
-          problems.push_back("a subscription without a whole 'id' and 'channelId'");
-          continue;
-        }
-        const std::uint32_t sub = s["id"], channel = s["channelId"];
-        if (!channels_.count(channel)) {
-          problems.push_back("subscription " + std::to_string(sub) + ": no channel " +
-                             std::to_string(channel));
-        } else if (mine.count(sub)) {
-          problems.push_back("subscription id " + std::to_string(sub) + " is already in use");
-        } else {
-          mine[sub] = channel;
-          subscribers_[channel].insert({client, sub});
-        }
-      }
-    }
-    for (const std::string& p : problems) status(client, kError, "subscribe: " + p);
+    each_of(client, j, op, "subscriptions", [&](const nlohmann::json& s, Subscriptions& mine) {
+      return subscribe(client, s, mine);
+    });
   } else if (op == "unsubscribe") {
-    if (!j.contains("subscriptionIds") || !j["subscriptionIds"].is_array()) {
-      status(client, kError, "unsubscribe: 'subscriptionIds' is not an array");
-      return;
-    }
-    std::vector<std::string> problems;
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      auto& mine = subscriptions_[client];
-      for (const nlohmann::json& s : j["subscriptionIds"]) {
-        auto it = whole(s) ? mine.find(s.get<std::uint32_t>()) : mine.end();
-        if (it == mine.end()) {
-          problems.push_back("no subscription " + s.dump());
-          continue;
-        }
-        subscribers_[it->second].erase({client, it->first});
-        mine.erase(it);
-      }
-    }
-    for (const std::string& p : problems) status(client, kError, "unsubscribe: " + p);
+    each_of(client, j, op, "subscriptionIds", [&](const nlohmann::json& s, Subscriptions& mine) {
+      return unsubscribe(client, s, mine);
+    });
   } else {
     status(client, kWarning, "operation '" + op + "' is not supported by this server");
   }
+}
+
+void FoxgloveServer::each_of(ClientId client, const nlohmann::json& request, const std::string& op,
+                             const char* key, const EachRequest& each) {
+  if (!request.contains(key) || !request[key].is_array()) {
+    status(client, kError, op + ": '" + key + "' is not an array");
+    return;
+  }
+  std::vector<std::string> problems;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    Subscriptions& mine = subscriptions_[client];
+    for (const nlohmann::json& element : request[key]) {
+      std::string problem = each(element, mine);
+      if (!problem.empty()) problems.push_back(std::move(problem));
+    }
+  }
+  for (const std::string& p : problems) status(client, kError, op + ": " + p);
+}
+
+std::string FoxgloveServer::subscribe(ClientId client, const nlohmann::json& s,
+                                      Subscriptions& mine) {
+  if (!s.is_object() || !whole(s.value("id", nlohmann::json())) ||
+      !whole(s.value("channelId", nlohmann::json())))
+    return "a subscription without a whole 'id' and 'channelId'";
+  const std::uint32_t sub = s["id"], channel = s["channelId"];
+  if (!channels_.count(channel))
+    return "subscription " + std::to_string(sub) + ": no channel " + std::to_string(channel);
+  if (mine.count(sub)) return "subscription id " + std::to_string(sub) + " is already in use";
+  mine[sub] = channel;
+  subscribers_[channel].insert({client, sub});
+  return "";
+}
+
+std::string FoxgloveServer::unsubscribe(ClientId client, const nlohmann::json& id,
+                                        Subscriptions& mine) {
+  auto it = whole(id) ? mine.find(id.get<std::uint32_t>()) : mine.end();
+  if (it == mine.end()) return "no subscription " + id.dump();
+  subscribers_[it->second].erase({client, it->first});
+  mine.erase(it);
+  return "";
 }
 
 bool FoxgloveServer::subscribed(std::uint32_t channel) const {

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "swarm/groundstation/formation.hpp"
 #include "swarm/firmware/xbee_frame.hpp"
+#include "swarm/groundstation/formation.hpp"
 #include "swarm/groundstation/path_kinds.hpp"
 #include "swarm/idl/dds.hpp"
 

@@ -7,11 +7,14 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <set>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json_fwd.hpp>
 
 #include "swarm/groundstation/ws_endpoint.hpp"
 
@@ -59,13 +62,21 @@ class FoxgloveServer {
   void on_close(ClientId client);
   void status(ClientId client, int level, const std::string& message);
   std::string advertise_json(const std::vector<std::uint32_t>& ids) const;
+  // Per client: subscription id -> channel id.
+  using Subscriptions = std::map<std::uint32_t, std::uint32_t>;
+  // One element of a request's array, under the lock: what could not be done, or "".
+  using EachRequest = std::function<std::string(const nlohmann::json&, Subscriptions&)>;
+  // Runs `each` on every element of the request's array `key`; each problem is a status.
+  void each_of(ClientId client, const nlohmann::json& request, const std::string& op,
+               const char* key, const EachRequest& each);
+  std::string subscribe(ClientId client, const nlohmann::json& subscription, Subscriptions& mine);
+  std::string unsubscribe(ClientId client, const nlohmann::json& id, Subscriptions& mine);
 
   const std::string name_;
   const std::vector<std::string> capabilities_;
   mutable std::mutex mutex_;
   std::map<std::uint32_t, FoxgloveChannel> channels_;
-  // Per client: subscription id -> channel id.
-  std::map<ClientId, std::map<std::uint32_t, std::uint32_t>> subscriptions_;
+  std::map<ClientId, Subscriptions> subscriptions_;
   // Per channel: the (client, subscription id) pairs to send to.
   std::map<std::uint32_t, std::set<std::pair<ClientId, std::uint32_t>>> subscribers_;
   std::set<ClientId> clients_;
