@@ -161,13 +161,22 @@ class FailsafeSwarm : public ::testing::Test {
     }
     return -1;
   }
-  // The true position of vehicle `id` at or just after t (seconds since origin).
+  // The true position of vehicle `id` at t (seconds since origin), between the samples on either
+  // side; NaN outside them.
   std::array<double, 3> truth_at(int id, std::uint64_t origin, double t) {
-    for (const Row& r : rows("sim_truth", id)) {
-      if (seconds(r, "sample_stamp_ns", origin) >= t) {
-        return {std::stod(r.at("position_x_m")), std::stod(r.at("position_y_m")),
-                std::stod(r.at("position_z_m"))};
-      }
+    const std::vector<Row> truth = rows("sim_truth", id);
+    auto position = [](const Row& r) {
+      return std::array<double, 3>{std::stod(r.at("position_x_m")), std::stod(r.at("position_y_m")),
+                                   std::stod(r.at("position_z_m"))};
+    };
+    for (std::size_t k = 1; k < truth.size(); ++k) {
+      const double before = seconds(truth[k - 1], "sample_stamp_ns", origin);
+      const double after = seconds(truth[k], "sample_stamp_ns", origin);
+      if (after < t) continue;
+      if (before > t) break;
+      const double w = after > before ? (t - before) / (after - before) : 1.0;
+      const auto p = position(truth[k - 1]), q = position(truth[k]);
+      return {(1 - w) * p[0] + w * q[0], (1 - w) * p[1] + w * q[1], (1 - w) * p[2] + w * q[2]};
     }
     return {NAN, NAN, NAN};
   }
@@ -275,11 +284,15 @@ TEST_F(FailsafeSwarm, AVehicleStoppedForFiveSecondsIsLostThenHoldsWhileTheOthers
   const auto end = truth_at(2, stopped, 8.5);
   EXPECT_LT(end[1] - at_stop[1], 0.6)
       << "held near where it was, not where its plan had gone (2.6 m on)";
-  // The others flew on in formation: the offset between them within 10 cm of the planned one.
+  // The others flew on in formation: the true offset between them changed as planned, within
+  // 10 cm. Each positions itself by its own optical flow, whose drift since take-off (a few cm
+  // each, independent) is in the true offset already at the stop: the offset's error is measured
+  // from what it was at the first sample compared.
   for (int id : {1, 3}) EXPECT_EQ(first_mode(id, "hold", stopped), -1) << id;
   std::vector<Row> third = rows("telemetry", 3);
   std::size_t k = 0;
   int compared = 0;
+  std::optional<std::array<double, 2>> at_first;
   for (const Row& r : rows("telemetry", 1)) {
     const double t = seconds(r, "sample_stamp_ns", stopped);
     if (t < 0 || t > 8.5 || r.at("mode") != "tracking") continue;
@@ -299,7 +312,12 @@ TEST_F(FailsafeSwarm, AVehicleStoppedForFiveSecondsIsLostThenHoldsWhileTheOthers
     const auto a = truth_at(1, stopped, t), b = truth_at(3, stopped, t);
     const double planned_x = reference_of_3("reference_x_m") - std::stod(r.at("reference_x_m"));
     const double planned_y = reference_of_3("reference_y_m") - std::stod(r.at("reference_y_m"));
-    EXPECT_LT(std::hypot(b[0] - a[0] - planned_x, b[1] - a[1] - planned_y), 0.1) << "at " << t;
+    const std::array<double, 2> error = {b[0] - a[0] - planned_x, b[1] - a[1] - planned_y};
+    if (std::isnan(error[0]) || std::isnan(error[1])) continue;
+    if (!at_first) at_first = error;
+    EXPECT_LT(std::hypot(error[0] - (*at_first)[0], error[1] - (*at_first)[1]), 0.1)
+        << "at " << t << ", the offset's error there (" << error[0] << ", " << error[1]
+        << ") m, at the first sample (" << (*at_first)[0] << ", " << (*at_first)[1] << ") m";
     ++compared;
   }
   EXPECT_GT(compared, 50);
