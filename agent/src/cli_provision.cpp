@@ -57,7 +57,7 @@ int run(const Options& o) {
   if (!write_if_changed(o.out, std::string(reinterpret_cast<const char*>(record), n))) return 1;
   if (o.json) {
     std::cout << nlohmann::json{{"vehicle_id", p.vehicle_id},
-                                {"api_mode", static_cast<int>(o.api_mode)},
+                                {"api_mode", fw::ap_parameter(o.api_mode)},
                                 {"file", o.out},
                                 {"bytes", n},
                                 {"radios", path},

@@ -250,7 +250,7 @@ int run(const BridgeCliOptions& options_in) {
     idl::Participant participant(domain, "swarm-bridge");
     RadioBridge bridge(participant, radios, bridge_options(o, own_clock));
     spdlog::info("bridge: {} radio vehicles through {} (AP={}) on domain {}",
-                 radios.vehicles.size(), o.port, static_cast<int>(o.api_mode), domain);
+                 radios.vehicles.size(), o.port, fw::ap_parameter(o.api_mode), domain);
     Coordinator coordinator(o, std::move(port));
     while (!swarm::cli::stop_requested()) coordinator.turn(bridge);
     summary = summary_json(o, domain, radios, bridge, coordinator);

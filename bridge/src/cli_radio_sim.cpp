@@ -227,7 +227,7 @@ int run(const Options& o) {
   std::cout << modules.out.dump() << std::endl;
   spdlog::info("radio-sim: coordinator and {} vehicles, {} kbit/s, {} ms +- {} ms, loss {}, AP={}",
                o.vehicles, air_config.bandwidth_bps / 1000, air_config.latency_ms,
-               air_config.jitter_ms, air_config.loss, static_cast<int>(o.api_mode));
+               air_config.jitter_ms, air_config.loss, fw::ap_parameter(o.api_mode));
 
   std::vector<std::uint64_t> serial_in(modules.ptys.size(), 0);
   const std::int64_t start_ns = emulate(o, *air, modules.ptys, serial_in);

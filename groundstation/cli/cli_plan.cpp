@@ -272,8 +272,9 @@ Ended wait_until_flown(const PlanCli& c, SwarmView& view, const PlanSender& send
     std::string why;
     nlohmann::json reasons = nlohmann::json::object();
     for (std::uint16_t id : left) {
-      reasons[std::to_string(id)] = to_string(plan_progress(view, sender, id));
-      why += fmt::format("{}{}: {}", why.empty() ? "" : "; ", id, reasons[std::to_string(id)]);
+      const char* reason = to_string(plan_progress(view, sender, id));
+      reasons[std::to_string(id)] = reason;
+      why += fmt::format("{}{}: {}", why.empty() ? "" : "; ", id, reason);
     }
     return report.refuse(
         1, "unfinished", "unfinished",

@@ -1,8 +1,6 @@
 // The independent MCAP reader: node tests/tools/mcap-reader/read.mjs FILE (@mcap/core), which shares
-// no code with the project's writer or reader; its JSON is described at the top of read.mjs. It is
-// the script named by MCAP_NODE_READER, or, in the CMake build (SWARM_SOURCE_DIR), the tree's own
-// once `npm ci` has installed its node_modules; MCAP_NODE names the node binary (default: node on
-// PATH).
+// no code with the project's writer or reader; its JSON is described at the top of read.mjs. Found
+// and run as the tests' other node clients are (node_tools.hpp), once `npm ci` has installed it.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -19,6 +17,7 @@
 
 #include "mcap_test_bytes.hpp"
 #include "mcap_test_records.hpp"
+#include "node_tools.hpp"
 
 namespace swarm::mcap::test {
 
@@ -26,9 +25,7 @@ using Json = nlohmann::json;
 
 // described at the top of read.mjs.
 
-inline constexpr const char* kNoNode =
-    "no node reader: set MCAP_NODE_READER to tests/tools/mcap-reader/read.mjs "
-    "(after npm ci --prefix tests/tools/mcap-reader)";
+inline const std::string kNoNode = swarm::test::missing_tool("mcap-reader");
 
 struct NodeResult {
   int exit_code = -1;
@@ -37,8 +34,7 @@ struct NodeResult {
 
 inline NodeResult run_reader(const std::string& script, const std::string& file,
                              const std::string& err_path) {
-  const char* node_env = std::getenv("MCAP_NODE");
-  const std::string node = node_env != nullptr && *node_env != '\0' ? node_env : "node";
+  const std::string node = swarm::test::node_program();
   const std::string cmd = "'" + node + "' '" + script + "' '" + file + "' 2>'" + err_path + "'";
   NodeResult r;
   FILE* pipe = ::popen(cmd.c_str(), "r");
@@ -52,14 +48,9 @@ inline NodeResult run_reader(const std::string& script, const std::string& file,
   return r;
 }
 
+// read.mjs, or "" if its packages are not installed.
 inline std::string node_reader_script() {
-  if (const char* script = std::getenv("MCAP_NODE_READER"); script != nullptr) return script;
-#ifdef SWARM_SOURCE_DIR
-  const std::string dir = std::string(SWARM_SOURCE_DIR) + "/tests/tools/mcap-reader";
-  if (std::filesystem::exists(dir + "/node_modules/@mcap/core/package.json"))
-    return dir + "/read.mjs";
-#endif
-  return "";
+  return swarm::test::node_tool("mcap-reader", "read.mjs", "@mcap/core");
 }
 
 // read.mjs's JSON for a file it must accept, or fails the test with its reason.

@@ -78,7 +78,7 @@ TEST_F(McapWriterTest, UnwritablePathThrowsNamingIt) {
 }
 
 TEST_F(McapWriterTest, DevFullThrowsEnospc) {
-  if (::access("/dev/full", W_OK) != 0) GTEST_SKIP() << "no writable /dev/full";
+  ASSERT_EQ(::access("/dev/full", W_OK), 0) << "/dev/full: " << std::strerror(errno);
   try {
     McapWriter w("/dev/full");  // the header's write fails; /dev/full cannot be truncated
     FAIL() << "no exception";

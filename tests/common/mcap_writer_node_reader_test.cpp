@@ -8,7 +8,7 @@ namespace {
 // The official reader decodes every message of every kind of file the writer leaves, and refuses a
 // flipped bit.
 TEST_F(McapWriterTest, NodeReaderDecodesEveryMessage) {
-  if (node_.empty()) GTEST_SKIP() << kNoNode;
+  ASSERT_FALSE(node_.empty()) << kNoNode;
 
   // Closed, indexed.
   std::vector<ChunkEnd> ends;

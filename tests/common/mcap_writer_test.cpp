@@ -46,7 +46,7 @@ TEST_F(McapWriterTest, WritesAValidIndexedFile) {
 
 // The layout, as @mcap/core reads it: what only a reader that looks at the indexes can tell.
 TEST_F(McapWriterTest, ItsIndexesAndSummaryDescribeTheFile) {
-  if (node_.empty()) GTEST_SKIP() << kNoNode;
+  ASSERT_FALSE(node_.empty()) << kNoNode;
   const auto j = node_read(node_, write_full("full.mcap"));
   ASSERT_TRUE(j);
   EXPECT_TRUE(j->at("indexed").get<bool>());

@@ -395,7 +395,7 @@ class McapWriterTest : public ::testing::Test {
   std::string dir_;
   bool keep_ = false;
   const std::vector<MsgRec> messages_ = make_messages(kMessages);
-  const std::string node_ = node_reader_script();  // "": the checks that need it are skipped
+  const std::string node_ = node_reader_script();  // "": the checks that need it fail
 };
 
 }  // namespace swarm::mcap::test

@@ -57,6 +57,9 @@ std::vector<Row> read_csv(const fs::path& file) {
   return rows;
 }
 
+// From a to b by w (0: a, 1: b): a value between two samples.
+double between(double a, double b, double w) { return (1 - w) * a + w * b; }
+
 double seconds(const Row& r, const char* stamp, std::uint64_t origin_ns) {
   return (std::stod(r.at(stamp)) - static_cast<double>(origin_ns)) * 1e-9;
 }
@@ -164,7 +167,11 @@ class FailsafeSwarm : public ::testing::Test {
   // The true position of vehicle `id` at t (seconds since origin), between the samples on either
   // side; NaN outside them.
   std::array<double, 3> truth_at(int id, std::uint64_t origin, double t) {
-    const std::vector<Row> truth = rows("sim_truth", id);
+    return truth_at(rows("sim_truth", id), origin, t);
+  }
+  // The same from a vehicle's sim_truth rows, read once by a caller that asks many times.
+  static std::array<double, 3> truth_at(const std::vector<Row>& truth, std::uint64_t origin,
+                                        double t) {
     auto position = [](const Row& r) {
       return std::array<double, 3>{std::stod(r.at("position_x_m")), std::stod(r.at("position_y_m")),
                                    std::stod(r.at("position_z_m"))};
@@ -176,7 +183,7 @@ class FailsafeSwarm : public ::testing::Test {
       if (before > t) break;
       const double w = after > before ? (t - before) / (after - before) : 1.0;
       const auto p = position(truth[k - 1]), q = position(truth[k]);
-      return {(1 - w) * p[0] + w * q[0], (1 - w) * p[1] + w * q[1], (1 - w) * p[2] + w * q[2]};
+      return {between(p[0], q[0], w), between(p[1], q[1], w), between(p[2], q[2], w)};
     }
     return {NAN, NAN, NAN};
   }
@@ -290,6 +297,7 @@ TEST_F(FailsafeSwarm, AVehicleStoppedForFiveSecondsIsLostThenHoldsWhileTheOthers
   // from what it was at the first sample compared.
   for (int id : {1, 3}) EXPECT_EQ(first_mode(id, "hold", stopped), -1) << id;
   std::vector<Row> third = rows("telemetry", 3);
+  const std::vector<Row> truth_1 = rows("sim_truth", 1), truth_3 = rows("sim_truth", 3);
   std::size_t k = 0;
   int compared = 0;
   std::optional<std::array<double, 2>> at_first;
@@ -307,9 +315,9 @@ TEST_F(FailsafeSwarm, AVehicleStoppedForFiveSecondsIsLostThenHoldsWhileTheOthers
     const double after = seconds(third[k], "sample_stamp_ns", stopped);
     const double w = after > before ? (t - before) / (after - before) : 1.0;
     auto reference_of_3 = [&](const char* key) {
-      return (1 - w) * std::stod(third[k - 1].at(key)) + w * std::stod(third[k].at(key));
+      return between(std::stod(third[k - 1].at(key)), std::stod(third[k].at(key)), w);
     };
-    const auto a = truth_at(1, stopped, t), b = truth_at(3, stopped, t);
+    const auto a = truth_at(truth_1, stopped, t), b = truth_at(truth_3, stopped, t);
     const double planned_x = reference_of_3("reference_x_m") - std::stod(r.at("reference_x_m"));
     const double planned_y = reference_of_3("reference_y_m") - std::stod(r.at("reference_y_m"));
     const std::array<double, 2> error = {b[0] - a[0] - planned_x, b[1] - a[1] - planned_y};

@@ -35,7 +35,7 @@ void add_api_mode_option(CLI::App& app, fw::XbeeApiMode& mode, const std::string
   app.add_option_function<int>(
          "--api-mode", [&mode](int ap) { mode = static_cast<fw::XbeeApiMode>(ap); }, help)
       ->check(CLI::IsMember({1, 2}))
-      ->default_str(std::to_string(static_cast<int>(mode)));
+      ->default_str(std::to_string(fw::ap_parameter(mode)));
 }
 
 int parse(CLI::App& app, int argc, char** argv) {

@@ -80,7 +80,7 @@ std::vector<std::string> Launch::agent_argv(const std::vector<const ScenarioVehi
   a.insert(a.end(), {"--start", starts});
   if (vs[0]->xbee) {
     a.insert(a.end(), {"--link", fmt::format("xbee:{}/vehicle-{}", radio_links_, ids[0]),
-                       "--api-mode", std::to_string(static_cast<int>(s_.radio.api_mode))});
+                       "--api-mode", std::to_string(fw::ap_parameter(s_.radio.api_mode))});
     if (!s_.radio.radios.empty()) a.insert(a.end(), {"--radios", s_.radio.radios});
     // A vehicle process that restarts within the launch still refuses what it executed before.
     a.insert(a.end(), {"--radio-state", fmt::format("{}/radio-state-{}", log_dir_, ids[0])});
@@ -146,7 +146,7 @@ void Launch::spawn_radio() {
                                   "--mac-retries",
                                   std::to_string(s_.radio.mac_retries),
                                   "--api-mode",
-                                  std::to_string(static_cast<int>(s_.radio.api_mode)),
+                                  std::to_string(fw::ap_parameter(s_.radio.api_mode)),
                                   "--links",
                                   radio_links_};
   if (!s_.radio.radios.empty()) sim.insert(sim.end(), {"--radios", s_.radio.radios});
@@ -174,7 +174,7 @@ void Launch::spawn_radio() {
                                      "--speed",
                                      fmt::format("{}", speed_),
                                      "--api-mode",
-                                     std::to_string(static_cast<int>(s_.radio.api_mode)),
+                                     std::to_string(fw::ap_parameter(s_.radio.api_mode)),
                                      "--vehicles",
                                      config::format_ids(ids)};
   if (!s_.qemu_ids().empty())

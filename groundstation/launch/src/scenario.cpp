@@ -466,7 +466,7 @@ Scenario load_scenario(const std::string& path) {
     s.radio.loss = r.number("loss", s.radio.loss, 0.0, 0.9);
     s.radio.mac_retries = r.integer("mac_retries", s.radio.mac_retries, 0, 10);
     s.radio.api_mode = static_cast<fw::XbeeApiMode>(
-        r.integer("api_mode", static_cast<int>(s.radio.api_mode), 1, 2));
+        r.integer("api_mode", fw::ap_parameter(s.radio.api_mode), 1, 2));
     s.radio.radios = r.string("radios", "");
     if (!s.radio.radios.empty() && std::filesystem::path(s.radio.radios).is_relative()) {
       s.radio.radios = (std::filesystem::path(path).parent_path() / s.radio.radios).string();

@@ -18,6 +18,8 @@ namespace swarm::fw {
 enum class XbeeApiMode : std::uint8_t { kUnescaped = 1, kEscaped = 2 };
 // What a module, and every program that talks to one, uses unless told otherwise.
 inline constexpr XbeeApiMode kDefaultApiMode = XbeeApiMode::kEscaped;
+// The module's AP parameter for a mode, as commands, logs and files write it.
+inline constexpr int ap_parameter(XbeeApiMode mode) { return static_cast<int>(mode); }
 
 inline constexpr std::uint8_t kXbeeStartDelimiter = 0x7E;
 inline constexpr std::uint8_t kXbeeEscape = 0x7D;
